@@ -1,0 +1,115 @@
+cmake_minimum_required(VERSION 3.16)
+project(granular_hopper CXX)
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+add_compile_options(-Wall -Wextra)
+
+# catkin and roslaunch need Debian's python; a pyenv python3 first on PATH would break them.
+if(NOT PYTHON_EXECUTABLE AND EXISTS /usr/bin/python3)
+  set(PYTHON_EXECUTABLE /usr/bin/python3 CACHE FILEPATH "Python used by catkin")
+endif()
+# catkin caches the environment at configure time and only lists directories that exist then; without this a
+# first plain configure leaves the generated python messages off PYTHONPATH for run_tests.
+file(MAKE_DIRECTORY ${CMAKE_BINARY_DIR}/devel/lib/python3/dist-packages)
+
+set(ROS_DEPS roscpp rosbag std_msgs geometry_msgs sensor_msgs visualization_msgs rosgraph_msgs tf2 tf2_ros tf2_msgs)
+find_package(catkin REQUIRED COMPONENTS ${ROS_DEPS} message_generation)
+find_package(Eigen3 REQUIRED)
+find_package(yaml-cpp REQUIRED)
+
+add_message_files(FILES KickoffProfile.msg FaceForce.msg PlateContact.msg HopMetrics.msg)
+generate_messages(DEPENDENCIES std_msgs geometry_msgs)
+
+catkin_package(
+  INCLUDE_DIRS include
+  LIBRARIES granular_hopper_core granular_hopper_ros
+  CATKIN_DEPENDS ${ROS_DEPS} message_runtime
+  DEPENDS EIGEN3)
+
+# ---- ROS-free core: Eigen, yaml-cpp and the standard library only ----
+# Enforced: configuring fails if a core file includes anything from ROS.
+file(GLOB_RECURSE GH_CORE_FILES src/core/* src/rom/* src/plate_scenario.cpp include/granular_hopper/core/*
+  include/granular_hopper/rom/* include/granular_hopper/plate_scenario.h)
+foreach(f ${GH_CORE_FILES})
+  file(STRINGS ${f} GH_ROS_INCLUDES REGEX "#include [<\"](ros/|rosbag/|tf2|xmlrpcpp/|[a-z_]+_msgs/|granular_hopper/[A-Z])")
+  if(GH_ROS_INCLUDES)
+    message(FATAL_ERROR "${f} is part of the ROS-free core but includes ${GH_ROS_INCLUDES}")
+  endif()
+endforeach()
+add_library(granular_hopper_core
+  src/core/errors.cpp
+  src/core/kickoff_profile.cpp
+  src/core/yaml_reader.cpp
+  src/core/plate_state.cpp
+  src/core/hop_metrics.cpp
+  src/core/plate_trial.cpp
+  src/rom/terrain_law.cpp
+  src/rom/rom_plate.cpp
+  src/plate_scenario.cpp)
+target_include_directories(granular_hopper_core PUBLIC include ${EIGEN3_INCLUDE_DIR})
+target_link_libraries(granular_hopper_core PUBLIC yaml-cpp)
+
+# ---- ROS adapters: message conversion, bag I/O, the node classes ----
+add_library(granular_hopper_ros
+  src/ros/conversions.cpp
+  src/ros/bag_writer.cpp
+  src/ros/xmlrpc_yaml.cpp
+  src/ros/params.cpp
+  src/ros/plate_topics.cpp
+  src/ros/terrain_sim.cpp
+  src/ros/kickoff_controller.cpp)
+target_include_directories(granular_hopper_ros PUBLIC include ${catkin_INCLUDE_DIRS})
+target_link_libraries(granular_hopper_ros PUBLIC granular_hopper_core ${catkin_LIBRARIES})
+add_dependencies(granular_hopper_ros ${PROJECT_NAME}_generate_messages_cpp)
+
+set(GH_EXECUTABLES terrain_sim_node kickoff_controller_node)
+foreach(node ${GH_EXECUTABLES})
+  add_executable(${node} src/nodes/${node}.cpp)
+  target_link_libraries(${node} granular_hopper_ros)
+endforeach()
+
+# rosrun ignores everything under <package>/build/, which is where a plain `cmake -S . -B build` puts the
+# executables. Links in a hidden directory make `rosrun granular_hopper <exe>` work; roslaunch skips hidden
+# directories, so it still finds exactly one executable.
+string(FIND "${CATKIN_DEVEL_PREFIX}/" "${PROJECT_SOURCE_DIR}/build/" GH_DEVEL_IN_SOURCE_BUILD)
+if(GH_DEVEL_IN_SOURCE_BUILD EQUAL 0)
+  foreach(node ${GH_EXECUTABLES})
+    add_custom_command(TARGET ${node} POST_BUILD
+      COMMAND ${CMAKE_COMMAND} -E make_directory ${PROJECT_SOURCE_DIR}/.rosrun
+      COMMAND ${CMAKE_COMMAND} -E create_symlink $<TARGET_FILE:${node}> ${PROJECT_SOURCE_DIR}/.rosrun/${node})
+  endforeach()
+endif()
+
+install(TARGETS granular_hopper_core granular_hopper_ros ${GH_EXECUTABLES}
+  ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
+  LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
+  RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+install(DIRECTORY include/ DESTINATION ${CATKIN_GLOBAL_INCLUDE_DESTINATION})
+install(DIRECTORY launch config urdf DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
+
+# ---- Tests: gtest for the core (no master), rostest for the node graph ----
+if(CATKIN_ENABLE_TESTING)
+  find_package(rostest REQUIRED)
+  catkin_add_gtest(test_core
+    test/core/test_errors.cpp
+    test/core/test_kickoff_profile.cpp
+    test/core/test_yaml_reader.cpp
+    test/core/test_terrain_law.cpp
+    test/core/test_rom_plate.cpp
+    test/core/test_plate_scenario.cpp
+    test/core/test_plate_trial.cpp)
+  target_link_libraries(test_core granular_hopper_core gtest_main)
+  target_compile_definitions(test_core PRIVATE GRANULAR_HOPPER_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+  catkin_add_gtest(test_ros_adapters test/ros/test_conversions.cpp test/ros/test_bag_writer.cpp)
+  target_link_libraries(test_ros_adapters granular_hopper_ros gtest_main)
+
+  file(GLOB ROSTESTS RELATIVE ${PROJECT_SOURCE_DIR} test/rostest/*.test)
+  foreach(t ${ROSTESTS})
+    add_rostest(${t} DEPENDENCIES terrain_sim_node kickoff_controller_node ${PROJECT_NAME}_generate_messages_py)
+  endforeach()
+endif()

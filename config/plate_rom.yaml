@@ -1,0 +1,51 @@
+# Plate intrusion on the reduced-order terrain (paper §II.C): the default scenario of hop.launch.
+# SI units throughout. Every key is checked: an unknown or mistyped key is an error, not a silent default.
+#
+# Terrain normal force on the plate's bottom face (z = depth below the initial surface, v = dz/dt):
+#   N = spring + damper + inertial, clamped at >= 0, while the plate is below the bed surface
+#   spring      k z on virgin loading (depth-dependent, hydrostatic-like bearing resistance)
+#   plasticity  below the deepest point reached the bed answers only through a stiff elastic branch k_u:
+#               unloading leaves a crater (permanent deformation) with little rebound
+#   damper      c v
+#   inertial    (drag + depth_gain * z_max) v^2 while moving in (grains set in motion; z_max = crater depth)
+#   friction    |F_t| <= mu N on the bottom face, mu fixed or mu(theta) from a table in the intrusion angle
+#
+# Coefficients: least-squares fit of this model to the LAMMPS anchor runs (40k-grain bed, R = 3 mm,
+# E = 1 GPa, 500 N / 0.1 s at 90 and 60 deg; ../shared/anchors/REPORT.md). The fit gives 90.4 mm (LAMMPS 91.1)
+# at 90 deg and 107 mm along the axis (LAMMPS 105) at 60 deg at t_end. They are a starting point, not the
+# paper's numbers: the paper gives none for its reduced-order model.
+backend: rom
+
+plate:
+  mass: 0.585        # kg; steel 150 x 50 x 10 mm (the paper gives no mass; the LAMMPS anchor's choice)
+  length: 0.150      # m, along x (the horizontal direction of the push)
+  width: 0.050       # m
+  thickness: 0.010   # m
+
+terrain:
+  spring:
+    enabled: true
+    stiffness: 350.0            # N/m
+  plasticity:
+    enabled: true
+    unloading_stiffness: 2.0e6  # N/m, >= spring stiffness
+  damper:
+    enabled: true
+    damping: 2.0                # N s/m
+  inertial:
+    enabled: true
+    drag: 300.0                 # N s^2/m^2 (Katsuragi-Durian m/d1)
+    depth_gain: 800.0           # N s^2/m^3
+  friction:
+    enabled: true
+    mode: fixed                 # fixed | table
+    mu: 0.5                     # grain-plate material friction (Table I)
+    table:                      # used when mode is table; the paper's steady values (§III)
+      angle_deg: [30.0, 60.0]   # strictly increasing, within [0, 90]; held constant beyond the ends
+      mu: [0.37, 0.15]          # each within [0, 2]
+
+simulation:
+  dt: 1.0e-5                    # s; refused above half the critical step of the stiffest law
+  post_drive_duration: 0.05     # s observed after the drive ends
+  gravity: 9.81                 # m/s^2 (1.62 for the Moon)
+  publish_rate: 1000.0          # Hz of sim time for the node's state messages

@@ -1,0 +1,74 @@
+// A plate-intrusion scenario as configured in config/*.yaml, and the backend it builds.
+//
+// This is the composition root of the core: it knows every backend. Loading is strict (unknown keys, wrong
+// types and out-of-range values throw ConfigError naming the key), and ToYaml() writes the effective
+// configuration back in the same schema, so a bag can carry the exact model it was simulated with.
+#pragma once
+
+#include <yaml-cpp/yaml.h>
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "granular_hopper/core/plate_backend.h"
+#include "granular_hopper/rom/rom_plate.h"
+#include "granular_hopper/rom/terrain_law.h"
+
+namespace granular_hopper {
+
+/// Every reduced-order law with an on/off switch; values of disabled laws are kept (a later fit may enable them).
+/// Defaults: fitted to the LAMMPS anchor (40k bed, theta = 90 and 60 deg, ../shared/anchors), see
+/// config/plate_rom.yaml.
+struct RomTerrainConfig {
+  struct Spring {
+    bool enabled = true;
+    double stiffness_N_per_m = 350.0;
+  } spring;
+  struct Plasticity {
+    bool enabled = true;
+    double unloading_stiffness_N_per_m = 2.0e6;
+  } plasticity;
+  struct Damper {
+    bool enabled = true;
+    double damping_Ns_per_m = 2.0;
+  } damper;
+  struct Inertial {
+    bool enabled = true;
+    double drag_Ns2_per_m2 = 300.0;
+    double depth_gain_Ns2_per_m3 = 800.0;
+  } inertial;
+  struct Friction {
+    bool enabled = true;
+    std::string mode = "fixed";  // "fixed" or "table"
+    double mu = 0.5;             // grain-plate material friction (Table I)
+    // The paper's steady values (§III): 0.37 at 30 deg, 0.15 at 60 deg.
+    std::vector<double> table_angle_deg{30.0, 60.0};
+    std::vector<double> table_mu{0.37, 0.15};
+  } friction;
+};
+
+struct SimulationConfig {
+  double dt_s = 1.0e-5;
+  double post_drive_s = 0.05;  // observation after the drive ends (rebound, rest)
+  double gravity_mps2 = 9.81;
+  double publish_rate_hz = 1000.0;  // sim-time rate of the node's state messages
+};
+
+struct PlateScenario {
+  std::string backend = "rom";
+  rom::PlateGeometry plate;
+  RomTerrainConfig terrain;
+  SimulationConfig simulation;
+};
+
+/// Reads and validates a scenario; source names the file or parameter namespace in error messages.
+PlateScenario LoadPlateScenario(const YAML::Node& root, const std::string& source);
+PlateScenario LoadPlateScenarioFile(const std::string& path);
+YAML::Node ToYaml(const PlateScenario& scenario);
+
+/// Builds the laws of the enabled terms; a bad coefficient throws ConfigError naming its key.
+rom::RomTerrainLaws MakeRomTerrainLaws(const RomTerrainConfig& config);
+std::unique_ptr<core::PlateBackend> MakePlateBackend(const PlateScenario& scenario);
+
+}  // namespace granular_hopper

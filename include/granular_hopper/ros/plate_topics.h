@@ -1,0 +1,55 @@
+// Everything the simulator publishes about a plate, each message also written to the bag (if any) with the
+// same stamp, so the bag holds exactly what subscribers saw and nothing is dropped.
+#pragma once
+
+#include <memory>
+#include <optional>
+#include <string>
+
+#include <ros/ros.h>
+
+#include <granular_hopper/KickoffProfile.h>
+
+#include "granular_hopper/core/hop_metrics.h"
+#include "granular_hopper/core/plate_state.h"
+#include "granular_hopper/ros/bag_writer.h"
+
+namespace granular_hopper_ros {
+
+namespace core = granular_hopper::core;
+
+struct FrameIds {
+  std::string world = "world";
+  std::string plate = "plate";
+};
+
+class PlateTopics {
+ public:
+  /// bag may be null (no recording).
+  PlateTopics(ros::NodeHandle& nh, FrameIds frames, BagWriter* bag);
+
+  void PublishClock(const ros::Time& now);
+  /// Latched: the effective scenario YAML, so any later subscriber or bag reader knows the model.
+  void PublishConfig(const std::string& yaml, const ros::Time& stamp);
+  /// Records an accepted command in the bag at the time its trial starts (replay reads it back from there).
+  void RecordCommand(const granular_hopper::KickoffProfile& msg, const ros::Time& start);
+  /// Only the plate's tf: while idle rviz still shows the plate; metrics belong to trials.
+  void PublishTransform(const ros::Time& stamp, const core::PlateState& state);
+  /// tf, contact, wrenches, pose, twist and metrics of one instant.
+  void PublishState(const ros::Time& stamp, const core::PlateState& state, const Eigen::Vector3d& axis_W,
+                    const core::HopMetrics& metrics, std::uint32_t trial, bool final);
+  std::string CommandTopic() const { return command_topic_; }
+  std::string ConfigTopic() const { return config_pub_.getTopic(); }
+
+ private:
+  template <typename M>
+  void Send(ros::Publisher& pub, const M& msg, const ros::Time& stamp);
+
+  FrameIds frames_;
+  BagWriter* bag_;
+  std::string command_topic_;
+  ros::Publisher clock_pub_, config_pub_, tf_pub_, contact_pub_, terrain_wrench_pub_, command_pub_, pose_pub_,
+      twist_pub_, metrics_pub_;
+};
+
+}  // namespace granular_hopper_ros

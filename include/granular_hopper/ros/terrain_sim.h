@@ -1,0 +1,81 @@
+// The simulator node: owns sim time, runs plate trials on the configured terrain backend, publishes and records.
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <deque>
+#include <memory>
+#include <optional>
+#include <string>
+
+#include <ros/ros.h>
+
+#include <granular_hopper/KickoffProfile.h>
+
+#include "granular_hopper/core/plate_backend.h"
+#include "granular_hopper/core/plate_trial.h"
+#include "granular_hopper/plate_scenario.h"
+#include "granular_hopper/ros/bag_writer.h"
+#include "granular_hopper/ros/plate_topics.h"
+
+namespace granular_hopper_ros {
+
+namespace core = granular_hopper::core;
+
+/// A command waiting for its trial; start_ns is set for replayed commands (their recorded start).
+struct PendingTrial {
+  granular_hopper::KickoffProfile msg;
+  core::KickoffProfile profile;
+  std::optional<std::int64_t> start_ns;
+};
+
+struct TerrainSimOptions {
+  granular_hopper::PlateScenario scenario;
+  std::string scenario_source;  // where the scenario came from, for logs
+  std::string bag_path;         // empty: no recording
+  std::string replay_bag;       // non-empty: run the commands recorded there, then exit
+  std::string replay_topic = "/kickoff";
+  double rate = 0.0;          // real-time factor; 0 = as fast as possible
+  double start_time_s = 1.0;  // sim time of the first /clock (never 0: ROS reads 0 as "no time yet")
+  int max_trials = 0;         // stop after this many trials; 0 = keep serving commands
+  FrameIds frames;
+};
+
+/// Reads ~config (a scenario, normally rosparam-loaded from config/*.yaml) and the node's other parameters.
+/// Throws granular_hopper::core::InvalidArgument (ConfigError) naming the bad parameter.
+TerrainSimOptions ReadTerrainSimOptions(const ros::NodeHandle& pnh);
+
+class TerrainSim {
+ public:
+  /// Opens the bag (throws std::runtime_error if it cannot be written) and advertises every topic.
+  TerrainSim(ros::NodeHandle nh, TerrainSimOptions options);
+  /// Serves trials until max_trials, the end of a replay, or RequestStop(). Returns the process exit code.
+  int Run();
+  /// Async-signal-safe: asks Run() to finish the current publish, close the bag and return.
+  static void RequestStop();
+
+ private:
+  void OnCommand(const granular_hopper::KickoffProfile::ConstPtr& msg);
+  void LoadReplay();
+  void IdleTick();
+  void RunTrial(PendingTrial pending);
+  void PaceTo(std::int64_t sim_ns);
+  void LogSummary(const core::PlateTrial& trial, std::uint32_t index) const;
+
+  ros::NodeHandle nh_;
+  TerrainSimOptions options_;
+  std::unique_ptr<BagWriter> bag_;
+  std::unique_ptr<PlateTopics> topics_;
+  std::unique_ptr<core::PlateBackend> backend_;
+  ros::Subscriber command_sub_;
+  std::deque<PendingTrial> queue_;
+  std::int64_t now_ns_ = 0;
+  std::int64_t last_idle_publish_ns_ = -1;
+  std::uint32_t trials_done_ = 0;
+  bool failed_ = false;
+  ros::WallTime pace_wall_origin_;
+  std::int64_t pace_sim_origin_ns_ = 0;
+  static std::atomic<bool> stop_requested_;
+};
+
+}  // namespace granular_hopper_ros

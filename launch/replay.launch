@@ -1,0 +1,17 @@
+<!-- Re-runs the simulation with the kick-off commands recorded in a bag, at their recorded sim times, and
+     writes a new bag. By default with the model recorded in the bag; config:= re-simulates with another one. -->
+<launch>
+  <arg name="bag" doc="bag written by hop.launch (it holds /kickoff commands and the model's config)"/>
+  <arg name="out" default="$(arg bag).replay.bag" doc="bag for the re-simulation"/>
+  <arg name="config" default="" doc="scenario YAML to re-simulate with instead of the recorded one"/>
+  <arg name="rate" default="0" doc="real-time factor; 0 = as fast as possible"/>
+
+  <param name="use_sim_time" value="true"/>
+
+  <node pkg="granular_hopper" type="terrain_sim_node" name="terrain_sim" output="screen" required="true">
+    <rosparam if="$(eval arg('config') != '')" command="load" file="$(arg config)" ns="config"/>
+    <param name="replay_bag" value="$(arg bag)"/>
+    <param name="bag" value="$(arg out)"/>
+    <param name="rate" value="$(arg rate)"/>
+  </node>
+</launch>

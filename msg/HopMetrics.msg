@@ -1,0 +1,28 @@
+# Running and final figures of one hop (one trial). Fields that do not apply to the current trial are NaN,
+# never zero: efficiency and take-off figures are NaN for plate trials (they belong to robot hops).
+std_msgs/Header header
+
+uint8 PHASE_IDLE=0        # waiting for a kick-off command
+uint8 PHASE_LOADING=1     # drive force rising
+uint8 PHASE_UNLOADING=2   # drive force falling
+uint8 PHASE_REBOUND=3     # drive over, plate moving back out of the bed
+uint8 PHASE_REST=4        # drive over, plate still or sinking under its own weight
+uint8 phase
+string phase_name
+
+uint32 trial              # 1-based trial counter of this simulator run
+bool final                # true on the one message that closes a trial (its summary)
+float64 time              # [s] since the trial started
+
+float64 depth             # [m] vertical depth of the plate's bottom-face centre below the initial surface
+float64 axis_travel       # [m] displacement along the force axis
+float64 slip              # [m] horizontal displacement along the surface (+x forward)
+float64 intrusion_speed   # [m/s] velocity along the force axis, + into the bed
+float64 peak_intrusion_speed  # [m/s] largest intrusion_speed so far in this trial
+float64 mu_eff            # [-] current effective friction (eq. 3); NaN while the bottom face carries no load
+float64 mean_mu_eff       # [-] sum(F_friction dt) / sum(N_bottom dt) over the drive so far; NaN before any load
+float64 added_mass        # [kg] grain mass moving with the plate; NaN when the terrain model has none (the ROM's
+                          # v^2 drag hands momentum to grains left behind, it is not a co-moving mass)
+
+float64 efficiency        # [-] kinetic energy after take-off / energy used; NaN for plate trials
+geometry_msgs/Vector3 takeoff_velocity  # [m/s] world frame; NaN for plate trials

@@ -1,0 +1,107 @@
+#include "granular_hopper/rom/rom_plate.h"
+
+#include <cmath>
+
+#include "granular_hopper/core/errors.h"
+
+namespace granular_hopper::rom {
+
+using core::FormatNumber;
+using core::Interval;
+using core::RequireIn;
+
+void PlateGeometry::Validate() const {
+  RequireIn("plate mass", mass_kg, Interval::Positive(), "kg");
+  RequireIn("plate length", length_m, Interval::Positive(), "m");
+  RequireIn("plate width", width_m, Interval::Positive(), "m");
+  RequireIn("plate thickness", thickness_m, Interval::Positive(), "m");
+}
+
+RomPlate::RomPlate(PlateGeometry plate, RomTerrain terrain, double dt_s, double gravity_mps2)
+    : plate_(plate), terrain_(std::move(terrain)), dt_s_(dt_s), gravity_mps2_(gravity_mps2) {
+  plate_.Validate();
+  RequireIn("gravity", gravity_mps2, Interval::NonNegative(), "m/s^2");
+  const double critical = terrain_.CriticalTimeStep(plate_.mass_kg);
+  // Half the stability limit keeps the stiff unloading branch well resolved.
+  const double limit = 0.5 * critical;
+  if (!(dt_s > 0.0 && dt_s <= limit)) {
+    throw core::InvalidArgument("time step dt = " + FormatNumber(dt_s) + " s is out of range: expected (0, " +
+                                FormatNumber(limit) + "] s, half the critical step " + FormatNumber(critical) +
+                                " s of the stiffest terrain law for a " + FormatNumber(plate_.mass_kg) + " kg plate");
+  }
+  Reset(1.57079632679489661923);
+}
+
+void RomPlate::Reset(double angle_rad) {
+  RequireIn("drive angle", angle_rad, Interval::OpenClosed(0.0, 1.57079632679489661923), "rad");
+  angle_rad_ = angle_rad;
+  terrain_.Reset();
+  step_ = 0;
+  state_ = core::PlateState{};  // added_mass_kg stays NaN: these laws have no co-moving grain mass
+  last_normal_ = NormalForce{};
+}
+
+void RomPlate::SetAxisVelocity(double v_axis_mps) {
+  RequireIn("axis velocity", v_axis_mps, Interval::Any(), "m/s");
+  const double sin_a = std::sin(angle_rad_);
+  const double cos_a = std::cos(angle_rad_);
+  state_.v_axis_mps = v_axis_mps;
+  state_.v_WPo_mps = Eigen::Vector3d(v_axis_mps * cos_a, 0.0, -v_axis_mps * sin_a);
+}
+
+void RomPlate::Step(double drive_force_N) {
+  const double m = plate_.mass_kg;
+  const double sin_a = std::sin(angle_rad_);
+  const double cos_a = std::cos(angle_rad_);
+  const double s = state_.s_axis_m;
+  const double v = state_.v_axis_mps;
+
+  const double z = s * sin_a;
+  const NormalForce normal = terrain_.Normal(z, v * sin_a);
+  const double n = normal.total_N;
+  const Eigen::Vector3d v_W(v * cos_a, 0.0, -v * sin_a);
+  const double mu = terrain_.Mu(core::IntrusionAngle(v_W, angle_rad_));
+
+  // Axis components: the drive, gravity (g sin a) and the normal force (-N sin a); friction acts along x.
+  const double f_free = drive_force_N + m * gravity_mps2_ * sin_a - n * sin_a;
+  const double v_free = v + dt_s_ * f_free / m;
+  double f_friction_x = 0.0;  // horizontal friction force on the plate
+  double v_next = v_free;
+  if (cos_a > 1e-12 && mu > 0.0 && n > 0.0) {
+    const double cap_axis = mu * n * cos_a;
+    const double stop_axis = -m * v_free / dt_s_;  // axis force that would stop the plate within this step
+    const double f_axis = std::abs(stop_axis) <= cap_axis ? stop_axis : std::copysign(cap_axis, stop_axis);
+    v_next = std::abs(stop_axis) <= cap_axis ? 0.0 : v_free + dt_s_ * f_axis / m;
+    f_friction_x = f_axis / cos_a;
+  }
+  const double s_next = s + dt_s_ * v_next;
+  if (!std::isfinite(s_next) || !std::isfinite(v_next)) {
+    throw core::SimulationError("ROM plate: state is not finite at step " + std::to_string(step_) +
+                                " (t = " + FormatNumber(static_cast<double>(step_) * dt_s_) + " s, drive " +
+                                FormatNumber(drive_force_N) + " N, normal " + FormatNumber(n) + " N)");
+  }
+  ++step_;
+  terrain_.Update(s_next * sin_a);
+  last_normal_ = normal;
+
+  core::PlateState& st = state_;
+  st.t_s = static_cast<double>(step_) * dt_s_;
+  st.s_axis_m = s_next;
+  st.v_axis_mps = v_next;
+  st.p_WPo_m = Eigen::Vector3d(s_next * cos_a, 0.0, -s_next * sin_a);
+  st.v_WPo_mps = Eigen::Vector3d(v_next * cos_a, 0.0, -v_next * sin_a);
+  st.drive_force_N = drive_force_N;
+  core::FaceForce& bottom = st.face(core::PlateFace::kBottom);
+  bottom.normal_W = Eigen::Vector3d(0.0, 0.0, n);
+  bottom.tangential_W = Eigen::Vector3d(f_friction_x, 0.0, 0.0);
+  st.F_Po_W_N = bottom.normal_W + bottom.tangential_W;
+  st.n_bottom_N = n;
+  st.f_friction_N = std::abs(f_friction_x);
+}
+
+std::string RomPlate::Describe() const {
+  return "ROM terrain (" + terrain_.Describe() + "), plate " + FormatNumber(plate_.mass_kg) + " kg, dt " +
+         FormatNumber(dt_s_) + " s";
+}
+
+}  // namespace granular_hopper::rom

@@ -1,0 +1,185 @@
+#include "granular_hopper/rom/terrain_law.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "granular_hopper/core/errors.h"
+#include "granular_hopper/core/kickoff_profile.h"
+
+namespace granular_hopper::rom {
+
+using core::FormatNumber;
+using core::Interval;
+using core::InvalidArgument;
+using core::RequireIn;
+
+namespace {
+constexpr double kHalfPi = 1.57079632679489661923;
+constexpr double kMaxMu = 2.0;
+}  // namespace
+
+DepthSpring::DepthSpring(double k) : k_(k) { RequireIn("DepthSpring stiffness", k, Interval::Positive(), "N/m"); }
+
+PlasticUnloading::PlasticUnloading(double k_u) : k_u_(k_u) {
+  RequireIn("PlasticUnloading unloading_stiffness", k_u, Interval::Positive(), "N/m");
+}
+
+double PlasticUnloading::Force(double depth_m, double max_depth_m, double peak_force_N) const {
+  return std::max(0.0, peak_force_N - k_u_ * (max_depth_m - depth_m));
+}
+
+double PlasticUnloading::PermanentDepth(double max_depth_m, double peak_force_N) const {
+  return std::max(0.0, max_depth_m - peak_force_N / k_u_);
+}
+
+ViscousDamper::ViscousDamper(double c) : c_(c) {
+  RequireIn("ViscousDamper damping", c, Interval::NonNegative(), "N s/m");
+}
+
+InertialDrag::InertialDrag(double b0, double b1) : b0_(b0), b1_(b1) {
+  RequireIn("InertialDrag drag", b0, Interval::NonNegative(), "N s^2/m^2");
+  RequireIn("InertialDrag depth_gain", b1, Interval::NonNegative(), "N s^2/m^3");
+}
+
+double InertialDrag::Force(double v_in_mps, double crater_depth_m) const {
+  // Grains ahead of the plate are set in motion only while it moves in; moving out it leaves a cavity.
+  if (v_in_mps <= 0.0) return 0.0;
+  return (b0_ + b1_ * std::max(0.0, crater_depth_m)) * v_in_mps * v_in_mps;
+}
+
+FrictionTable::FrictionTable(std::vector<double> angles_rad, std::vector<double> mu)
+    : angles_rad_(std::move(angles_rad)), mu_(std::move(mu)) {
+  if (angles_rad_.empty() || angles_rad_.size() != mu_.size()) {
+    throw InvalidArgument("FrictionTable: " + std::to_string(angles_rad_.size()) + " angles and " +
+                          std::to_string(mu_.size()) + " friction values; expected the same number, at least one");
+  }
+  for (std::size_t i = 0; i < mu_.size(); ++i) {
+    const std::string idx = "[" + std::to_string(i) + "]";
+    RequireIn("FrictionTable angle" + idx, angles_rad_[i], Interval::Closed(0.0, kHalfPi), "rad");
+    RequireIn("FrictionTable mu" + idx, mu_[i], Interval::Closed(0.0, kMaxMu));
+    if (i > 0 && !(angles_rad_[i] > angles_rad_[i - 1])) {
+      throw InvalidArgument("FrictionTable angle" + idx + " = " + FormatNumber(core::RadToDeg(angles_rad_[i])) +
+                            " deg is not above angle[" + std::to_string(i - 1) +
+                            "] = " + FormatNumber(core::RadToDeg(angles_rad_[i - 1])) +
+                            " deg: the table must be sorted by strictly increasing angle");
+    }
+  }
+}
+
+double FrictionTable::Mu(double angle_rad) const {
+  if (angle_rad <= angles_rad_.front()) return mu_.front();
+  if (angle_rad >= angles_rad_.back()) return mu_.back();
+  const auto hi = std::upper_bound(angles_rad_.begin(), angles_rad_.end(), angle_rad);
+  const std::size_t i = static_cast<std::size_t>(hi - angles_rad_.begin());
+  const double w = (angle_rad - angles_rad_[i - 1]) / (angles_rad_[i] - angles_rad_[i - 1]);
+  return mu_[i - 1] + w * (mu_[i] - mu_[i - 1]);
+}
+
+CoulombFriction CoulombFriction::Fixed(double mu) {
+  RequireIn("CoulombFriction mu", mu, Interval::Closed(0.0, kMaxMu));
+  CoulombFriction f;
+  f.mu_ = mu;
+  return f;
+}
+
+CoulombFriction CoulombFriction::Table(FrictionTable table) {
+  CoulombFriction f;
+  f.table_ = std::move(table);
+  return f;
+}
+
+double CoulombFriction::Mu(double intrusion_angle_rad) const { return table_ ? table_->Mu(intrusion_angle_rad) : mu_; }
+
+std::string CoulombFriction::Describe() const {
+  if (!table_) return "friction fixed mu=" + FormatNumber(mu_);
+  std::string s = "friction table mu(theta)=";
+  for (std::size_t i = 0; i < table_->mu().size(); ++i) {
+    s += (i ? ", " : "") + FormatNumber(table_->mu()[i]) + "@" +
+         FormatNumber(std::round(core::RadToDeg(table_->angles_rad()[i]) * 1e6) / 1e6) + "deg";
+  }
+  return s;
+}
+
+RomTerrain::RomTerrain(RomTerrainLaws laws) : laws_(std::move(laws)) {
+  if (laws_.plasticity) {
+    if (!laws_.spring) {
+      throw InvalidArgument("RomTerrain: plasticity is enabled without the spring; it shapes the spring's unloading");
+    }
+    if (laws_.plasticity->unloading_stiffness_N_per_m() < laws_.spring->stiffness_N_per_m()) {
+      throw InvalidArgument(
+          "RomTerrain: unloading_stiffness = " + FormatNumber(laws_.plasticity->unloading_stiffness_N_per_m()) +
+          " N/m is below the loading stiffness " + FormatNumber(laws_.spring->stiffness_N_per_m()) +
+          " N/m; expected [" + FormatNumber(laws_.spring->stiffness_N_per_m()) + ", inf) N/m");
+    }
+  }
+}
+
+void RomTerrain::Reset() {
+  max_depth_m_ = 0.0;
+  peak_spring_N_ = 0.0;
+}
+
+double RomTerrain::SurfaceDepth() const {
+  if (!laws_.plasticity) return 0.0;
+  return laws_.plasticity->PermanentDepth(max_depth_m_, peak_spring_N_);
+}
+
+NormalForce RomTerrain::Normal(double z, double v_in) const {
+  NormalForce f;
+  if (laws_.spring) {
+    if (laws_.plasticity && z < max_depth_m_) {
+      f.spring_N = laws_.plasticity->Force(z, max_depth_m_, peak_spring_N_);
+    } else {
+      f.spring_N = laws_.spring->Force(z);
+    }
+  }
+  f.in_contact = z > SurfaceDepth();
+  if (!f.in_contact) return f;
+  if (laws_.damper) f.damper_N = laws_.damper->Force(v_in);
+  if (laws_.inertial) f.inertial_N = laws_.inertial->Force(v_in, max_depth_m_);
+  f.total_N = std::max(0.0, f.spring_N + f.damper_N + f.inertial_N);
+  return f;
+}
+
+void RomTerrain::Update(double z) {
+  if (z > max_depth_m_) {
+    max_depth_m_ = z;
+    if (laws_.spring) peak_spring_N_ = laws_.spring->Force(z);
+  }
+}
+
+double RomTerrain::Mu(double intrusion_angle_rad) const {
+  return laws_.friction ? laws_.friction->Mu(intrusion_angle_rad) : 0.0;
+}
+
+double RomTerrain::CriticalTimeStep(double m) const {
+  double k = 0.0;
+  if (laws_.spring) k = laws_.spring->stiffness_N_per_m();
+  if (laws_.plasticity) k = std::max(k, laws_.plasticity->unloading_stiffness_N_per_m());
+  const double c = laws_.damper ? laws_.damper->damping_Ns_per_m() : 0.0;
+  if (k > 0.0) {
+    // Semi-implicit Euler on m x'' + c x' + k x = 0 is stable for dt < (2/w)(sqrt(1 + zeta^2) - zeta).
+    const double w = std::sqrt(k / m);
+    const double zeta = c / (2.0 * std::sqrt(k * m));
+    return 2.0 / w * (std::sqrt(1.0 + zeta * zeta) - zeta);
+  }
+  if (c > 0.0) return 2.0 * m / c;
+  return std::numeric_limits<double>::infinity();
+}
+
+std::string RomTerrain::Describe() const {
+  std::string s;
+  auto add = [&s](const std::string& part) { s += (s.empty() ? "" : ", ") + part; };
+  if (laws_.spring) add("spring k=" + FormatNumber(laws_.spring->stiffness_N_per_m()) + " N/m");
+  if (laws_.plasticity) add("plasticity k_u=" + FormatNumber(laws_.plasticity->unloading_stiffness_N_per_m()) + " N/m");
+  if (laws_.damper) add("damper c=" + FormatNumber(laws_.damper->damping_Ns_per_m()) + " N s/m");
+  if (laws_.inertial) {
+    add("inertial b0=" + FormatNumber(laws_.inertial->drag_Ns2_per_m2()) +
+        " N s^2/m^2 b1=" + FormatNumber(laws_.inertial->depth_gain_Ns2_per_m3()) + " N s^2/m^3");
+  }
+  if (laws_.friction) add(laws_.friction->Describe());
+  return s.empty() ? "no terrain terms (free fall)" : s;
+}
+
+}  // namespace granular_hopper::rom

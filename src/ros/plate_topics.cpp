@@ -1,0 +1,75 @@
+#include "granular_hopper/ros/plate_topics.h"
+
+#include <geometry_msgs/PoseStamped.h>
+#include <geometry_msgs/TwistStamped.h>
+#include <geometry_msgs/WrenchStamped.h>
+#include <granular_hopper/HopMetrics.h>
+#include <granular_hopper/PlateContact.h>
+#include <rosgraph_msgs/Clock.h>
+#include <std_msgs/String.h>
+#include <tf2_msgs/TFMessage.h>
+
+#include "granular_hopper/ros/conversions.h"
+
+namespace granular_hopper_ros {
+
+PlateTopics::PlateTopics(ros::NodeHandle& nh, FrameIds frames, BagWriter* bag) : frames_(std::move(frames)), bag_(bag) {
+  clock_pub_ = nh.advertise<rosgraph_msgs::Clock>("/clock", 100);
+  config_pub_ = nh.advertise<std_msgs::String>("granular_hopper/config", 1, /*latch=*/true);
+  tf_pub_ = nh.advertise<tf2_msgs::TFMessage>("/tf", 1000);
+  contact_pub_ = nh.advertise<granular_hopper::PlateContact>("plate/contact", 1000);
+  terrain_wrench_pub_ = nh.advertise<geometry_msgs::WrenchStamped>("plate/terrain_wrench", 1000);
+  command_pub_ = nh.advertise<geometry_msgs::WrenchStamped>("plate/command", 1000);
+  pose_pub_ = nh.advertise<geometry_msgs::PoseStamped>("plate/pose", 1000);
+  twist_pub_ = nh.advertise<geometry_msgs::TwistStamped>("plate/twist", 1000);
+  metrics_pub_ = nh.advertise<granular_hopper::HopMetrics>("hop/metrics", 1000);
+  command_topic_ = nh.resolveName("kickoff");
+}
+
+template <typename M>
+void PlateTopics::Send(ros::Publisher& pub, const M& msg, const ros::Time& stamp) {
+  pub.publish(msg);
+  if (bag_) bag_->Write(pub.getTopic(), stamp, msg);
+}
+
+void PlateTopics::PublishClock(const ros::Time& now) {
+  // /clock is not written to the bag: `rosbag play --clock` regenerates it from the record times.
+  rosgraph_msgs::Clock c;
+  c.clock = now;
+  clock_pub_.publish(c);
+}
+
+void PlateTopics::PublishConfig(const std::string& yaml, const ros::Time& stamp) {
+  std_msgs::String m;
+  m.data = yaml;
+  Send(config_pub_, m, stamp);
+}
+
+void PlateTopics::RecordCommand(const granular_hopper::KickoffProfile& msg, const ros::Time& start) {
+  if (bag_) bag_->Write(command_topic_, start, msg);
+}
+
+void PlateTopics::PublishTransform(const ros::Time& stamp, const core::PlateState& state) {
+  std_msgs::Header h;
+  h.stamp = stamp;
+  h.frame_id = frames_.world;
+  tf2_msgs::TFMessage tf;
+  tf.transforms.push_back(ToTransformMsg(state, h, frames_.plate));
+  Send(tf_pub_, tf, stamp);
+}
+
+void PlateTopics::PublishState(const ros::Time& stamp, const core::PlateState& state, const Eigen::Vector3d& axis_W,
+                               const core::HopMetrics& metrics, std::uint32_t trial, bool final) {
+  PublishTransform(stamp, state);
+  std_msgs::Header h;
+  h.stamp = stamp;
+  h.frame_id = frames_.world;
+  Send(contact_pub_, ToPlateContactMsg(state, h), stamp);
+  Send(terrain_wrench_pub_, ToTerrainWrenchMsg(state, h), stamp);
+  Send(command_pub_, ToCommandWrenchMsg(state, axis_W, h), stamp);
+  Send(pose_pub_, ToPoseMsg(state, h), stamp);
+  Send(twist_pub_, ToTwistMsg(state, h), stamp);
+  Send(metrics_pub_, ToMsg(metrics, trial, final, h), stamp);
+}
+
+}  // namespace granular_hopper_ros

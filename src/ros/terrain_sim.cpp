@@ -1,0 +1,252 @@
+#include "granular_hopper/ros/terrain_sim.h"
+
+#include <cmath>
+
+#include <rosbag/view.h>
+#include <std_msgs/String.h>
+#include <xmlrpcpp/XmlRpcValue.h>
+
+#include "granular_hopper/core/errors.h"
+#include "granular_hopper/core/yaml_reader.h"
+#include "granular_hopper/ros/conversions.h"
+#include "granular_hopper/ros/params.h"
+#include "granular_hopper/ros/xmlrpc_yaml.h"
+
+namespace granular_hopper_ros {
+
+using core::FormatNumber;
+using core::Interval;
+
+std::atomic<bool> TerrainSim::stop_requested_{false};
+
+namespace {
+
+constexpr double kIdleTickS = 0.01;          // sim time per idle tick, and its wall duration at rate 1
+constexpr double kIdlePublishPeriodS = 0.1;  // tf of the resting plate while waiting for a command
+constexpr double kProgressPeriodS = 2.0;     // wall seconds between progress lines of a long trial
+const char* kConfigTopic = "/granular_hopper/config";
+
+std::string DescribeProfile(const core::KickoffProfile& p) {
+  const std::string angle = FormatNumber(std::round(core::RadToDeg(p.angle_rad()) * 1000.0) / 1000.0) + " deg";
+  if (p.IsSampled()) {
+    return "sampled profile, " + std::to_string(p.times_s().size()) + " samples, peak " + FormatNumber(p.f_max_N()) +
+           " N, until " + FormatNumber(p.DriveEnd()) + " s, at " + angle;
+  }
+  return "half sine Fmax " + FormatNumber(p.f_max_N()) + " N, t_end " + FormatNumber(p.t_end_s()) + " s, at " + angle;
+}
+
+}  // namespace
+
+TerrainSimOptions ReadTerrainSimOptions(const ros::NodeHandle& pnh) {
+  RejectUnknownParams(pnh, {"config", "config_file", "bag", "replay_bag", "replay_topic", "rate", "start_time",
+                            "max_trials", "world_frame", "plate_frame"});
+  TerrainSimOptions o;
+  o.bag_path = GetString(pnh, "bag", "", true);
+  o.replay_bag = GetString(pnh, "replay_bag", "", true);
+  o.replay_topic = GetString(pnh, "replay_topic", o.replay_topic, false);
+  o.rate = GetDouble(pnh, "rate", o.rate, Interval::Closed(0.0, 1e6), "");
+  o.start_time_s = GetDouble(pnh, "start_time", o.start_time_s, Interval{0.0, 4.0e9, true, false}, "s");
+  o.max_trials = GetInt(pnh, "max_trials", o.max_trials, 0, 1000000);
+  o.frames.world = GetString(pnh, "world_frame", o.frames.world, false);
+  o.frames.plate = GetString(pnh, "plate_frame", o.frames.plate, false);
+
+  const std::string config_file = GetString(pnh, "config_file", "", true);
+  XmlRpc::XmlRpcValue tree;
+  if (pnh.getParam("config", tree)) {
+    o.scenario_source = "parameter " + pnh.resolveName("config");
+    o.scenario = granular_hopper::LoadPlateScenario(ToYaml(tree), o.scenario_source);
+  } else if (!config_file.empty()) {
+    o.scenario_source = "'" + config_file + "'";
+    o.scenario = granular_hopper::LoadPlateScenarioFile(config_file);
+  } else if (!o.replay_bag.empty()) {
+    o.scenario_source = "";  // taken from the replayed bag
+  } else {
+    o.scenario_source = "built-in defaults";
+  }
+  return o;
+}
+
+TerrainSim::TerrainSim(ros::NodeHandle nh, TerrainSimOptions options) : nh_(nh), options_(std::move(options)) {
+  if (!options_.replay_bag.empty()) LoadReplay();
+  backend_ = granular_hopper::MakePlateBackend(options_.scenario);
+  if (!options_.bag_path.empty()) bag_ = std::make_unique<BagWriter>(options_.bag_path);
+  topics_ = std::make_unique<PlateTopics>(nh_, options_.frames, bag_.get());
+  if (options_.replay_bag.empty()) {
+    command_sub_ = nh_.subscribe("kickoff", 100, &TerrainSim::OnCommand, this);
+  }
+  ROS_INFO("terrain_sim: %s (from %s)", backend_->Describe().c_str(), options_.scenario_source.c_str());
+  if (bag_) ROS_INFO("terrain_sim: recording to %s", bag_->path().c_str());
+}
+
+void TerrainSim::RequestStop() { stop_requested_ = true; }
+
+void TerrainSim::LoadReplay() {
+  rosbag::Bag in;
+  try {
+    in.open(options_.replay_bag, rosbag::bagmode::Read);
+  } catch (const rosbag::BagException& e) {
+    throw std::runtime_error("cannot read replay bag '" + options_.replay_bag + "': " + e.what());
+  }
+  std::string recorded_config;
+  for (const rosbag::MessageInstance& m : rosbag::View(in, rosbag::TopicQuery({kConfigTopic, options_.replay_topic}))) {
+    if (m.getTopic() == kConfigTopic) {
+      if (auto s = m.instantiate<std_msgs::String>(); s && recorded_config.empty()) recorded_config = s->data;
+      continue;
+    }
+    const auto cmd = m.instantiate<granular_hopper::KickoffProfile>();
+    if (!cmd) continue;
+    try {
+      queue_.push_back({*cmd, FromMsg(*cmd), ToNanoseconds(m.getTime())});
+    } catch (const core::InvalidArgument& e) {
+      ROS_ERROR("terrain_sim: skipping the recorded command at %.6f s in %s: %s", m.getTime().toSec(),
+                options_.replay_bag.c_str(), e.what());
+    }
+  }
+  if (queue_.empty()) {
+    throw std::runtime_error("replay bag '" + options_.replay_bag + "' holds no valid command on " +
+                             options_.replay_topic);
+  }
+  if (options_.scenario_source.empty()) {
+    if (recorded_config.empty()) {
+      throw std::runtime_error("replay bag '" + options_.replay_bag + "' has no " + std::string(kConfigTopic) +
+                               " and no ~config was given: the model to replay with is unknown");
+    }
+    options_.scenario_source = "the config recorded in '" + options_.replay_bag + "'";
+    options_.scenario = granular_hopper::LoadPlateScenario(core::ParseYaml(recorded_config, options_.scenario_source),
+                                                           options_.scenario_source);
+  }
+  ROS_INFO("terrain_sim: replaying %zu command(s) from %s", queue_.size(), options_.replay_bag.c_str());
+}
+
+void TerrainSim::OnCommand(const granular_hopper::KickoffProfile::ConstPtr& msg) {
+  try {
+    PendingTrial p{*msg, FromMsg(*msg), std::nullopt};
+    ROS_INFO("terrain_sim: accepted kick-off: %s", DescribeProfile(p.profile).c_str());
+    queue_.push_back(std::move(p));
+  } catch (const core::InvalidArgument& e) {
+    ROS_ERROR("terrain_sim: refused kick-off command: %s", e.what());
+  }
+}
+
+void TerrainSim::PaceTo(std::int64_t sim_ns) {
+  if (options_.rate <= 0.0) return;
+  const double wall_s = static_cast<double>(sim_ns - pace_sim_origin_ns_) * 1e-9 / options_.rate;
+  const ros::WallTime target = pace_wall_origin_ + ros::WallDuration(wall_s);
+  const ros::WallTime now = ros::WallTime::now();
+  if (target > now) (target - now).sleep();
+}
+
+void TerrainSim::IdleTick() {
+  const double rate = options_.rate > 0.0 ? options_.rate : 1.0;
+  ros::WallDuration(kIdleTickS / rate).sleep();
+  now_ns_ += SecondsToNanoseconds(kIdleTickS);
+  const ros::Time now = ToRosTime(now_ns_);
+  topics_->PublishClock(now);
+  if (last_idle_publish_ns_ < 0 || now_ns_ - last_idle_publish_ns_ >= SecondsToNanoseconds(kIdlePublishPeriodS)) {
+    last_idle_publish_ns_ = now_ns_;
+    topics_->PublishTransform(now, backend_->State());
+  }
+}
+
+void TerrainSim::RunTrial(PendingTrial pending) {
+  const std::uint32_t index = trials_done_ + 1;
+  std::int64_t start_ns = now_ns_;
+  if (pending.start_ns) {
+    if (*pending.start_ns >= now_ns_) {
+      start_ns = *pending.start_ns;
+    } else {
+      ROS_WARN("terrain_sim: recorded start %.6f s is before the current sim time %.6f s; starting now",
+               *pending.start_ns * 1e-9, now_ns_ * 1e-9);
+    }
+  }
+  now_ns_ = start_ns;
+  topics_->PublishClock(ToRosTime(now_ns_));
+  topics_->RecordCommand(pending.msg, ToRosTime(start_ns));
+
+  const granular_hopper::SimulationConfig& sim = options_.scenario.simulation;
+  core::PlateTrial trial(*backend_, pending.profile, sim.post_drive_s);
+  const Eigen::Vector3d axis_W = pending.profile.Axis_W();
+  const double dt = trial.TimeStep();
+  const std::int64_t publish_every = std::max<std::int64_t>(1, std::llround(1.0 / (sim.publish_rate_hz * dt)));
+  ROS_INFO("terrain_sim: trial %u: %s, %lld steps of %s s", index, DescribeProfile(pending.profile).c_str(),
+           static_cast<long long>(trial.TotalSteps()), FormatNumber(dt).c_str());
+
+  pace_wall_origin_ = ros::WallTime::now();
+  pace_sim_origin_ns_ = start_ns;
+  ros::WallTime last_progress = pace_wall_origin_;
+  topics_->PublishState(ToRosTime(now_ns_), trial.State(), axis_W, trial.Metrics(), index, false);
+  try {
+    while (!trial.Done() && !stop_requested_) {
+      trial.StepUntil(trial.StepIndex() + publish_every);
+      // Stamps from the step count, rounded once, so a replay reproduces them exactly.
+      now_ns_ = start_ns + std::llround(static_cast<double>(trial.StepIndex()) * dt * 1e9);
+      PaceTo(now_ns_);
+      const ros::Time stamp = ToRosTime(now_ns_);
+      topics_->PublishClock(stamp);
+      topics_->PublishState(stamp, trial.State(), axis_W, trial.Metrics(), index, trial.Done());
+      ros::spinOnce();  // commands that arrive now wait in the queue
+      const ros::WallTime wall = ros::WallTime::now();
+      if ((wall - last_progress).toSec() > kProgressPeriodS) {
+        last_progress = wall;
+        const double frac = static_cast<double>(trial.StepIndex()) / static_cast<double>(trial.TotalSteps());
+        const double eta = (wall - pace_wall_origin_).toSec() * (1.0 - frac) / std::max(frac, 1e-9);
+        ROS_INFO("terrain_sim: trial %u: t = %.4f s of %.4f s (%.0f%%), ETA %.0f s", index, trial.State().t_s,
+                 static_cast<double>(trial.TotalSteps()) * dt, 100.0 * frac, eta);
+      }
+    }
+  } catch (const core::SimulationError& e) {
+    ROS_ERROR("terrain_sim: trial %u stopped: %s", index, e.what());
+    topics_->PublishState(ToRosTime(now_ns_), trial.State(), axis_W, trial.Metrics(), index, true);
+    ++trials_done_;
+    failed_ = true;
+    return;
+  }
+  if (!trial.Done()) {
+    ROS_WARN("terrain_sim: trial %u interrupted at t = %.4f s", index, trial.State().t_s);
+    return;
+  }
+  ++trials_done_;
+  LogSummary(trial, index);
+}
+
+void TerrainSim::LogSummary(const core::PlateTrial& trial, std::uint32_t index) const {
+  const core::HopMetrics& m = trial.Metrics();
+  ROS_INFO("hop summary, trial %u (%s):", index, DescribeProfile(trial.Profile()).c_str());
+  ROS_INFO("  final depth              %8.2f mm vertical, %.2f mm along the axis", m.depth_m * 1e3,
+           m.axis_travel_m * 1e3);
+  ROS_INFO("  peak intrusion speed     %8.3f m/s at t = %.4f s", m.peak_intrusion_speed_mps, m.peak_speed_time_s);
+  ROS_INFO("  mean effective friction  %8.3f (eq. 3, load-weighted over the drive)", m.mean_mu_eff);
+  ROS_INFO("  slip along the surface   %8.2f mm", m.slip_m * 1e3);
+  if (std::isnan(m.added_mass_kg)) {
+    ROS_INFO("  added mass               n/a (this terrain model has no co-moving grain mass)");
+  } else {
+    ROS_INFO("  added mass (estimate)    %8.3f kg", m.added_mass_kg);
+  }
+}
+
+int TerrainSim::Run() {
+  now_ns_ = SecondsToNanoseconds(options_.start_time_s);
+  const ros::Time start = ToRosTime(now_ns_);
+  topics_->PublishClock(start);
+  topics_->PublishConfig(core::EmitYaml(granular_hopper::ToYaml(options_.scenario)), start);
+  const bool replay = !options_.replay_bag.empty();
+  while (!stop_requested_ && ros::ok()) {
+    ros::spinOnce();
+    if (!queue_.empty()) {
+      PendingTrial next = std::move(queue_.front());
+      queue_.pop_front();
+      RunTrial(std::move(next));
+      if (options_.max_trials > 0 && static_cast<int>(trials_done_) >= options_.max_trials) break;
+      continue;
+    }
+    if (replay) break;
+    IdleTick();
+  }
+  if (bag_) {
+    bag_->Close();
+    ROS_INFO("terrain_sim: wrote %zu messages to %s", bag_->count(), bag_->path().c_str());
+  }
+  return failed_ ? 1 : 0;
+}
+
+}  // namespace granular_hopper_ros

@@ -1,0 +1,67 @@
+"""Helpers shared by the rostest test nodes: start the simulator as a child process, read bags, wait."""
+import math
+import os
+import signal
+import subprocess
+import tempfile
+import time
+
+import rosbag
+import rospy
+
+from granular_hopper.msg import KickoffProfile
+
+
+def paper_command(angle_deg=60.0, f_max=500.0, t_end=0.1):
+    m = KickoffProfile()
+    m.header.stamp = rospy.Time.now()
+    m.f_max = f_max
+    m.t_end = t_end
+    m.angle = math.radians(angle_deg)
+    return m
+
+
+def temp_path(name):
+    return os.path.join(tempfile.mkdtemp(prefix="granular_hopper_rostest_"), name)
+
+
+def start_sim(name, params=None, extra_args=()):
+    """Starts terrain_sim_node as a child process named /<name> with the given private parameters
+    (set on the master first, so nested config trees work). Returns the Popen."""
+    for key, value in (params or {}).items():
+        rospy.set_param("/%s/%s" % (name, key), value)
+    cmd = ["rosrun", "granular_hopper", "terrain_sim_node", "__name:=" + name] + list(extra_args)
+    return subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, universal_newlines=True)
+
+
+def finish(proc, timeout=30.0):
+    """Waits for the child to exit; returns (exit code, combined output)."""
+    try:
+        out, _ = proc.communicate(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        proc.send_signal(signal.SIGKILL)
+        out, _ = proc.communicate()
+        return None, out
+    return proc.returncode, out
+
+
+def wait_for(predicate, timeout, what):
+    deadline = time.time() + timeout
+    while time.time() < deadline:
+        if predicate():
+            return
+        time.sleep(0.02)
+    raise AssertionError("timed out after %.0f s waiting for %s" % (timeout, what))
+
+
+def read_topic(bag_path, topic):
+    """[(bag time, message)] of one topic."""
+    with rosbag.Bag(bag_path) as bag:
+        return [(t, m) for _, m, t in bag.read_messages(topics=[topic])]
+
+
+def metrics_key(m):
+    """Every number of a HopMetrics message, bit-exact (NaN-safe), with its stamp."""
+    return (m.header.stamp.to_nsec(), m.trial, m.final, m.phase, m.phase_name, repr(m.time), repr(m.depth),
+            repr(m.axis_travel), repr(m.slip), repr(m.intrusion_speed), repr(m.peak_intrusion_speed),
+            repr(m.mu_eff), repr(m.mean_mu_eff), repr(m.added_mass), repr(m.efficiency))
