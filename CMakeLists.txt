@@ -20,6 +20,7 @@ set(ROS_DEPS roscpp rosbag std_msgs geometry_msgs sensor_msgs visualization_msgs
 find_package(catkin REQUIRED COMPONENTS ${ROS_DEPS} message_generation)
 find_package(Eigen3 REQUIRED)
 find_package(yaml-cpp REQUIRED)
+find_package(OpenMP REQUIRED)
 
 add_message_files(FILES KickoffProfile.msg FaceForce.msg PlateContact.msg HopMetrics.msg)
 generate_messages(DEPENDENCIES std_msgs geometry_msgs)
@@ -32,8 +33,8 @@ catkin_package(
 
 # ---- ROS-free core: Eigen, yaml-cpp and the standard library only ----
 # Enforced: configuring fails if a core file includes anything from ROS.
-file(GLOB_RECURSE GH_CORE_FILES src/core/* src/rom/* src/plate_scenario.cpp include/granular_hopper/core/*
-  include/granular_hopper/rom/* include/granular_hopper/plate_scenario.h)
+file(GLOB_RECURSE GH_CORE_FILES src/core/* src/rom/* src/dem/* src/plate_scenario.cpp include/granular_hopper/core/*
+  include/granular_hopper/rom/* include/granular_hopper/dem/* include/granular_hopper/plate_scenario.h)
 foreach(f ${GH_CORE_FILES})
   file(STRINGS ${f} GH_ROS_INCLUDES REGEX "#include [<\"](ros/|rosbag/|tf2|xmlrpcpp/|[a-z_]+_msgs/|granular_hopper/[A-Z])")
   if(GH_ROS_INCLUDES)
@@ -49,9 +50,19 @@ add_library(granular_hopper_core
   src/core/plate_trial.cpp
   src/rom/terrain_law.cpp
   src/rom/rom_plate.cpp
+  src/dem/contact_laws.cpp
+  src/dem/dem_world.cpp
+  src/dem/bed.cpp
+  src/dem/probes.cpp
+  src/dem/dem_plate.cpp
   src/plate_scenario.cpp)
 target_include_directories(granular_hopper_core PUBLIC include ${EIGEN3_INCLUDE_DIR})
-target_link_libraries(granular_hopper_core PUBLIC yaml-cpp)
+target_link_libraries(granular_hopper_core PUBLIC yaml-cpp OpenMP::OpenMP_CXX)
+# The DEM inner loop is where the time goes; let the compiler use this machine's vector units only when asked.
+option(GH_NATIVE "Compile the core for this machine's CPU (-march=native)" OFF)
+if(GH_NATIVE)
+  target_compile_options(granular_hopper_core PRIVATE -march=native)
+endif()
 
 # ---- ROS adapters: message conversion, bag I/O, the node classes ----
 add_library(granular_hopper_ros
@@ -101,7 +112,9 @@ if(CATKIN_ENABLE_TESTING)
     test/core/test_terrain_law.cpp
     test/core/test_rom_plate.cpp
     test/core/test_plate_scenario.cpp
-    test/core/test_plate_trial.cpp)
+    test/core/test_plate_trial.cpp
+    test/core/test_dem_contact.cpp
+    test/core/test_dem_bed.cpp)
   target_link_libraries(test_core granular_hopper_core gtest_main)
   target_compile_definitions(test_core PRIVATE GRANULAR_HOPPER_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 

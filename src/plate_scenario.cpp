@@ -1,5 +1,7 @@
 #include "granular_hopper/plate_scenario.h"
 
+#include <cstdlib>
+
 #include "granular_hopper/core/errors.h"
 #include "granular_hopper/core/kickoff_profile.h"
 #include "granular_hopper/core/yaml_reader.h"
@@ -83,7 +85,96 @@ RomTerrainConfig ReadTerrain(YamlReader r) {
   return c;
 }
 
+DemConfig ReadDem(YamlReader r) {
+  DemConfig c;
+  const Interval any = Interval::Any();
+  {
+    YamlReader g = r.Child("grain");
+    dem::GrainSpec& s = c.grain;
+    s.radius_m = g.Number("radius", s.radius_m, any, "m");
+    s.radius_spread = g.Number("radius_spread", s.radius_spread, any, "");
+    s.density_kg_m3 = g.Number("density", s.density_kg_m3, any, "kg/m^3");
+    s.youngs_modulus_Pa = g.Number("youngs_modulus", s.youngs_modulus_Pa, any, "Pa");
+    s.poisson_ratio = g.Number("poisson_ratio", s.poisson_ratio, any, "");
+    s.restitution = g.Number("restitution", s.restitution, any, "");
+    s.friction = g.Number("friction", s.friction, any, "");
+    s.wall_friction = g.Number("wall_friction", s.wall_friction, any, "");
+    c.plate_friction = g.Number("plate_friction", c.plate_friction, any, "");
+    s.rolling_friction = g.Number("rolling_friction", s.rolling_friction, any, "");
+    s.rolling_stiffness_N_per_m = g.Number("rolling_stiffness", s.rolling_stiffness_N_per_m, any, "N/m");
+    s.rolling_damping_Ns_per_m = g.Number("rolling_damping", s.rolling_damping_Ns_per_m, any, "N s/m");
+    g.RejectUnknownKeys();
+  }
+  {
+    YamlReader b = r.Child("bed");
+    dem::BedSpec& s = c.bed;
+    if (b.Has("box")) {
+      const std::vector<double> box = b.NumberList("box", Interval::Positive(), "m");
+      if (box.size() != 3) {
+        throw ConfigError("config '" + b.KeyPath("box") + "' has " + std::to_string(box.size()) +
+                          " entries; expected [length x, width y, height z] in m");
+      }
+      s.box_size_m = dem::Vec3(box[0], box[1], box[2]);
+    } else {
+      b.Child("box");
+    }
+    s.count = b.Integer("count", s.count, 1, 2000000000);
+    s.seed = static_cast<std::uint32_t>(b.Integer("seed", s.seed, 0, 4294967295LL));
+    s.cloud_solid_fraction = b.Number("cloud_solid_fraction", s.cloud_solid_fraction, any, "");
+    s.packing_youngs_modulus_Pa = b.Number("packing_youngs_modulus", s.packing_youngs_modulus_Pa, any, "Pa");
+    s.packing_rolling_friction = b.Number("packing_rolling_friction", s.packing_rolling_friction, any, "");
+    s.packing_friction = b.Number("packing_friction", s.packing_friction, any, "");
+    s.packing_drag_per_s = b.Number("packing_drag", s.packing_drag_per_s, any, "1/s");
+    s.stiffening_stages = static_cast<int>(b.Integer("stiffening_stages", s.stiffening_stages, 0, 100));
+    s.time_step_fraction = b.Number("time_step_fraction", s.time_step_fraction, any, "");
+    s.settle_time_s = b.Number("settle_time", s.settle_time_s, any, "s");
+    s.stage_time_s = b.Number("stage_time", s.stage_time_s, any, "s");
+    s.final_relax_time_s = b.Number("final_relax_time", s.final_relax_time_s, any, "s");
+    s.rest_kinetic_energy_J = b.Number("rest_kinetic_energy", s.rest_kinetic_energy_J, any, "J");
+    b.RejectUnknownKeys();
+  }
+  c.plate_start_back_m = r.Number("plate_start_back", c.plate_start_back_m, any, "m");
+  c.time_step_fraction = r.Number("time_step_fraction", c.time_step_fraction, any, "");
+  c.rest_time_max_s = r.Number("rest_time_max", c.rest_time_max_s, any, "s");
+  {
+    YamlReader a = r.Child("added_mass");
+    c.added_mass_threshold = a.Number("threshold", c.added_mass_threshold, any, "");
+    c.added_mass_reach_m = a.Number("reach", c.added_mass_reach_m, any, "m");
+    a.RejectUnknownKeys();
+  }
+  c.threads = static_cast<int>(r.Integer("threads", c.threads, 1, 1024));
+  c.cache_dir = r.String("cache_dir", c.cache_dir, {});
+  r.RejectUnknownKeys();
+  return c;
+}
+
 }  // namespace
+
+dem::DemPlateConfig MakeDemPlateConfig(const PlateScenario& sc) {
+  const DemConfig& d = sc.dem;
+  dem::DemPlateConfig c;
+  c.bed = d.bed;
+  c.bed.grain = d.grain;
+  c.bed.threads = d.threads;
+  c.bed.gravity_mps2 = sc.simulation.gravity_mps2;
+  c.plate_mass_kg = sc.plate.mass_kg;
+  c.plate_size_m = dem::Vec3(sc.plate.length_m, sc.plate.width_m, sc.plate.thickness_m);
+  c.plate_friction = d.plate_friction;
+  c.plate_start_back_m = d.plate_start_back_m;
+  c.time_step_fraction = d.time_step_fraction;
+  c.rest_time_max_s = d.rest_time_max_s;
+  c.added_mass_threshold = d.added_mass_threshold;
+  c.added_mass_reach_m = d.added_mass_reach_m;
+  c.dt_override_s = sc.simulation.dt_given ? sc.simulation.dt_s : 0.0;
+  if (d.cache_dir != "none") {
+    c.cache_dir = d.cache_dir;
+    if (c.cache_dir.rfind("~/", 0) == 0) {
+      const char* home = std::getenv("HOME");
+      c.cache_dir = std::string(home ? home : "/tmp") + c.cache_dir.substr(1);
+    }
+  }
+  return c;
+}
 
 rom::RomTerrainLaws MakeRomTerrainLaws(const RomTerrainConfig& c) {
   // Every coefficient is validated, enabled or not: a disabled law keeps values a later fit may start from.
@@ -114,7 +205,7 @@ PlateScenario LoadPlateScenario(const YAML::Node& root, const std::string& sourc
   try {
     PlateScenario sc;
     YamlReader r(root, "");
-    sc.backend = r.String("backend", sc.backend, {"rom"});
+    sc.backend = r.String("backend", sc.backend, {"rom", "dem"});
     {
       YamlReader p = r.Child("plate");
       const Interval any = Interval::Any();
@@ -129,9 +220,11 @@ PlateScenario LoadPlateScenario(const YAML::Node& root, const std::string& sourc
       });
     }
     sc.terrain = ReadTerrain(r.Child("terrain"));
+    sc.dem = ReadDem(r.Child("dem"));
     {
       YamlReader s = r.Child("simulation");
       SimulationConfig& sim = sc.simulation;
+      sim.dt_given = s.Has("dt");
       sim.dt_s = s.Number("dt", sim.dt_s, Interval::Positive(), "s");
       sim.post_drive_s = s.Number("post_drive_duration", sim.post_drive_s, Interval::Closed(0.0, 3600.0), "s");
       sim.gravity_mps2 = s.Number("gravity", sim.gravity_mps2, Interval::Closed(0.0, 1000.0), "m/s^2");
@@ -139,7 +232,7 @@ PlateScenario LoadPlateScenario(const YAML::Node& root, const std::string& sourc
       s.RejectUnknownKeys();
     }
     r.RejectUnknownKeys();
-    MakePlateBackend(sc);  // cross-checks: laws, plasticity vs spring, dt vs the critical step
+    ValidateScenario(sc);
     return sc;
   } catch (const ConfigError& e) {
     throw ConfigError(source + ": " + e.what());
@@ -173,19 +266,86 @@ YAML::Node ToYaml(const PlateScenario& sc) {
   terrain["friction"]["mu"] = Num(t.friction.mu);
   terrain["friction"]["table"]["angle_deg"] = NumList(t.friction.table_angle_deg);
   terrain["friction"]["table"]["mu"] = NumList(t.friction.table_mu);
-  root["simulation"]["dt"] = Num(sc.simulation.dt_s);
+  if (sc.backend == "dem") {
+    const DemConfig& d = sc.dem;
+    YAML::Node dem = root["dem"];
+    const dem::GrainSpec& g = d.grain;
+    dem["grain"]["radius"] = Num(g.radius_m);
+    dem["grain"]["radius_spread"] = Num(g.radius_spread);
+    dem["grain"]["density"] = Num(g.density_kg_m3);
+    dem["grain"]["youngs_modulus"] = Num(g.youngs_modulus_Pa);
+    dem["grain"]["poisson_ratio"] = Num(g.poisson_ratio);
+    dem["grain"]["restitution"] = Num(g.restitution);
+    dem["grain"]["friction"] = Num(g.friction);
+    dem["grain"]["wall_friction"] = Num(g.wall_friction);
+    dem["grain"]["plate_friction"] = Num(d.plate_friction);
+    dem["grain"]["rolling_friction"] = Num(g.rolling_friction);
+    dem["grain"]["rolling_stiffness"] = Num(g.rolling_stiffness_N_per_m);
+    dem["grain"]["rolling_damping"] = Num(g.rolling_damping_Ns_per_m);
+    const dem::BedSpec& b = d.bed;
+    dem["bed"]["box"] = NumList({b.box_size_m.x(), b.box_size_m.y(), b.box_size_m.z()});
+    dem["bed"]["count"] = Num(static_cast<double>(b.count));
+    dem["bed"]["seed"] = Num(b.seed);
+    dem["bed"]["cloud_solid_fraction"] = Num(b.cloud_solid_fraction);
+    dem["bed"]["packing_youngs_modulus"] = Num(b.packing_youngs_modulus_Pa);
+    dem["bed"]["packing_rolling_friction"] = Num(b.packing_rolling_friction);
+    dem["bed"]["packing_friction"] = Num(b.packing_friction);
+    dem["bed"]["packing_drag"] = Num(b.packing_drag_per_s);
+    dem["bed"]["stiffening_stages"] = Num(b.stiffening_stages);
+    dem["bed"]["time_step_fraction"] = Num(b.time_step_fraction);
+    dem["bed"]["settle_time"] = Num(b.settle_time_s);
+    dem["bed"]["stage_time"] = Num(b.stage_time_s);
+    dem["bed"]["final_relax_time"] = Num(b.final_relax_time_s);
+    dem["bed"]["rest_kinetic_energy"] = Num(b.rest_kinetic_energy_J);
+    dem["plate_start_back"] = Num(d.plate_start_back_m);
+    dem["time_step_fraction"] = Num(d.time_step_fraction);
+    dem["rest_time_max"] = Num(d.rest_time_max_s);
+    dem["added_mass"]["threshold"] = Num(d.added_mass_threshold);
+    dem["added_mass"]["reach"] = Num(d.added_mass_reach_m);
+    dem["threads"] = Num(d.threads);
+    dem["cache_dir"] = d.cache_dir;
+  }
+  if (sc.backend == "rom" || sc.simulation.dt_given) root["simulation"]["dt"] = Num(sc.simulation.dt_s);
   root["simulation"]["post_drive_duration"] = Num(sc.simulation.post_drive_s);
   root["simulation"]["gravity"] = Num(sc.simulation.gravity_mps2);
   root["simulation"]["publish_rate"] = Num(sc.simulation.publish_rate_hz);
   return root;
 }
 
-std::unique_ptr<core::PlateBackend> MakePlateBackend(const PlateScenario& sc) {
+namespace {
+
+std::unique_ptr<rom::RomPlate> MakeRomPlate(const PlateScenario& sc) {
   rom::RomTerrain terrain(UnderKey("terrain", [&] { return rom::RomTerrain(MakeRomTerrainLaws(sc.terrain)); }));
   return UnderKey("simulation.dt", [&] {
     return std::make_unique<rom::RomPlate>(sc.plate, std::move(terrain), sc.simulation.dt_s,
                                            sc.simulation.gravity_mps2);
   });
+}
+
+}  // namespace
+
+void ValidateScenario(const PlateScenario& sc) {
+  UnderKey("plate", [&] {
+    sc.plate.Validate();
+    return 0;
+  });
+  if (sc.backend == "rom") {
+    MakeRomPlate(sc);
+    return;
+  }
+  // The ROM terrain section is still checked, so a bad value there cannot hide until someone switches backend.
+  UnderKey("terrain", [&] { return rom::RomTerrain(MakeRomTerrainLaws(sc.terrain)); });
+  const dem::DemPlateConfig c = MakeDemPlateConfig(sc);
+  UnderKey("dem", [&] {
+    c.Validate();
+    return 0;
+  });
+}
+
+std::unique_ptr<core::PlateBackend> MakePlateBackend(const PlateScenario& sc, const dem::DemProgress& progress) {
+  if (sc.backend == "rom") return MakeRomPlate(sc);
+  ValidateScenario(sc);
+  return std::make_unique<dem::DemPlate>(MakeDemPlateConfig(sc), progress);
 }
 
 }  // namespace granular_hopper

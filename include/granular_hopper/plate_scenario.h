@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "granular_hopper/core/plate_backend.h"
+#include "granular_hopper/dem/dem_plate.h"
 #include "granular_hopper/rom/rom_plate.h"
 #include "granular_hopper/rom/terrain_law.h"
 
@@ -49,18 +50,37 @@ struct RomTerrainConfig {
 };
 
 struct SimulationConfig {
-  double dt_s = 1.0e-5;
+  double dt_s = 1.0e-5;  // ROM step; for the DEM only when dt_given (else from dem.time_step_fraction)
+  bool dt_given = false;
   double post_drive_s = 0.05;  // observation after the drive ends (rebound, rest)
   double gravity_mps2 = 9.81;
   double publish_rate_hz = 1000.0;  // sim-time rate of the node's state messages
 };
 
+/// The DEM backend's settings (backend: dem); plate geometry and gravity come from the shared sections.
+struct DemConfig {
+  dem::GrainSpec grain;
+  double plate_friction = 0.50;
+  dem::BedSpec bed;  // its grain, gravity and threads are filled from the other fields when the backend is built
+  double plate_start_back_m = 0.0;
+  double time_step_fraction = 0.19;
+  double rest_time_max_s = 0.08;
+  double added_mass_threshold = 0.5;
+  double added_mass_reach_m = 0.05;
+  int threads = 2;
+  std::string cache_dir = "~/.cache/granular_hopper/beds";  // "none": no cache
+};
+
 struct PlateScenario {
   std::string backend = "rom";
   rom::PlateGeometry plate;
-  RomTerrainConfig terrain;
+  RomTerrainConfig terrain;  // used by the rom backend (kept, and checked, for dem too)
+  DemConfig dem;             // used by the dem backend
   SimulationConfig simulation;
 };
+
+/// The DEM plate configuration a scenario describes (cache_dir's "~" expanded from $HOME).
+dem::DemPlateConfig MakeDemPlateConfig(const PlateScenario& scenario);
 
 /// Reads and validates a scenario; source names the file or parameter namespace in error messages.
 PlateScenario LoadPlateScenario(const YAML::Node& root, const std::string& source);
@@ -69,6 +89,10 @@ YAML::Node ToYaml(const PlateScenario& scenario);
 
 /// Builds the laws of the enabled terms; a bad coefficient throws ConfigError naming its key.
 rom::RomTerrainLaws MakeRomTerrainLaws(const RomTerrainConfig& config);
-std::unique_ptr<core::PlateBackend> MakePlateBackend(const PlateScenario& scenario);
+/// Builds the backend; for the DEM that prepares (or loads) the bed, which can take minutes: progress reports it.
+std::unique_ptr<core::PlateBackend> MakePlateBackend(const PlateScenario& scenario,
+                                                     const dem::DemProgress& progress = nullptr);
+/// Checks everything MakePlateBackend would, without preparing a bed.
+void ValidateScenario(const PlateScenario& scenario);
 
 }  // namespace granular_hopper

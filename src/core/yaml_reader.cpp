@@ -1,6 +1,7 @@
 #include "granular_hopper/core/yaml_reader.h"
 
 #include <algorithm>
+#include <cmath>
 #include <fstream>
 #include <sstream>
 
@@ -94,6 +95,18 @@ double YamlReader::Number(const std::string& key, double fallback, const Interva
     return fallback;
   }
   return Number(key, range, unit);
+}
+
+std::int64_t YamlReader::Integer(const std::string& key, std::int64_t fallback, std::int64_t lo, std::int64_t hi) {
+  if (!Has(key)) {
+    known_.insert(key);
+    return fallback;
+  }
+  const double v = Number(key, Interval::Closed(static_cast<double>(lo), static_cast<double>(hi)), "");
+  if (v != std::floor(v)) {
+    throw ConfigError("config '" + KeyPath(key) + "' = " + FormatNumber(v) + " is not a whole number");
+  }
+  return static_cast<std::int64_t>(v);
 }
 
 bool YamlReader::Bool(const std::string& key, bool fallback) {

@@ -7,6 +7,7 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <cstdint>
 #include <set>
 #include <string>
 #include <vector>
@@ -26,6 +27,8 @@ class YamlReader {
   double Number(const std::string& key, const Interval& range, const std::string& unit);
   /// Optional number: returns fallback when the key is absent.
   double Number(const std::string& key, double fallback, const Interval& range, const std::string& unit);
+  /// Optional whole number within [lo, hi] ("2.5" is an error, "1e4" is fine).
+  std::int64_t Integer(const std::string& key, std::int64_t fallback, std::int64_t lo, std::int64_t hi);
   bool Bool(const std::string& key, bool fallback);
   /// Optional string that must be one of allowed (when allowed is non-empty).
   std::string String(const std::string& key, const std::string& fallback, const std::vector<std::string>& allowed);

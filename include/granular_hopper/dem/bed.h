@@ -1,0 +1,86 @@
+// Preparing a loose granular bed (paper §II.A): pour, settle with high rolling resistance so the packing stays
+// loose, stiffen to the production modulus, reset the rolling resistance, relax; then measure the porosity.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <string>
+
+#include "granular_hopper/dem/dem_world.h"
+
+namespace granular_hopper::dem {
+
+struct GrainSpec {
+  double radius_m = 1e-3;
+  double radius_spread = 0.0;  // radii uniform in [r (1 - spread), r (1 + spread)]
+  double density_kg_m3 = 2500.0;
+  double youngs_modulus_Pa = 1e9;
+  double poisson_ratio = 0.3;
+  double restitution = 0.5;
+  double friction = 0.45;       // grain-grain
+  double wall_friction = 0.45;  // grain-container wall
+  double rolling_friction = 0.15;
+  double rolling_stiffness_N_per_m = 5000.0;
+  double rolling_damping_Ns_per_m = 1.0;
+  void Validate() const;
+};
+
+struct BedSpec {
+  GrainSpec grain;
+  Vec3 box_size_m = Vec3(0.30, 0.15, 0.20);  // container (x, y, z); the bed fills it from the floor
+  std::int64_t count = 10000;
+  std::uint32_t seed = 1;
+  double cloud_solid_fraction = 0.33;  // random non-overlapping cloud the grains fall from
+  // Preparation: a softer modulus and high rolling resistance while settling, as the paper does for a loose bed.
+  double packing_youngs_modulus_Pa = 1e7;
+  double packing_rolling_friction = 1.0;
+  double packing_friction = 0.45;       // grain-grain sliding friction while settling
+  double packing_drag_per_s = 2.0;      // light viscous drag while settling [1/s]
+  int stiffening_stages = 8;            // geometric ramp from the packing to the production modulus
+  double time_step_fraction = 0.2;      // dt = fraction x Rayleigh step of the current modulus
+  double settle_time_s = 0.6;           // soft settling, at most
+  double stage_time_s = 0.01;           // per stiffening stage
+  double rest_kinetic_energy_J = 1e-8;  // per grain: "settled"
+  double final_relax_time_s = 0.05;     // at most, after the rolling resistance is reset
+  int threads = 1;
+  double gravity_mps2 = 9.81;
+  void Validate() const;
+  /// Stable text of every field: the cache key of the prepared bed.
+  std::string CacheKey() const;
+};
+
+/// Random grain positions without overlap, filling the container from the floor at cloud_solid_fraction.
+Particles RandomCloud(const BedSpec& spec);
+
+/// Contact laws of the spec at a given modulus and rolling friction (grain-grain, grain-wall).
+ContactModel GrainGrainModel(const GrainSpec& g, double youngs_modulus_Pa, double rolling_friction);
+ContactModel GrainWallModel(const GrainSpec& g, double youngs_modulus_Pa, double rolling_friction);
+Container BedContainer(const BedSpec& spec);
+
+struct BedStats {
+  double porosity = 0.0;     // 1 - solid fraction in the core region
+  double surface_z_m = 0.0;  // mean height of the top of the bed
+  double core_volume_m3 = 0.0;
+  std::int64_t core_grains = 0;
+};
+
+/// Porosity counted by centres in a core region at least 2 diameters from the walls and floor and 3 below
+/// the surface (the surface: mean of the highest grain tops in columns one diameter wide).
+BedStats MeasureBed(const Particles& p, const Container& box);
+
+/// Progress of a long preparation: phase name, fraction done [0, 1], kinetic energy per grain [J].
+using BedProgress = std::function<void(const std::string& phase, double fraction, double ke_per_grain)>;
+
+/// Pours and settles a bed as described by spec. The result is at rest with the production modulus and
+/// rolling friction. Throws SimulationError if the bed does not settle.
+Particles PrepareBed(const BedSpec& spec, const BedProgress& progress = nullptr, BedStats* stats = nullptr);
+
+/// PrepareBed with a disk cache in cache_dir keyed by spec.CacheKey(): a second call with the same spec reads
+/// the file instead of preparing again. cache_dir empty: no cache.
+Particles PrepareBedCached(const BedSpec& spec, const std::string& cache_dir, const BedProgress& progress = nullptr,
+                           BedStats* stats = nullptr, bool* from_cache = nullptr);
+
+void SaveParticles(const Particles& p, const std::string& path);
+Particles LoadParticles(const std::string& path);
+
+}  // namespace granular_hopper::dem

@@ -1,0 +1,170 @@
+// A bed of spheres in a box container, optionally with a rigid plate driven along one axis.
+//
+// Particles are stored as arrays (one vector per quantity). Pair contacts come from a half Verlet list with
+// a skin, rebuilt when a grain has moved half the skin; the tangential and rolling histories travel with the
+// list. Velocity Verlet (as LAMMPS nve/sphere). Forces are summed per thread and reduced in thread order, so
+// the same input and thread count give bit-identical results.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "granular_hopper/dem/contact_laws.h"
+
+namespace granular_hopper::dem {
+
+struct Particles {
+  std::vector<Vec3> x, v, w;  // position, velocity, angular velocity (world)
+  std::vector<double> radius, mass, inv_mass, inv_inertia;
+
+  std::size_t size() const { return x.size(); }
+  void Add(const Vec3& position, double radius_m, double density_kg_m3);
+  void Reserve(std::size_t n);
+};
+
+/// Axis-aligned container: walls at lo.x, hi.x, lo.y, hi.y and the floor lo.z; a lid at hi.z only if has_lid.
+struct Container {
+  Vec3 lo = Vec3::Zero();
+  Vec3 hi = Vec3::Ones();
+  bool has_lid = false;
+  int NumWalls() const { return has_lid ? 6 : 5; }
+};
+
+/// Rigid box that does not rotate and moves only along `axis`, driven by `drive_force_N` along it.
+struct Plate {
+  Vec3 half_extents = Vec3(0.075, 0.025, 0.005);  // length/2 (x), width/2 (y), thickness/2 (z)
+  Vec3 center = Vec3::Zero();                     // geometric centre
+  Vec3 velocity = Vec3::Zero();
+  Vec3 axis = Vec3(0.0, 0.0, -1.0);  // unit
+  double mass_kg = 0.585;
+  double drive_force_N = 0.0;
+  Vec3 BottomCenter() const { return center - Vec3(0.0, 0.0, half_extents.z()); }
+};
+
+/// Faces in the plate frame: bottom (-z), top (+z), front (+x), back (-x), left (+y), right (-y).
+constexpr int kNumFaces = 6;
+
+/// Forces the grains exert on the plate in the last step, per face, split along the face normal and in its plane.
+struct PlateLoads {
+  PlateLoads() {
+    normal.fill(Vec3::Zero());  // Eigen vectors do not zero themselves
+    tangential.fill(Vec3::Zero());
+  }
+  std::array<Vec3, kNumFaces> normal;
+  std::array<Vec3, kNumFaces> tangential;
+  Vec3 total = Vec3::Zero();
+  int contacts = 0;
+};
+
+struct DemSettings {
+  double dt_s = 1e-6;
+  Vec3 gravity = Vec3(0.0, 0.0, -9.81);
+  int threads = 1;
+  double skin_m = 0.0;              // Verlet skin; 0 picks 0.3 x the largest radius
+  double viscous_drag = 0.0;        // F = -drag m v on every grain [1/s] (bed preparation only)
+  double overlap_tolerance = 0.05;  // initial overlap allowed, as a fraction of the smaller radius
+};
+
+class DemWorld {
+ public:
+  /// Throws InvalidArgument for an empty bed, dt <= 0, fewer than one thread, a grain outside the container, or
+  /// two grains overlapping by more than overlap_tolerance (naming both).
+  DemWorld(Particles particles, Container container, ContactModel grain_grain, ContactModel grain_wall,
+           DemSettings settings);
+
+  void SetPlate(const Plate& plate, const ContactModel& grain_plate);
+  void RemovePlate();
+  bool HasPlate() const { return plate_.has_value(); }
+  const Plate& plate() const { return *plate_; }
+  Plate& mutable_plate() { return *plate_; }
+  const PlateLoads& plate_loads() const { return plate_loads_; }
+
+  /// One velocity-Verlet step. Throws SimulationError naming step, particle and cause for a non-finite state
+  /// or a grain that left the container.
+  void Step();
+  void Run(std::int64_t steps);
+
+  const Particles& particles() const { return p_; }
+  /// Direct access for preparation (reposition, zero velocities); call ResetNeighbors() after moving grains.
+  Particles& mutable_particles() { return p_; }
+  void ResetNeighbors();
+  const Container& container() const { return container_; }
+  const DemSettings& settings() const { return settings_; }
+  void SetGrainGrainModel(const ContactModel& m) { grain_grain_ = m; }
+  void SetGrainWallModel(const ContactModel& m) { grain_wall_ = m; }
+  void SetViscousDrag(double drag) { settings_.viscous_drag = drag; }
+  void SetTimeStep(double dt_s);
+  std::int64_t step_count() const { return step_; }
+  double time_s() const { return static_cast<double>(step_) * settings_.dt_s; }
+
+  /// A constant extra force on one grain (tests, probes) [N]; zero for all by default.
+  void SetExternalForce(std::size_t i, const Vec3& force_N);
+  /// Total force and torque on each grain in the last evaluation (contacts, gravity, drag, external).
+  const std::vector<Vec3>& forces() const { return force_; }
+  const std::vector<Vec3>& torques() const { return torque_; }
+
+  /// Kinetic energy of the grains (translation + rotation) [J].
+  double KineticEnergy() const;
+  /// Gravitational potential energy of the grains relative to z = 0 [J].
+  double PotentialEnergy() const;
+  /// Elastic energy in the Hertz contacts (grain-grain and grain-wall) at the current positions [J].
+  double NormalElasticEnergy() const;
+  /// Neighbour-list entries and rebuilds so far (for benchmarks).
+  std::size_t NeighborPairs() const { return nl_j_.size(); }
+  std::int64_t Rebuilds() const { return rebuilds_; }
+  /// Bytes held per particle by the state, the neighbour list with its histories and the force buffers.
+  double BytesPerParticle() const;
+
+ private:
+  void BuildNeighbors();
+  /// packed: pos_r_ and motion_ are already current (Step packs them while it drifts).
+  void ComputeForces(bool packed = false);
+  void Pack(std::int64_t i);
+  [[noreturn]] void ReportBadParticle(std::int64_t i) const;
+
+  Particles p_;
+  Container container_;
+  ContactModel grain_grain_;
+  ContactModel grain_wall_;
+  std::optional<ContactModel> grain_plate_;
+  DemSettings settings_;
+  std::optional<Plate> plate_;
+  PlateLoads plate_loads_;
+  std::int64_t step_ = 0;
+  std::int64_t rebuilds_ = 0;
+  double max_radius_ = 0.0;
+  bool first_build_ = true;
+
+  // Half Verlet list in CSR form: the pairs (i, nl_j_[k]) for k in [nl_start_[i], nl_start_[i+1]), j > i.
+  std::vector<std::int32_t> nl_start_, nl_j_;
+  std::vector<ContactHistory> nl_hist_;
+  std::vector<Vec3> x_at_build_;
+  std::vector<char> near_wall_;             // within a skin of a wall at the last rebuild
+  std::vector<ContactHistory> wall_hist_;   // NumWalls() per grain
+  std::vector<ContactHistory> plate_hist_;  // one per grain
+  // Hot per-grain data packed for the pair loop (one or two cache lines per partner), refreshed every step.
+  struct alignas(32) PosR {
+    double x, y, z, r;
+  };
+  struct alignas(64) Motion {
+    double v[3], w[3], m, pad;
+  };
+  struct alignas(64) Accum {
+    double f[3], t[3], pad[2];
+  };
+  std::vector<PosR> pos_r_;
+  std::vector<Motion> motion_;
+  // Per-block force/torque buffers, reduced in block order. Block b covers rows [block_lo_[b], block_lo_[b+1])
+  // and writes partners up to block_hi_[b], so only that window is cleared and summed.
+  std::vector<std::vector<Accum>> acc_;
+  std::vector<std::int64_t> block_lo_, block_hi_;
+  std::vector<PlateLoads> plate_loads_thread_;
+  std::vector<Vec3> force_, torque_;  // the reduced totals
+  std::vector<Vec3> external_;        // empty unless SetExternalForce was called
+};
+
+}  // namespace granular_hopper::dem

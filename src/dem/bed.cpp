@@ -1,0 +1,392 @@
+#include "granular_hopper/dem/bed.h"
+
+#include <sys/stat.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <random>
+#include <sstream>
+#include <unordered_map>
+
+#include "granular_hopper/core/errors.h"
+
+namespace granular_hopper::dem {
+
+using core::FormatNumber;
+using core::Interval;
+using core::InvalidArgument;
+using core::RequireIn;
+
+namespace {
+constexpr double kPi = 3.14159265358979323846;
+constexpr const char* kBedFormat = "GHBED1";
+// Bump when the preparation procedure changes, so old cache files are not mistaken for new ones.
+constexpr const char* kPrepVersion = "prep-v1";
+
+std::uint64_t Fnv1a(const std::string& s) {
+  std::uint64_t h = 1469598103934665603ULL;
+  for (unsigned char c : s) {
+    h ^= c;
+    h *= 1099511628211ULL;
+  }
+  return h;
+}
+}  // namespace
+
+void GrainSpec::Validate() const {
+  RequireIn("grain radius", radius_m, Interval::Positive(), "m");
+  RequireIn("grain radius_spread", radius_spread, Interval{0.0, 0.5, false, true});
+  RequireIn("grain density", density_kg_m3, Interval::Positive(), "kg/m^3");
+  HertzNormal(youngs_modulus_Pa, poisson_ratio);
+  RestitutionDamping::AlphaForRestitution(restitution);
+  MindlinTangential(friction, 1.0);
+  MindlinTangential(wall_friction, 1.0);
+  SdsRolling(rolling_stiffness_N_per_m, rolling_damping_Ns_per_m, rolling_friction);
+}
+
+void BedSpec::Validate() const {
+  grain.Validate();
+  for (int a = 0; a < 3; ++a) RequireIn("bed box size", box_size_m[a], Interval::Positive(), "m");
+  RequireIn("bed grain count", static_cast<double>(count), Interval::Closed(1.0, 2.0e9));
+  RequireIn("bed cloud_solid_fraction", cloud_solid_fraction, Interval{0.0, 0.36, true, false});
+  RequireIn("bed packing_youngs_modulus", packing_youngs_modulus_Pa, Interval::Positive(), "Pa");
+  SdsRolling(grain.rolling_stiffness_N_per_m, grain.rolling_damping_Ns_per_m, packing_rolling_friction);
+  MindlinTangential(packing_friction, 1.0);
+  RequireIn("bed packing_drag", packing_drag_per_s, Interval::NonNegative(), "1/s");
+  RequireIn("bed stiffening_stages", stiffening_stages, Interval::Closed(0, 100));
+  RequireIn("bed time_step_fraction", time_step_fraction, Interval::OpenClosed(0.0, 0.5));
+  RequireIn("bed settle_time", settle_time_s, Interval::Positive(), "s");
+  RequireIn("bed stage_time", stage_time_s, Interval::NonNegative(), "s");
+  RequireIn("bed rest_kinetic_energy", rest_kinetic_energy_J, Interval::Positive(), "J");
+  RequireIn("bed final_relax_time", final_relax_time_s, Interval::NonNegative(), "s");
+  RequireIn("bed threads", threads, Interval::Closed(1, 1024));
+  RequireIn("bed gravity", gravity_mps2, Interval::Closed(0.1, 1000.0), "m/s^2");
+}
+
+std::string BedSpec::CacheKey() const {
+  std::ostringstream k;
+  auto f = [&k](const char* name, double v) { k << name << '=' << FormatNumber(v) << ';'; };
+  k << kPrepVersion << ';';
+  f("r", grain.radius_m);
+  f("spread", grain.radius_spread);
+  f("rho", grain.density_kg_m3);
+  f("E", grain.youngs_modulus_Pa);
+  f("nu", grain.poisson_ratio);
+  f("e", grain.restitution);
+  f("mu", grain.friction);
+  f("mu_wall", grain.wall_friction);
+  f("mu_r", grain.rolling_friction);
+  f("k_r", grain.rolling_stiffness_N_per_m);
+  f("g_r", grain.rolling_damping_Ns_per_m);
+  f("Lx", box_size_m.x());
+  f("Ly", box_size_m.y());
+  f("Lz", box_size_m.z());
+  f("N", static_cast<double>(count));
+  f("seed", seed);
+  f("phi0", cloud_solid_fraction);
+  f("E_pack", packing_youngs_modulus_Pa);
+  f("mu_r_pack", packing_rolling_friction);
+  f("mu_pack", packing_friction);
+  f("drag", packing_drag_per_s);
+  f("stages", stiffening_stages);
+  f("dt_frac", time_step_fraction);
+  f("t_settle", settle_time_s);
+  f("t_stage", stage_time_s);
+  f("ke_rest", rest_kinetic_energy_J);
+  f("t_relax", final_relax_time_s);
+  // The thread count changes rounding, hence the bed.
+  f("threads", threads);
+  f("g", gravity_mps2);
+  return k.str();
+}
+
+Container BedContainer(const BedSpec& spec) {
+  Container c;
+  c.lo = Vec3::Zero();
+  c.hi = spec.box_size_m;
+  c.has_lid = false;
+  return c;
+}
+
+Particles RandomCloud(const BedSpec& spec) {
+  spec.Validate();
+  const GrainSpec& g = spec.grain;
+  std::mt19937_64 rng(spec.seed);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  std::vector<double> radii(static_cast<std::size_t>(spec.count));
+  double volume = 0.0;
+  for (double& r : radii) {
+    r = g.radius_m * (1.0 + g.radius_spread * (2.0 * unit(rng) - 1.0));
+    volume += 4.0 / 3.0 * kPi * r * r * r;
+  }
+  const double r_max = g.radius_m * (1.0 + g.radius_spread);
+  const Vec3 size = spec.box_size_m;
+  const double area = (size.x() - 2.0 * r_max) * (size.y() - 2.0 * r_max);
+  if (!(area > 0.0))
+    throw InvalidArgument("bed box " + FormatNumber(size.x()) + " x " + FormatNumber(size.y()) +
+                          " m is narrower than a grain");
+  const double height = volume / (spec.cloud_solid_fraction * area) + 2.0 * r_max;
+  // The open top has a ceiling one box height above the rim (DemWorld's escape check).
+  if (height > 1.9 * size.z()) {
+    throw InvalidArgument("bed: " + std::to_string(spec.count) + " grains at solid fraction " +
+                          FormatNumber(spec.cloud_solid_fraction) + " need a cloud " + FormatNumber(height) +
+                          " m high; the box is " + FormatNumber(size.z()) + " m high (make it taller or wider)");
+  }
+  // Random sequential addition with a hash grid for the overlap checks.
+  const double cell = 2.0 * r_max;
+  const int nx = std::max(1, static_cast<int>(size.x() / cell)), ny = std::max(1, static_cast<int>(size.y() / cell));
+  const int nz = std::max(1, static_cast<int>(height / cell) + 1);
+  std::vector<std::vector<std::int32_t>> grid(static_cast<std::size_t>(nx) * ny * nz);
+  auto cell_of = [&](const Vec3& x, int* c) {
+    c[0] = std::min(nx - 1, std::max(0, static_cast<int>(x.x() / cell)));
+    c[1] = std::min(ny - 1, std::max(0, static_cast<int>(x.y() / cell)));
+    c[2] = std::min(nz - 1, std::max(0, static_cast<int>(x.z() / cell)));
+  };
+  std::vector<Vec3> pos;
+  pos.reserve(radii.size());
+  for (std::size_t i = 0; i < radii.size(); ++i) {
+    const double r = radii[i];
+    bool placed = false;
+    for (int attempt = 0; attempt < 10000 && !placed; ++attempt) {
+      const Vec3 x(r + (size.x() - 2 * r) * unit(rng), r + (size.y() - 2 * r) * unit(rng),
+                   r + (height - 2 * r) * unit(rng));
+      int c[3];
+      cell_of(x, c);
+      bool free = true;
+      for (int dz = -1; dz <= 1 && free; ++dz)
+        for (int dy = -1; dy <= 1 && free; ++dy)
+          for (int dx = -1; dx <= 1 && free; ++dx) {
+            const int cx = c[0] + dx, cy = c[1] + dy, cz = c[2] + dz;
+            if (cx < 0 || cy < 0 || cz < 0 || cx >= nx || cy >= ny || cz >= nz) continue;
+            for (std::int32_t j : grid[(static_cast<std::size_t>(cz) * ny + cy) * nx + cx]) {
+              const double rr = r + radii[j];
+              if ((x - pos[j]).squaredNorm() < rr * rr) {
+                free = false;
+                break;
+              }
+            }
+          }
+      if (free) {
+        grid[(static_cast<std::size_t>(c[2]) * ny + c[1]) * nx + c[0]].push_back(static_cast<std::int32_t>(i));
+        pos.push_back(x);
+        placed = true;
+      }
+    }
+    if (!placed) {
+      throw InvalidArgument("bed: no room for grain " + std::to_string(i) + " of " + std::to_string(spec.count) +
+                            " in the random cloud; lower cloud_solid_fraction");
+    }
+  }
+  // Store the grains in cell order (z, then y, then x), so neighbours sit close in memory.
+  std::vector<std::size_t> order(pos.size());
+  std::vector<std::int64_t> key(pos.size());
+  for (std::size_t i = 0; i < pos.size(); ++i) {
+    int c[3];
+    cell_of(pos[i], c);
+    key[i] = (static_cast<std::int64_t>(c[2]) * ny + c[1]) * nx + c[0];
+    order[i] = i;
+  }
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return key[a] < key[b]; });
+  Particles p;
+  p.Reserve(pos.size());
+  for (std::size_t i : order) p.Add(pos[i], radii[i], g.density_kg_m3);
+  return p;
+}
+
+ContactModel GrainGrainModel(const GrainSpec& g, double E, double rolling_friction) {
+  return ContactModel(HertzNormal(E, g.poisson_ratio), RestitutionDamping(g.restitution),
+                      MindlinTangential(g.friction, 1.0),
+                      SdsRolling(g.rolling_stiffness_N_per_m, g.rolling_damping_Ns_per_m, rolling_friction));
+}
+
+ContactModel GrainWallModel(const GrainSpec& g, double E, double rolling_friction) {
+  return ContactModel(HertzNormal(E, g.poisson_ratio), RestitutionDamping(g.restitution),
+                      MindlinTangential(g.wall_friction, 1.0),
+                      SdsRolling(g.rolling_stiffness_N_per_m, g.rolling_damping_Ns_per_m, rolling_friction));
+}
+
+BedStats MeasureBed(const Particles& p, const Container& box) {
+  BedStats s;
+  if (p.size() == 0) return s;
+  double r_mean = 0.0;
+  for (double r : p.radius) r_mean += r;
+  r_mean /= static_cast<double>(p.size());
+  const double d = 2.0 * r_mean;
+  // Surface: mean over one-diameter columns of the highest grain top.
+  const int nx = std::max(1, static_cast<int>((box.hi.x() - box.lo.x()) / d));
+  const int ny = std::max(1, static_cast<int>((box.hi.y() - box.lo.y()) / d));
+  std::vector<double> top(static_cast<std::size_t>(nx) * ny, -std::numeric_limits<double>::infinity());
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    const int cx = std::min(nx - 1, std::max(0, static_cast<int>((p.x[i].x() - box.lo.x()) / d)));
+    const int cy = std::min(ny - 1, std::max(0, static_cast<int>((p.x[i].y() - box.lo.y()) / d)));
+    double& t = top[static_cast<std::size_t>(cy) * nx + cx];
+    t = std::max(t, p.x[i].z() + p.radius[i]);
+  }
+  double sum = 0.0;
+  int columns = 0;
+  for (double t : top) {
+    if (std::isfinite(t)) {
+      sum += t;
+      ++columns;
+    }
+  }
+  s.surface_z_m = columns ? sum / columns : box.lo.z();
+  const Vec3 lo(box.lo.x() + 2 * d, box.lo.y() + 2 * d, box.lo.z() + 2 * d);
+  const Vec3 hi(box.hi.x() - 2 * d, box.hi.y() - 2 * d, s.surface_z_m - 3 * d);
+  if (!(hi.x() > lo.x() && hi.y() > lo.y() && hi.z() > lo.z())) {
+    s.porosity = std::numeric_limits<double>::quiet_NaN();  // bed too small for a core region
+    return s;
+  }
+  s.core_volume_m3 = (hi - lo).prod();
+  double solid = 0.0;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    const Vec3& x = p.x[i];
+    if ((x.array() > lo.array()).all() && (x.array() < hi.array()).all()) {
+      solid += 4.0 / 3.0 * kPi * std::pow(p.radius[i], 3);
+      ++s.core_grains;
+    }
+  }
+  s.porosity = 1.0 - solid / s.core_volume_m3;
+  return s;
+}
+
+namespace {
+
+// Runs until the kinetic energy per grain falls below the threshold (checked every chunk) or max_time passes.
+void RunUntilRest(DemWorld& w, double max_time_s, double min_time_s, double ke_per_grain, const std::string& phase,
+                  const BedProgress& progress) {
+  const std::int64_t total = std::max<std::int64_t>(1, std::llround(max_time_s / w.settings().dt_s));
+  const std::int64_t min_steps = std::llround(min_time_s / w.settings().dt_s);
+  const std::int64_t chunk = std::max<std::int64_t>(100, total / 100);
+  const double n = static_cast<double>(w.particles().size());
+  for (std::int64_t done = 0; done < total;) {
+    const std::int64_t steps = std::min(chunk, total - done);
+    w.Run(steps);
+    done += steps;
+    const double ke = w.KineticEnergy() / n;
+    if (progress) progress(phase, static_cast<double>(done) / static_cast<double>(total), ke);
+    if (done >= min_steps && ke < ke_per_grain) break;
+  }
+}
+
+}  // namespace
+
+Particles PrepareBed(const BedSpec& spec, const BedProgress& progress, BedStats* stats) {
+  spec.Validate();
+  const GrainSpec& g = spec.grain;
+  const Container box = BedContainer(spec);
+  const double r_min = g.radius_m * (1.0 - g.radius_spread);
+  auto dt_for = [&](double E) {
+    return spec.time_step_fraction * RayleighTimeStep(r_min, g.density_kg_m3, HertzNormal(E, g.poisson_ratio));
+  };
+  DemSettings settings;
+  settings.dt_s = dt_for(spec.packing_youngs_modulus_Pa);
+  settings.threads = spec.threads;
+  settings.viscous_drag = spec.packing_drag_per_s;
+  settings.gravity = Vec3(0.0, 0.0, -spec.gravity_mps2);
+  GrainSpec packing = g;  // settling grains: packing sliding and rolling friction
+  packing.friction = spec.packing_friction;
+  DemWorld w(RandomCloud(spec), box,
+             GrainGrainModel(packing, spec.packing_youngs_modulus_Pa, spec.packing_rolling_friction),
+             GrainWallModel(packing, spec.packing_youngs_modulus_Pa, spec.packing_rolling_friction), settings);
+
+  // 1. Pour and settle soft, with high rolling resistance (the grains must at least have time to fall).
+  const double fall_time = std::sqrt(2.0 * spec.box_size_m.z() / spec.gravity_mps2);
+  RunUntilRest(w, std::max(spec.settle_time_s, fall_time), fall_time, spec.rest_kinetic_energy_J, "settle", progress);
+  // 2. Stiffen to the production modulus in geometric stages.
+  const double E0 = spec.packing_youngs_modulus_Pa, E1 = g.youngs_modulus_Pa;
+  for (int s = 1; s <= spec.stiffening_stages; ++s) {
+    const double E = E0 * std::pow(E1 / E0, static_cast<double>(s) / spec.stiffening_stages);
+    w.SetGrainGrainModel(GrainGrainModel(packing, E, spec.packing_rolling_friction));
+    w.SetGrainWallModel(GrainWallModel(packing, E, spec.packing_rolling_friction));
+    w.SetTimeStep(dt_for(E));
+    RunUntilRest(w, spec.stage_time_s, spec.stage_time_s, 0.0, "stiffen " + std::to_string(s), progress);
+  }
+  // 3. Back to the production rolling resistance (the paper resets it before the intrusion), and relax.
+  w.SetGrainGrainModel(GrainGrainModel(g, E1, g.rolling_friction));
+  w.SetGrainWallModel(GrainWallModel(g, E1, g.rolling_friction));
+  w.SetTimeStep(dt_for(E1));
+  RunUntilRest(w, spec.final_relax_time_s, 0.0, spec.rest_kinetic_energy_J, "relax", progress);
+
+  Particles out = w.particles();
+  std::fill(out.v.begin(), out.v.end(), Vec3::Zero());
+  std::fill(out.w.begin(), out.w.end(), Vec3::Zero());
+  if (stats) *stats = MeasureBed(out, box);
+  return out;
+}
+
+void SaveParticles(const Particles& p, const std::string& path) {
+  const std::string tmp = path + ".tmp";
+  {
+    std::ofstream out(tmp, std::ios::binary);
+    if (!out) throw std::runtime_error("cannot write bed file '" + tmp + "'");
+    const std::uint64_t n = p.size();
+    out.write(kBedFormat, 6);
+    out.write(reinterpret_cast<const char*>(&n), sizeof(n));
+    for (std::size_t i = 0; i < n; ++i) {
+      const double rec[11] = {p.x[i].x(), p.x[i].y(), p.x[i].z(), p.v[i].x(),  p.v[i].y(), p.v[i].z(),
+                              p.w[i].x(), p.w[i].y(), p.w[i].z(), p.radius[i], p.mass[i]};
+      out.write(reinterpret_cast<const char*>(rec), sizeof(rec));
+    }
+    if (!out) throw std::runtime_error("cannot write bed file '" + tmp + "'");
+  }
+  if (std::rename(tmp.c_str(), path.c_str()) != 0) throw std::runtime_error("cannot move bed file to '" + path + "'");
+}
+
+Particles LoadParticles(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw std::runtime_error("cannot read bed file '" + path + "'");
+  char magic[6];
+  std::uint64_t n = 0;
+  in.read(magic, 6);
+  in.read(reinterpret_cast<char*>(&n), sizeof(n));
+  if (!in || std::string(magic, 6) != kBedFormat || n > 2000000000ULL) {
+    throw std::runtime_error("'" + path + "' is not a granular_hopper bed file");
+  }
+  Particles p;
+  p.Reserve(n);
+  for (std::uint64_t i = 0; i < n; ++i) {
+    double rec[11];
+    in.read(reinterpret_cast<char*>(rec), sizeof(rec));
+    if (!in) throw std::runtime_error("bed file '" + path + "' is truncated at grain " + std::to_string(i));
+    const double r = rec[9], m = rec[10];
+    p.x.emplace_back(rec[0], rec[1], rec[2]);
+    p.v.emplace_back(rec[3], rec[4], rec[5]);
+    p.w.emplace_back(rec[6], rec[7], rec[8]);
+    p.radius.push_back(r);
+    p.mass.push_back(m);
+    p.inv_mass.push_back(1.0 / m);
+    p.inv_inertia.push_back(1.0 / (0.4 * m * r * r));
+  }
+  return p;
+}
+
+Particles PrepareBedCached(const BedSpec& spec, const std::string& cache_dir, const BedProgress& progress,
+                           BedStats* stats, bool* from_cache) {
+  if (from_cache) *from_cache = false;
+  if (cache_dir.empty()) return PrepareBed(spec, progress, stats);
+  const std::string key = spec.CacheKey();
+  char name[64];
+  std::snprintf(name, sizeof(name), "/bed_%016llx.bin", static_cast<unsigned long long>(Fnv1a(key)));
+  const std::string path = cache_dir + name;
+  struct stat st;
+  if (::stat(path.c_str(), &st) == 0) {
+    Particles p = LoadParticles(path);
+    if (stats) *stats = MeasureBed(p, BedContainer(spec));
+    if (from_cache) *from_cache = true;
+    return p;
+  }
+  Particles p = PrepareBed(spec, progress, stats);
+  // mkdir -p, one level at a time.
+  for (std::size_t pos = 1; pos != std::string::npos;) {
+    pos = cache_dir.find('/', pos + 1);
+    ::mkdir(cache_dir.substr(0, pos).c_str(), 0755);
+  }
+  SaveParticles(p, path);
+  std::ofstream(path + ".key") << key << "\n";
+  return p;
+}
+
+}  // namespace granular_hopper::dem

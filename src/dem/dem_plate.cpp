@@ -1,0 +1,139 @@
+#include "granular_hopper/dem/dem_plate.h"
+
+#include <cmath>
+
+#include "granular_hopper/core/errors.h"
+
+namespace granular_hopper::dem {
+
+using core::FormatNumber;
+using core::Interval;
+using core::RequireIn;
+
+void DemPlateConfig::Validate() const {
+  bed.Validate();
+  RequireIn("plate mass", plate_mass_kg, Interval::Positive(), "kg");
+  for (int a = 0; a < 3; ++a) RequireIn("plate size", plate_size_m[a], Interval::Positive(), "m");
+  MindlinTangential(plate_friction, 1.0);
+  const double room = 0.5 * (bed.box_size_m.x() - plate_size_m.x());
+  RequireIn("plate start_back", plate_start_back_m, Interval::Closed(-room, room), "m");
+  RequireIn("time_step_fraction", time_step_fraction, Interval::OpenClosed(0.0, 0.5));
+  RequireIn("rest_time_max", rest_time_max_s, Interval::Closed(0.0, 10.0), "s");
+  RequireIn("added_mass threshold", added_mass_threshold, Interval::Closed(0.0, 2.0));
+  RequireIn("added_mass reach", added_mass_reach_m, Interval::NonNegative(), "m");
+  if (dt_override_s != 0.0 && !(dt_override_s > 0.0 && dt_override_s <= MaxTimeStep())) {
+    throw core::InvalidArgument("time step dt = " + FormatNumber(dt_override_s) + " s is out of range: expected (0, " +
+                                FormatNumber(MaxTimeStep()) + "] s, half the Rayleigh critical step " +
+                                FormatNumber(2.0 * MaxTimeStep()) + " s of the smallest grain");
+  }
+  if (plate_size_m.x() >= bed.box_size_m.x() || plate_size_m.y() >= bed.box_size_m.y()) {
+    throw core::InvalidArgument("plate " + FormatNumber(plate_size_m.x()) + " x " + FormatNumber(plate_size_m.y()) +
+                                " m does not fit in the bed box " + FormatNumber(bed.box_size_m.x()) + " x " +
+                                FormatNumber(bed.box_size_m.y()) + " m");
+  }
+}
+
+double DemPlateConfig::MaxTimeStep() const {
+  const GrainSpec& g = bed.grain;
+  return 0.5 * RayleighTimeStep(g.radius_m * (1.0 - g.radius_spread), g.density_kg_m3,
+                                HertzNormal(g.youngs_modulus_Pa, g.poisson_ratio));
+}
+
+double DemPlateConfig::TimeStep() const {
+  return dt_override_s > 0.0 ? dt_override_s : 2.0 * time_step_fraction * MaxTimeStep();
+}
+
+DemPlate::DemPlate(DemPlateConfig config, const DemProgress& progress) : config_(std::move(config)) {
+  config_.Validate();
+  bed_ = PrepareBedCached(config_.bed, config_.cache_dir, progress, &bed_stats_, &bed_from_cache_);
+  Reset(1.57079632679489661923);
+}
+
+void DemPlate::Reset(double angle_rad) {
+  RequireIn("drive angle", angle_rad, Interval::OpenClosed(0.0, 1.57079632679489661923), "rad");
+  const GrainSpec& g = config_.bed.grain;
+  DemSettings s;
+  s.dt_s = config_.TimeStep();
+  s.threads = config_.bed.threads;
+  s.gravity = Vec3(0.0, 0.0, -config_.bed.gravity_mps2);  // the gravity the bed was prepared under
+  s.overlap_tolerance = 0.2;                              // a settled bed carries its contact overlaps
+  world_ = std::make_unique<DemWorld>(bed_, BedContainer(config_.bed),
+                                      GrainGrainModel(g, g.youngs_modulus_Pa, g.rolling_friction),
+                                      GrainWallModel(g, g.youngs_modulus_Pa, g.rolling_friction), s);
+  // The plate starts just above the highest grain inside its footprint, centred in y, `start_back` behind centre.
+  Plate plate;
+  plate.half_extents = 0.5 * config_.plate_size_m;
+  plate.mass_kg = config_.plate_mass_kg;
+  const Vec3 box = config_.bed.box_size_m;
+  const double cx = 0.5 * box.x() - config_.plate_start_back_m, cy = 0.5 * box.y();
+  double top = 0.0;
+  const Particles& p = world_->particles();
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    if (std::abs(p.x[i].x() - cx) < plate.half_extents.x() && std::abs(p.x[i].y() - cy) < plate.half_extents.y()) {
+      top = std::max(top, p.x[i].z() + p.radius[i]);
+    }
+  }
+  plate.center = Vec3(cx, cy, top + plate.half_extents.z() + 1e-6);
+  plate.axis = Vec3(0.0, 0.0, -1.0);
+  const ContactModel grain_plate(
+      HertzNormal(g.youngs_modulus_Pa, g.poisson_ratio), RestitutionDamping(g.restitution),
+      MindlinTangential(config_.plate_friction, 1.0),
+      SdsRolling(g.rolling_stiffness_N_per_m, g.rolling_damping_Ns_per_m, g.rolling_friction));
+  world_->SetPlate(plate, grain_plate);
+  // Rest: let it sink under its own weight until the bed carries it, then start from rest (as the LAMMPS anchor).
+  const double weight = plate.mass_kg * config_.bed.gravity_mps2;
+  const std::int64_t max_rest = std::llround(config_.rest_time_max_s / s.dt_s);
+  for (std::int64_t k = 0; k < max_rest && world_->plate_loads().total.z() < weight; ++k) world_->Step();
+  Plate& pl = world_->mutable_plate();
+  pl.velocity.setZero();
+  axis_ = Vec3(std::cos(angle_rad), 0.0, -std::sin(angle_rad));
+  pl.axis = axis_;
+  origin_ = pl.BottomCenter();
+  step_ = 0;
+  state_ = core::PlateState{};
+  UpdateState();
+}
+
+void DemPlate::Step(double drive_force_N) {
+  if (!std::isfinite(drive_force_N)) {
+    throw core::SimulationError("DEM plate: drive force " + FormatNumber(drive_force_N) + " N at step " +
+                                std::to_string(step_) + " is not finite");
+  }
+  world_->mutable_plate().drive_force_N = drive_force_N;
+  world_->Step();
+  ++step_;
+  state_.drive_force_N = drive_force_N;
+  UpdateState();
+}
+
+void DemPlate::UpdateState() {
+  const Plate& pl = world_->plate();
+  const PlateLoads& loads = world_->plate_loads();
+  core::PlateState& st = state_;
+  st.t_s = static_cast<double>(step_) * TimeStep();
+  st.p_WPo_m = pl.BottomCenter() - origin_;
+  st.v_WPo_mps = pl.velocity;
+  st.s_axis_m = st.p_WPo_m.dot(axis_);
+  st.v_axis_mps = pl.velocity.dot(axis_);
+  // DEM faces and core faces share their order: bottom, top, front, back, left, right.
+  for (int f = 0; f < kNumFaces; ++f) {
+    st.faces[f].normal_W = loads.normal[f];
+    st.faces[f].tangential_W = loads.tangential[f];
+  }
+  st.F_Po_W_N = loads.total;
+  st.n_bottom_N = std::max(0.0, loads.normal[0].z());
+  st.f_friction_N = loads.tangential[0].norm();
+  added_mass_ = MeasureAddedMass(world_->particles(), pl, config_.added_mass_threshold, config_.added_mass_reach_m);
+  st.added_mass_kg = added_mass_.mass_kg;
+}
+
+std::string DemPlate::Describe() const {
+  const GrainSpec& g = config_.bed.grain;
+  return "DEM terrain: " + std::to_string(world_->particles().size()) + " grains r=" + FormatNumber(g.radius_m) +
+         " m, E=" + FormatNumber(g.youngs_modulus_Pa) + " Pa, mu=" + FormatNumber(g.friction) + "/" +
+         FormatNumber(config_.plate_friction) + ", mu_r=" + FormatNumber(g.rolling_friction) + ", porosity " +
+         FormatNumber(std::round(bed_stats_.porosity * 1e4) / 1e4) + (bed_from_cache_ ? " (cached bed)" : "") +
+         ", dt " + FormatNumber(TimeStep()) + " s, " + std::to_string(config_.bed.threads) + " thread(s)";
+}
+
+}  // namespace granular_hopper::dem

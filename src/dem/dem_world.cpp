@@ -1,0 +1,593 @@
+#include "granular_hopper/dem/dem_world.h"
+
+#include <omp.h>
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+
+#include "granular_hopper/core/errors.h"
+
+namespace granular_hopper::dem {
+
+using core::FormatNumber;
+using core::Interval;
+using core::InvalidArgument;
+using core::RequireIn;
+using core::SimulationError;
+
+namespace {
+constexpr double kPi = 3.14159265358979323846;
+
+// Runs f(block, begin, end) over `blocks` contiguous blocks of [0, n), in parallel when blocks > 1. Block b
+// always covers the same range and writes its own buffers, so results do not depend on thread scheduling; a
+// single block runs inline, without OpenMP's overhead.
+template <typename F>
+void ForEachBlock(int blocks, std::int64_t n, F&& f) {
+  if (blocks <= 1) {
+    f(0, std::int64_t{0}, n);
+    return;
+  }
+#pragma omp parallel num_threads(blocks)
+  {
+    const int team = omp_get_num_threads();
+    for (int b = omp_get_thread_num(); b < blocks; b += team) f(b, n * b / blocks, n * (b + 1) / blocks);
+  }
+}
+
+std::string Vec(const Vec3& v) {
+  return "(" + FormatNumber(v.x()) + ", " + FormatNumber(v.y()) + ", " + FormatNumber(v.z()) + ")";
+}
+}  // namespace
+
+void Particles::Add(const Vec3& position, double radius_m, double density_kg_m3) {
+  RequireIn("particle radius", radius_m, Interval::Positive(), "m");
+  RequireIn("particle density", density_kg_m3, Interval::Positive(), "kg/m^3");
+  const double m = density_kg_m3 * 4.0 / 3.0 * kPi * radius_m * radius_m * radius_m;
+  x.push_back(position);
+  v.push_back(Vec3::Zero());
+  w.push_back(Vec3::Zero());
+  radius.push_back(radius_m);
+  mass.push_back(m);
+  inv_mass.push_back(1.0 / m);
+  inv_inertia.push_back(1.0 / (0.4 * m * radius_m * radius_m));
+}
+
+void Particles::Reserve(std::size_t n) {
+  x.reserve(n);
+  v.reserve(n);
+  w.reserve(n);
+  radius.reserve(n);
+  mass.reserve(n);
+  inv_mass.reserve(n);
+  inv_inertia.reserve(n);
+}
+
+DemWorld::DemWorld(Particles particles, Container container, ContactModel grain_grain, ContactModel grain_wall,
+                   DemSettings settings)
+    : p_(std::move(particles)),
+      container_(container),
+      grain_grain_(std::move(grain_grain)),
+      grain_wall_(std::move(grain_wall)),
+      settings_(settings) {
+  if (p_.size() == 0) throw InvalidArgument("DemWorld: the bed has no particles");
+  if (p_.size() > static_cast<std::size_t>(std::numeric_limits<std::int32_t>::max())) {
+    throw InvalidArgument("DemWorld: " + std::to_string(p_.size()) + " particles; at most 2^31 - 1");
+  }
+  RequireIn("DEM time step dt", settings_.dt_s, Interval::Positive(), "s");
+  RequireIn("DEM threads", settings_.threads, Interval::Closed(1, 1024));
+  RequireIn("DEM viscous drag", settings_.viscous_drag, Interval::NonNegative(), "1/s");
+  RequireIn("DEM overlap tolerance", settings_.overlap_tolerance, Interval::Closed(0.0, 1.0));
+  for (int a = 0; a < 3; ++a) {
+    if (!(container_.hi[a] > container_.lo[a])) {
+      throw InvalidArgument("DemWorld: container " + Vec(container_.lo) + " to " + Vec(container_.hi) +
+                            " m is empty along axis " + std::to_string(a));
+    }
+  }
+  max_radius_ = *std::max_element(p_.radius.begin(), p_.radius.end());
+  RequireIn("DEM skin", settings_.skin_m, Interval::NonNegative(), "m");
+  if (settings_.skin_m == 0.0) settings_.skin_m = 0.3 * max_radius_;
+  for (std::size_t i = 0; i < p_.size(); ++i) {
+    const Vec3& x = p_.x[i];
+    const bool inside = x.x() > container_.lo.x() && x.x() < container_.hi.x() && x.y() > container_.lo.y() &&
+                        x.y() < container_.hi.y() && x.z() > container_.lo.z() &&
+                        (!container_.has_lid || x.z() < container_.hi.z());
+    if (!inside || !x.allFinite()) {
+      throw InvalidArgument("DemWorld: particle " + std::to_string(i) + " at " + Vec(x) +
+                            " m is outside the container " + Vec(container_.lo) + " to " + Vec(container_.hi) + " m");
+    }
+  }
+  const int nt = settings_.threads;
+  acc_.assign(nt, std::vector<Accum>(p_.size()));
+  pos_r_.resize(p_.size());
+  motion_.resize(p_.size());
+  plate_loads_thread_.assign(nt, PlateLoads{});
+  force_.assign(p_.size(), Vec3::Zero());
+  torque_.assign(p_.size(), Vec3::Zero());
+  wall_hist_.assign(p_.size() * container_.NumWalls(), ContactHistory{});
+  BuildNeighbors();
+  ComputeForces();
+}
+
+void DemWorld::SetExternalForce(std::size_t i, const Vec3& force_N) {
+  if (i >= p_.size()) throw InvalidArgument("SetExternalForce: no particle " + std::to_string(i));
+  if (external_.empty()) external_.assign(p_.size(), Vec3::Zero());
+  external_[i] = force_N;
+}
+
+void DemWorld::SetTimeStep(double dt_s) {
+  RequireIn("DEM time step dt", dt_s, Interval::Positive(), "s");
+  settings_.dt_s = dt_s;
+}
+
+void DemWorld::SetPlate(const Plate& plate, const ContactModel& grain_plate) {
+  RequireIn("plate mass", plate.mass_kg, Interval::Positive(), "kg");
+  for (int a = 0; a < 3; ++a) RequireIn("plate half extent", plate.half_extents[a], Interval::Positive(), "m");
+  RequireIn("plate axis length", plate.axis.norm(), Interval::Closed(1.0 - 1e-9, 1.0 + 1e-9));
+  plate_ = plate;
+  grain_plate_ = grain_plate;
+  plate_hist_.assign(p_.size(), ContactHistory{});
+  ComputeForces();
+}
+
+void DemWorld::RemovePlate() {
+  plate_.reset();
+  grain_plate_.reset();
+  plate_hist_.clear();
+  plate_loads_ = PlateLoads{};
+}
+
+void DemWorld::ResetNeighbors() {
+  for (auto& h : wall_hist_) h.Clear();
+  for (auto& h : plate_hist_) h.Clear();
+  nl_hist_.clear();
+  nl_start_.clear();
+  nl_j_.clear();
+  BuildNeighbors();
+  ComputeForces();
+}
+
+void DemWorld::BuildNeighbors() {
+  const std::int32_t n = static_cast<std::int32_t>(p_.size());
+  const double cell = 2.0 * max_radius_ + settings_.skin_m;
+  Vec3 lo = p_.x[0], hi = p_.x[0];
+  for (std::int32_t i = 1; i < n; ++i) {
+    lo = lo.cwiseMin(p_.x[i]);
+    hi = hi.cwiseMax(p_.x[i]);
+  }
+  std::array<int, 3> dims;
+  for (int a = 0; a < 3; ++a) dims[a] = std::max(1, static_cast<int>((hi[a] - lo[a]) / cell) + 1);
+  const std::int64_t ncell = static_cast<std::int64_t>(dims[0]) * dims[1] * dims[2];
+  auto cell_of = [&](const Vec3& x) {
+    std::array<int, 3> c;
+    for (int a = 0; a < 3; ++a) c[a] = std::min(dims[a] - 1, std::max(0, static_cast<int>((x[a] - lo[a]) / cell)));
+    return c;
+  };
+  // Counting sort of grains into cells, keeping index order inside a cell.
+  std::vector<std::int32_t> cell_start(ncell + 1, 0), cell_items(n);
+  std::vector<std::int64_t> cell_index(n);
+  for (std::int32_t i = 0; i < n; ++i) {
+    const auto c = cell_of(p_.x[i]);
+    cell_index[i] = (static_cast<std::int64_t>(c[2]) * dims[1] + c[1]) * dims[0] + c[0];
+    ++cell_start[cell_index[i] + 1];
+  }
+  std::partial_sum(cell_start.begin(), cell_start.end(), cell_start.begin());
+  {
+    std::vector<std::int32_t> fill(cell_start.begin(), cell_start.end() - 1);
+    for (std::int32_t i = 0; i < n; ++i) cell_items[fill[cell_index[i]]++] = i;
+  }
+
+  // Rows are built in parallel into per-thread storage, then concatenated in row order.
+  const int nt = settings_.threads;
+  std::vector<std::int32_t> new_start(n + 1, 0);
+  std::vector<std::vector<std::int32_t>> rows_j(nt);
+  std::vector<std::vector<ContactHistory>> rows_h(nt);
+  std::vector<std::int32_t> row_count(n, 0);
+  const double skin = settings_.skin_m;
+  const double tol = settings_.overlap_tolerance;
+  const bool check_overlap = first_build_;
+  std::vector<std::string> overlap_error(nt);
+  ForEachBlock(nt, n, [&](int tid, std::int64_t lo_i, std::int64_t hi_i) {
+    std::vector<std::int32_t> cand;
+    for (std::int32_t i = static_cast<std::int32_t>(lo_i); i < hi_i; ++i) {
+      cand.clear();
+      const auto c = cell_of(p_.x[i]);
+      const double ri = p_.radius[i];
+      for (int dz = -1; dz <= 1; ++dz) {
+        const int cz = c[2] + dz;
+        if (cz < 0 || cz >= dims[2]) continue;
+        for (int dy = -1; dy <= 1; ++dy) {
+          const int cy = c[1] + dy;
+          if (cy < 0 || cy >= dims[1]) continue;
+          for (int dx = -1; dx <= 1; ++dx) {
+            const int cx = c[0] + dx;
+            if (cx < 0 || cx >= dims[0]) continue;
+            const std::int64_t ci = (static_cast<std::int64_t>(cz) * dims[1] + cy) * dims[0] + cx;
+            for (std::int32_t k = cell_start[ci]; k < cell_start[ci + 1]; ++k) {
+              const std::int32_t j = cell_items[k];
+              if (j <= i) continue;
+              const double cut = ri + p_.radius[j] + skin;
+              const double d2 = (p_.x[i] - p_.x[j]).squaredNorm();
+              if (d2 < cut * cut) {
+                cand.push_back(j);
+                if (check_overlap) {
+                  const double overlap = ri + p_.radius[j] - std::sqrt(d2);
+                  if (overlap > tol * std::min(ri, p_.radius[j]) && overlap_error[tid].empty()) {
+                    overlap_error[tid] = "DemWorld: particles " + std::to_string(i) + " and " + std::to_string(j) +
+                                         " overlap by " + FormatNumber(overlap) + " m at the start, more than " +
+                                         FormatNumber(tol) + " of the smaller radius";
+                  }
+                }
+              }
+            }
+          }
+        }
+      }
+      std::sort(cand.begin(), cand.end());
+      // Carry the histories over from the old row (both rows are sorted by j).
+      std::int32_t old_k = 0, old_end = 0;
+      if (!nl_start_.empty()) {
+        old_k = nl_start_[i];
+        old_end = nl_start_[i + 1];
+      }
+      for (std::int32_t j : cand) {
+        while (old_k < old_end && nl_j_[old_k] < j) ++old_k;
+        rows_j[tid].push_back(j);
+        rows_h[tid].push_back(old_k < old_end && nl_j_[old_k] == j ? nl_hist_[old_k] : ContactHistory{});
+      }
+      row_count[i] = static_cast<std::int32_t>(cand.size());
+    }
+  });
+  for (const std::string& e : overlap_error) {
+    if (!e.empty()) throw InvalidArgument(e);
+  }
+  for (std::int32_t i = 0; i < n; ++i) new_start[i + 1] = new_start[i] + row_count[i];
+  std::vector<std::int32_t> new_j(new_start[n]);
+  std::vector<ContactHistory> new_h(new_start[n]);
+  // Each block holds one contiguous range of rows, so block order is row order.
+  std::size_t offset = 0;
+  for (int t = 0; t < nt; ++t) {
+    std::copy(rows_j[t].begin(), rows_j[t].end(), new_j.begin() + offset);
+    std::copy(rows_h[t].begin(), rows_h[t].end(), new_h.begin() + offset);
+    offset += rows_j[t].size();
+  }
+  nl_start_.swap(new_start);
+  nl_j_.swap(new_j);
+  nl_hist_.swap(new_h);
+  block_lo_.assign(nt + 1, 0);
+  block_hi_.assign(nt, 0);
+  for (int b = 0; b <= nt; ++b) block_lo_[b] = static_cast<std::int64_t>(n) * b / nt;
+  for (int b = 0; b < nt; ++b) {
+    std::int64_t hi = block_lo_[b + 1];
+    for (std::int64_t k = nl_start_[block_lo_[b]]; k < nl_start_[block_lo_[b + 1]]; ++k) {
+      hi = std::max<std::int64_t>(hi, nl_j_[k] + 1);
+    }
+    block_hi_[b] = hi;
+  }
+  x_at_build_ = p_.x;
+  near_wall_.assign(n, 0);
+  for (std::int32_t i = 0; i < n; ++i) {
+    const Vec3& x = p_.x[i];
+    const double reach = p_.radius[i] + skin;
+    bool near = x.x() - container_.lo.x() < reach || container_.hi.x() - x.x() < reach ||
+                x.y() - container_.lo.y() < reach || container_.hi.y() - x.y() < reach ||
+                x.z() - container_.lo.z() < reach;
+    if (container_.has_lid) near = near || container_.hi.z() - x.z() < reach;
+    near_wall_[i] = near;
+  }
+  first_build_ = false;
+  ++rebuilds_;
+}
+
+void DemWorld::Pack(std::int64_t i) {
+  pos_r_[i] = PosR{p_.x[i].x(), p_.x[i].y(), p_.x[i].z(), p_.radius[i]};
+  Motion& m = motion_[i];
+  for (int a = 0; a < 3; ++a) {
+    m.v[a] = p_.v[i][a];
+    m.w[a] = p_.w[i][a];
+  }
+  m.m = p_.mass[i];
+}
+
+void DemWorld::ComputeForces(bool packed) {
+  const std::int64_t n = static_cast<std::int64_t>(p_.size());
+  const int nt = settings_.threads;
+  const double dt = settings_.dt_s;
+  const Container& box = container_;
+  const int nw = box.NumWalls();
+  const bool has_plate = plate_.has_value();
+  const Plate plate = has_plate ? *plate_ : Plate{};
+  const Vec3 plate_lo = plate.center - plate.half_extents;
+  const Vec3 plate_hi = plate.center + plate.half_extents;
+
+  if (!packed) {
+    ForEachBlock(nt, n, [&](int, std::int64_t lo, std::int64_t hi) {
+      for (std::int64_t i = lo; i < hi; ++i) Pack(i);
+    });
+  }
+
+  // Block b writes only its own buffer (for i and for the partners j), so no two threads touch one vector.
+  ForEachBlock(nt, n, [&](int tid, std::int64_t lo_i, std::int64_t hi_i) {
+    Accum* acc = acc_[tid].data();
+    std::fill(acc + block_lo_[tid], acc + block_hi_[tid], Accum{});
+    PlateLoads& loads = plate_loads_thread_[tid];
+    loads = PlateLoads{};
+    ContactInput c;
+    ContactOutput o;
+    auto add = [acc](std::int64_t k, const Vec3& f, const Vec3& t) {
+      for (int a = 0; a < 3; ++a) {
+        acc[k].f[a] += f[a];
+        acc[k].t[a] += t[a];
+      }
+    };
+    for (std::int64_t i = lo_i; i < hi_i; ++i) {
+      const PosR pi = pos_r_[i];
+      const Vec3 xi(pi.x, pi.y, pi.z);
+      const double ri = pi.r;
+      const Motion& mo_i = motion_[i];
+      const double mi = mo_i.m;
+      const Vec3 vi(mo_i.v[0], mo_i.v[1], mo_i.v[2]);
+      const Vec3 wi(mo_i.w[0], mo_i.w[1], mo_i.w[2]);
+      Vec3 fi = Vec3::Zero(), ti = Vec3::Zero();
+      for (std::int32_t k = nl_start_[i]; k < nl_start_[i + 1]; ++k) {
+        const std::int32_t j = nl_j_[k];
+        const PosR& pj = pos_r_[j];
+        const Vec3 d(pi.x - pj.x, pi.y - pj.y, pi.z - pj.z);
+        const double rsum = ri + pj.r;
+        const double r2 = d.squaredNorm();
+        if (r2 >= rsum * rsum) {
+          nl_hist_[k].Clear();
+          continue;
+        }
+        const Motion& mo_j = motion_[j];
+        const Vec3 vj(mo_j.v[0], mo_j.v[1], mo_j.v[2]);
+        const Vec3 wj(mo_j.w[0], mo_j.w[1], mo_j.w[2]);
+        const double r = std::sqrt(r2);
+        const double rj = pj.r;
+        c.n = d / r;
+        c.delta = rsum - r;
+        c.R_eff = ri * rj / rsum;
+        c.m_eff = mi * mo_j.m / (mi + mo_j.m);
+        c.v_rel = vi - vj - (ri * wi + rj * wj).cross(c.n);
+        c.w_rel = wi - wj;
+        EvaluateContact(grain_grain_, c, dt, nl_hist_[k], o);
+        const Vec3 nxft = c.n.cross(o.tangential);
+        fi += o.force_i;
+        ti += -ri * nxft + o.roll_torque_i;
+        add(j, -o.force_i, -rj * nxft - o.roll_torque_i);
+      }
+      add(i, fi, ti);
+      Vec3 f_i = Vec3::Zero(), t_i = Vec3::Zero();
+
+      // Walls: planes with inward normals; the wall is at rest with infinite radius and mass. Only grains that
+      // were within a skin of a wall at the last rebuild can touch one now.
+      for (int w = 0; near_wall_[i] && w < nw; ++w) {
+        const int axis = w < 2 ? 0 : (w < 4 ? 1 : 2);
+        const bool low = (w % 2) == 0;
+        const double gap = low ? xi[axis] - box.lo[axis] : box.hi[axis] - xi[axis];
+        ContactHistory& h = wall_hist_[i * nw + w];
+        if (gap >= ri) {
+          h.Clear();
+          continue;
+        }
+        c.n = Vec3::Zero();
+        c.n[axis] = low ? 1.0 : -1.0;
+        c.delta = ri - gap;
+        c.R_eff = ri;
+        c.m_eff = mi;
+        c.v_rel = vi - (ri * wi).cross(c.n);
+        c.w_rel = wi;
+        EvaluateContact(grain_wall_, c, dt, h, o);
+        f_i += o.force_i;
+        t_i += -ri * c.n.cross(o.tangential) + o.roll_torque_i;
+      }
+
+      if (has_plate) {
+        ContactHistory& h = plate_hist_[i];
+        // Closest point of the box to the centre; inside the box the nearest face decides.
+        const Vec3 q = xi.cwiseMax(plate_lo).cwiseMin(plate_hi);
+        Vec3 d = xi - q;
+        double dist = d.norm();
+        if (dist >= ri) {
+          h.Clear();
+        } else {
+          Vec3 normal;
+          if (dist > 0.0) {
+            normal = d / dist;
+          } else {
+            // Centre inside the plate: push out through the face of least penetration.
+            double best = std::numeric_limits<double>::infinity();
+            for (int a = 0; a < 3; ++a) {
+              for (int s = -1; s <= 1; s += 2) {
+                const double depth = s > 0 ? plate_hi[a] - xi[a] : xi[a] - plate_lo[a];
+                if (depth < best) {
+                  best = depth;
+                  normal = Vec3::Zero();
+                  normal[a] = s;
+                }
+              }
+            }
+            dist = -best;
+          }
+          c.n = normal;
+          c.delta = ri - dist;
+          c.R_eff = ri;
+          c.m_eff = mi * plate.mass_kg / (mi + plate.mass_kg);
+          c.v_rel = vi - plate.velocity - (ri * wi).cross(c.n);
+          c.w_rel = wi;
+          EvaluateContact(*grain_plate_, c, dt, h, o);
+          f_i += o.force_i;
+          t_i += -ri * c.n.cross(o.tangential) + o.roll_torque_i;
+          // The face the contact belongs to: the dominant direction of the normal.
+          int a = 0;
+          for (int b = 1; b < 3; ++b) {
+            if (std::abs(normal[b]) > std::abs(normal[a])) a = b;
+          }
+          const int face = a == 2   ? (normal[a] < 0 ? 0 : 1)
+                           : a == 0 ? (normal[a] > 0 ? 2 : 3)
+                                    : (normal[a] > 0 ? 4 : 5);
+          const Vec3 on_plate = -o.force_i;
+          Vec3 face_normal = Vec3::Zero();
+          face_normal[a] = normal[a] > 0 ? 1.0 : -1.0;
+          const Vec3 fn = on_plate.dot(face_normal) * face_normal;
+          loads.normal[face] += fn;
+          loads.tangential[face] += on_plate - fn;
+          loads.total += on_plate;
+          ++loads.contacts;
+        }
+      }
+      add(i, f_i, t_i);
+    }
+  });
+
+  // Deterministic reduction: always thread 0, 1, ... in that order.
+  const double drag = settings_.viscous_drag;
+  const Vec3 g = settings_.gravity;
+  ForEachBlock(nt, n, [&](int, std::int64_t lo_i, std::int64_t hi_i) {
+    for (std::int64_t i = lo_i; i < hi_i; ++i) {
+      Vec3 fi = Vec3::Zero(), ti = Vec3::Zero();
+      for (int tt = 0; tt < nt; ++tt) {
+        if (i < block_lo_[tt] || i >= block_hi_[tt]) continue;
+        const Accum& a = acc_[tt][i];
+        fi += Vec3(a.f[0], a.f[1], a.f[2]);
+        ti += Vec3(a.t[0], a.t[1], a.t[2]);
+      }
+      fi += p_.mass[i] * g;
+      if (drag > 0.0) fi -= drag * p_.mass[i] * p_.v[i];
+      if (!external_.empty()) fi += external_[i];
+      force_[i] = fi;
+      torque_[i] = ti;
+    }
+  });
+  plate_loads_ = plate_loads_thread_[0];
+  for (int tt = 1; tt < nt; ++tt) {
+    const PlateLoads& l = plate_loads_thread_[tt];
+    for (int k = 0; k < kNumFaces; ++k) {
+      plate_loads_.normal[k] += l.normal[k];
+      plate_loads_.tangential[k] += l.tangential[k];
+    }
+    plate_loads_.total += l.total;
+    plate_loads_.contacts += l.contacts;
+  }
+}
+
+void DemWorld::Step() {
+  const std::int64_t n = static_cast<std::int64_t>(p_.size());
+  const double dt = settings_.dt_s;
+  const double half = 0.5 * dt;
+  auto plate_accel = [this]() {
+    const Plate& pl = *plate_;
+    const double along = pl.drive_force_N + (plate_loads_.total + pl.mass_kg * settings_.gravity).dot(pl.axis);
+    return along / pl.mass_kg;
+  };
+  // Kick, drift, pack for the pair loop, and note grains that went bad or moved half a skin, in one pass.
+  const int nb = settings_.threads;
+  std::vector<std::int64_t> first_bad(nb, -1);
+  std::vector<char> moved(nb, 0);
+  const double limit2 = 0.25 * settings_.skin_m * settings_.skin_m;
+  const Container& b = container_;
+  const double ceiling = b.has_lid ? b.hi.z() : b.hi.z() + (b.hi.z() - b.lo.z());
+  ForEachBlock(nb, n, [&](int blk, std::int64_t lo, std::int64_t hi) {
+    bool far = false;
+    for (std::int64_t i = lo; i < hi; ++i) {
+      p_.v[i] += half * p_.inv_mass[i] * force_[i];
+      p_.w[i] += half * p_.inv_inertia[i] * torque_[i];
+      p_.x[i] += dt * p_.v[i];
+      Pack(i);
+      const Vec3& x = p_.x[i];
+      const double r = p_.radius[i];
+      // NaN fails every comparison, so this also catches non-finite states.
+      const bool ok = x.x() > b.lo.x() - r && x.x() < b.hi.x() + r && x.y() > b.lo.y() - r && x.y() < b.hi.y() + r &&
+                      x.z() > b.lo.z() - r && x.z() < ceiling + r &&
+                      std::isfinite(p_.v[i].squaredNorm() + p_.w[i].squaredNorm());
+      if (!ok && first_bad[blk] < 0) first_bad[blk] = i;
+      far = far || (x - x_at_build_[i]).squaredNorm() > limit2;
+    }
+    moved[blk] = far;
+  });
+  if (plate_) {
+    Plate& pl = *plate_;
+    pl.velocity += half * plate_accel() * pl.axis;
+    pl.center += dt * pl.velocity;
+  }
+  ++step_;
+  for (std::int64_t bad : first_bad) {
+    if (bad >= 0) ReportBadParticle(bad);
+  }
+  if (plate_ && !(plate_->center.allFinite() && plate_->velocity.allFinite())) {
+    throw SimulationError("DEM step " + std::to_string(step_) + ": the plate's state is not finite");
+  }
+  if (std::find(moved.begin(), moved.end(), 1) != moved.end()) BuildNeighbors();
+  ComputeForces(/*packed=*/true);
+  ForEachBlock(settings_.threads, n, [&](int, std::int64_t lo, std::int64_t hi) {
+    for (std::int64_t i = lo; i < hi; ++i) {
+      p_.v[i] += half * p_.inv_mass[i] * force_[i];
+      p_.w[i] += half * p_.inv_inertia[i] * torque_[i];
+    }
+  });
+  if (plate_) plate_->velocity += half * plate_accel() * plate_->axis;
+}
+
+void DemWorld::Run(std::int64_t steps) {
+  for (std::int64_t s = 0; s < steps; ++s) Step();
+}
+
+void DemWorld::ReportBadParticle(std::int64_t bad) const {
+  const Container& b = container_;
+  const Vec3& x = p_.x[bad];
+  const std::string cause = !(x.allFinite() && p_.v[bad].allFinite() && p_.w[bad].allFinite())
+                                ? "its state is not finite (NaN or inf)"
+                                : "it left the container " + Vec(b.lo) + " to " + Vec(b.hi) + " m";
+  throw SimulationError("DEM step " + std::to_string(step_) + " (t = " + FormatNumber(time_s()) + " s): particle " +
+                        std::to_string(bad) + " at " + Vec(x) + " m with velocity " + Vec(p_.v[bad]) +
+                        " m/s: " + cause + "; the time step may be too large");
+}
+
+double DemWorld::KineticEnergy() const {
+  double e = 0.0;
+  for (std::size_t i = 0; i < p_.size(); ++i) {
+    e += 0.5 * p_.mass[i] * p_.v[i].squaredNorm() + 0.5 / p_.inv_inertia[i] * p_.w[i].squaredNorm();
+  }
+  return e;
+}
+
+double DemWorld::PotentialEnergy() const {
+  double e = 0.0;
+  for (std::size_t i = 0; i < p_.size(); ++i) e -= p_.mass[i] * settings_.gravity.dot(p_.x[i]);
+  return e;
+}
+
+double DemWorld::NormalElasticEnergy() const {
+  // Hertz: F = (4/3) E* sqrt(R*) d^1.5, so U = (8/15) E* sqrt(R*) d^2.5.
+  auto hertz = [](const ContactModel& m, double r_eff, double d) {
+    return 0.4 * m.four_thirds_E_eff * std::sqrt(r_eff) * std::pow(d, 2.5);
+  };
+  double e = 0.0;
+  const std::int32_t n = static_cast<std::int32_t>(p_.size());
+  for (std::int32_t i = 0; i < n; ++i) {
+    for (std::int32_t k = nl_start_[i]; k < nl_start_[i + 1]; ++k) {
+      const std::int32_t j = nl_j_[k];
+      const double rsum = p_.radius[i] + p_.radius[j];
+      const double r = (p_.x[i] - p_.x[j]).norm();
+      if (r < rsum) e += hertz(grain_grain_, p_.radius[i] * p_.radius[j] / rsum, rsum - r);
+    }
+    for (int w = 0; w < container_.NumWalls(); ++w) {
+      const int axis = w < 2 ? 0 : (w < 4 ? 1 : 2);
+      const double gap = (w % 2) == 0 ? p_.x[i][axis] - container_.lo[axis] : container_.hi[axis] - p_.x[i][axis];
+      if (gap < p_.radius[i]) e += hertz(grain_wall_, p_.radius[i], p_.radius[i] - gap);
+    }
+  }
+  return e;
+}
+
+double DemWorld::BytesPerParticle() const {
+  const double n = static_cast<double>(p_.size());
+  double bytes = 3.0 * sizeof(Vec3) * n + 4.0 * sizeof(double) * n;  // state
+  bytes += (sizeof(std::int32_t) + sizeof(ContactHistory)) * static_cast<double>(nl_j_.capacity());
+  bytes += sizeof(std::int32_t) * static_cast<double>(nl_start_.capacity()) + sizeof(Vec3) * n;  // list, x at build
+  bytes += sizeof(ContactHistory) * static_cast<double>(wall_hist_.capacity() + plate_hist_.capacity());
+  bytes += (sizeof(Accum) * settings_.threads + 2.0 * sizeof(Vec3) + sizeof(PosR) + sizeof(Motion)) * n;
+  return bytes / n;
+}
+
+}  // namespace granular_hopper::dem

@@ -1,0 +1,53 @@
+#include "granular_hopper/dem/probes.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace granular_hopper::dem {
+
+namespace {
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+constexpr double kStillPlateMps = 1e-6;
+}  // namespace
+
+NormalizedVelocity NormalizeVelocity(const Vec3& vp, const Vec3& vplate) {
+  const double s2 = vplate.squaredNorm();
+  if (!(s2 > kStillPlateMps * kStillPlateMps)) return {kNaN, kNaN, kNaN};
+  return {vplate.dot(vp) / s2, vplate.x() * vp.x() / s2, vplate.z() * vp.z() / s2};
+}
+
+AddedMassRegion MeasureAddedMass(const Particles& p, const Plate& plate, double threshold, double reach_m) {
+  AddedMassRegion r;
+  const Vec3& vpl = plate.velocity;
+  if (!(vpl.squaredNorm() > kStillPlateMps * kStillPlateMps)) {
+    r.mass_kg = r.thickness_m = r.offset_m = r.mean_v_norm = kNaN;
+    return r;
+  }
+  const Vec3 lo = plate.center - plate.half_extents - Vec3::Constant(reach_m);
+  const Vec3 hi = plate.center + plate.half_extents + Vec3::Constant(reach_m);
+  const double bottom = plate.center.z() - plate.half_extents.z();
+  std::vector<double> depth_below;
+  double mx = 0.0, sum_v = 0.0;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    const Vec3& x = p.x[i];
+    if ((x.array() < lo.array()).any() || (x.array() > hi.array()).any()) continue;
+    const double vn = vpl.dot(p.v[i]) / vpl.squaredNorm();
+    if (!(vn > threshold)) continue;
+    r.mass_kg += p.mass[i];
+    ++r.grains;
+    mx += p.mass[i] * x.x();
+    sum_v += vn;
+    depth_below.push_back(std::max(0.0, bottom - (x.z() - p.radius[i])));
+  }
+  if (r.grains == 0) return r;
+  r.offset_m = mx / r.mass_kg - plate.center.x();
+  r.mean_v_norm = sum_v / static_cast<double>(r.grains);
+  // 95th percentile: a few stray fast grains must not set the thickness.
+  const std::size_t k = std::min(depth_below.size() - 1, static_cast<std::size_t>(0.95 * depth_below.size()));
+  std::nth_element(depth_below.begin(), depth_below.begin() + static_cast<std::ptrdiff_t>(k), depth_below.end());
+  r.thickness_m = depth_below[k];
+  return r;
+}
+
+}  // namespace granular_hopper::dem

@@ -1,0 +1,163 @@
+// Bed preparation, the DEM plate backend and the DEM scenario config.
+#include <gtest/gtest.h>
+
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdio>
+
+#include "granular_hopper/core/errors.h"
+#include "granular_hopper/core/kickoff_profile.h"
+#include "granular_hopper/core/plate_trial.h"
+#include "granular_hopper/core/yaml_reader.h"
+#include "granular_hopper/dem/bed.h"
+#include "granular_hopper/dem/dem_plate.h"
+#include "granular_hopper/plate_scenario.h"
+
+namespace granular_hopper::dem {
+namespace {
+
+const std::string kTinyConfig = std::string(GRANULAR_HOPPER_SOURCE_DIR) + "/test/config/dem_tiny.yaml";
+
+BedSpec SmallBed() {
+  BedSpec s;
+  s.grain.radius_m = 5e-3;
+  s.box_size_m = Vec3(0.10, 0.06, 0.10);
+  s.count = 300;
+  s.settle_time_s = 0.3;
+  return s;
+}
+
+TEST(DemBed, RandomCloudHasNoOverlapAndStaysInTheBox) {
+  const BedSpec s = SmallBed();
+  const Particles p = RandomCloud(s);
+  ASSERT_EQ(p.size(), 300u);
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    EXPECT_GE(p.x[i].minCoeff() - p.radius[i], -1e-12);
+    EXPECT_LE(p.x[i].x() + p.radius[i], s.box_size_m.x() + 1e-12);
+    for (std::size_t j = i + 1; j < p.size(); ++j) {
+      EXPECT_GE((p.x[i] - p.x[j]).norm(), p.radius[i] + p.radius[j]) << i << " " << j;
+    }
+  }
+  BedSpec crowded = s;
+  crowded.count = 5000;
+  EXPECT_THROW(RandomCloud(crowded), core::InvalidArgument);  // cannot fit: the message says how to fix it
+}
+
+TEST(DemBed, PreparedBedIsAtRestAndCachedByItsSpec) {
+  const BedSpec s = SmallBed();
+  const std::string dir = "/tmp/granular_hopper_bed_cache_" + std::to_string(::getpid());
+  BedStats first_stats, second_stats;
+  bool cached = true;
+  const Particles first = PrepareBedCached(s, dir, nullptr, &first_stats, &cached);
+  EXPECT_FALSE(cached);
+  const Particles second = PrepareBedCached(s, dir, nullptr, &second_stats, &cached);
+  EXPECT_TRUE(cached);
+  EXPECT_EQ(first.x, second.x);
+  EXPECT_EQ(first.radius, second.radius);
+  for (const Vec3& v : second.v) EXPECT_EQ(v, Vec3::Zero());
+  // Every grain sits in the lower part of the box.
+  for (std::size_t i = 0; i < first.size(); ++i) EXPECT_LT(first.x[i].z(), 0.08);
+  BedSpec other = s;
+  other.seed = 2;
+  EXPECT_NE(other.CacheKey(), s.CacheKey());
+  other = s;
+  other.grain.rolling_friction = 0.2;
+  EXPECT_NE(other.CacheKey(), s.CacheKey());
+  std::system(("rm -rf " + dir).c_str());
+}
+
+TEST(DemBed, LooseBedReachesThePapersPorosity) {
+  // The dem_quick recipe (mu_r 1.0 and friction 0.55 while packing) on a smaller bed of the same grains.
+  BedSpec s;
+  s.grain.radius_m = 3e-3;
+  s.box_size_m = Vec3(0.18, 0.12, 0.15);
+  s.count = 8000;
+  s.packing_friction = 0.55;
+  s.threads = 2;
+  BedStats stats;
+  PrepareBed(s, nullptr, &stats);
+  std::printf("[ measure  ] prepared bed: porosity %.4f over %lld core grains, surface at %.4f m\n", stats.porosity,
+              static_cast<long long>(stats.core_grains), stats.surface_z_m);
+  EXPECT_GT(stats.core_grains, 1000);
+  EXPECT_NEAR(stats.porosity, 0.46, 0.01);
+}
+
+TEST(DemScenario, ConfigsLoadRoundTripAndRefuseAnUnstableStep) {
+  for (const std::string name : {"/config/dem_quick.yaml", "/config/dem_paper.yaml", "/test/config/dem_tiny.yaml"}) {
+    const PlateScenario sc = LoadPlateScenarioFile(std::string(GRANULAR_HOPPER_SOURCE_DIR) + name);
+    EXPECT_EQ(sc.backend, "dem") << name;
+    const std::string text = core::EmitYaml(ToYaml(sc));
+    EXPECT_EQ(core::EmitYaml(ToYaml(LoadPlateScenario(core::ParseYaml(text, "rt"), "rt"))), text) << name;
+  }
+  const PlateScenario quick = LoadPlateScenarioFile(std::string(GRANULAR_HOPPER_SOURCE_DIR) + "/config/dem_quick.yaml");
+  const DemPlateConfig c = MakeDemPlateConfig(quick);
+  EXPECT_NEAR(c.TimeStep(), 0.19 * 2.0 * c.MaxTimeStep(), 1e-18);
+  EXPECT_NEAR(c.TimeStep(), 4.94e-6, 0.05e-6);  // 0.19 of the 2.6e-5 s Rayleigh step of 3 mm grains
+  YAML::Node y = ToYaml(quick);
+  y["simulation"]["dt"] = "1e-4";
+  try {
+    LoadPlateScenario(y, "'quick'");
+    FAIL() << "accepted dt above the critical step";
+  } catch (const core::ConfigError& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find("dt = 0.0001 s"), std::string::npos) << m;
+    EXPECT_NE(m.find("Rayleigh critical step"), std::string::npos) << m;
+  }
+  y = ToYaml(quick);
+  y["dem"]["bed"]["count"] = "2.5";
+  EXPECT_THROW(LoadPlateScenario(y, "q"), core::ConfigError);
+  y = ToYaml(quick);
+  y["dem"]["grain"]["frction"] = "0.4";
+  EXPECT_THROW(LoadPlateScenario(y, "q"), core::ConfigError);
+}
+
+// The tiny bed under a scaled-down kick at 60 degrees.
+struct TinyTrial {
+  std::vector<double> s_axis;
+  core::HopMetrics final;
+  core::PlateState mid;
+};
+
+TinyTrial RunTiny(DemPlate& plate) {
+  core::PlateTrial trial(plate, core::KickoffProfile::HalfSine(60.0, 0.05, core::DegToRad(60.0)), 0.01);
+  TinyTrial out;
+  while (!trial.Done()) {
+    trial.Step();
+    out.s_axis.push_back(trial.State().s_axis_m);
+    if (out.mid.t_s == 0.0 && trial.State().t_s >= 0.025) out.mid = trial.State();
+  }
+  out.final = trial.Metrics();
+  return out;
+}
+
+TEST(DemPlateBackend, KickIntoATinyBedGivesConsistentForcesAndIsDeterministic) {
+  const PlateScenario sc = LoadPlateScenarioFile(kTinyConfig);
+  DemPlate plate(MakeDemPlateConfig(sc));
+  EXPECT_NEAR(plate.State().p_WPo_m.norm(), 0.0, 1e-12);  // the rested plate is the origin
+  const TinyTrial a = RunTiny(plate);
+  const TinyTrial b = RunTiny(plate);
+  EXPECT_EQ(a.s_axis, b.s_axis);  // Reset restores the same bed: bit-identical
+  const core::PlateState& s = a.mid;
+  std::printf(
+      "[ measure  ] tiny DEM kick at 60 deg: s(0.025 s) %.4f m, v %.3f m/s, N_bottom %.2f N, F_fric %.2f N, "
+      "front %.2f N, final travel %.4f m, mean mu %.3f, added mass %.4f kg\n",
+      s.s_axis_m, s.v_axis_mps, s.n_bottom_N, s.f_friction_N, s.face(core::PlateFace::kFront).normal_W.norm(),
+      a.final.axis_travel_m, a.final.mean_mu_eff, s.added_mass_kg);
+  EXPECT_GT(a.final.axis_travel_m, 0.005);
+  EXPECT_GT(s.n_bottom_N, 1.0);
+  // mu_eff is F_friction / N_bottom, which the Coulomb law at each grain bounds by the plate friction 0.5.
+  EXPECT_GT(a.final.mean_mu_eff, 0.0);
+  EXPECT_LT(a.final.mean_mu_eff, 0.5 + 1e-9);
+  // The per-face loads add up to the total force on the plate.
+  Vec3 sum = Vec3::Zero();
+  for (const auto& f : s.faces) sum += f.normal_W + f.tangential_W;
+  EXPECT_NEAR((sum - s.F_Po_W_N).norm(), 0.0, 1e-9 * (1.0 + s.F_Po_W_N.norm()));
+  // Bottom normal points up (the bed pushes the plate up), its tangential part lies in the face.
+  EXPECT_GT(s.face(core::PlateFace::kBottom).normal_W.z(), 0.0);
+  EXPECT_NEAR(s.face(core::PlateFace::kBottom).tangential_W.z(), 0.0, 1e-12);
+  EXPECT_GE(s.added_mass_kg, 0.0);
+}
+
+}  // namespace
+}  // namespace granular_hopper::dem

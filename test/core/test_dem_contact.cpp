@@ -1,0 +1,272 @@
+// DEM contact laws and integrator against analytic single- and two-body results.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <random>
+
+#include "granular_hopper/core/errors.h"
+#include "granular_hopper/dem/dem_world.h"
+
+namespace granular_hopper::dem {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+constexpr double kE = 1.0e9, kNu = 0.3, kRho = 2500.0;
+
+ContactModel Model(double e, double mu, std::optional<SdsRolling> rolling = std::nullopt) {
+  return ContactModel(HertzNormal(kE, kNu), RestitutionDamping(e), MindlinTangential(mu, 1.0), rolling);
+}
+
+// One sphere of radius r above the floor of a large box.
+DemWorld SphereOverFloor(double r, double z, const ContactModel& wall, double dt, const Vec3& gravity) {
+  Particles p;
+  p.Add(Vec3(0.5, 0.5, z), r, kRho);
+  Container box;
+  box.lo = Vec3::Zero();
+  box.hi = Vec3(1.0, 1.0, 1.0);
+  DemSettings s;
+  s.dt_s = dt;
+  s.gravity = gravity;
+  return DemWorld(std::move(p), box, wall, wall, s);
+}
+
+struct Impact {
+  double peak_force = 0.0, contact_time = 0.0, exit_speed = 0.0;
+};
+
+// Head-on impact on the floor at speed v0, no gravity.
+Impact ImpactOnFloor(double e, double v0, double r, double dt) {
+  DemWorld w = SphereOverFloor(r, r * 1.001, Model(e, 0.0), dt, Vec3::Zero());
+  w.mutable_particles().v[0] = Vec3(0.0, 0.0, -v0);
+  Impact out;
+  int in_contact = 0;
+  bool touched = false;
+  for (int s = 0; s < 10000000; ++s) {
+    w.Step();
+    const double gap = w.particles().x[0].z() - r;
+    if (gap < 0.0) {
+      touched = true;
+      ++in_contact;
+      out.peak_force = std::max(out.peak_force, w.forces()[0].z());
+    } else if (touched) {
+      break;
+    }
+  }
+  out.contact_time = in_contact * dt;
+  out.exit_speed = w.particles().v[0].z();
+  return out;
+}
+
+TEST(DemLaws, EachPieceValidatesItsCoefficients) {
+  EXPECT_THROW(HertzNormal(-1.0, 0.3), core::InvalidArgument);
+  EXPECT_THROW(HertzNormal(1e9, 0.5), core::InvalidArgument);
+  EXPECT_THROW(RestitutionDamping(0.0), core::InvalidArgument);
+  EXPECT_THROW(RestitutionDamping(1.2), core::InvalidArgument);
+  EXPECT_THROW(MindlinTangential(-0.1, 1.0), core::InvalidArgument);
+  EXPECT_THROW(SdsRolling(0.0, 1.0, 0.15), core::InvalidArgument);
+  EXPECT_THROW(SdsRolling(5000.0, -1.0, 0.15), core::InvalidArgument);
+  try {
+    MindlinTangential(std::nan(""), 1.0);
+    FAIL();
+  } catch (const core::InvalidArgument& e) {
+    EXPECT_NE(std::string(e.what()).find("MindlinTangential friction = nan"), std::string::npos) << e.what();
+  }
+}
+
+TEST(DemLaws, RestitutionDampingInvertsItsOwnCollision) {
+  EXPECT_EQ(RestitutionDamping::AlphaForRestitution(1.0), 0.0);
+  for (double e : {0.2, 0.5, 0.9}) {
+    EXPECT_NEAR(RestitutionDamping::RestitutionForAlpha(RestitutionDamping::AlphaForRestitution(e)), e, 1e-6);
+  }
+  // Tsuji's polynomial fit, which LAMMPS' `damping tsuji` uses, gives alpha = 0.5986 for e = 0.5: a few per cent
+  // more damping than the exact inversion, i.e. a slightly lower restitution.
+  const double lammps_e = RestitutionDamping::RestitutionForAlpha(0.5986);
+  std::printf("[ measure  ] alpha(0.5) = %.4f; LAMMPS' alpha 0.5986 gives e = %.4f\n",
+              RestitutionDamping::AlphaForRestitution(0.5), lammps_e);
+  EXPECT_NEAR(lammps_e, 0.5, 0.03);
+  EXPECT_LT(lammps_e, 0.5);
+}
+
+TEST(DemHertz, PeakForceAndContactTimeMatchHertzTheory) {
+  const double r = 1e-3, v0 = 1.0;
+  const double m = kRho * 4.0 / 3.0 * kPi * r * r * r;
+  const double e_star = kE / (2.0 * (1.0 - kNu * kNu));
+  // Sphere on a rigid-but-equally-elastic plane: R* = r, m* = m (LAMMPS' wall convention).
+  const double k = 4.0 / 3.0 * e_star * std::sqrt(r);
+  const double d0 = std::pow(m * v0 * v0 / k, 0.4);
+  const double d_max = std::pow(1.25, 0.4) * d0;
+  const double f_max = k * std::pow(d_max, 1.5);
+  // t_c = 2 d_max / v0 * int_0^1 (1 - u^2.5)^-1/2 du, the integral being (2/5) B(2/5, 1/2).
+  const double t_c = 2.0 * d_max / v0 * 0.4 * std::tgamma(0.4) * std::tgamma(0.5) / std::tgamma(0.9);
+  const Impact hit = ImpactOnFloor(1.0, v0, r, t_c / 4000.0);
+  std::printf("[ measure  ] Hertz: peak %.4f N (theory %.4f), contact %.4g s (theory %.4g), exit %.5f m/s\n",
+              hit.peak_force, f_max, hit.contact_time, t_c, hit.exit_speed);
+  EXPECT_NEAR(hit.peak_force / f_max, 1.0, 0.02);
+  EXPECT_NEAR(hit.contact_time / t_c, 1.0, 0.02);
+  EXPECT_NEAR(hit.exit_speed, v0, 1e-3 * v0);  // no damping: elastic
+}
+
+TEST(DemDamping, RestitutionMatchesTheConfiguredValueAtAnySpeed) {
+  for (double e : {0.2, 0.5, 0.8}) {
+    for (double v0 : {0.3, 3.0}) {
+      const Impact hit = ImpactOnFloor(e, v0, 1e-3, 2e-8);
+      std::printf("[ measure  ] restitution e=%.2f v0=%.1f m/s: %.4f\n", e, v0, hit.exit_speed / v0);
+      EXPECT_NEAR(hit.exit_speed / v0, e, 0.02 * e) << "e " << e << " v0 " << v0;
+    }
+  }
+}
+
+TEST(DemFriction, PushedSphereRollsBelowAndSlipsAboveTheCoulombThreshold) {
+  // A free sphere pushed at its centre rolls without slipping while the friction it needs, 2/7 F, stays below
+  // mu m g, i.e. for F < 3.5 mu m g; beyond that it slides with a = (F - mu m g) / m.
+  const double r = 5e-3, mu = 0.5, g = 9.81, dt = 2e-7;
+  auto slip_and_accel = [&](double f_ratio) {
+    DemWorld w = SphereOverFloor(r, r * 0.99995, Model(0.3, mu), dt, Vec3(0.0, 0.0, -g));
+    w.Run(100000);  // settle on the floor
+    const double m = w.particles().mass[0];
+    w.SetExternalForce(0, Vec3(f_ratio * mu * m * g, 0.0, 0.0));
+    w.Run(20000);
+    const double v1 = w.particles().v[0].x();
+    w.Run(50000);
+    const Particles& p = w.particles();
+    const double slip = p.v[0].x() - p.w[0].y() * r;  // contact-point speed relative to the floor
+    return std::make_pair(slip, (p.v[0].x() - v1) / (50000 * dt) / g);
+  };
+  const auto [slip_below, a_below] = slip_and_accel(3.3);
+  const auto [slip_above, a_above] = slip_and_accel(3.7);
+  std::printf(
+      "[ measure  ] F=3.3 mu m g: slip %.3g m/s, a/g %.4f (rolling 5/7 F/m = %.4f); F=3.7: slip %.3g, a/g %.4f "
+      "(sliding %.4f)\n",
+      slip_below, a_below, 5.0 / 7.0 * 3.3 * mu, slip_above, a_above, (3.7 - 1.0) * mu);
+  EXPECT_LT(std::abs(slip_below), 1e-4);
+  EXPECT_NEAR(a_below, 5.0 / 7.0 * 3.3 * mu, 0.01 * a_below);
+  EXPECT_GT(slip_above, 1e-3);
+  EXPECT_NEAR(a_above, (3.7 - 1.0) * mu, 0.01 * a_above);
+}
+
+TEST(DemRolling, RollingResistanceStopsASphereAtThePredictedDistance) {
+  // Rolling without slip under a rolling torque mu_r N R: (7/5) m v dv/dt = -mu_r m g v, so d = 7 v0^2 / (10 mu_r g).
+  const double r = 5e-3, mu_r = 0.15, g = 9.81, v0 = 0.3, dt = 1e-6;
+  DemWorld w = SphereOverFloor(r, r * 0.99995, Model(0.3, 0.5, SdsRolling(5000.0, 1.0, mu_r)), dt, Vec3(0, 0, -g));
+  w.Run(20000);
+  w.mutable_particles().v[0] = Vec3(v0, 0.0, 0.0);
+  w.mutable_particles().w[0] = Vec3(0.0, v0 / r, 0.0);
+  const double x0 = w.particles().x[0].x();
+  int steps = 0;
+  while (w.particles().v[0].x() > 0.0 && steps < 10000000) {
+    w.Step();
+    ++steps;
+  }
+  const double d = w.particles().x[0].x() - x0;
+  const double expected = 7.0 * v0 * v0 / (10.0 * mu_r * g);
+  std::printf("[ measure  ] rolling stop distance %.5f m (theory %.5f m) after %.4f s\n", d, expected, steps * dt);
+  EXPECT_NEAR(d / expected, 1.0, 0.02);
+}
+
+// Grains in a closed box with random velocities, no damping or friction: KE + gravity + Hertz energy is constant.
+TEST(DemConservation, EnergyIsConservedWithoutDampingOrFriction) {
+  Particles p;
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  const double r = 1e-3;
+  for (int i = 0; i < 6; ++i) {
+    for (int j = 0; j < 6; ++j) {
+      for (int k = 0; k < 6; ++k) {
+        p.Add(Vec3(0.003 + 0.003 * i, 0.003 + 0.003 * j, 0.003 + 0.003 * k), r * (1.0 + 0.1 * u(rng)), kRho);
+        p.v.back() = Vec3(u(rng), u(rng), u(rng)) * 0.5;
+      }
+    }
+  }
+  Container box;
+  box.hi = Vec3(0.021, 0.021, 0.021);
+  box.has_lid = true;
+  DemSettings s;
+  s.dt_s = 0.05 * RayleighTimeStep(0.9e-3, kRho, HertzNormal(kE, kNu));
+  const ContactModel elastic = Model(1.0, 0.0);
+  DemWorld w(std::move(p), box, elastic, elastic, s);
+  auto total = [&w] { return w.KineticEnergy() + w.PotentialEnergy() + w.NormalElasticEnergy(); };
+  const double e0 = total(), ke0 = w.KineticEnergy();
+  double worst = 0.0;
+  for (int c = 0; c < 40; ++c) {
+    w.Run(500);
+    worst = std::max(worst, std::abs(total() - e0));
+  }
+  std::printf("[ measure  ] energy drift over %lld steps: %.3g J of %.3g J kinetic (%.2e)\n",
+              static_cast<long long>(w.step_count()), worst, ke0, worst / ke0);
+  EXPECT_LT(worst, 1e-3 * ke0);
+  EXPECT_GT(w.Rebuilds(), 1);  // the neighbour list was rebuilt along the way, histories and all
+}
+
+DemWorld RandomBed(int threads, unsigned seed) {
+  Particles p;
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  const double r = 1e-3;
+  for (int i = 0; i < 10; ++i)
+    for (int j = 0; j < 10; ++j)
+      for (int k = 0; k < 10; ++k)
+        p.Add(Vec3(0.0015 + 0.0022 * i + 1e-4 * u(rng), 0.0015 + 0.0022 * j + 1e-4 * u(rng), 0.0015 + 0.0022 * k), r,
+              kRho);
+  Container box;
+  box.hi = Vec3(0.0235, 0.0235, 0.1);
+  DemSettings s;
+  s.dt_s = 2e-6;
+  s.threads = threads;
+  const ContactModel m = Model(0.5, 0.45, SdsRolling(5000.0, 1.0, 0.15));
+  return DemWorld(std::move(p), box, m, m, s);
+}
+
+TEST(DemDeterminism, SameSeedAndThreadCountGiveBitIdenticalStates) {
+  for (int threads : {1, 2}) {
+    DemWorld a = RandomBed(threads, 3), b = RandomBed(threads, 3);
+    a.Run(3000);
+    b.Run(3000);
+    EXPECT_EQ(a.particles().x, b.particles().x) << threads << " threads";
+    EXPECT_EQ(a.particles().w, b.particles().w) << threads << " threads";
+  }
+  // And the thread count changes only rounding.
+  DemWorld one = RandomBed(1, 3), two = RandomBed(2, 3);
+  one.Run(500);
+  two.Run(500);
+  double diff = 0.0;
+  for (std::size_t i = 0; i < one.particles().size(); ++i) {
+    diff = std::max(diff, (one.particles().x[i] - two.particles().x[i]).norm());
+  }
+  EXPECT_LT(diff, 1e-9);
+}
+
+TEST(DemErrors, OverlapAtStartAndGrainsOutsideTheBoxAreRefused) {
+  Particles p;
+  p.Add(Vec3(0.01, 0.01, 0.01), 1e-3, kRho);
+  p.Add(Vec3(0.0115, 0.01, 0.01), 1e-3, kRho);  // 0.5 mm overlap
+  Container box;
+  box.hi = Vec3(0.05, 0.05, 0.05);
+  const ContactModel m = Model(0.5, 0.5);
+  try {
+    DemWorld(p, box, m, m, DemSettings{});
+    FAIL();
+  } catch (const core::InvalidArgument& e) {
+    EXPECT_NE(std::string(e.what()).find("particles 0 and 1 overlap by 0.0005"), std::string::npos) << e.what();
+  }
+  Particles out;
+  out.Add(Vec3(0.06, 0.01, 0.01), 1e-3, kRho);
+  EXPECT_THROW(DemWorld(out, box, m, m, DemSettings{}), core::InvalidArgument);
+}
+
+TEST(DemErrors, AnUnstableStepStopsNamingStepParticleAndCause) {
+  DemWorld w = SphereOverFloor(1e-3, 1.0005e-3, Model(0.5, 0.5), 1e-3, Vec3(0, 0, -9.81));  // dt 100 x Rayleigh
+  w.mutable_particles().v[0] = Vec3(0.0, 0.0, -5.0);
+  try {
+    w.Run(100);
+    FAIL() << "an unstable run went on";
+  } catch (const core::SimulationError& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find("DEM step"), std::string::npos) << m;
+    EXPECT_NE(m.find("particle 0"), std::string::npos) << m;
+    EXPECT_NE(m.find("left the container"), std::string::npos) << m;
+  }
+}
+
+}  // namespace
+}  // namespace granular_hopper::dem
