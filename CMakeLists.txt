@@ -16,7 +16,7 @@ endif()
 # first plain configure leaves the generated python messages off PYTHONPATH for run_tests.
 file(MAKE_DIRECTORY ${CMAKE_BINARY_DIR}/devel/lib/python3/dist-packages)
 
-set(ROS_DEPS roscpp rosbag std_msgs geometry_msgs sensor_msgs visualization_msgs rosgraph_msgs tf2 tf2_ros tf2_msgs)
+set(ROS_DEPS roscpp rosbag roslib std_msgs geometry_msgs sensor_msgs visualization_msgs rosgraph_msgs tf2 tf2_ros tf2_msgs)
 find_package(catkin REQUIRED COMPONENTS ${ROS_DEPS} message_generation)
 find_package(Eigen3 REQUIRED)
 find_package(yaml-cpp REQUIRED)
@@ -55,6 +55,7 @@ add_library(granular_hopper_core
   src/dem/bed.cpp
   src/dem/probes.cpp
   src/dem/dem_plate.cpp
+  src/dem/sweep.cpp
   src/plate_scenario.cpp)
 target_include_directories(granular_hopper_core PUBLIC include ${EIGEN3_INCLUDE_DIR})
 target_link_libraries(granular_hopper_core PUBLIC yaml-cpp OpenMP::OpenMP_CXX)
@@ -71,16 +72,23 @@ add_library(granular_hopper_ros
   src/ros/xmlrpc_yaml.cpp
   src/ros/params.cpp
   src/ros/plate_topics.cpp
+  src/ros/trial_bag.cpp
   src/ros/terrain_sim.cpp
   src/ros/kickoff_controller.cpp)
 target_include_directories(granular_hopper_ros PUBLIC include ${catkin_INCLUDE_DIRS})
 target_link_libraries(granular_hopper_ros PUBLIC granular_hopper_core ${catkin_LIBRARIES})
 add_dependencies(granular_hopper_ros ${PROJECT_NAME}_generate_messages_cpp)
 
-set(GH_EXECUTABLES terrain_sim_node kickoff_controller_node)
-foreach(node ${GH_EXECUTABLES})
+set(GH_NODES terrain_sim_node kickoff_controller_node)
+set(GH_TOOLS dem_sweep)
+set(GH_EXECUTABLES ${GH_NODES} ${GH_TOOLS})
+foreach(node ${GH_NODES})
   add_executable(${node} src/nodes/${node}.cpp)
   target_link_libraries(${node} granular_hopper_ros)
+endforeach()
+foreach(tool ${GH_TOOLS})
+  add_executable(${tool} src/tools/${tool}.cpp)
+  target_link_libraries(${tool} granular_hopper_ros)
 endforeach()
 
 # rosrun ignores everything under <package>/build/, which is where a plain `cmake -S . -B build` puts the

@@ -19,6 +19,7 @@
 
   <depend>roscpp</depend>
   <depend>rosbag</depend>
+  <depend>roslib</depend>
   <depend>std_msgs</depend>
   <depend>geometry_msgs</depend>
   <depend>sensor_msgs</depend>

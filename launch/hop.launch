@@ -4,7 +4,9 @@
   <arg name="angle_deg" default="60" doc="drive axis from the horizontal, (0, 90] deg, pushing down and forward"/>
   <arg name="f_max" default="500" doc="peak drive force [N]"/>
   <arg name="t_end" default="0.1" doc="duration of the half sine [s]"/>
-  <arg name="config" default="$(find granular_hopper)/config/plate_rom.yaml" doc="scenario YAML (plate, terrain, simulation)"/>
+  <arg name="backend" default="rom" doc="rom | dem: picks the default config (plate_rom.yaml | dem_quick.yaml)"/>
+  <arg name="config" default="$(eval find('granular_hopper') + ('/config/plate_rom.yaml' if arg('backend') == 'rom' else '/config/dem_quick.yaml'))" doc="scenario YAML (backend, plate, terrain or dem, simulation)"/>
+  <arg name="particles_rate" default="50" doc="sim-time rate of /terrain/particles (DEM) [Hz]; 0: never"/>
   <arg name="friction" default="" doc="fixed | table: overrides terrain.friction.mode of the config"/>
   <arg name="bag" default="$(optenv PWD /tmp)/hop.bag" doc="bag the simulator writes everything it publishes to; empty: none"/>
   <arg name="rate" default="0" doc="real-time factor of the simulation; 0 = as fast as possible"/>
@@ -23,6 +25,7 @@
     <param name="max_trials" value="$(arg max_trials)"/>
     <param name="world_frame" value="$(arg world_frame)"/>
     <param name="plate_frame" value="$(arg plate_frame)"/>
+    <param name="particles_rate" value="$(arg particles_rate)"/>
   </node>
 
   <node if="$(arg controller)" pkg="granular_hopper" type="kickoff_controller_node" name="kickoff_controller" output="screen">

@@ -29,6 +29,12 @@ std::string FormatNumber(double value) {
   return buf;
 }
 
+std::string FormatShort(double value, int digits) {
+  char buf[32];
+  std::snprintf(buf, sizeof(buf), "%.*g", digits, value);
+  return buf;
+}
+
 void RequireIn(const std::string& name, double value, const Interval& range, const std::string& unit) {
   if (range.Contains(value)) return;
   const std::string u = unit.empty() ? "" : " " + unit;

@@ -235,7 +235,8 @@ BedStats MeasureBed(const Particles& p, const Container& box) {
   s.surface_z_m = columns ? sum / columns : box.lo.z();
   const Vec3 lo(box.lo.x() + 2 * d, box.lo.y() + 2 * d, box.lo.z() + 2 * d);
   const Vec3 hi(box.hi.x() - 2 * d, box.hi.y() - 2 * d, s.surface_z_m - 3 * d);
-  if (!(hi.x() > lo.x() && hi.y() > lo.y() && hi.z() > lo.z())) {
+  // A core thinner than two diameters holds too few centres for a meaningful solid fraction.
+  if (!((hi - lo).array() > 2.0 * d).all()) {
     s.porosity = std::numeric_limits<double>::quiet_NaN();  // bed too small for a core region
     return s;
   }

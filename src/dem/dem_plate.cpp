@@ -127,13 +127,31 @@ void DemPlate::UpdateState() {
   st.added_mass_kg = added_mass_.mass_kg;
 }
 
+void DemPlate::SetPlateStartBack(double back_m) {
+  DemPlateConfig c = config_;
+  c.plate_start_back_m = back_m;
+  c.Validate();
+  config_ = c;
+}
+
+core::ParticleView DemPlate::Grains() const {
+  core::ParticleView v;
+  const Particles& p = world_->particles();
+  v.x = &p.x;
+  v.v = &p.v;
+  v.radius = &p.radius;
+  v.origin = origin_;
+  v.added_mass_threshold = config_.added_mass_threshold;
+  return v;
+}
+
 std::string DemPlate::Describe() const {
   const GrainSpec& g = config_.bed.grain;
   return "DEM terrain: " + std::to_string(world_->particles().size()) + " grains r=" + FormatNumber(g.radius_m) +
          " m, E=" + FormatNumber(g.youngs_modulus_Pa) + " Pa, mu=" + FormatNumber(g.friction) + "/" +
          FormatNumber(config_.plate_friction) + ", mu_r=" + FormatNumber(g.rolling_friction) + ", porosity " +
-         FormatNumber(std::round(bed_stats_.porosity * 1e4) / 1e4) + (bed_from_cache_ ? " (cached bed)" : "") +
-         ", dt " + FormatNumber(TimeStep()) + " s, " + std::to_string(config_.bed.threads) + " thread(s)";
+         core::FormatShort(bed_stats_.porosity) + (bed_from_cache_ ? " (cached bed)" : "") + ", dt " +
+         core::FormatShort(TimeStep()) + " s, " + std::to_string(config_.bed.threads) + " thread(s)";
 }
 
 }  // namespace granular_hopper::dem

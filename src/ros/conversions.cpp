@@ -1,6 +1,7 @@
 #include "granular_hopper/ros/conversions.h"
 
 #include <cmath>
+#include <cstdio>
 #include <limits>
 
 #include "granular_hopper/core/errors.h"
@@ -149,6 +150,104 @@ core::HopMetrics FromMsg(const granular_hopper::HopMetrics& m) {
   h.mean_mu_eff = m.mean_mu_eff;
   h.added_mass_kg = m.added_mass;
   return h;
+}
+
+}  // namespace granular_hopper_ros
+
+namespace granular_hopper_ros {
+
+namespace {
+double NormalizedSpeed(const Eigen::Vector3d& v_grain, const Eigen::Vector3d& v_plate) {
+  const double s2 = v_plate.squaredNorm();
+  return s2 > 1e-12 ? v_plate.dot(v_grain) / s2 : std::numeric_limits<double>::quiet_NaN();
+}
+}  // namespace
+
+sensor_msgs::PointCloud2 ToPointCloud2(const core::ParticleView& g, const Eigen::Vector3d& v_plate,
+                                       const std_msgs::Header& header) {
+  sensor_msgs::PointCloud2 m;
+  m.header = header;
+  const char* names[] = {"x", "y", "z", "vx", "vy", "vz", "v_norm", "radius"};
+  for (int k = 0; k < 8; ++k) {
+    sensor_msgs::PointField f;
+    f.name = names[k];
+    f.offset = 4 * k;
+    f.datatype = sensor_msgs::PointField::FLOAT32;
+    f.count = 1;
+    m.fields.push_back(f);
+  }
+  m.height = 1;
+  m.width = static_cast<std::uint32_t>(g.size());
+  m.point_step = 32;
+  m.row_step = m.point_step * m.width;
+  m.is_bigendian = false;
+  m.is_dense = false;  // v_norm is NaN while the plate is still
+  m.data.resize(m.row_step);
+  float* out = reinterpret_cast<float*>(m.data.data());
+  for (std::size_t i = 0; i < g.size(); ++i, out += 8) {
+    const Eigen::Vector3d x = (*g.x)[i] - g.origin;
+    const Eigen::Vector3d& v = (*g.v)[i];
+    const float rec[8] = {static_cast<float>(x.x()),
+                          static_cast<float>(x.y()),
+                          static_cast<float>(x.z()),
+                          static_cast<float>(v.x()),
+                          static_cast<float>(v.y()),
+                          static_cast<float>(v.z()),
+                          static_cast<float>(NormalizedSpeed(v, v_plate)),
+                          static_cast<float>((*g.radius)[i])};
+    std::copy(rec, rec + 8, out);
+  }
+  return m;
+}
+
+visualization_msgs::MarkerArray ToAddedMassMarkers(const core::ParticleView& g, const core::PlateState& state,
+                                                   const std_msgs::Header& header) {
+  visualization_msgs::MarkerArray out;
+  visualization_msgs::Marker region;
+  region.header = header;
+  region.ns = "added_mass";
+  region.id = 0;
+  region.type = visualization_msgs::Marker::SPHERE_LIST;
+  region.pose.orientation.w = 1.0;
+  region.color.r = 0.9f;
+  region.color.g = 0.1f;
+  region.color.b = 0.1f;
+  region.color.a = 0.8f;
+  double r_mean = 0.0;
+  for (std::size_t i = 0; i < g.size(); ++i) {
+    if (!(NormalizedSpeed((*g.v)[i], state.v_WPo_mps) > g.added_mass_threshold)) continue;
+    const Eigen::Vector3d x = (*g.x)[i] - g.origin;
+    geometry_msgs::Point p;
+    p.x = x.x();
+    p.y = x.y();
+    p.z = x.z();
+    region.points.push_back(p);
+    r_mean += (*g.radius)[i];
+  }
+  if (region.points.empty()) {
+    region.action = visualization_msgs::Marker::DELETE;
+  } else {
+    r_mean /= static_cast<double>(region.points.size());
+    region.scale.x = region.scale.y = region.scale.z = 2.0 * r_mean;
+  }
+  out.markers.push_back(region);
+  visualization_msgs::Marker label;
+  label.header = header;
+  label.ns = "added_mass";
+  label.id = 1;
+  label.type = visualization_msgs::Marker::TEXT_VIEW_FACING;
+  label.pose.position.x = state.p_WPo_m.x();
+  label.pose.position.y = state.p_WPo_m.y();
+  label.pose.position.z = state.p_WPo_m.z() + 0.05;
+  label.pose.orientation.w = 1.0;
+  label.scale.z = 0.01;
+  label.color.r = label.color.g = label.color.b = label.color.a = 1.0f;
+  char text[96];
+  std::snprintf(text, sizeof(text), "added mass %.3f kg (%zu grains, v_norm > %.2f)", state.added_mass_kg,
+                region.points.size(), g.added_mass_threshold);
+  label.text = text;
+  out.markers.push_back(label);
+  return out;
 }
 
 }  // namespace granular_hopper_ros

@@ -19,7 +19,7 @@ KickoffControllerOptions ReadKickoffControllerOptions(const ros::NodeHandle& pnh
   const std::vector<double> forces = GetDoubleList(pnh, "forces");
   o.delay_s = GetDouble(pnh, "delay", 0.0, Interval::Closed(0.0, 3600.0), "s");
   try {
-    const double angle = angle_deg == 90.0 ? 1.57079632679489661923 : core::DegToRad(angle_deg);
+    const double angle = core::DegToRad(angle_deg);
     o.profile = times.empty() && forces.empty() ? core::KickoffProfile::HalfSine(f_max, t_end, angle)
                                                 : core::KickoffProfile::Sampled(times, forces, angle);
   } catch (const core::InvalidArgument& e) {

@@ -23,6 +23,8 @@ PlateTopics::PlateTopics(ros::NodeHandle& nh, FrameIds frames, BagWriter* bag) :
   pose_pub_ = nh.advertise<geometry_msgs::PoseStamped>("plate/pose", 1000);
   twist_pub_ = nh.advertise<geometry_msgs::TwistStamped>("plate/twist", 1000);
   metrics_pub_ = nh.advertise<granular_hopper::HopMetrics>("hop/metrics", 1000);
+  particles_pub_ = nh.advertise<sensor_msgs::PointCloud2>("terrain/particles", 10);
+  markers_pub_ = nh.advertise<visualization_msgs::MarkerArray>("terrain/added_mass", 10);
   command_topic_ = nh.resolveName("kickoff");
 }
 
@@ -47,6 +49,15 @@ void PlateTopics::PublishConfig(const std::string& yaml, const ros::Time& stamp)
 
 void PlateTopics::RecordCommand(const granular_hopper::KickoffProfile& msg, const ros::Time& start) {
   if (bag_) bag_->Write(command_topic_, start, msg);
+}
+
+void PlateTopics::PublishParticles(const ros::Time& stamp, const core::ParticleView& grains,
+                                   const core::PlateState& state) {
+  std_msgs::Header h;
+  h.stamp = stamp;
+  h.frame_id = frames_.world;
+  Send(particles_pub_, ToPointCloud2(grains, state.v_WPo_mps, h), stamp);
+  Send(markers_pub_, ToAddedMassMarkers(grains, state, h), stamp);
 }
 
 void PlateTopics::PublishTransform(const ros::Time& stamp, const core::PlateState& state) {

@@ -39,7 +39,7 @@ std::string DescribeProfile(const core::KickoffProfile& p) {
 
 TerrainSimOptions ReadTerrainSimOptions(const ros::NodeHandle& pnh) {
   RejectUnknownParams(pnh, {"config", "config_file", "bag", "replay_bag", "replay_topic", "rate", "start_time",
-                            "max_trials", "world_frame", "plate_frame"});
+                            "max_trials", "world_frame", "plate_frame", "particles_rate"});
   TerrainSimOptions o;
   o.bag_path = GetString(pnh, "bag", "", true);
   o.replay_bag = GetString(pnh, "replay_bag", "", true);
@@ -47,6 +47,7 @@ TerrainSimOptions ReadTerrainSimOptions(const ros::NodeHandle& pnh) {
   o.rate = GetDouble(pnh, "rate", o.rate, Interval::Closed(0.0, 1e6), "");
   o.start_time_s = GetDouble(pnh, "start_time", o.start_time_s, Interval{0.0, 4.0e9, true, false}, "s");
   o.max_trials = GetInt(pnh, "max_trials", o.max_trials, 0, 1000000);
+  o.particles_rate_hz = GetDouble(pnh, "particles_rate", o.particles_rate_hz, Interval::Closed(0.0, 1e6), "Hz");
   o.frames.world = GetString(pnh, "world_frame", o.frames.world, false);
   o.frames.plate = GetString(pnh, "plate_frame", o.frames.plate, false);
 
@@ -68,7 +69,15 @@ TerrainSimOptions ReadTerrainSimOptions(const ros::NodeHandle& pnh) {
 
 TerrainSim::TerrainSim(ros::NodeHandle nh, TerrainSimOptions options) : nh_(nh), options_(std::move(options)) {
   if (!options_.replay_bag.empty()) LoadReplay();
-  backend_ = granular_hopper::MakePlateBackend(options_.scenario);
+  // A DEM bed can take minutes to prepare the first time (then it comes from the cache): say how it goes.
+  ros::WallTime last_note = ros::WallTime::now();
+  backend_ = granular_hopper::MakePlateBackend(
+      options_.scenario, [&last_note](const std::string& phase, double fraction, double ke_per_grain) {
+        if ((ros::WallTime::now() - last_note).toSec() < 5.0) return;
+        last_note = ros::WallTime::now();
+        ROS_INFO("terrain_sim: preparing the bed: %s %.0f%%, kinetic energy %.3g J per grain", phase.c_str(),
+                 100.0 * fraction, ke_per_grain);
+      });
   if (!options_.bag_path.empty()) bag_ = std::make_unique<BagWriter>(options_.bag_path);
   topics_ = std::make_unique<PlateTopics>(nh_, options_.frames, bag_.get());
   if (options_.replay_bag.empty()) {
@@ -169,21 +178,31 @@ void TerrainSim::RunTrial(PendingTrial pending) {
   const double dt = trial.TimeStep();
   const std::int64_t publish_every = std::max<std::int64_t>(1, std::llround(1.0 / (sim.publish_rate_hz * dt)));
   ROS_INFO("terrain_sim: trial %u: %s, %lld steps of %s s", index, DescribeProfile(pending.profile).c_str(),
-           static_cast<long long>(trial.TotalSteps()), FormatNumber(dt).c_str());
+           static_cast<long long>(trial.TotalSteps()), core::FormatShort(dt).c_str());
 
   pace_wall_origin_ = ros::WallTime::now();
   pace_sim_origin_ns_ = start_ns;
   ros::WallTime last_progress = pace_wall_origin_;
-  topics_->PublishState(ToRosTime(now_ns_), trial.State(), axis_W, trial.Metrics(), index, false);
+  const bool with_grains = backend_->Grains().size() > 0 && options_.particles_rate_hz > 0.0;
+  const std::int64_t grains_period_ns = with_grains ? SecondsToNanoseconds(1.0 / options_.particles_rate_hz) : 0;
+  std::int64_t next_grains_ns = start_ns;
+  auto publish = [&](bool final) {
+    const ros::Time stamp = ToRosTime(now_ns_);
+    topics_->PublishState(stamp, trial.State(), axis_W, trial.Metrics(), index, final);
+    if (with_grains && (now_ns_ >= next_grains_ns || final)) {
+      topics_->PublishParticles(stamp, backend_->Grains(), trial.State());
+      next_grains_ns = now_ns_ + grains_period_ns;
+    }
+  };
+  publish(false);
   try {
     while (!trial.Done() && !stop_requested_) {
       trial.StepUntil(trial.StepIndex() + publish_every);
       // Stamps from the step count, rounded once, so a replay reproduces them exactly.
       now_ns_ = start_ns + std::llround(static_cast<double>(trial.StepIndex()) * dt * 1e9);
       PaceTo(now_ns_);
-      const ros::Time stamp = ToRosTime(now_ns_);
-      topics_->PublishClock(stamp);
-      topics_->PublishState(stamp, trial.State(), axis_W, trial.Metrics(), index, trial.Done());
+      topics_->PublishClock(ToRosTime(now_ns_));
+      publish(trial.Done());
       ros::spinOnce();  // commands that arrive now wait in the queue
       const ros::WallTime wall = ros::WallTime::now();
       if ((wall - last_progress).toSec() > kProgressPeriodS) {
@@ -196,7 +215,7 @@ void TerrainSim::RunTrial(PendingTrial pending) {
     }
   } catch (const core::SimulationError& e) {
     ROS_ERROR("terrain_sim: trial %u stopped: %s", index, e.what());
-    topics_->PublishState(ToRosTime(now_ns_), trial.State(), axis_W, trial.Metrics(), index, true);
+    publish(true);
     ++trials_done_;
     failed_ = true;
     return;

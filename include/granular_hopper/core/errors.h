@@ -48,6 +48,8 @@ struct Interval {
 
 /// Shortest text that reads back to the same double ("0.1", "1e-05", "nan").
 std::string FormatNumber(double value);
+/// For people, not round trips: `digits` significant digits ("8.221e-06").
+std::string FormatShort(double value, int digits = 4);
 
 /// Throws InvalidArgument "<name> = <value> <unit> is out of range: expected <range> <unit>" unless the value
 /// (finite or not) lies in the range. Infinite bounds reject infinities, so every check also rejects NaN and inf.

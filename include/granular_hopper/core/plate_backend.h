@@ -2,11 +2,23 @@
 // interface and do not know whether the reduced-order model or the DEM computes it.
 #pragma once
 
+#include <Eigen/Core>
 #include <string>
+#include <vector>
 
 #include "granular_hopper/core/plate_state.h"
 
 namespace granular_hopper::core {
+
+/// Read-only view of a backend's grains, in the frame of PlateState (origin: where the plate rested).
+struct ParticleView {
+  const std::vector<Eigen::Vector3d>* x = nullptr;  // positions in the backend's own frame
+  const std::vector<Eigen::Vector3d>* v = nullptr;
+  const std::vector<double>* radius = nullptr;
+  Eigen::Vector3d origin = Eigen::Vector3d::Zero();  // subtract from x to get the PlateState frame
+  double added_mass_threshold = 0.5;                 // v_norm above which a grain moves with the plate
+  std::size_t size() const { return x ? x->size() : 0; }
+};
 
 class PlateBackend {
  public:
@@ -21,6 +33,8 @@ class PlateBackend {
   virtual const PlateState& State() const = 0;
   /// One line for logs, e.g. "ROM terrain: spring, damper, inertial, plasticity, friction fixed mu=0.5".
   virtual std::string Describe() const = 0;
+  /// The grains, for backends that have them (empty view otherwise).
+  virtual ParticleView Grains() const { return {}; }
 };
 
 }  // namespace granular_hopper::core

@@ -45,6 +45,10 @@ class DemPlate final : public core::PlateBackend {
   double TimeStep() const override { return config_.TimeStep(); }
   const core::PlateState& State() const override { return state_; }
   std::string Describe() const override;
+  core::ParticleView Grains() const override;
+
+  /// Where the next Reset places the plate: this far behind the box centre [m] (validated like the config).
+  void SetPlateStartBack(double back_m);
 
   const DemWorld& world() const { return *world_; }
   const DemPlateConfig& config() const { return config_; }

@@ -15,9 +15,12 @@
 #include <granular_hopper/KickoffProfile.h>
 #include <granular_hopper/PlateContact.h>
 #include <ros/time.h>
+#include <sensor_msgs/PointCloud2.h>
+#include <visualization_msgs/MarkerArray.h>
 
 #include "granular_hopper/core/hop_metrics.h"
 #include "granular_hopper/core/kickoff_profile.h"
+#include "granular_hopper/core/plate_backend.h"
 #include "granular_hopper/core/plate_state.h"
 
 namespace granular_hopper_ros {
@@ -49,6 +52,15 @@ geometry_msgs::WrenchStamped ToCommandWrenchMsg(const core::PlateState& state, c
                                                 const std_msgs::Header& header);
 geometry_msgs::TransformStamped ToTransformMsg(const core::PlateState& state, const std_msgs::Header& header,
                                                const std::string& child_frame_id);
+/// The grain field as PointCloud2 (float32 fields x y z vx vy vz v_norm radius; positions in the PlateState
+/// frame). v_norm is eq. 2 against the plate velocity, NaN while the plate is still.
+sensor_msgs::PointCloud2 ToPointCloud2(const core::ParticleView& grains, const Eigen::Vector3d& v_plate,
+                                       const std_msgs::Header& header);
+/// The added-mass region (grains with v_norm above the view's threshold) as a red sphere list, plus a text
+/// label with its mass; an empty list (action DELETE) while the plate is still.
+visualization_msgs::MarkerArray ToAddedMassMarkers(const core::ParticleView& grains, const core::PlateState& state,
+                                                   const std_msgs::Header& header);
+
 /// Plate-trial metrics: efficiency and take-off velocity are NaN (they belong to robot hops).
 granular_hopper::HopMetrics ToMsg(const core::HopMetrics& metrics, std::uint32_t trial, bool final,
                                   const std_msgs::Header& header);

@@ -11,6 +11,7 @@
 #include <granular_hopper/KickoffProfile.h>
 
 #include "granular_hopper/core/hop_metrics.h"
+#include "granular_hopper/core/plate_backend.h"
 #include "granular_hopper/core/plate_state.h"
 #include "granular_hopper/ros/bag_writer.h"
 
@@ -38,6 +39,8 @@ class PlateTopics {
   /// tf, contact, wrenches, pose, twist and metrics of one instant.
   void PublishState(const ros::Time& stamp, const core::PlateState& state, const Eigen::Vector3d& axis_W,
                     const core::HopMetrics& metrics, std::uint32_t trial, bool final);
+  /// The grain field (PointCloud2) and the added-mass region (MarkerArray), for backends with grains.
+  void PublishParticles(const ros::Time& stamp, const core::ParticleView& grains, const core::PlateState& state);
   std::string CommandTopic() const { return command_topic_; }
   std::string ConfigTopic() const { return config_pub_.getTopic(); }
 
@@ -49,7 +52,7 @@ class PlateTopics {
   BagWriter* bag_;
   std::string command_topic_;
   ros::Publisher clock_pub_, config_pub_, tf_pub_, contact_pub_, terrain_wrench_pub_, command_pub_, pose_pub_,
-      twist_pub_, metrics_pub_;
+      twist_pub_, metrics_pub_, particles_pub_, markers_pub_;
 };
 
 }  // namespace granular_hopper_ros

@@ -35,9 +35,10 @@ struct TerrainSimOptions {
   std::string bag_path;         // empty: no recording
   std::string replay_bag;       // non-empty: run the commands recorded there, then exit
   std::string replay_topic = "/kickoff";
-  double rate = 0.0;          // real-time factor; 0 = as fast as possible
-  double start_time_s = 1.0;  // sim time of the first /clock (never 0: ROS reads 0 as "no time yet")
-  int max_trials = 0;         // stop after this many trials; 0 = keep serving commands
+  double rate = 0.0;                // real-time factor; 0 = as fast as possible
+  double particles_rate_hz = 50.0;  // sim-time rate of /terrain/particles for backends with grains; 0: never
+  double start_time_s = 1.0;        // sim time of the first /clock (never 0: ROS reads 0 as "no time yet")
+  int max_trials = 0;               // stop after this many trials; 0 = keep serving commands
   FrameIds frames;
 };
 

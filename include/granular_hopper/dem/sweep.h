@@ -1,0 +1,67 @@
+// The paper's DEM study (§III, Fig. 6-10): the same kick at several angles, with the figures' data.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "granular_hopper/core/hop_metrics.h"
+#include "granular_hopper/core/kickoff_profile.h"
+#include "granular_hopper/dem/dem_plate.h"
+
+namespace granular_hopper::dem {
+
+/// One grain of a field slice (the band of grains across the plate's width), in the trial frame.
+struct SliceGrain {
+  double x, z, radius, v_norm, horizontal, vertical;
+};
+
+struct FieldSlice {
+  double t_s = 0.0;
+  std::vector<SliceGrain> grains;
+  core::PlateState plate;
+};
+
+/// One sample of a trial's time series.
+struct TrialSample {
+  core::PlateState state;
+  AddedMassRegion added_mass;
+  core::HopPhase phase = core::HopPhase::kIdle;
+};
+
+struct SweepTrial {
+  double angle_deg = 0.0;
+  double start_back_m = 0.0;
+  core::KickoffProfile profile = core::PaperProfile(1.0);
+  std::vector<TrialSample> samples;  // at the sweep's sample rate
+  std::vector<FieldSlice> slices;    // at t_end / 2 and t_end (Fig. 8, 9)
+  core::HopMetrics metrics;          // final
+  // The paper's "stable phase": the drive window where the plate moves at least half its peak speed.
+  double mu_eff_steady = 0.0;
+  double added_mass_kg = 0.0, added_mass_thickness_m = 0.0, added_mass_offset_m = 0.0;  // means over it
+  double final_depth_m = 0.0;  // along the force axis at the end of the drive
+  double peak_speed_mps = 0.0;
+  double wall_time_s = 0.0;
+};
+
+struct SweepOptions {
+  std::vector<double> angles_deg{90.0, 60.0, 30.0};
+  double f_max_N = 500.0;
+  double t_end_s = 0.1;
+  double post_drive_s = 0.02;
+  double sample_rate_hz = 2000.0;
+  /// The plate starts this fraction of the free room behind centre, times cos(angle), so it has room ahead.
+  double start_back_fraction = 0.8;
+};
+
+/// Progress: angle, fraction of that trial done, wall seconds so far.
+using SweepProgress = std::function<void(double angle_deg, double fraction, double wall_s)>;
+
+/// Runs every angle on a fresh copy of one prepared bed.
+std::vector<SweepTrial> RunSweep(const DemPlateConfig& config, const SweepOptions& options,
+                                 const SweepProgress& progress = nullptr, const DemProgress& bed_progress = nullptr);
+
+/// Writes trial_<angle>.csv (time series), field_<angle>_<t>.csv (slices), sweep.csv (the table) and
+/// friction_table.yaml (mu(theta) for the ROM) into dir (which must exist).
+void WriteSweep(const std::vector<SweepTrial>& trials, const std::string& dir, const std::string& source);
+
+}  // namespace granular_hopper::dem

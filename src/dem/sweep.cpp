@@ -1,0 +1,175 @@
+#include "granular_hopper/dem/sweep.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <map>
+
+#include "granular_hopper/core/errors.h"
+#include "granular_hopper/core/plate_trial.h"
+
+namespace granular_hopper::dem {
+
+using core::FormatNumber;
+
+namespace {
+
+FieldSlice TakeSlice(const DemPlate& plate, double t_s) {
+  FieldSlice s;
+  s.t_s = t_s;
+  s.plate = plate.State();
+  const Particles& p = plate.world().particles();
+  const Plate& pl = plate.world().plate();
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    // The band of grains across the plate's width, as the paper's cut through the middle.
+    if (std::abs(p.x[i].y() - pl.center.y()) > pl.half_extents.y()) continue;
+    const NormalizedVelocity n = NormalizeVelocity(p.v[i], pl.velocity);
+    const Vec3 x = p.x[i] - plate.origin();
+    s.grains.push_back({x.x(), x.z(), p.radius[i], n.v_norm, n.horizontal, n.vertical});
+  }
+  return s;
+}
+
+void Summarize(SweepTrial& t) {
+  double peak = 0.0;
+  for (const auto& s : t.samples) peak = std::max(peak, s.state.v_axis_mps);
+  t.peak_speed_mps = peak;
+  double f = 0.0, n = 0.0, mass = 0.0, thick = 0.0, off = 0.0;
+  int count = 0;
+  const double t_end = t.profile.DriveEnd();
+  for (const auto& s : t.samples) {
+    if (s.state.t_s <= t_end) t.final_depth_m = s.state.s_axis_m;
+    if (s.state.t_s > t_end || s.state.v_axis_mps < 0.5 * peak) continue;
+    f += s.state.f_friction_N;
+    n += s.state.n_bottom_N;
+    if (std::isfinite(s.added_mass.mass_kg)) {
+      mass += s.added_mass.mass_kg;
+      thick += s.added_mass.thickness_m;
+      off += s.added_mass.offset_m;
+      ++count;
+    }
+  }
+  t.mu_eff_steady = n > 0.0 ? f / n : std::numeric_limits<double>::quiet_NaN();
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  t.added_mass_kg = count ? mass / count : nan;
+  t.added_mass_thickness_m = count ? thick / count : nan;
+  t.added_mass_offset_m = count ? off / count : nan;
+}
+
+}  // namespace
+
+std::vector<SweepTrial> RunSweep(const DemPlateConfig& base, const SweepOptions& o, const SweepProgress& progress,
+                                 const DemProgress& bed_progress) {
+  if (o.angles_deg.empty()) throw core::InvalidArgument("dem sweep: no angles");
+  std::vector<SweepTrial> out;
+  for (double angle : o.angles_deg) core::RequireIn("sweep angle", angle, core::Interval::OpenClosed(0.0, 90.0), "deg");
+  // One bed preparation (or cache read) for all angles.
+  DemPlate plate_backend(base, bed_progress);
+  DemPlate* plate = &plate_backend;
+  const double room = 0.5 * (base.bed.box_size_m.x() - base.plate_size_m.x());
+  for (double angle : o.angles_deg) {
+    SweepTrial t;
+    t.angle_deg = angle;
+    t.start_back_m = o.start_back_fraction * room * std::cos(core::DegToRad(angle));
+    plate->SetPlateStartBack(t.start_back_m);
+    t.profile = core::KickoffProfile::HalfSine(o.f_max_N, o.t_end_s, core::DegToRad(angle));
+    const auto wall0 = std::chrono::steady_clock::now();
+    core::PlateTrial trial(*plate, t.profile, o.post_drive_s);
+    const std::int64_t every = std::max<std::int64_t>(1, std::llround(1.0 / (o.sample_rate_hz * trial.TimeStep())));
+    const std::int64_t mid_step = std::llround(0.5 * o.t_end_s / trial.TimeStep());
+    const std::int64_t end_step = std::llround(o.t_end_s / trial.TimeStep());
+    t.samples.push_back({trial.State(), plate->added_mass(), core::HopPhase::kLoading});
+    while (!trial.Done()) {
+      std::int64_t target = trial.StepIndex() + every;
+      for (std::int64_t special : {mid_step, end_step}) {
+        if (trial.StepIndex() < special && special < target) target = special;
+      }
+      trial.StepUntil(target);
+      t.samples.push_back({trial.State(), plate->added_mass(), trial.Metrics().phase});
+      if (trial.StepIndex() == mid_step || trial.StepIndex() == end_step) {
+        t.slices.push_back(TakeSlice(*plate, trial.State().t_s));
+      }
+      if (progress && t.samples.size() % 20 == 0) {
+        progress(angle, static_cast<double>(trial.StepIndex()) / static_cast<double>(trial.TotalSteps()),
+                 std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count());
+      }
+    }
+    t.metrics = trial.Metrics();
+    t.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+    Summarize(t);
+    out.push_back(std::move(t));
+  }
+  return out;
+}
+
+namespace {
+
+std::string AngleTag(double a) {
+  char b[16];
+  std::snprintf(b, sizeof(b), "%g", a);
+  return b;
+}
+
+std::ofstream Open(const std::string& path) {
+  std::ofstream f(path);
+  if (!f) throw std::runtime_error("cannot write '" + path + "'");
+  f.precision(9);
+  return f;
+}
+
+}  // namespace
+
+void WriteSweep(const std::vector<SweepTrial>& trials, const std::string& dir, const std::string& source) {
+  for (const SweepTrial& t : trials) {
+    std::ofstream f = Open(dir + "/trial_" + AngleTag(t.angle_deg) + ".csv");
+    f << "t,F_drive,s_axis,v_axis,dx,depth_z,N_bottom,F_friction,mu_eff,F_total_x,F_total_z,"
+         "bottom_n,bottom_t,top_n,top_t,front_n,front_t,back_n,back_t,left_n,left_t,right_n,right_t,"
+         "added_mass,added_mass_thickness,added_mass_offset,phase\n";
+    for (const TrialSample& s : t.samples) {
+      const core::PlateState& p = s.state;
+      f << p.t_s << ',' << p.drive_force_N << ',' << p.s_axis_m << ',' << p.v_axis_mps << ',' << p.p_WPo_m.x() << ','
+        << -p.p_WPo_m.z() << ',' << p.n_bottom_N << ',' << p.f_friction_N << ','
+        << core::EffectiveFriction(p.f_friction_N, p.n_bottom_N) << ',' << p.F_Po_W_N.x() << ',' << p.F_Po_W_N.z();
+      for (const auto& face : p.faces) f << ',' << face.normal_W.norm() << ',' << face.tangential_W.norm();
+      f << ',' << s.added_mass.mass_kg << ',' << s.added_mass.thickness_m << ',' << s.added_mass.offset_m << ','
+        << core::PhaseName(s.phase) << '\n';
+    }
+    for (const FieldSlice& sl : t.slices) {
+      char name[64];
+      std::snprintf(name, sizeof(name), "/field_%s_t%.0fms.csv", AngleTag(t.angle_deg).c_str(), sl.t_s * 1e3);
+      std::ofstream g = Open(dir + name);
+      g << "# plate bottom centre x=" << sl.plate.p_WPo_m.x() << " z=" << sl.plate.p_WPo_m.z()
+        << " v_axis=" << sl.plate.v_axis_mps << " angle_deg=" << t.angle_deg << "\n";
+      g << "x,z,radius,v_norm,v_norm_horizontal,v_norm_vertical\n";
+      for (const SliceGrain& q : sl.grains) {
+        g << q.x << ',' << q.z << ',' << q.radius << ',' << q.v_norm << ',' << q.horizontal << ',' << q.vertical
+          << '\n';
+      }
+    }
+  }
+  std::ofstream s = Open(dir + "/sweep.csv");
+  s << "angle_deg,final_depth_m,peak_speed_mps,mu_eff_steady,added_mass_kg,added_mass_thickness_m,"
+       "added_mass_offset_m\n";
+  for (const SweepTrial& t : trials) {
+    s << t.angle_deg << ',' << t.final_depth_m << ',' << t.peak_speed_mps << ',' << t.mu_eff_steady << ','
+      << t.added_mass_kg << ',' << t.added_mass_thickness_m << ',' << t.added_mass_offset_m << '\n';
+  }
+  // mu(theta) for the ROM, sorted by angle as its table requires.
+  std::map<double, double> table;
+  for (const SweepTrial& t : trials) {
+    if (std::isfinite(t.mu_eff_steady)) table[t.angle_deg] = std::min(2.0, std::max(0.0, t.mu_eff_steady));
+  }
+  std::ofstream y = Open(dir + "/friction_table.yaml");
+  y << "# Steady effective friction mu_eff = F_friction / N_bottom (eq. 3) per kick angle, measured by dem_sweep\n"
+    << "# from " << source << ". Use as terrain.friction.table of a ROM config (mode: table).\n";
+  std::string angles, mus;
+  for (const auto& [a, m] : table) {
+    angles += (angles.empty() ? "" : ", ") + FormatNumber(a);
+    mus += (mus.empty() ? "" : ", ") + FormatNumber(std::round(m * 1e4) / 1e4);
+  }
+  y << "angle_deg: [" << angles << "]\nmu: [" << mus << "]\n";
+}
+
+}  // namespace granular_hopper::dem

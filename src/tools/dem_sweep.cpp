@@ -1,0 +1,142 @@
+// dem_sweep: the paper's DEM study in one command. Runs the kick at 90/60/30 deg (or --angles) on one
+// prepared bed and writes the figures' data, the sweep table, the ROM friction table and a recording bag per
+// trial, then draws the figures (scripts/plot_dem_sweep.py).
+//   rosrun granular_hopper dem_sweep --config CONFIG.yaml --out DIR [--angles 90,60,30] [--fmax 500]
+//                                    [--tend 0.1] [--threads N] [--no-plots]
+#include <sys/stat.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <sstream>
+#include <string>
+
+#include <ros/package.h>
+
+#include "granular_hopper/core/errors.h"
+#include "granular_hopper/core/yaml_reader.h"
+#include "granular_hopper/dem/sweep.h"
+#include "granular_hopper/plate_scenario.h"
+#include "granular_hopper/ros/trial_bag.h"
+
+namespace {
+
+int Usage(const char* why) {
+  if (why) std::fprintf(stderr, "dem_sweep: %s\n", why);
+  std::fprintf(stderr,
+               "usage: dem_sweep --config CONFIG.yaml --out DIR [--angles 90,60,30] [--fmax 500] [--tend 0.1]\n"
+               "                 [--threads N] [--no-plots]\n");
+  return 2;
+}
+
+double ParseNumber(const std::string& flag, const std::string& text) {
+  char* end = nullptr;
+  const double v = std::strtod(text.c_str(), &end);
+  if (text.empty() || *end != '\0')
+    throw granular_hopper::core::InvalidArgument(flag + " '" + text + "' is not a number");
+  return v;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  using namespace granular_hopper;
+  std::string config_path, out_dir;
+  dem::SweepOptions options;
+  int threads = 0;
+  bool plots = true;
+  try {
+    for (int i = 1; i < argc; ++i) {
+      const std::string a = argv[i];
+      auto value = [&]() -> std::string {
+        if (i + 1 >= argc) throw core::InvalidArgument(a + " needs a value");
+        return argv[++i];
+      };
+      if (a == "--config")
+        config_path = value();
+      else if (a == "--out")
+        out_dir = value();
+      else if (a == "--fmax")
+        options.f_max_N = ParseNumber(a, value());
+      else if (a == "--tend")
+        options.t_end_s = ParseNumber(a, value());
+      else if (a == "--threads")
+        threads = static_cast<int>(ParseNumber(a, value()));
+      else if (a == "--no-plots")
+        plots = false;
+      else if (a == "--angles") {
+        options.angles_deg.clear();
+        std::stringstream ss(value());
+        for (std::string tok; std::getline(ss, tok, ',');) options.angles_deg.push_back(ParseNumber(a, tok));
+      } else if (a == "-h" || a == "--help") {
+        Usage(nullptr);
+        return 0;
+      } else {
+        return Usage(("unknown argument '" + a + "'").c_str());
+      }
+    }
+    if (config_path.empty() || out_dir.empty()) return Usage("--config and --out are required");
+    PlateScenario sc = LoadPlateScenarioFile(config_path);
+    if (sc.backend != "dem")
+      throw core::ConfigError("'" + config_path + "' is a " + sc.backend + " scenario; dem_sweep needs backend: dem");
+    if (threads > 0) sc.dem.threads = threads;
+    options.post_drive_s = sc.simulation.post_drive_s;
+    ::mkdir(out_dir.c_str(), 0755);
+    struct stat st;
+    if (::stat(out_dir.c_str(), &st) != 0 || !S_ISDIR(st.st_mode))
+      throw std::runtime_error("cannot create '" + out_dir + "'");
+
+    const dem::DemPlateConfig config = MakeDemPlateConfig(sc);
+    std::printf("dem_sweep: %s, %lld grains, dt %s s, %d thread(s), angles", config_path.c_str(),
+                static_cast<long long>(config.bed.count), core::FormatShort(config.TimeStep()).c_str(),
+                config.bed.threads);
+    for (double a : options.angles_deg) std::printf(" %g", a);
+    std::printf(" deg\n");
+    std::fflush(stdout);
+    double last = -10.0;
+    const auto sweep = dem::RunSweep(
+        config, options,
+        [&last](double angle, double fraction, double wall_s) {
+          if (wall_s - last < 5.0 && fraction < 1.0) return;
+          last = wall_s;
+          std::printf("  %4g deg: %3.0f%%  %.0f s, ETA %.0f s\n", angle, 100.0 * fraction, wall_s,
+                      wall_s * (1.0 - fraction) / std::max(fraction, 1e-9));
+          std::fflush(stdout);
+        },
+        [](const std::string& phase, double fraction, double ke) {
+          static double shown = -1.0;
+          if (fraction - shown < 0.1 && fraction < 1.0) return;
+          shown = fraction >= 1.0 ? -1.0 : fraction;
+          std::printf("  preparing the bed: %s %.0f%% (kinetic energy %.3g J per grain)\n", phase.c_str(),
+                      100.0 * fraction, ke);
+          std::fflush(stdout);
+        });
+    dem::WriteSweep(sweep, out_dir, "'" + config_path + "'");
+    const std::string yaml = core::EmitYaml(ToYaml(sc));
+    for (const auto& t : sweep) {
+      std::vector<core::PlateState> states;
+      for (const auto& s : t.samples) states.push_back(s.state);
+      char name[64];
+      std::snprintf(name, sizeof(name), "/trial_%g.bag", t.angle_deg);
+      granular_hopper_ros::WriteTrialBag(out_dir + name, states, t.profile, yaml, 1.0);
+    }
+    std::printf("\n  angle  depth[mm]  peak v[m/s]  mu_eff  added mass[kg]  thickness[mm]  offset[mm]  wall[s]\n");
+    for (const auto& t : sweep) {
+      std::printf("  %5g  %9.1f  %11.3f  %6.3f  %14.3f  %13.1f  %10.1f  %7.0f\n", t.angle_deg, 1e3 * t.final_depth_m,
+                  t.peak_speed_mps, t.mu_eff_steady, t.added_mass_kg, 1e3 * t.added_mass_thickness_m,
+                  1e3 * t.added_mass_offset_m, t.wall_time_s);
+    }
+    std::printf(
+        "  (paper, for comparison: steady mu_eff ~0.15 at 60 deg, ~0.37 at 30 deg; depth and speed grow as the "
+        "angle falls)\n");
+    std::printf("wrote %s/sweep.csv, friction_table.yaml, trial_*.csv, field_*.csv, trial_*.bag\n", out_dir.c_str());
+    if (plots) {
+      const std::string script = ros::package::getPath("granular_hopper") + "/scripts/plot_dem_sweep.py";
+      const std::string cmd = "/usr/bin/python3 '" + script + "' '" + out_dir + "'";
+      if (std::system(cmd.c_str()) != 0) std::fprintf(stderr, "dem_sweep: plotting failed (%s)\n", cmd.c_str());
+    }
+    return 0;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "dem_sweep: %s\n", e.what());
+    return 1;
+  }
+}
