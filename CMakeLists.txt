@@ -80,7 +80,7 @@ target_link_libraries(granular_hopper_ros PUBLIC granular_hopper_core ${catkin_L
 add_dependencies(granular_hopper_ros ${PROJECT_NAME}_generate_messages_cpp)
 
 set(GH_NODES terrain_sim_node kickoff_controller_node)
-set(GH_TOOLS dem_sweep)
+set(GH_TOOLS dem_sweep dem_bench)
 set(GH_EXECUTABLES ${GH_NODES} ${GH_TOOLS})
 foreach(node ${GH_NODES})
   add_executable(${node} src/nodes/${node}.cpp)

@@ -3,7 +3,8 @@
 #   grain radius 3 mm instead of 1 mm: 27x fewer grains for the same bed volume and a 3x larger stable time
 #     step (the Rayleigh step scales with the radius), ~80x less work. The plate is still 25 grain diameters
 #     long (paper: 75), and the contact laws, moduli, friction and rolling resistance are the paper's.
-#   bed 300 x 150 mm, ~180 mm deep (the LAMMPS anchor's n40k bed), so results compare with it directly.
+#   bed 400 x 150 mm, ~140 mm deep: the LAMMPS anchor's 40k grains in a longer box, so the 30 deg kick has
+#     room ahead of the plate (in the anchor's 300 mm box it reached the end wall).
 #   packing friction 0.55 while settling (then 0.45): with the paper's high rolling resistance alone
 #     (mu_r = 1 while packing) spheres settle at porosity ~0.453 here and in LAMMPS; 0.55 brings it to 0.46.
 # Everything not listed has the paper's value. SI units. hop.launch backend:=dem uses this file.
@@ -30,7 +31,7 @@ dem:
     rolling_stiffness: 5000.0  # N/m (SDS, as the LAMMPS anchor)
     rolling_damping: 1.0       # N s/m
   bed:
-    box: [0.30, 0.15, 0.22]    # m; the bed fills it from the floor, open top
+    box: [0.40, 0.15, 0.20]    # m; the bed fills it from the floor, open top
     count: 40000
     seed: 1
     cloud_solid_fraction: 0.33

@@ -156,6 +156,7 @@ dem::DemPlateConfig MakeDemPlateConfig(const PlateScenario& sc) {
   c.bed = d.bed;
   c.bed.grain = d.grain;
   c.bed.threads = d.threads;
+  c.threads = d.threads;
   c.bed.gravity_mps2 = sc.simulation.gravity_mps2;
   c.plate_mass_kg = sc.plate.mass_kg;
   c.plate_size_m = dem::Vec3(sc.plate.length_m, sc.plate.width_m, sc.plate.thickness_m);

@@ -18,6 +18,7 @@ void DemPlateConfig::Validate() const {
   const double room = 0.5 * (bed.box_size_m.x() - plate_size_m.x());
   RequireIn("plate start_back", plate_start_back_m, Interval::Closed(-room, room), "m");
   RequireIn("time_step_fraction", time_step_fraction, Interval::OpenClosed(0.0, 0.5));
+  RequireIn("threads", threads, Interval::Closed(1, 1024));
   RequireIn("rest_time_max", rest_time_max_s, Interval::Closed(0.0, 10.0), "s");
   RequireIn("added_mass threshold", added_mass_threshold, Interval::Closed(0.0, 2.0));
   RequireIn("added_mass reach", added_mass_reach_m, Interval::NonNegative(), "m");
@@ -54,7 +55,7 @@ void DemPlate::Reset(double angle_rad) {
   const GrainSpec& g = config_.bed.grain;
   DemSettings s;
   s.dt_s = config_.TimeStep();
-  s.threads = config_.bed.threads;
+  s.threads = config_.threads;
   s.gravity = Vec3(0.0, 0.0, -config_.bed.gravity_mps2);  // the gravity the bed was prepared under
   s.overlap_tolerance = 0.2;                              // a settled bed carries its contact overlaps
   world_ = std::make_unique<DemWorld>(bed_, BedContainer(config_.bed),
@@ -151,7 +152,7 @@ std::string DemPlate::Describe() const {
          " m, E=" + FormatNumber(g.youngs_modulus_Pa) + " Pa, mu=" + FormatNumber(g.friction) + "/" +
          FormatNumber(config_.plate_friction) + ", mu_r=" + FormatNumber(g.rolling_friction) + ", porosity " +
          core::FormatShort(bed_stats_.porosity) + (bed_from_cache_ ? " (cached bed)" : "") + ", dt " +
-         core::FormatShort(TimeStep()) + " s, " + std::to_string(config_.bed.threads) + " thread(s)";
+         core::FormatShort(TimeStep()) + " s, " + std::to_string(config_.threads) + " thread(s)";
 }
 
 }  // namespace granular_hopper::dem

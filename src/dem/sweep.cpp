@@ -97,6 +97,7 @@ std::vector<SweepTrial> RunSweep(const DemPlateConfig& base, const SweepOptions&
       }
     }
     t.metrics = trial.Metrics();
+    t.bed = plate->bed_stats();
     t.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
     Summarize(t);
     out.push_back(std::move(t));

@@ -5,6 +5,7 @@
 //                                    [--tend 0.1] [--threads N] [--no-plots]
 #include <sys/stat.h>
 
+#include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <sstream>
@@ -87,15 +88,15 @@ int main(int argc, char** argv) {
 
     const dem::DemPlateConfig config = MakeDemPlateConfig(sc);
     std::printf("dem_sweep: %s, %lld grains, dt %s s, %d thread(s), angles", config_path.c_str(),
-                static_cast<long long>(config.bed.count), core::FormatShort(config.TimeStep()).c_str(),
-                config.bed.threads);
+                static_cast<long long>(config.bed.count), core::FormatShort(config.TimeStep()).c_str(), config.threads);
     for (double a : options.angles_deg) std::printf(" %g", a);
     std::printf(" deg\n");
     std::fflush(stdout);
-    double last = -10.0;
+    double last = -10.0, last_angle = -1.0;
     const auto sweep = dem::RunSweep(
         config, options,
-        [&last](double angle, double fraction, double wall_s) {
+        [&last, &last_angle](double angle, double fraction, double wall_s) {
+          if (angle != last_angle) last = -10.0, last_angle = angle;  // a new trial's clock starts at 0
           if (wall_s - last < 5.0 && fraction < 1.0) return;
           last = wall_s;
           std::printf("  %4g deg: %3.0f%%  %.0f s, ETA %.0f s\n", angle, 100.0 * fraction, wall_s,
@@ -103,13 +104,20 @@ int main(int argc, char** argv) {
           std::fflush(stdout);
         },
         [](const std::string& phase, double fraction, double ke) {
-          static double shown = -1.0;
-          if (fraction - shown < 0.1 && fraction < 1.0) return;
-          shown = fraction >= 1.0 ? -1.0 : fraction;
+          // One line per phase start and then every 10 s of wall time.
+          static std::string shown_phase;
+          static auto shown_at = std::chrono::steady_clock::now();
+          const auto now = std::chrono::steady_clock::now();
+          if (phase == shown_phase && std::chrono::duration<double>(now - shown_at).count() < 10.0) return;
+          shown_phase = phase;
+          shown_at = now;
           std::printf("  preparing the bed: %s %.0f%% (kinetic energy %.3g J per grain)\n", phase.c_str(),
                       100.0 * fraction, ke);
           std::fflush(stdout);
         });
+    const dem::BedStats& bed = sweep.front().bed;
+    std::printf("  bed: porosity %.4f in the core (%lld grains), surface %.1f mm above the floor\n", bed.porosity,
+                static_cast<long long>(bed.core_grains), 1e3 * bed.surface_z_m);
     dem::WriteSweep(sweep, out_dir, "'" + config_path + "'");
     const std::string yaml = core::EmitYaml(ToYaml(sc));
     for (const auto& t : sweep) {

@@ -23,6 +23,7 @@ struct DemPlateConfig {
   double added_mass_reach_m = 0.05;   // grains this far beyond the plate are not part of the region
   std::string cache_dir;              // prepared beds are kept here; empty: prepare every time
   double dt_override_s = 0.0;         // > 0: this production step instead of time_step_fraction (checked)
+  int threads = 1;                    // for the runs (bed.threads is for its preparation, part of its cache key)
   void Validate() const;
   /// Largest stable production step: half the Rayleigh step of the smallest grain [s].
   double MaxTimeStep() const;

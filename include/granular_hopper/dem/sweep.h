@@ -41,6 +41,7 @@ struct SweepTrial {
   double final_depth_m = 0.0;  // along the force axis at the end of the drive
   double peak_speed_mps = 0.0;
   double wall_time_s = 0.0;
+  BedStats bed;  // of the prepared bed every angle starts from
 };
 
 struct SweepOptions {
