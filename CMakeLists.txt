@@ -122,7 +122,8 @@ if(CATKIN_ENABLE_TESTING)
     test/core/test_plate_scenario.cpp
     test/core/test_plate_trial.cpp
     test/core/test_dem_contact.cpp
-    test/core/test_dem_bed.cpp)
+    test/core/test_dem_bed.cpp
+    test/core/test_dem_sweep.cpp)
   target_link_libraries(test_core granular_hopper_core gtest_main)
   target_compile_definitions(test_core PRIVATE GRANULAR_HOPPER_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 

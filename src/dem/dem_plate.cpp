@@ -67,12 +67,15 @@ void DemPlate::Reset(double angle_rad) {
   plate.mass_kg = config_.plate_mass_kg;
   const Vec3 box = config_.bed.box_size_m;
   const double cx = 0.5 * box.x() - config_.plate_start_back_m, cy = 0.5 * box.y();
+  // Highest point of any grain under the footprint, counting grains centred just outside it whose sphere
+  // reaches under an edge (otherwise the plate starts inside them and throws them out at metres per second).
   double top = 0.0;
   const Particles& p = world_->particles();
   for (std::size_t i = 0; i < p.size(); ++i) {
-    if (std::abs(p.x[i].x() - cx) < plate.half_extents.x() && std::abs(p.x[i].y() - cy) < plate.half_extents.y()) {
-      top = std::max(top, p.x[i].z() + p.radius[i]);
-    }
+    const double dx = std::max(0.0, std::abs(p.x[i].x() - cx) - plate.half_extents.x());
+    const double dy = std::max(0.0, std::abs(p.x[i].y() - cy) - plate.half_extents.y());
+    const double r = p.radius[i], d2 = dx * dx + dy * dy;
+    if (d2 < r * r) top = std::max(top, p.x[i].z() + std::sqrt(r * r - d2));
   }
   plate.center = Vec3(cx, cy, top + plate.half_extents.z() + 1e-6);
   plate.axis = Vec3(0.0, 0.0, -1.0);

@@ -164,8 +164,13 @@ void DemWorld::BuildNeighbors() {
     return c;
   };
   // Counting sort of grains into cells, keeping index order inside a cell.
-  std::vector<std::int32_t> cell_start(ncell + 1, 0), cell_items(n);
-  std::vector<std::int64_t> cell_index(n);
+  // Scratch buffers are members: a rebuild every few steps must not allocate (and page-fault) afresh.
+  std::vector<std::int32_t>& cell_start = scratch_cell_start_;
+  std::vector<std::int32_t>& cell_items = scratch_cell_items_;
+  std::vector<std::int64_t>& cell_index = scratch_cell_index_;
+  cell_start.assign(ncell + 1, 0);
+  cell_items.resize(n);
+  cell_index.resize(n);
   for (std::int32_t i = 0; i < n; ++i) {
     const auto c = cell_of(p_.x[i]);
     cell_index[i] = (static_cast<std::int64_t>(c[2]) * dims[1] + c[1]) * dims[0] + c[0];
@@ -179,10 +184,18 @@ void DemWorld::BuildNeighbors() {
 
   // Rows are built in parallel into per-thread storage, then concatenated in row order.
   const int nt = settings_.threads;
-  std::vector<std::int32_t> new_start(n + 1, 0);
-  std::vector<std::vector<std::int32_t>> rows_j(nt);
-  std::vector<std::vector<ContactHistory>> rows_h(nt);
-  std::vector<std::int32_t> row_count(n, 0);
+  std::vector<std::int32_t>& new_start = scratch_start_;
+  new_start.assign(n + 1, 0);
+  std::vector<std::vector<std::int32_t>>& rows_j = scratch_rows_j_;
+  std::vector<std::vector<ContactHistory>>& rows_h = scratch_rows_h_;
+  rows_j.resize(nt);
+  rows_h.resize(nt);
+  for (int t = 0; t < nt; ++t) {
+    rows_j[t].clear();
+    rows_h[t].clear();
+  }
+  std::vector<std::int32_t>& row_count = scratch_row_count_;
+  row_count.assign(n, 0);
   const double skin = settings_.skin_m;
   const double tol = settings_.overlap_tolerance;
   const bool check_overlap = first_build_;
@@ -242,8 +255,10 @@ void DemWorld::BuildNeighbors() {
     if (!e.empty()) throw InvalidArgument(e);
   }
   for (std::int32_t i = 0; i < n; ++i) new_start[i + 1] = new_start[i] + row_count[i];
-  std::vector<std::int32_t> new_j(new_start[n]);
-  std::vector<ContactHistory> new_h(new_start[n]);
+  std::vector<std::int32_t>& new_j = scratch_j_;
+  std::vector<ContactHistory>& new_h = scratch_h_;
+  new_j.resize(new_start[n]);
+  new_h.resize(new_start[n]);
   // Each block holds one contiguous range of rows, so block order is row order.
   std::size_t offset = 0;
   for (int t = 0; t < nt; ++t) {

@@ -76,6 +76,8 @@ void WriteLammpsDeck(const dem::DemPlateConfig& c, std::size_t plate_spheres, co
     << "# restitution " << g.restitution << " -> " << e << " so that LAMMPS' Tsuji polynomial gives the same alpha.\n"
     << "variable steps index 2000\n"
     << "units si\natom_style sphere\natom_modify map array\nboundary f f f\nnewton on\ncomm_modify vel yes\n"
+    // Split the box along x only, as the anchor does: the bed fills only the bottom of the tall box.
+    << "processors * 1 1\n"
     << "read_data " << data_file << "\n"
     << "neighbor " << 0.3 * g.radius_m << " bin\nneigh_modify delay 0 every 1 check yes exclude type 2 2\n"
     << "pair_style granular\n"

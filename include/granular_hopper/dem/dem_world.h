@@ -143,7 +143,13 @@ class DemWorld {
   std::vector<std::int32_t> nl_start_, nl_j_;
   std::vector<ContactHistory> nl_hist_;
   std::vector<Vec3> x_at_build_;
-  std::vector<char> near_wall_;             // within a skin of a wall at the last rebuild
+  std::vector<char> near_wall_;  // within a skin of a wall at the last rebuild
+  // Reused by BuildNeighbors (the old list becomes the next scratch list).
+  std::vector<std::int32_t> scratch_cell_start_, scratch_cell_items_, scratch_start_, scratch_row_count_, scratch_j_;
+  std::vector<std::int64_t> scratch_cell_index_;
+  std::vector<std::vector<std::int32_t>> scratch_rows_j_;
+  std::vector<std::vector<ContactHistory>> scratch_rows_h_;
+  std::vector<ContactHistory> scratch_h_;
   std::vector<ContactHistory> wall_hist_;   // NumWalls() per grain
   std::vector<ContactHistory> plate_hist_;  // one per grain
   // Hot per-grain data packed for the pair loop (one or two cache lines per partner), refreshed every step.
