@@ -77,7 +77,7 @@ void DemPlate::Reset(double angle_rad) {
     const double r = p.radius[i], d2 = dx * dx + dy * dy;
     if (d2 < r * r) top = std::max(top, p.x[i].z() + std::sqrt(r * r - d2));
   }
-  plate.center = Vec3(cx, cy, top + plate.half_extents.z() + 1e-6);
+  plate.center = Vec3(cx, cy, top + plate.half_extents.z() + 1e-6);  // 1 um clear of the highest grain
   plate.axis = Vec3(0.0, 0.0, -1.0);
   const ContactModel grain_plate(
       HertzNormal(g.youngs_modulus_Pa, g.poisson_ratio), RestitutionDamping(g.restitution),

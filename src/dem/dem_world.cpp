@@ -104,7 +104,6 @@ DemWorld::DemWorld(Particles particles, Container container, ContactModel grain_
   plate_loads_thread_.assign(nt, PlateLoads{});
   force_.assign(p_.size(), Vec3::Zero());
   torque_.assign(p_.size(), Vec3::Zero());
-  wall_hist_.assign(p_.size() * container_.NumWalls(), ContactHistory{});
   BuildNeighbors();
   ComputeForces();
 }
@@ -164,7 +163,7 @@ void DemWorld::BuildNeighbors() {
     return c;
   };
   // Counting sort of grains into cells, keeping index order inside a cell.
-  // Scratch buffers are members: a rebuild every few steps must not allocate (and page-fault) afresh.
+  // The cell arrays are members, reused from one rebuild to the next.
   std::vector<std::int32_t>& cell_start = scratch_cell_start_;
   std::vector<std::int32_t>& cell_items = scratch_cell_items_;
   std::vector<std::int64_t>& cell_index = scratch_cell_index_;
@@ -184,16 +183,11 @@ void DemWorld::BuildNeighbors() {
 
   // Rows are built in parallel into per-thread storage, then concatenated in row order.
   const int nt = settings_.threads;
-  std::vector<std::int32_t>& new_start = scratch_start_;
-  new_start.assign(n + 1, 0);
-  std::vector<std::vector<std::int32_t>>& rows_j = scratch_rows_j_;
-  std::vector<std::vector<ContactHistory>>& rows_h = scratch_rows_h_;
-  rows_j.resize(nt);
-  rows_h.resize(nt);
-  for (int t = 0; t < nt; ++t) {
-    rows_j[t].clear();
-    rows_h[t].clear();
-  }
+  // The rows are built per block and then concatenated; these copies are freed at the end, so the list is held
+  // once between rebuilds (rebuilds are rare: a grain must move half a skin).
+  std::vector<std::int32_t> new_start(n + 1, 0);
+  std::vector<std::vector<std::int32_t>> rows_j(nt);
+  std::vector<std::vector<ContactHistory>> rows_h(nt);
   std::vector<std::int32_t>& row_count = scratch_row_count_;
   row_count.assign(n, 0);
   const double skin = settings_.skin_m;
@@ -255,10 +249,8 @@ void DemWorld::BuildNeighbors() {
     if (!e.empty()) throw InvalidArgument(e);
   }
   for (std::int32_t i = 0; i < n; ++i) new_start[i + 1] = new_start[i] + row_count[i];
-  std::vector<std::int32_t>& new_j = scratch_j_;
-  std::vector<ContactHistory>& new_h = scratch_h_;
-  new_j.resize(new_start[n]);
-  new_h.resize(new_start[n]);
+  std::vector<std::int32_t> new_j(new_start[n]);
+  std::vector<ContactHistory> new_h(new_start[n]);
   // Each block holds one contiguous range of rows, so block order is row order.
   std::size_t offset = 0;
   for (int t = 0; t < nt; ++t) {
@@ -280,7 +272,11 @@ void DemWorld::BuildNeighbors() {
     block_hi_[b] = hi;
   }
   x_at_build_ = p_.x;
-  near_wall_.assign(n, 0);
+  // Wall histories only for grains within a skin of a wall (until the next rebuild no other grain can reach
+  // one), carried over from their old slots.
+  const int nw = container_.NumWalls();
+  std::vector<std::int32_t> new_slot(n, -1);
+  std::vector<ContactHistory> new_wall_hist;
   for (std::int32_t i = 0; i < n; ++i) {
     const Vec3& x = p_.x[i];
     const double reach = p_.radius[i] + skin;
@@ -288,8 +284,13 @@ void DemWorld::BuildNeighbors() {
                 x.y() - container_.lo.y() < reach || container_.hi.y() - x.y() < reach ||
                 x.z() - container_.lo.z() < reach;
     if (container_.has_lid) near = near || container_.hi.z() - x.z() < reach;
-    near_wall_[i] = near;
+    if (!near) continue;
+    new_slot[i] = static_cast<std::int32_t>(new_wall_hist.size() / nw);
+    const std::int32_t old = wall_slot_.empty() ? -1 : wall_slot_[i];
+    for (int w = 0; w < nw; ++w) new_wall_hist.push_back(old >= 0 ? wall_hist_[old * nw + w] : ContactHistory{});
   }
+  wall_slot_.swap(new_slot);
+  wall_hist_.swap(new_wall_hist);
   first_build_ = false;
   ++rebuilds_;
 }
@@ -376,11 +377,12 @@ void DemWorld::ComputeForces(bool packed) {
 
       // Walls: planes with inward normals; the wall is at rest with infinite radius and mass. Only grains that
       // were within a skin of a wall at the last rebuild can touch one now.
-      for (int w = 0; near_wall_[i] && w < nw; ++w) {
+      const std::int32_t slot = wall_slot_[i];
+      for (int w = 0; slot >= 0 && w < nw; ++w) {
         const int axis = w < 2 ? 0 : (w < 4 ? 1 : 2);
         const bool low = (w % 2) == 0;
         const double gap = low ? xi[axis] - box.lo[axis] : box.hi[axis] - xi[axis];
-        ContactHistory& h = wall_hist_[i * nw + w];
+        ContactHistory& h = wall_hist_[slot * nw + w];
         if (gap >= ri) {
           h.Clear();
           continue;
@@ -602,6 +604,7 @@ double DemWorld::BytesPerParticle() const {
   bytes += sizeof(std::int32_t) * static_cast<double>(nl_start_.capacity()) + sizeof(Vec3) * n;  // list, x at build
   bytes += sizeof(ContactHistory) * static_cast<double>(wall_hist_.capacity() + plate_hist_.capacity());
   bytes += (sizeof(Accum) * settings_.threads + 2.0 * sizeof(Vec3) + sizeof(PosR) + sizeof(Motion)) * n;
+  bytes += (4.0 * sizeof(std::int32_t) + sizeof(std::int64_t)) * n;  // rebuild scratch, wall slots
   return bytes / n;
 }
 

@@ -143,14 +143,11 @@ class DemWorld {
   std::vector<std::int32_t> nl_start_, nl_j_;
   std::vector<ContactHistory> nl_hist_;
   std::vector<Vec3> x_at_build_;
-  std::vector<char> near_wall_;  // within a skin of a wall at the last rebuild
-  // Reused by BuildNeighbors (the old list becomes the next scratch list).
-  std::vector<std::int32_t> scratch_cell_start_, scratch_cell_items_, scratch_start_, scratch_row_count_, scratch_j_;
+  std::vector<std::int32_t> wall_slot_;  // per grain: its block in wall_hist_, -1 if it was not near a wall
+  // Per-grain scratch of BuildNeighbors, reused from one rebuild to the next.
+  std::vector<std::int32_t> scratch_cell_start_, scratch_cell_items_, scratch_row_count_;
   std::vector<std::int64_t> scratch_cell_index_;
-  std::vector<std::vector<std::int32_t>> scratch_rows_j_;
-  std::vector<std::vector<ContactHistory>> scratch_rows_h_;
-  std::vector<ContactHistory> scratch_h_;
-  std::vector<ContactHistory> wall_hist_;   // NumWalls() per grain
+  std::vector<ContactHistory> wall_hist_;   // NumWalls() per grain near a wall
   std::vector<ContactHistory> plate_hist_;  // one per grain
   // Hot per-grain data packed for the pair loop (one or two cache lines per partner), refreshed every step.
   struct alignas(32) PosR {
@@ -159,8 +156,8 @@ class DemWorld {
   struct alignas(64) Motion {
     double v[3], w[3], m, pad;
   };
-  struct alignas(64) Accum {
-    double f[3], t[3], pad[2];
+  struct Accum {
+    double f[3], t[3];
   };
   std::vector<PosR> pos_r_;
   std::vector<Motion> motion_;
