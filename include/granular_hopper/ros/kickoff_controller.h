@@ -13,7 +13,8 @@ namespace granular_hopper_ros {
 namespace core = granular_hopper::core;
 
 struct KickoffControllerOptions {
-  granular_hopper::core::KickoffProfile profile = granular_hopper::core::PaperProfile(granular_hopper::core::DegToRad(60.0));
+  granular_hopper::core::KickoffProfile profile =
+      granular_hopper::core::PaperProfile(granular_hopper::core::DegToRad(60.0));
   double delay_s = 0.0;  // sim time to wait after the first subscriber connects
 };
 
