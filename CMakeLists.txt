@@ -21,6 +21,7 @@ find_package(catkin REQUIRED COMPONENTS ${ROS_DEPS} message_generation)
 find_package(Eigen3 REQUIRED)
 find_package(yaml-cpp REQUIRED)
 find_package(OpenMP REQUIRED)
+find_package(urdfdom REQUIRED)
 
 add_message_files(FILES KickoffProfile.msg FaceForce.msg PlateContact.msg HopMetrics.msg)
 generate_messages(DEPENDENCIES std_msgs geometry_msgs)
@@ -33,8 +34,9 @@ catkin_package(
 
 # ---- ROS-free core: Eigen, yaml-cpp and the standard library only ----
 # Enforced: configuring fails if a core file includes anything from ROS.
-file(GLOB_RECURSE GH_CORE_FILES src/core/* src/rom/* src/dem/* src/plate_scenario.cpp include/granular_hopper/core/*
-  include/granular_hopper/rom/* include/granular_hopper/dem/* include/granular_hopper/plate_scenario.h)
+file(GLOB_RECURSE GH_CORE_FILES src/core/* src/rom/* src/dem/* src/robot/* src/plate_scenario.cpp src/robot_scenario.cpp
+  include/granular_hopper/core/* include/granular_hopper/rom/* include/granular_hopper/dem/* include/granular_hopper/robot/*
+  include/granular_hopper/plate_scenario.h include/granular_hopper/robot_scenario.h)
 foreach(f ${GH_CORE_FILES})
   file(STRINGS ${f} GH_ROS_INCLUDES REGEX "#include [<\"](ros/|rosbag/|tf2|xmlrpcpp/|[a-z_]+_msgs/|granular_hopper/[A-Z])")
   if(GH_ROS_INCLUDES)
@@ -56,9 +58,14 @@ add_library(granular_hopper_core
   src/dem/probes.cpp
   src/dem/dem_plate.cpp
   src/dem/sweep.cpp
-  src/plate_scenario.cpp)
+  src/robot/leg_linkage.cpp
+  src/robot/robot_model.cpp
+  src/robot/hopper_dynamics.cpp
+  src/robot/hop.cpp
+  src/plate_scenario.cpp
+  src/robot_scenario.cpp)
 target_include_directories(granular_hopper_core PUBLIC include ${EIGEN3_INCLUDE_DIR})
-target_link_libraries(granular_hopper_core PUBLIC yaml-cpp OpenMP::OpenMP_CXX)
+target_link_libraries(granular_hopper_core PUBLIC yaml-cpp OpenMP::OpenMP_CXX urdfdom::urdfdom_model)
 # The DEM inner loop is where the time goes; let the compiler use this machine's vector units only when asked.
 option(GH_NATIVE "Compile the core for this machine's CPU (-march=native)" OFF)
 if(GH_NATIVE)
@@ -81,7 +88,8 @@ add_dependencies(granular_hopper_ros ${PROJECT_NAME}_generate_messages_cpp)
 
 set(GH_NODES terrain_sim_node kickoff_controller_node)
 set(GH_TOOLS dem_sweep dem_bench)
-set(GH_EXECUTABLES ${GH_NODES} ${GH_TOOLS})
+set(GH_CORE_TOOLS robot_table3 robot_bench)  # ROS-free: link the core only
+set(GH_EXECUTABLES ${GH_NODES} ${GH_TOOLS} ${GH_CORE_TOOLS})
 foreach(node ${GH_NODES})
   add_executable(${node} src/nodes/${node}.cpp)
   target_link_libraries(${node} granular_hopper_ros)
@@ -89,6 +97,10 @@ endforeach()
 foreach(tool ${GH_TOOLS})
   add_executable(${tool} src/tools/${tool}.cpp)
   target_link_libraries(${tool} granular_hopper_ros)
+endforeach()
+foreach(tool ${GH_CORE_TOOLS})
+  add_executable(${tool} src/tools/${tool}.cpp)
+  target_link_libraries(${tool} granular_hopper_core)
 endforeach()
 
 # rosrun ignores everything under <package>/build/, which is where a plain `cmake -S . -B build` puts the
@@ -123,7 +135,8 @@ if(CATKIN_ENABLE_TESTING)
     test/core/test_plate_trial.cpp
     test/core/test_dem_contact.cpp
     test/core/test_dem_bed.cpp
-    test/core/test_dem_sweep.cpp)
+    test/core/test_dem_sweep.cpp
+    test/core/test_robot.cpp)
   target_link_libraries(test_core granular_hopper_core gtest_main)
   target_compile_definitions(test_core PRIVATE GRANULAR_HOPPER_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 

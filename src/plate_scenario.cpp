@@ -37,7 +37,9 @@ auto UnderKey(const std::string& key, F&& make) -> decltype(make()) {
   }
 }
 
-RomTerrainConfig ReadTerrain(YamlReader r) {
+}  // namespace
+
+RomTerrainConfig ReadRomTerrainConfig(YamlReader r) {
   RomTerrainConfig c;
   const Interval any = Interval::Any();
   {
@@ -84,6 +86,8 @@ RomTerrainConfig ReadTerrain(YamlReader r) {
   r.RejectUnknownKeys();
   return c;
 }
+
+namespace {
 
 DemConfig ReadDem(YamlReader r) {
   DemConfig c;
@@ -220,7 +224,7 @@ PlateScenario LoadPlateScenario(const YAML::Node& root, const std::string& sourc
         return 0;
       });
     }
-    sc.terrain = ReadTerrain(r.Child("terrain"));
+    sc.terrain = ReadRomTerrainConfig(r.Child("terrain"));
     sc.dem = ReadDem(r.Child("dem"));
     {
       YamlReader s = r.Child("simulation");
@@ -244,15 +248,8 @@ PlateScenario LoadPlateScenarioFile(const std::string& path) {
   return LoadPlateScenario(core::LoadYamlFile(path), "'" + path + "'");
 }
 
-YAML::Node ToYaml(const PlateScenario& sc) {
-  YAML::Node root;
-  root["backend"] = sc.backend;
-  root["plate"]["mass"] = Num(sc.plate.mass_kg);
-  root["plate"]["length"] = Num(sc.plate.length_m);
-  root["plate"]["width"] = Num(sc.plate.width_m);
-  root["plate"]["thickness"] = Num(sc.plate.thickness_m);
-  const RomTerrainConfig& t = sc.terrain;
-  YAML::Node terrain = root["terrain"];
+YAML::Node ToYaml(const RomTerrainConfig& t) {
+  YAML::Node terrain;
   terrain["spring"]["enabled"] = t.spring.enabled;
   terrain["spring"]["stiffness"] = Num(t.spring.stiffness_N_per_m);
   terrain["plasticity"]["enabled"] = t.plasticity.enabled;
@@ -267,6 +264,17 @@ YAML::Node ToYaml(const PlateScenario& sc) {
   terrain["friction"]["mu"] = Num(t.friction.mu);
   terrain["friction"]["table"]["angle_deg"] = NumList(t.friction.table_angle_deg);
   terrain["friction"]["table"]["mu"] = NumList(t.friction.table_mu);
+  return terrain;
+}
+
+YAML::Node ToYaml(const PlateScenario& sc) {
+  YAML::Node root;
+  root["backend"] = sc.backend;
+  root["plate"]["mass"] = Num(sc.plate.mass_kg);
+  root["plate"]["length"] = Num(sc.plate.length_m);
+  root["plate"]["width"] = Num(sc.plate.width_m);
+  root["plate"]["thickness"] = Num(sc.plate.thickness_m);
+  root["terrain"] = ToYaml(sc.terrain);
   if (sc.backend == "dem") {
     const DemConfig& d = sc.dem;
     YAML::Node dem = root["dem"];

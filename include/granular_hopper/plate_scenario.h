@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "granular_hopper/core/plate_backend.h"
+#include "granular_hopper/core/yaml_reader.h"
 #include "granular_hopper/dem/dem_plate.h"
 #include "granular_hopper/rom/rom_plate.h"
 #include "granular_hopper/rom/terrain_law.h"
@@ -86,6 +87,10 @@ dem::DemPlateConfig MakeDemPlateConfig(const PlateScenario& scenario);
 PlateScenario LoadPlateScenario(const YAML::Node& root, const std::string& source);
 PlateScenario LoadPlateScenarioFile(const std::string& path);
 YAML::Node ToYaml(const PlateScenario& scenario);
+
+/// The terrain section alone (also used by the robot scenario); reads every key, rejects unknown ones.
+RomTerrainConfig ReadRomTerrainConfig(core::YamlReader reader);
+YAML::Node ToYaml(const RomTerrainConfig& terrain);
 
 /// Builds the laws of the enabled terms; a bad coefficient throws ConfigError naming its key.
 rom::RomTerrainLaws MakeRomTerrainLaws(const RomTerrainConfig& config);

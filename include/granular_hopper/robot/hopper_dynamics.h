@@ -1,0 +1,186 @@
+// Planar rigid-body dynamics of the hopper (body + one-degree-of-freedom linkage leg + foot) on the ROM terrain.
+//
+// Generalised coordinates q = (x, z, phi, beta): the body origin Bo in the world W (x forward, z up, the bed
+// surface at z = 0), the body pitch phi (counter-clockwise in the x-z plane, i.e. nose up; a rotation of -phi
+// about +y) and the leg's half-opening beta. The leg axis psi is held during a kick. Equations of motion by
+// projecting each link's Newton-Euler equations onto q (Kane's method): M(q) qdd = Q - bias(q, qd), with the
+// link kinematics and their beta-derivatives from the linkage solver by central differences. Semi-implicit Euler,
+// contact forces from the state at the start of the step.
+//
+// The foot touches the bed through the ROM laws of the plate model, split over sole segments (each carries its
+// share of every coefficient and its own plastic history: the crater moves with the foot, a simplification that
+// holds while the foot slips less than a segment). Friction is one Coulomb contact at the centre of pressure,
+// regularised by a stiff tangential spring so that sticking is resolved without an implicit solve.
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <limits>
+#include <optional>
+#include <vector>
+
+#include "granular_hopper/core/kickoff_profile.h"
+#include "granular_hopper/robot/leg_linkage.h"
+#include "granular_hopper/robot/robot_model.h"
+#include "granular_hopper/rom/terrain_law.h"
+
+namespace granular_hopper::robot {
+
+using Vec4 = Eigen::Matrix<double, 4, 1>;
+
+/// Torsion spring at the hip on the leg's half-opening: U = k (beta - beta_rest)^2 / 2, wound to stored_energy.
+struct LegSpring {
+  double stiffness_Nm_per_rad = 25.0;
+  double rest_angle_rad = 0.0;
+  double stored_energy_J = 20.0;
+  double Energy(double beta_rad) const;
+  /// Half-opening at which the spring holds stored_energy_J (compressed side of rest).
+  double WoundAngle() const;
+  /// Throws InvalidArgument naming the field (negative energy, non-positive stiffness).
+  void Validate() const;
+};
+
+/// End stops of the stroke, stiff damped penalties: full extension at beta_min, full compression at beta_max.
+struct LegStops {
+  double extension_angle_rad = 0.2618;    // 15 deg
+  double compression_angle_rad = 1.3963;  // 80 deg
+  double stiffness_Nm_per_rad = 500.0;
+  double damping_Nms_per_rad = 2.0;
+  void Validate() const;
+};
+
+struct FootContactSpec {
+  int segments = 8;
+  double tangential_stiffness_N_per_m = 2.0e5;
+  double tangential_damping_Ns_per_m = 100.0;
+  void Validate() const;
+};
+
+/// What drives the leg: the wound spring, or an actuator force along the leg axis following a profile
+/// (the plate study's half sine), pushing foot and hip apart.
+enum class LegDrive { kSpring, kForceProfile };
+
+struct HopperState {
+  double t_s = 0.0;
+  Vec4 q = Vec4::Zero();   // x [m], z [m], phi [rad], beta [rad]
+  Vec4 qd = Vec4::Zero();  // their rates
+  Vec2 p_WBo() const { return q.head<2>(); }
+};
+
+/// The foot's contact over the last step.
+struct FootContact {
+  bool in_contact = false;
+  int segments_in_contact = 0;
+  double n_N = 0.0;           // total normal (vertical) force of the bed
+  double f_friction_N = 0.0;  // horizontal friction force (signed, + forward)
+  double mu = 0.0;            // coefficient used
+  double intrusion_angle_rad = 0.0;
+  Vec2 p_W_pressure = Vec2::Zero();  // centre of pressure
+  double max_depth_m = 0.0;          // deepest sole point below the initial surface
+  double normal_power_W = 0.0;       // rate of work of the bed's normal forces on the foot (< 0: absorbed)
+  double friction_power_W = 0.0;     // same for friction
+};
+
+/// Where the links are, in the world, for tf and for metrics.
+struct HopperKinematics {
+  LinkPose2 body;                           // body origin and pitch
+  std::array<LinkPose2, kNumLegLinks> leg;  // URDF link frames in W
+  Vec2 p_W_com = Vec2::Zero();
+  Vec2 v_W_com = Vec2::Zero();
+  Vec2 p_W_sole_centre = Vec2::Zero();
+  Vec2 v_W_sole_centre = Vec2::Zero();
+  double sole_angle_rad = 0.0;  // foot pitch in W
+};
+
+struct HopperParams {
+  HopperModel model;
+  LegSpring spring;
+  LegStops stops;
+  FootContactSpec foot;
+  rom::RomTerrainLaws terrain_per_foot;  // laws at the scale of the whole foot; split over the segments here
+  double gravity_mps2 = 9.81;
+  double dt_s = 2.0e-5;
+};
+
+class HopperDynamics {
+ public:
+  /// Throws InvalidArgument for bad parameters or a dt above half the stiffest contact's critical step.
+  explicit HopperDynamics(HopperParams params);
+
+  /// Stands the robot with the spring wound, the leg axis at psi (thrust angle theta = 90 deg + psi from the
+  /// horizontal), the body level and the sole flat, sunk to static equilibrium under its weight. Throws
+  /// InvalidArgument if the linkage cannot close over the stroke at this psi, or if the body would reach the
+  /// ground before the foot (the foot would hang above the surface).
+  void Stand(double psi_rad);
+  /// Unlatches the leg; with kForceProfile the profile's force drives it (and the spring is not wound).
+  void Release(LegDrive drive, const std::optional<core::KickoffProfile>& profile = std::nullopt);
+  void Step();
+
+  const HopperState& state() const { return s_; }
+  const FootContact& contact() const { return contact_; }
+  bool released() const { return released_; }
+  double psi_rad() const { return psi_; }
+  double dt_s() const { return p_.dt_s; }
+  const HopperParams& params() const { return p_; }
+
+  HopperKinematics Kinematics() const;
+  double KineticEnergy() const;
+  double SpringEnergy() const;
+  double StopEnergy() const;
+  /// Energy the drive has put in so far: spring energy released, or actuator work.
+  double DriveWork() const { return drive_work_J_; }
+  /// The actuator force of the last step (kForceProfile), or the spring's force along the leg axis [N].
+  double LegForce() const { return leg_force_N_; }
+  double TotalMass() const { return p_.model.TotalMass(); }
+
+ private:
+  struct PointJet {  // body-frame position of a point and its derivatives in beta
+    Vec2 r, dr, ddr;
+  };
+  struct LinkJet {
+    PointJet com;
+    double angle = 0.0, dangle = 0.0, ddangle = 0.0;
+  };
+  struct Jets {
+    LinkJet body;
+    std::array<LinkJet, kNumLegLinks> leg;
+    std::vector<PointJet> sole;  // segment centres
+    PointJet axis;               // hip to ankle, for the leg axis drive
+  };
+  /// Solves the linkage at beta and beta +- a small step (central differences).
+  void SolveJets(double beta, Jets& out) const;
+  /// From the table built by Stand() (cubic Hermite between nodes), or SolveJets outside it.
+  void ComputeJets(double beta, Jets& out) const;
+  void BuildJetTable();
+  void ComputeAndApplyContact(const Jets& j, Vec4& Q);
+  Vec2 PointVelocity(const PointJet& pj) const;
+  Vec2 RotPhi(const Vec2& v) const;  // rotation by the current pitch
+  Eigen::Matrix<double, 2, 4> PointJacobian(const PointJet& pj) const;
+  Vec2 SoleSegmentOffset(int k) const;  // in the foot frame
+
+  HopperParams p_;
+  LegLinkage linkage_;
+  // Kinematics table in beta for the current psi: the leg has one degree of freedom, so the linkage is solved once
+  // per stand instead of three times per step.
+  std::vector<Jets> table_;
+  double table_beta0_ = 0.0, table_h_ = 0.0;
+  double table_psi_ = std::numeric_limits<double>::quiet_NaN();
+  mutable Jets jets_;                     // scratch of Step()
+  double cos_phi_ = 1.0, sin_phi_ = 0.0;  // of the step's pitch, for the Jacobians
+  std::vector<rom::RomTerrain> segment_terrain_;
+  std::optional<rom::CoulombFriction> friction_;
+  HopperState s_;
+  FootContact contact_;
+  double psi_ = 0.0;
+  bool released_ = false;
+  LegDrive drive_ = LegDrive::kSpring;
+  std::optional<core::KickoffProfile> profile_;
+  double drive_work_J_ = 0.0;
+  double leg_force_N_ = 0.0;
+  double spring_energy_at_release_J_ = 0.0;
+  bool anchor_valid_ = false;
+  double anchor_x_m_ = 0.0;
+  std::int64_t step_ = 0;
+};
+
+}  // namespace granular_hopper::robot

@@ -1,0 +1,163 @@
+#include "granular_hopper/robot/hop.h"
+
+#include <cmath>
+#include <limits>
+
+#include "granular_hopper/core/errors.h"
+
+namespace granular_hopper::robot {
+
+const char* RobotPhaseName(RobotPhase phase) {
+  switch (phase) {
+    case RobotPhase::kStanding:
+      return "standing";
+    case RobotPhase::kStance:
+      return "stance";
+    case RobotPhase::kFlight:
+      return "flight";
+    case RobotPhase::kLanded:
+      return "landed";
+    case RobotPhase::kStuck:
+      return "stuck";
+  }
+  return "?";
+}
+
+Hop::Hop(HopperDynamics& robot, double kick_angle_rad, LegDrive drive,
+         const std::optional<core::KickoffProfile>& profile, HopOptions options)
+    : robot_(robot), options_(options) {
+  core::RequireIn("kick-off angle", kick_angle_rad, core::Interval::OpenClosed(0.0, M_PI / 2), "rad");
+  core::RequireIn("max stance time", options.max_stance_s, core::Interval::Positive(), "s");
+  core::RequireIn("flight settle time", options.flight_settle_s, core::Interval::NonNegative(), "s");
+  robot_.Stand(kick_angle_rad - M_PI / 2);
+  const HopperKinematics k = robot_.Kinematics();
+  release_sole_x_m_ = k.p_W_sole_centre.x();
+  result_.standing_sinkage_m = -k.p_W_sole_centre.y();
+  robot_.Release(drive, profile);
+}
+
+void Hop::RecordTakeoff() {
+  const HopperKinematics k = robot_.Kinematics();
+  HopResult& r = result_;
+  r.took_off = true;
+  r.takeoff_time_s = robot_.state().t_s;
+  r.takeoff_velocity_mps = k.v_W_com;
+  r.takeoff_angle_rad = std::atan2(k.v_W_com.y(), k.v_W_com.x());
+  r.kinetic_energy_J = 0.5 * robot_.TotalMass() * k.v_W_com.squaredNorm();
+  r.total_kinetic_energy_J = robot_.KineticEnergy();
+  r.energy_used_J = robot_.DriveWork();
+  r.efficiency = r.energy_used_J > 0.0 ? r.kinetic_energy_J / r.energy_used_J : 0.0;
+  r.slip_m = k.p_W_sole_centre.x() - release_sole_x_m_;
+  r.mean_mu_eff = sum_n_dt_ > 0.0 ? sum_ft_dt_ / sum_n_dt_ : 0.0;
+  const double g = robot_.params().gravity_mps2;
+  const double vz = k.v_W_com.y();
+  r.jump_height_m = g > 0.0 && vz > 0.0 ? vz * vz / (2.0 * g) : 0.0;
+  r.jump_distance_m = g > 0.0 && vz > 0.0 ? 2.0 * vz * k.v_W_com.x() / g : 0.0;
+  at_takeoff_ = r;
+}
+
+void Hop::Step() {
+  if (Done()) return;
+  robot_.Step();
+  const FootContact& c = robot_.contact();
+  const double dt = robot_.dt_s();
+  HopResult& r = result_;
+  const double t = robot_.state().t_s;
+  if (c.in_contact) {
+    r.sinkage_m = std::max(r.sinkage_m, c.max_depth_m);
+    r.peak_foot_force_N = std::max(r.peak_foot_force_N, std::hypot(c.n_N, c.f_friction_N));
+    sum_ft_dt_ += std::abs(c.f_friction_N) * dt;
+    sum_n_dt_ += c.n_N * dt;
+    if (phase_ == RobotPhase::kStance) {
+      r.normal_work_J += c.normal_power_W * dt;
+      r.friction_work_J += c.friction_power_W * dt;
+    }
+    if (settling_) {  // touched again before the flight was clear: still in stance
+      settling_ = false;
+      phase_ = RobotPhase::kStance;
+    }
+  } else if (!settling_ && phase_ == RobotPhase::kStance) {
+    const HopperKinematics k = robot_.Kinematics();
+    if (k.v_W_com.y() > 0.0 && k.v_W_sole_centre.y() >= 0.0) {
+      RecordTakeoff();
+      settling_ = true;
+      settle_start_s_ = t;
+      phase_ = RobotPhase::kFlight;
+    }
+  }
+  if (settling_ && t - settle_start_s_ >= options_.flight_settle_s) {
+    settling_ = false;
+    Fly();
+    return;
+  }
+  if (phase_ == RobotPhase::kStance && t > options_.max_stance_s) {
+    phase_ = RobotPhase::kStuck;
+    r.took_off = false;
+    r.efficiency = 0.0;
+  }
+}
+
+void Hop::Fly() {
+  // Free flight: the centre of mass follows a parabola and, the leg now resting on its stop, the robot turns as one
+  // rigid body at its current pitch rate. Touch-down is the first time a sole corner reaches the initial surface.
+  const HopperKinematics k = robot_.Kinematics();
+  const double g = robot_.params().gravity_mps2;
+  const Vec2 c0 = k.p_W_com, v0 = k.v_W_com;
+  const double phid = robot_.state().qd[2];
+  const HopperModel& m = robot_.params().model;
+  const double foot_angle = k.sole_angle_rad;
+  const Vec2 sole_c = k.p_W_sole_centre;
+  const Vec2 half(0.5 * m.sole_length_m, 0.0);
+  const Vec2 corners[2] = {sole_c + Rotate(foot_angle, half) - c0, sole_c - Rotate(foot_angle, half) - c0};
+  auto lowest = [&](double t) {
+    const Vec2 c = c0 + v0 * t + Vec2(0.0, -0.5 * g * t * t);
+    double z = 1e9;
+    for (const Vec2& r : corners) z = std::min(z, (c + Rotate(phid * t, r)).y());
+    return z;
+  };
+  // The sole leaves from the bottom of its crater, below the initial surface: touch-down is the first crossing of
+  // z = 0 downwards after the sole has risen above it, or, for a hop too low to clear it, of the take-off height
+  // after the apex. March in 1 ms steps to the crossing, then bisect it.
+  const double z_floor = std::min(0.0, lowest(0.0));
+  const double t_apex = g > 0.0 ? std::max(0.0, v0.y() / g) : 0.0;
+  const double t_max = 60.0;
+  double t_lo = 0.0, t_hi = 0.0;
+  bool above = false, found = false;
+  while (t_hi < t_max && g > 0.0) {
+    t_lo = t_hi;
+    t_hi += 1e-3;
+    const double z = lowest(t_hi);
+    above = above || z > 0.0;
+    const double level = above ? 0.0 : z_floor;
+    if ((above || t_hi > t_apex) && z <= level) {
+      found = true;
+      break;
+    }
+  }
+  const double level = above ? 0.0 : z_floor;
+  if (!found) {
+    phase_ = RobotPhase::kLanded;
+    result_.flight_time_s = std::numeric_limits<double>::infinity();
+    return;
+  }
+  for (int i = 0; i < 40; ++i) {
+    const double mid = 0.5 * (t_lo + t_hi);
+    (lowest(mid) <= level ? t_hi : t_lo) = mid;
+  }
+  const double t = t_hi;
+  HopResult& r = result_;
+  r.flight_time_s = (robot_.state().t_s - r.takeoff_time_s) + t;
+  const Vec2 c = c0 + v0 * t + Vec2(0.0, -0.5 * g * t * t);
+  r.landing_x_m = (c + Rotate(phid * t, sole_c - c0)).x() - release_sole_x_m_;
+  r.touchdown_pitch_rad = robot_.state().q[2] + phid * t;
+  phase_ = RobotPhase::kLanded;
+}
+
+HopResult SimulateHop(HopperDynamics& robot, double kick_angle_rad, LegDrive drive,
+                      const std::optional<core::KickoffProfile>& profile, HopOptions options) {
+  Hop hop(robot, kick_angle_rad, drive, profile, options);
+  while (!hop.Done()) hop.Step();
+  return hop.result();
+}
+
+}  // namespace granular_hopper::robot

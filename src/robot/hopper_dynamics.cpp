@@ -1,0 +1,445 @@
+#include "granular_hopper/robot/hopper_dynamics.h"
+
+#include <Eigen/Dense>
+#include <cmath>
+#include <limits>
+
+#include "granular_hopper/core/errors.h"
+#include "granular_hopper/core/plate_state.h"
+
+namespace granular_hopper::robot {
+
+using core::FormatNumber;
+using core::FormatShort;
+using core::Interval;
+using core::InvalidArgument;
+using core::RequireIn;
+
+namespace {
+constexpr double kRadToDeg = 180.0 / M_PI;
+constexpr double kJetStep = 1e-4;  // rad; central differences of the linkage: error ~1e-9 m, round-off ~1e-12 m
+inline int Idx(LegLink l) { return static_cast<int>(l); }
+}  // namespace
+
+double LegSpring::Energy(double beta) const {
+  const double d = beta - rest_angle_rad;
+  return 0.5 * stiffness_Nm_per_rad * d * d;
+}
+
+double LegSpring::WoundAngle() const {
+  return rest_angle_rad + std::sqrt(2.0 * stored_energy_J / stiffness_Nm_per_rad);
+}
+
+void LegSpring::Validate() const {
+  RequireIn("spring stiffness", stiffness_Nm_per_rad, Interval::Positive(), "N m/rad");
+  RequireIn("spring rest angle", rest_angle_rad, Interval::Closed(-M_PI, M_PI), "rad");
+  RequireIn("spring stored energy", stored_energy_J, Interval::NonNegative(), "J");
+}
+
+void LegStops::Validate() const {
+  RequireIn("stop extension angle", extension_angle_rad, Interval::Closed(0.0, M_PI), "rad");
+  RequireIn("stop compression angle", compression_angle_rad, {extension_angle_rad, M_PI, true, false}, "rad");
+  RequireIn("stop stiffness", stiffness_Nm_per_rad, Interval::Positive(), "N m/rad");
+  RequireIn("stop damping", damping_Nms_per_rad, Interval::NonNegative(), "N m s/rad");
+}
+
+void FootContactSpec::Validate() const {
+  RequireIn("foot segments", segments, Interval::Closed(1, 1000));
+  RequireIn("foot tangential stiffness", tangential_stiffness_N_per_m, Interval::Positive(), "N/m");
+  RequireIn("foot tangential damping", tangential_damping_Ns_per_m, Interval::NonNegative(), "N s/m");
+}
+
+namespace {
+// Each sole segment carries 1/n of every coefficient; the friction law is the foot's.
+rom::RomTerrainLaws ShareOf(const rom::RomTerrainLaws& laws, int n) {
+  rom::RomTerrainLaws s;
+  const double f = 1.0 / n;
+  if (laws.spring) s.spring = rom::DepthSpring(laws.spring->stiffness_N_per_m() * f);
+  if (laws.plasticity) s.plasticity = rom::PlasticUnloading(laws.plasticity->unloading_stiffness_N_per_m() * f);
+  if (laws.damper) s.damper = rom::ViscousDamper(laws.damper->damping_Ns_per_m() * f);
+  if (laws.inertial)
+    s.inertial = rom::InertialDrag(laws.inertial->drag_Ns2_per_m2() * f, laws.inertial->depth_gain_Ns2_per_m3() * f);
+  return s;
+}
+}  // namespace
+
+HopperDynamics::HopperDynamics(HopperParams params)
+    : p_(std::move(params)),
+      linkage_(p_.model.geometry, 0.0, 0.5 * (p_.stops.extension_angle_rad + p_.stops.compression_angle_rad)) {
+  p_.spring.Validate();
+  p_.stops.Validate();
+  p_.foot.Validate();
+  RequireIn("gravity", p_.gravity_mps2, Interval::NonNegative(), "m/s^2");
+  RequireIn("robot time step dt", p_.dt_s, Interval::Positive(), "s");
+  const double wound = p_.spring.WoundAngle();
+  if (wound > p_.stops.compression_angle_rad) {
+    throw InvalidArgument("spring stored energy " + FormatShort(p_.spring.stored_energy_J) + " J needs half-opening " +
+                          FormatShort(wound * kRadToDeg) + " deg, beyond the compression stop " +
+                          FormatShort(p_.stops.compression_angle_rad * kRadToDeg) + " deg: expected stored energy <= " +
+                          FormatShort(p_.spring.Energy(p_.stops.compression_angle_rad)) + " J at this stiffness");
+  }
+  const rom::RomTerrainLaws share = ShareOf(p_.terrain_per_foot, p_.foot.segments);
+  segment_terrain_.assign(p_.foot.segments, rom::RomTerrain(share));
+  if (p_.terrain_per_foot.friction) friction_ = p_.terrain_per_foot.friction;
+  // Stability: the stiffest law of the whole foot acting on the foot's own mass (the lightest body it moves).
+  const double m_foot = p_.model.leg[Idx(LegLink::kFoot)].mass_kg;
+  const double critical = std::min(rom::RomTerrain(p_.terrain_per_foot).CriticalTimeStep(m_foot),
+                                   2.0 / std::sqrt(p_.foot.tangential_stiffness_N_per_m / m_foot));
+  if (p_.dt_s > 0.5 * critical) {
+    throw InvalidArgument("robot time step dt = " + FormatNumber(p_.dt_s) + " s is out of range: expected (0, " +
+                          FormatNumber(0.5 * critical) + "] s, half the critical step " + FormatNumber(critical) +
+                          " s of the stiffest foot contact on the " + FormatNumber(m_foot) + " kg foot");
+  }
+  Stand(-M_PI / 6.0);
+}
+
+Vec2 HopperDynamics::SoleSegmentOffset(int k) const {
+  const int n = p_.foot.segments;
+  const double x = (static_cast<double>(k) + 0.5) / n - 0.5;
+  return p_.model.p_F_sole_centre_m + Vec2(x * p_.model.sole_length_m, 0.0);
+}
+
+void HopperDynamics::SolveJets(double beta, Jets& j) const {
+  const HopperModel& m = p_.model;
+  const LegPose poses[3] = {linkage_.SolveOrThrow(psi_, beta - kJetStep), linkage_.SolveOrThrow(psi_, beta),
+                            linkage_.SolveOrThrow(psi_, beta + kJetStep)};
+  auto point_jet = [&](auto&& at) {
+    const Vec2 a = at(poses[0]), b = at(poses[1]), c = at(poses[2]);
+    return PointJet{b, (c - a) / (2.0 * kJetStep), (c - 2.0 * b + a) / (kJetStep * kJetStep)};
+  };
+  j.body.com = PointJet{m.body.p_com_m, Vec2::Zero(), Vec2::Zero()};
+  for (int i = 0; i < kNumLegLinks; ++i) {
+    const LinkInertia2& li = m.leg[i];
+    auto frame_angle = [&](const LegPose& p) { return p[i].angle_rad - li.frame_from_bar_rad; };
+    j.leg[i].com = point_jet([&](const LegPose& p) { return Vec2(p[i].p_m + Rotate(frame_angle(p), li.p_com_m)); });
+    const double a0 = frame_angle(poses[0]), a1 = frame_angle(poses[1]), a2 = frame_angle(poses[2]);
+    j.leg[i].angle = a1;
+    j.leg[i].dangle = std::remainder(a2 - a0, 2 * M_PI) / (2.0 * kJetStep);
+    j.leg[i].ddangle = (std::remainder(a2 - a1, 2 * M_PI) - std::remainder(a1 - a0, 2 * M_PI)) / (kJetStep * kJetStep);
+  }
+  const int f = Idx(LegLink::kFoot);
+  j.sole.resize(p_.foot.segments);
+  for (int k = 0; k < p_.foot.segments; ++k) {
+    const Vec2 s = SoleSegmentOffset(k);
+    j.sole[k] = point_jet(
+        [&](const LegPose& p) { return Vec2(p[f].p_m + Rotate(p[f].angle_rad - m.leg[f].frame_from_bar_rad, s)); });
+  }
+  const Vec2 p_BA = m.geometry.p_BA;
+  j.axis = point_jet([&](const LegPose& p) { return Vec2(p[f].p_m - p_BA); });
+}
+
+namespace {
+// Cubic Hermite on [0, 1] from values and slopes (already scaled by the node spacing) at both ends.
+template <typename T>
+T Hermite(const T& y0, const T& d0, const T& y1, const T& d1, double u) {
+  const double u2 = u * u, u3 = u2 * u;
+  return (2 * u3 - 3 * u2 + 1) * y0 + (u3 - 2 * u2 + u) * d0 + (-2 * u3 + 3 * u2) * y1 + (u3 - u2) * d1;
+}
+}  // namespace
+
+void HopperDynamics::BuildJetTable() {
+  // Nodes every ~0.5 deg over the stroke and a margin past both stops (the stops are penalties, so beta overshoots
+  // them a little): Hermite interpolation then errs by ~h^4 |r''''| / 384, far below a micrometre.
+  const double margin = 0.1;
+  const double lo = p_.stops.extension_angle_rad - margin, hi = p_.stops.compression_angle_rad + margin;
+  const int n = std::max(16, static_cast<int>(std::ceil((hi - lo) / 0.01)));
+  table_.assign(n + 1, jets_);
+  table_beta0_ = lo;
+  table_h_ = (hi - lo) / n;
+  table_psi_ = std::numeric_limits<double>::quiet_NaN();
+  for (int i = 0; i <= n; ++i) SolveJets(lo + i * table_h_, table_[i]);
+  table_psi_ = psi_;
+}
+
+void HopperDynamics::ComputeJets(double beta, Jets& out) const {
+  const double x = (beta - table_beta0_) / table_h_;
+  const int n = static_cast<int>(table_.size()) - 1;
+  if (table_psi_ != psi_ || !(x >= 0.0) || x >= n) {
+    SolveJets(beta, out);  // outside the table (a leg driven past its stops): solve directly
+    return;
+  }
+  const int i = std::min(static_cast<int>(x), n - 1);
+  const double u = x - i, h = table_h_;
+  const Jets& a = table_[i];
+  const Jets& b = table_[i + 1];
+  auto point = [&](const PointJet& p, const PointJet& q) {
+    return PointJet{Hermite<Vec2>(p.r, h * p.dr, q.r, h * q.dr, u), Hermite<Vec2>(p.dr, h * p.ddr, q.dr, h * q.ddr, u),
+                    Vec2((1 - u) * p.ddr + u * q.ddr)};
+  };
+  auto link = [&](const LinkJet& p, const LinkJet& q) {
+    LinkJet l;
+    l.com = point(p.com, q.com);
+    l.angle =
+        Hermite<double>(p.angle, h * p.dangle, p.angle + std::remainder(q.angle - p.angle, 2 * M_PI), h * q.dangle, u);
+    l.dangle = Hermite<double>(p.dangle, h * p.ddangle, q.dangle, h * q.ddangle, u);
+    l.ddangle = (1 - u) * p.ddangle + u * q.ddangle;
+    return l;
+  };
+  out.body = a.body;
+  for (int k = 0; k < kNumLegLinks; ++k) out.leg[k] = link(a.leg[k], b.leg[k]);
+  out.sole.resize(a.sole.size());
+  for (std::size_t k = 0; k < a.sole.size(); ++k) out.sole[k] = point(a.sole[k], b.sole[k]);
+  out.axis = point(a.axis, b.axis);
+}
+
+Eigen::Matrix<double, 2, 4> HopperDynamics::PointJacobian(const PointJet& pj) const {
+  const double c = cos_phi_, s = sin_phi_;
+  auto rot = [&](const Vec2& v) { return Vec2(c * v.x() - s * v.y(), s * v.x() + c * v.y()); };
+  Eigen::Matrix<double, 2, 4> A;
+  A.col(0) = Vec2(1.0, 0.0);
+  A.col(1) = Vec2(0.0, 1.0);
+  A.col(2) = rot(Perp(pj.r));
+  A.col(3) = rot(pj.dr);
+  return A;
+}
+
+Vec2 HopperDynamics::RotPhi(const Vec2& v) const {
+  return Vec2(cos_phi_ * v.x() - sin_phi_ * v.y(), sin_phi_ * v.x() + cos_phi_ * v.y());
+}
+
+Vec2 HopperDynamics::PointVelocity(const PointJet& pj) const { return PointJacobian(pj) * s_.qd; }
+
+void HopperDynamics::Stand(double psi_rad) {
+  RequireIn("leg axis angle psi", psi_rad, Interval::Closed(-M_PI / 2, M_PI / 2), "rad");
+  const LegStops& st = p_.stops;
+  linkage_.CheckStroke(psi_rad, st.extension_angle_rad, st.compression_angle_rad);
+  psi_ = psi_rad;
+  released_ = false;
+  drive_ = LegDrive::kSpring;
+  profile_.reset();
+  drive_work_J_ = 0.0;
+  leg_force_N_ = 0.0;
+  anchor_valid_ = false;
+  step_ = 0;
+  for (auto& t : segment_terrain_) t.Reset();
+  const double beta0 = p_.spring.WoundAngle();
+  s_ = HopperState{};
+  s_.q[3] = beta0;
+  cos_phi_ = 1.0;
+  sin_phi_ = 0.0;
+  if (!(table_psi_ == psi_)) BuildJetTable();
+  Jets j;
+  ComputeJets(beta0, j);
+  // Sole flat on the surface: the body origin sits above the sole by the leg's reach. The foot is parallel to the
+  // body for the parallelogram leg; a non-parallel foot stands on its lowest segment.
+  double lowest = std::numeric_limits<double>::infinity();
+  for (const PointJet& pj : j.sole) lowest = std::min(lowest, pj.r.y());
+  // The body must not reach the ground before the foot: its underside stays above the sole.
+  const HopperModel& m = p_.model;
+  const double underside = m.body_box_centre_m.y() - m.body_box_half_m.y();
+  if (underside <= lowest) {
+    throw InvalidArgument("kick-off angle " + FormatShort((M_PI / 2 + psi_rad) * kRadToDeg) + " deg puts the foot " +
+                          FormatShort((lowest - underside) * 1e3) +
+                          " mm above the surface: the body's underside reaches the ground first; use a steeper "
+                          "angle or a longer leg");
+  }
+  s_.q[1] = -lowest;
+  // Static sinkage under the robot's weight on virgin loading: the spring law alone carries it.
+  const double weight = TotalMass() * p_.gravity_mps2;
+  if (p_.terrain_per_foot.spring && p_.terrain_per_foot.spring->stiffness_N_per_m() > 0.0) {
+    const double sink = weight / p_.terrain_per_foot.spring->stiffness_N_per_m();
+    s_.q[1] -= sink;
+    for (int k = 0; k < p_.foot.segments; ++k) segment_terrain_[k].Update(-(s_.q[1] + j.sole[k].r.y()));
+  }
+  contact_ = FootContact{};
+}
+
+void HopperDynamics::Release(LegDrive drive, const std::optional<core::KickoffProfile>& profile) {
+  if (drive == LegDrive::kForceProfile && !profile) {
+    throw InvalidArgument("robot release: a force-profile drive needs a kick-off profile");
+  }
+  drive_ = drive;
+  profile_ = profile;
+  released_ = true;
+  spring_energy_at_release_J_ = drive == LegDrive::kSpring ? p_.spring.Energy(s_.q[3]) : 0.0;
+  if (drive == LegDrive::kForceProfile) {
+    // The actuator replaces the spring: the leg starts unwound, held at the compression it stands on.
+    spring_energy_at_release_J_ = 0.0;
+  }
+}
+
+void HopperDynamics::ComputeAndApplyContact(const Jets& j, Vec4& Q) {
+  const Vec2 p_WBo = s_.p_WBo();
+  FootContact c;
+  double n_sum = 0.0;
+  Vec2 r_weighted = Vec2::Zero(), dr_weighted = Vec2::Zero();
+  double deepest = -std::numeric_limits<double>::infinity();
+  for (int k = 0; k < p_.foot.segments; ++k) {
+    const PointJet& pj = j.sole[k];
+    const Vec2 p_W = p_WBo + RotPhi(pj.r);
+    const Vec2 v_W = PointVelocity(pj);
+    const double depth = -p_W.y();
+    deepest = std::max(deepest, depth);
+    rom::RomTerrain& terrain = segment_terrain_[k];
+    terrain.Update(depth);
+    const rom::NormalForce nf = terrain.Normal(depth, -v_W.y());
+    if (!nf.in_contact || nf.total_N <= 0.0) continue;
+    ++c.segments_in_contact;
+    const double n = nf.total_N;
+    Q += PointJacobian(pj).transpose() * Vec2(0.0, n);
+    c.normal_power_W += n * v_W.y();
+    n_sum += n;
+    r_weighted += n * pj.r;
+    dr_weighted += n * pj.dr;
+  }
+  c.max_depth_m = deepest;
+  c.n_N = n_sum;
+  if (n_sum > 0.0) {
+    c.in_contact = true;
+    const PointJet cop{r_weighted / n_sum, dr_weighted / n_sum, Vec2::Zero()};
+    c.p_W_pressure = p_WBo + RotPhi(cop.r);
+    const Vec2 v_cop = PointVelocity(cop);
+    const double thrust = M_PI / 2 + psi_;  // thrust direction from the horizontal, for a foot at rest
+    c.intrusion_angle_rad =
+        core::IntrusionAngle(Eigen::Vector3d(v_cop.x(), 0.0, v_cop.y()), std::min(thrust, M_PI - thrust));
+    c.mu = friction_ ? friction_->Mu(c.intrusion_angle_rad) : 0.0;
+    if (!anchor_valid_) {
+      anchor_valid_ = true;
+      anchor_x_m_ = c.p_W_pressure.x();
+    }
+    const double k_t = p_.foot.tangential_stiffness_N_per_m;
+    double f_t = -k_t * (c.p_W_pressure.x() - anchor_x_m_) - p_.foot.tangential_damping_Ns_per_m * v_cop.x();
+    const double cap = c.mu * n_sum;
+    if (std::abs(f_t) > cap) {
+      f_t = std::copysign(cap, f_t);
+      anchor_x_m_ = c.p_W_pressure.x() + f_t / k_t;  // slipping: the spring is held at the Coulomb cap
+    }
+    c.f_friction_N = f_t;
+    c.friction_power_W = f_t * v_cop.x();
+    Q += PointJacobian(cop).transpose() * Vec2(f_t, 0.0);
+  } else {
+    anchor_valid_ = false;
+  }
+  contact_ = c;
+}
+
+void HopperDynamics::Step() {
+  Jets& j = jets_;
+  ComputeJets(s_.q[3], j);
+  const double phid = s_.qd[2], betad = s_.qd[3];
+
+  Eigen::Matrix4d M = Eigen::Matrix4d::Zero();
+  Vec4 Q = Vec4::Zero();
+  const Vec2 g(0.0, -p_.gravity_mps2);
+  auto add_link = [&](const LinkJet& lj, double mass, double inertia) {
+    const Eigen::Matrix<double, 2, 4> A = PointJacobian(lj.com);
+    const Vec4 b(0.0, 0.0, 1.0, lj.dangle);
+    M += mass * A.transpose() * A + inertia * b * b.transpose();
+    // Velocity-product accelerations: with qdd = 0 the centre of mass still accelerates by R(-phid^2 r +
+    // 2 phid betad J r' + betad^2 r''), and the link turns faster by angle'' betad^2.
+    const Vec2 a_bias =
+        RotPhi(-phid * phid * lj.com.r + 2.0 * phid * betad * Perp(lj.com.dr) + betad * betad * lj.com.ddr);
+    const double w_bias = lj.ddangle * betad * betad;
+    Q += A.transpose() * (mass * (g - a_bias)) - b * (inertia * w_bias);
+  };
+  add_link(j.body, p_.model.body.mass_kg, p_.model.body.inertia_kgm2);
+  for (int i = 0; i < kNumLegLinks; ++i) add_link(j.leg[i], p_.model.leg[i].mass_kg, p_.model.leg[i].inertia_kgm2);
+
+  // Leg drive and stops act on beta.
+  const double beta = s_.q[3];
+  const double dl_dbeta = j.axis.r.norm() > 0.0 ? j.axis.r.dot(j.axis.dr) / j.axis.r.norm() : 0.0;
+  double q_beta = 0.0;
+  if (released_) {
+    if (drive_ == LegDrive::kSpring) {
+      q_beta -= p_.spring.stiffness_Nm_per_rad * (beta - p_.spring.rest_angle_rad);
+      leg_force_N_ = dl_dbeta != 0.0 ? q_beta / dl_dbeta : 0.0;
+    } else {
+      leg_force_N_ = profile_->Force(s_.t_s);
+      q_beta += leg_force_N_ * dl_dbeta;  // pushes hip and ankle apart: positive work as the leg lengthens
+      drive_work_J_ += leg_force_N_ * dl_dbeta * betad * p_.dt_s;
+    }
+  }
+  const LegStops& st = p_.stops;
+  if (beta < st.extension_angle_rad) {
+    q_beta += st.stiffness_Nm_per_rad * (st.extension_angle_rad - beta) - st.damping_Nms_per_rad * betad;
+  } else if (beta > st.compression_angle_rad) {
+    q_beta += st.stiffness_Nm_per_rad * (st.compression_angle_rad - beta) - st.damping_Nms_per_rad * betad;
+  }
+  Q[3] += q_beta;
+  ComputeAndApplyContact(j, Q);
+
+  Vec4 qdd = Vec4::Zero();
+  if (released_) {
+    qdd = M.ldlt().solve(Q);
+  } else {
+    // Latched: the leg is rigid, beta stays where it was wound.
+    qdd.head<3>() = M.topLeftCorner<3, 3>().ldlt().solve(Q.head<3>());
+  }
+  s_.qd += p_.dt_s * qdd;
+  if (!released_) s_.qd[3] = 0.0;
+  s_.q += p_.dt_s * s_.qd;
+  s_.t_s += p_.dt_s;
+  cos_phi_ = std::cos(s_.q[2]);
+  sin_phi_ = std::sin(s_.q[2]);
+  ++step_;
+  if (released_ && drive_ == LegDrive::kSpring) {
+    drive_work_J_ = spring_energy_at_release_J_ - p_.spring.Energy(s_.q[3]);
+  }
+  if (!s_.q.allFinite() || !s_.qd.allFinite()) {
+    throw core::SimulationError("hopper: state is not finite at step " + std::to_string(step_) + " (t = " +
+                                FormatNumber(s_.t_s) + " s, foot normal force " + FormatNumber(contact_.n_N) + " N)");
+  }
+}
+
+HopperKinematics HopperDynamics::Kinematics() const {
+  Jets j;
+  ComputeJets(s_.q[3], j);
+  const double phi = s_.q[2];
+  HopperKinematics k;
+  k.body = {s_.p_WBo(), phi};
+  const LegPose pose = linkage_.SolveOrThrow(psi_, s_.q[3]);
+  double m_sum = p_.model.body.mass_kg;
+  Vec2 pm = m_sum * (s_.p_WBo() + RotPhi(j.body.com.r));
+  Vec2 vm = m_sum * PointVelocity(j.body.com);
+  for (int i = 0; i < kNumLegLinks; ++i) {
+    k.leg[i] = {s_.p_WBo() + RotPhi(pose[i].p_m), phi + pose[i].angle_rad - p_.model.leg[i].frame_from_bar_rad};
+    const double mi = p_.model.leg[i].mass_kg;
+    m_sum += mi;
+    pm += mi * (s_.p_WBo() + RotPhi(j.leg[i].com.r));
+    vm += mi * PointVelocity(j.leg[i].com);
+  }
+  k.p_W_com = pm / m_sum;
+  k.v_W_com = vm / m_sum;
+  const int f = Idx(LegLink::kFoot);
+  const PointJet sole = [&] {
+    PointJet c{Vec2::Zero(), Vec2::Zero(), Vec2::Zero()};
+    for (const PointJet& pj : j.sole) {
+      c.r += pj.r / j.sole.size();
+      c.dr += pj.dr / j.sole.size();
+    }
+    return c;
+  }();
+  k.p_W_sole_centre = s_.p_WBo() + RotPhi(sole.r);
+  k.v_W_sole_centre = PointVelocity(sole);
+  k.sole_angle_rad = k.leg[f].angle_rad;
+  return k;
+}
+
+double HopperDynamics::KineticEnergy() const {
+  Jets j;
+  ComputeJets(s_.q[3], j);
+  double e = 0.0;
+  auto add = [&](const LinkJet& lj, double mass, double inertia) {
+    const Vec2 v = PointVelocity(lj.com);
+    const double w = s_.qd[2] + lj.dangle * s_.qd[3];
+    e += 0.5 * mass * v.squaredNorm() + 0.5 * inertia * w * w;
+  };
+  add(j.body, p_.model.body.mass_kg, p_.model.body.inertia_kgm2);
+  for (int i = 0; i < kNumLegLinks; ++i) add(j.leg[i], p_.model.leg[i].mass_kg, p_.model.leg[i].inertia_kgm2);
+  return e;
+}
+
+double HopperDynamics::SpringEnergy() const {
+  return released_ && drive_ == LegDrive::kForceProfile ? 0.0 : p_.spring.Energy(s_.q[3]);
+}
+
+double HopperDynamics::StopEnergy() const {
+  const LegStops& st = p_.stops;
+  const double beta = s_.q[3];
+  double d = 0.0;
+  if (beta < st.extension_angle_rad) d = st.extension_angle_rad - beta;
+  if (beta > st.compression_angle_rad) d = beta - st.compression_angle_rad;
+  return 0.5 * st.stiffness_Nm_per_rad * d * d;
+}
+
+}  // namespace granular_hopper::robot

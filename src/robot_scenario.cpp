@@ -1,0 +1,180 @@
+#include "granular_hopper/robot_scenario.h"
+
+#include <cmath>
+
+#include "granular_hopper/core/errors.h"
+#include "granular_hopper/core/kickoff_profile.h"
+#include "granular_hopper/core/yaml_reader.h"
+
+namespace granular_hopper {
+
+using core::ConfigError;
+using core::DegToRad;
+using core::FormatNumber;
+using core::Interval;
+using core::RadToDeg;
+using core::YamlReader;
+
+namespace {
+
+YAML::Node Num(double v) { return YAML::Node(FormatNumber(v)); }
+
+robot::Vec2 ReadPoint(YamlReader& r, const std::string& key, const robot::Vec2& fallback) {
+  if (!r.Has(key)) {
+    r.Child(key);  // marks it known
+    return fallback;
+  }
+  const std::vector<double> v = r.NumberList(key, Interval::Any(), "m");
+  if (v.size() != 2) {
+    throw ConfigError("config '" + r.KeyPath(key) + "' has " + std::to_string(v.size()) +
+                      " numbers; expected 2: [x, z] in the link frame");
+  }
+  return robot::Vec2(v[0], v[1]);
+}
+
+YAML::Node Point(const robot::Vec2& p) {
+  YAML::Node n(YAML::NodeType::Sequence);
+  n.push_back(Num(p.x()));
+  n.push_back(Num(p.y()));
+  n.SetStyle(YAML::EmitterStyle::Flow);
+  return n;
+}
+
+template <typename F>
+void UnderKey(const std::string& key, F&& check) {
+  try {
+    check();
+  } catch (const ConfigError&) {
+    throw;
+  } catch (const core::InvalidArgument& e) {
+    throw ConfigError("config '" + key + "': " + e.what());
+  }
+}
+
+}  // namespace
+
+std::string RobotScenario::ResolvedUrdfPath() const {
+  if (urdf_path.empty() || urdf_path[0] == '/' || base_dir.empty()) return urdf_path;
+  return base_dir + "/" + urdf_path;
+}
+
+RobotScenario LoadRobotScenario(const YAML::Node& root, const std::string& source, const std::string& base_dir) {
+  try {
+    RobotScenario sc;
+    sc.base_dir = base_dir;
+    YamlReader r(root, "");
+    const Interval any = Interval::Any();
+    {
+      YamlReader rb = r.Child("robot");
+      sc.urdf_path = rb.String("urdf", "../urdf/hopper.urdf", {});
+      {
+        YamlReader l = rb.Child("leg");
+        robot::LoopClosures& c = sc.closures;
+        c.p_upper_rocker_tip = ReadPoint(l, "upper_rocker_tip", c.p_upper_rocker_tip);
+        c.p_knee_upper_attach = ReadPoint(l, "knee_upper_attach", c.p_knee_upper_attach);
+        c.p_lower_rocker_tip = ReadPoint(l, "lower_rocker_tip", c.p_lower_rocker_tip);
+        c.p_foot_lower_attach = ReadPoint(l, "foot_lower_attach", c.p_foot_lower_attach);
+        c.knee_ratio = l.Number("knee_ratio", c.knee_ratio, any, "");
+        l.RejectUnknownKeys();
+      }
+      {
+        YamlReader s = rb.Child("spring");
+        sc.spring.stiffness_Nm_per_rad = s.Number("stiffness", sc.spring.stiffness_Nm_per_rad, any, "N m/rad");
+        sc.spring.rest_angle_rad = DegToRad(s.Number("rest_angle_deg", RadToDeg(sc.spring.rest_angle_rad), any, "deg"));
+        sc.spring.stored_energy_J = s.Number("stored_energy", sc.spring.stored_energy_J, any, "J");
+        s.RejectUnknownKeys();
+        UnderKey("robot.spring", [&] { sc.spring.Validate(); });
+      }
+      {
+        YamlReader s = rb.Child("stops");
+        robot::LegStops& st = sc.stops;
+        st.extension_angle_rad = DegToRad(s.Number("extension_deg", RadToDeg(st.extension_angle_rad), any, "deg"));
+        st.compression_angle_rad =
+            DegToRad(s.Number("compression_deg", RadToDeg(st.compression_angle_rad), any, "deg"));
+        st.stiffness_Nm_per_rad = s.Number("stiffness", st.stiffness_Nm_per_rad, any, "N m/rad");
+        st.damping_Nms_per_rad = s.Number("damping", st.damping_Nms_per_rad, any, "N m s/rad");
+        s.RejectUnknownKeys();
+        UnderKey("robot.stops", [&] { st.Validate(); });
+      }
+      {
+        YamlReader s = rb.Child("foot");
+        sc.foot.segments = static_cast<int>(s.Integer("segments", sc.foot.segments, 1, 1000));
+        sc.foot.tangential_stiffness_N_per_m =
+            s.Number("tangential_stiffness", sc.foot.tangential_stiffness_N_per_m, any, "N/m");
+        sc.foot.tangential_damping_Ns_per_m =
+            s.Number("tangential_damping", sc.foot.tangential_damping_Ns_per_m, any, "N s/m");
+        s.RejectUnknownKeys();
+        UnderKey("robot.foot", [&] { sc.foot.Validate(); });
+      }
+      sc.kick_angle_rad =
+          DegToRad(rb.Number("kick_angle_deg", RadToDeg(sc.kick_angle_rad), Interval::OpenClosed(0.0, 90.0), "deg"));
+      sc.drive = rb.String("drive", sc.drive, {"spring", "profile"});
+      rb.RejectUnknownKeys();
+    }
+    sc.terrain = ReadRomTerrainConfig(r.Child("terrain"));
+    {
+      YamlReader s = r.Child("simulation");
+      sc.dt_s = s.Number("dt", sc.dt_s, Interval::Positive(), "s");
+      sc.gravity_mps2 = s.Number("gravity", sc.gravity_mps2, Interval::Closed(0.0, 1000.0), "m/s^2");
+      sc.publish_rate_hz = s.Number("publish_rate", sc.publish_rate_hz, Interval::OpenClosed(0.0, 1e6), "Hz");
+      sc.hop.max_stance_s = s.Number("max_stance_time", sc.hop.max_stance_s, Interval::OpenClosed(0.0, 60.0), "s");
+      sc.hop.flight_settle_s = s.Number("flight_settle_time", sc.hop.flight_settle_s, Interval::Closed(0.0, 1.0), "s");
+      s.RejectUnknownKeys();
+    }
+    r.RejectUnknownKeys();
+    UnderKey("terrain", [&] { MakeRomTerrainLaws(sc.terrain); });
+    return sc;
+  } catch (const ConfigError& e) {
+    throw ConfigError(source + ": " + e.what());
+  }
+}
+
+RobotScenario LoadRobotScenarioFile(const std::string& path) {
+  const auto slash = path.find_last_of('/');
+  const std::string dir = slash == std::string::npos ? "." : path.substr(0, slash);
+  return LoadRobotScenario(core::LoadYamlFile(path), "'" + path + "'", dir);
+}
+
+YAML::Node ToYaml(const RobotScenario& sc) {
+  YAML::Node root;
+  YAML::Node rb = root["robot"];
+  rb["urdf"] = sc.ResolvedUrdfPath();
+  rb["leg"]["upper_rocker_tip"] = Point(sc.closures.p_upper_rocker_tip);
+  rb["leg"]["knee_upper_attach"] = Point(sc.closures.p_knee_upper_attach);
+  rb["leg"]["lower_rocker_tip"] = Point(sc.closures.p_lower_rocker_tip);
+  rb["leg"]["foot_lower_attach"] = Point(sc.closures.p_foot_lower_attach);
+  rb["leg"]["knee_ratio"] = Num(sc.closures.knee_ratio);
+  rb["spring"]["stiffness"] = Num(sc.spring.stiffness_Nm_per_rad);
+  rb["spring"]["rest_angle_deg"] = Num(RadToDeg(sc.spring.rest_angle_rad));
+  rb["spring"]["stored_energy"] = Num(sc.spring.stored_energy_J);
+  rb["stops"]["extension_deg"] = Num(RadToDeg(sc.stops.extension_angle_rad));
+  rb["stops"]["compression_deg"] = Num(RadToDeg(sc.stops.compression_angle_rad));
+  rb["stops"]["stiffness"] = Num(sc.stops.stiffness_Nm_per_rad);
+  rb["stops"]["damping"] = Num(sc.stops.damping_Nms_per_rad);
+  rb["foot"]["segments"] = sc.foot.segments;
+  rb["foot"]["tangential_stiffness"] = Num(sc.foot.tangential_stiffness_N_per_m);
+  rb["foot"]["tangential_damping"] = Num(sc.foot.tangential_damping_Ns_per_m);
+  rb["kick_angle_deg"] = Num(RadToDeg(sc.kick_angle_rad));
+  rb["drive"] = sc.drive;
+  root["terrain"] = ToYaml(sc.terrain);
+  root["simulation"]["dt"] = Num(sc.dt_s);
+  root["simulation"]["gravity"] = Num(sc.gravity_mps2);
+  root["simulation"]["publish_rate"] = Num(sc.publish_rate_hz);
+  root["simulation"]["max_stance_time"] = Num(sc.hop.max_stance_s);
+  root["simulation"]["flight_settle_time"] = Num(sc.hop.flight_settle_s);
+  return root;
+}
+
+robot::HopperParams MakeHopperParams(const RobotScenario& sc) {
+  robot::HopperParams p;
+  p.model = robot::LoadHopperModelFile(sc.ResolvedUrdfPath(), sc.closures);
+  p.spring = sc.spring;
+  p.stops = sc.stops;
+  p.foot = sc.foot;
+  p.terrain_per_foot = MakeRomTerrainLaws(sc.terrain);
+  p.gravity_mps2 = sc.gravity_mps2;
+  p.dt_s = sc.dt_s;
+  return p;
+}
+
+}  // namespace granular_hopper

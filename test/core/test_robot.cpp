@@ -1,0 +1,274 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <fstream>
+#include <regex>
+#include <sstream>
+
+#include "granular_hopper/core/errors.h"
+#include "granular_hopper/core/yaml_reader.h"
+#include "granular_hopper/robot/hop.h"
+#include "granular_hopper/robot_scenario.h"
+
+namespace granular_hopper::robot {
+namespace {
+
+const std::string kSource = GRANULAR_HOPPER_SOURCE_DIR;
+
+std::string ReadFile(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+RobotScenario Scenario() { return LoadRobotScenarioFile(kSource + "/config/robot_rom.yaml"); }
+
+template <typename F>
+std::string ErrorOf(F&& f) {
+  try {
+    f();
+  } catch (const std::exception& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(LegLinkage, ParallelogramLegKeepsTheFootLevelAndTheAnkleOnTheLegAxis) {
+  const LegGeometry g;
+  for (double psi : {0.0, -0.5, -1.0}) {
+    LegLinkage leg(g, psi, 0.8);
+    for (double beta = 0.3; beta < 1.35; beta += 0.1) {
+      const LegPose p = leg.SolveOrThrow(psi, beta);
+      EXPECT_NEAR(std::remainder(p[static_cast<int>(LegLink::kKnee)].angle_rad, 2 * M_PI), 0.0, 1e-9);
+      EXPECT_NEAR(std::remainder(p[static_cast<int>(LegLink::kFoot)].angle_rad, 2 * M_PI), 0.0, 1e-9);
+      // Diamond: the ankle lies on the axis psi from straight down, at 2 L cos(beta) from the hip.
+      const Vec2 d = p[static_cast<int>(LegLink::kFoot)].p_m - g.p_BA;
+      EXPECT_NEAR(d.norm(), 2.0 * g.thigh_m * std::cos(beta), 1e-12);
+      EXPECT_NEAR(Angle(d), -M_PI / 2 + psi, 1e-9);
+    }
+  }
+}
+
+TEST(LegLinkage, ALoopThatCannotCloseIsAnErrorNamingIt) {
+  LegGeometry g;
+  g.upper_rocker_m = 0.01;  // 10 mm rocker cannot reach a knee 60 mm away
+  const std::string e = ErrorOf([&] { LegLinkage(g, 0.0, 0.8).CheckStroke(0.0, 0.26, 1.4); });
+  EXPECT_NE(e.find("upper loop"), std::string::npos) << e;
+  EXPECT_NE(e.find("cannot close"), std::string::npos) << e;
+  LegGeometry h;
+  h.lower_rocker_m = 0.2;
+  const std::string e2 = ErrorOf([&] { LegLinkage(h, 0.0, 0.8).CheckStroke(0.0, 0.26, 1.4); });
+  EXPECT_NE(e2.find("lower loop"), std::string::npos) << e2;
+}
+
+TEST(HopperUrdf, LoadsTheShippedRobot) {
+  const RobotScenario sc = Scenario();
+  const HopperModel m = LoadHopperModelFile(sc.ResolvedUrdfPath(), sc.closures);
+  EXPECT_NEAR(m.TotalMass(), 1.38, 1e-9);
+  EXPECT_NEAR(m.sole_length_m, 0.150, 1e-12);
+  EXPECT_NEAR(m.sole_width_m, 0.050, 1e-12);
+  EXPECT_NEAR(m.geometry.thigh_m, 0.06, 1e-12);
+  EXPECT_NEAR(m.p_F_sole_centre_m.y(), -0.012, 1e-12);
+}
+
+TEST(HopperUrdf, MissingElementsAreErrorsNamingThem) {
+  const RobotScenario sc = Scenario();
+  const std::string urdf = ReadFile(sc.ResolvedUrdfPath());
+  auto load = [&](const std::string& text) { return ErrorOf([&] { LoadHopperModel(text, sc.closures); }); };
+  // A link or joint the hopper needs is not there (renamed: removing it would leave a tree urdfdom rejects).
+  const std::string no_shin = std::regex_replace(urdf, std::regex("\"shin\""), "\"tibia\"");
+  EXPECT_NE(load(no_shin).find("has no link 'shin'"), std::string::npos) << load(no_shin);
+  const std::string no_joint = std::regex_replace(urdf, std::regex("\"knee_joint\""), "\"knee_pin\"");
+  EXPECT_NE(load(no_joint).find("has no joint 'knee_joint' (thigh -> knee)"), std::string::npos) << load(no_joint);
+  // Inertia of the thigh removed.
+  const std::string no_inertia =
+      std::regex_replace(urdf, std::regex("(<link name=\"thigh\">\\s*)<inertial>[\\s\\S]*?</inertial>"), "$1");
+  EXPECT_NE(load(no_inertia).find("'thigh' has no <inertial>"), std::string::npos) << load(no_inertia);
+  // Foot without its collision box.
+  const std::string no_box =
+      std::regex_replace(urdf, std::regex("(<link name=\"foot\">[\\s\\S]*?)<collision>[\\s\\S]*?</collision>"), "$1");
+  EXPECT_NE(load(no_box).find("'foot' has no <collision>"), std::string::npos) << load(no_box);
+  // A joint about the wrong axis.
+  const std::string bad_axis = std::regex_replace(
+      urdf, std::regex("(<joint name=\"hip\"[\\s\\S]*?)<axis xyz=\"0 1 0\"/>"), "$1<axis xyz=\"1 0 0\"/>");
+  EXPECT_NE(load(bad_axis).find("'hip' turns about"), std::string::npos) << load(bad_axis);
+  EXPECT_NE(load("<robot").find("not valid URDF"), std::string::npos);
+}
+
+TEST(HopperConfig, BadSpringFrictionAndAngleAreRefusedWithTheirNames) {
+  const std::string base = ReadFile(kSource + "/config/robot_rom.yaml");
+  auto load = [&](const std::string& text) {
+    return ErrorOf([&] { LoadRobotScenario(YAML::Load(text), "test", kSource + "/config"); });
+  };
+  const std::string neg = std::regex_replace(base, std::regex("stored_energy: 20.0"), "stored_energy: -1.0");
+  EXPECT_NE(load(neg).find("spring stored energy = -1 J"), std::string::npos) << load(neg);
+  const std::string unsorted =
+      std::regex_replace(base, std::regex("angle_deg: \\[30.0, 60.0\\]"), "angle_deg: [60.0, 30.0]");
+  EXPECT_NE(load(unsorted).find("terrain.friction.table"), std::string::npos) << load(unsorted);
+  const std::string big_mu = std::regex_replace(base, std::regex("mu: \\[0.37, 0.15\\]"), "mu: [2.5, 0.15]");
+  EXPECT_NE(load(big_mu).find("[0, 2]"), std::string::npos) << load(big_mu);
+  const std::string angle = std::regex_replace(base, std::regex("kick_angle_deg: 60.0"), "kick_angle_deg: 120.0");
+  EXPECT_NE(load(angle).find("kick_angle_deg"), std::string::npos) << load(angle);
+  // More energy than the spring holds at its compression stop.
+  RobotScenario sc = Scenario();
+  sc.spring.stored_energy_J = 1000.0;
+  const std::string e = ErrorOf([&] { HopperDynamics d(MakeHopperParams(sc)); });
+  EXPECT_NE(e.find("beyond the compression stop"), std::string::npos) << e;
+}
+
+TEST(HopperConfig, EffectiveConfigRoundTripsThroughYaml) {
+  RobotScenario sc = Scenario();
+  sc.spring.stored_energy_J = 12.5;
+  sc.terrain.friction.mode = "table";
+  const std::string once = core::EmitYaml(ToYaml(sc));
+  const RobotScenario back = LoadRobotScenario(YAML::Load(once), "round trip", "");
+  EXPECT_EQ(core::EmitYaml(ToYaml(back)), once);
+  EXPECT_EQ(back.spring.stored_energy_J, 12.5);
+  EXPECT_EQ(back.ResolvedUrdfPath(), sc.ResolvedUrdfPath());
+}
+
+TEST(HopperConfig, KickAngleThatLeavesTheFootAboveTheSurfaceIsRefused) {
+  RobotScenario sc = Scenario();
+  HopperParams p = MakeHopperParams(sc);
+  // A body so deep that at a shallow kick, with the leg nearly horizontal, its underside is lower than the sole;
+  // at 90 deg the leg hangs straight down and the sole is lowest.
+  p.model.body_box_half_m.y() = 0.065;
+  HopperDynamics robot(p);
+  EXPECT_NO_THROW(robot.Stand(0.0));
+  const std::string e = ErrorOf([&] { robot.Stand(-M_PI / 3); });
+  EXPECT_NE(e.find("kick-off angle 30 deg puts the foot"), std::string::npos) << e;
+  EXPECT_NE(e.find("above the surface"), std::string::npos) << e;
+}
+
+TEST(HopperDynamics, FreeFlightConservesEnergyAndMomentum) {
+  // No gravity, no terrain, no stop damping: the released spring only moves energy between the spring and the
+  // links, and no outside force acts, so the centre of mass keeps its (zero) velocity.
+  RobotScenario sc = Scenario();
+  sc.gravity_mps2 = 0.0;
+  sc.terrain.spring.enabled = sc.terrain.plasticity.enabled = sc.terrain.damper.enabled = false;
+  sc.terrain.inertial.enabled = sc.terrain.friction.enabled = false;
+  sc.stops.damping_Nms_per_rad = 0.0;
+  // Semi-implicit Euler with a configuration-dependent mass matrix conserves both only to first order in dt, so
+  // the check is that the errors are small and halve with the step.
+  double energy_error[2], momentum_error[2];
+  const double dts[2] = {2e-6, 1e-6};
+  double e0 = 0.0;
+  for (int run = 0; run < 2; ++run) {
+    sc.dt_s = dts[run];
+    HopperDynamics robot(MakeHopperParams(sc));
+    robot.Stand(-M_PI / 6);
+    robot.Release(LegDrive::kSpring);
+    e0 = robot.KineticEnergy() + robot.SpringEnergy() + robot.StopEnergy();
+    double worst = 0.0, worst_v = 0.0;
+    const int steps = static_cast<int>(0.05 / sc.dt_s);
+    for (int i = 0; i < steps; ++i) {
+      robot.Step();
+      const double e = robot.KineticEnergy() + robot.SpringEnergy() + robot.StopEnergy();
+      worst = std::max(worst, std::abs(e - e0));
+      worst_v = std::max(worst_v, robot.Kinematics().v_W_com.norm());
+    }
+    std::printf("[ measure  ] free flight dt %.0e: energy error %.3g J of %.3g J, |v_com| <= %.3g m/s\n", sc.dt_s,
+                worst, e0, worst_v);
+    energy_error[run] = worst;
+    momentum_error[run] = worst_v;
+    // The leg went all the way out (it passes beta = 0.5 on the way to its extension stop).
+    EXPECT_LT(robot.state().q[3], sc.stops.compression_angle_rad);
+  }
+  EXPECT_LT(energy_error[1], 5e-3 * e0);
+  EXPECT_NEAR(energy_error[0] / energy_error[1], 2.0, 0.2);
+  EXPECT_LT(momentum_error[1], 5e-3);
+  EXPECT_NEAR(momentum_error[0] / momentum_error[1], 2.0, 0.2);
+}
+
+TEST(HopperDynamics, LatchedRobotFallsFreely) {
+  RobotScenario sc = Scenario();
+  sc.terrain.spring.enabled = sc.terrain.plasticity.enabled = sc.terrain.damper.enabled = false;
+  sc.terrain.inertial.enabled = sc.terrain.friction.enabled = false;
+  HopperDynamics robot(MakeHopperParams(sc));
+  robot.Stand(-M_PI / 6);
+  const Vec2 c0 = robot.Kinematics().p_W_com;
+  const int steps = 5000;
+  for (int i = 0; i < steps; ++i) robot.Step();
+  const double t = steps * robot.dt_s();
+  const Vec2 c = robot.Kinematics().p_W_com;
+  // Semi-implicit Euler: z = -g dt^2 n (n + 1) / 2.
+  EXPECT_NEAR(c.y() - c0.y(), -9.81 * robot.dt_s() * robot.dt_s() * steps * (steps + 1) / 2.0, 1e-12);
+  EXPECT_NEAR(c.x(), c0.x(), 1e-12);
+  EXPECT_NEAR(robot.state().q[3], robot.params().spring.WoundAngle(), 0.0);
+  (void)t;
+}
+
+TEST(HopperDynamics, TimeStepAboveTheContactLimitIsRefused) {
+  RobotScenario sc = Scenario();
+  sc.dt_s = 1e-3;
+  const std::string e = ErrorOf([&] { HopperDynamics d(MakeHopperParams(sc)); });
+  EXPECT_NE(e.find("robot time step dt = 0.001 s is out of range"), std::string::npos) << e;
+}
+
+TEST(Hop, SameHopTwiceIsBitIdentical) {
+  const RobotScenario sc = Scenario();
+  HopperDynamics a(MakeHopperParams(sc)), b(MakeHopperParams(sc));
+  const HopResult ra = SimulateHop(a, sc.kick_angle_rad, LegDrive::kSpring, std::nullopt, sc.hop);
+  const HopResult rb = SimulateHop(b, sc.kick_angle_rad, LegDrive::kSpring, std::nullopt, sc.hop);
+  EXPECT_EQ(ra.efficiency, rb.efficiency);
+  EXPECT_EQ(ra.landing_x_m, rb.landing_x_m);
+  EXPECT_EQ(a.state().q, b.state().q);
+}
+
+TEST(Hop, TakesOffWithEnergyBalanceAndLandsAhead) {
+  const RobotScenario sc = Scenario();
+  HopperDynamics robot(MakeHopperParams(sc));
+  const HopResult r = SimulateHop(robot, sc.kick_angle_rad, LegDrive::kSpring, std::nullopt, sc.hop);
+  std::printf(
+      "[ measure  ] 60 deg fixed mu: efficiency %.3f, slip %.1f mm, sinkage %.1f mm, take-off %.2f m/s at "
+      "%.1f deg, peak foot force %.0f N, lands %.3f m ahead\n",
+      r.efficiency, r.slip_m * 1e3, r.sinkage_m * 1e3, r.takeoff_velocity_mps.norm(), r.takeoff_angle_rad * 180 / M_PI,
+      r.peak_foot_force_N, r.landing_x_m);
+  ASSERT_TRUE(r.took_off);
+  EXPECT_GT(r.efficiency, 0.0);
+  EXPECT_LT(r.efficiency, 1.0);
+  // Energy used: the spring's release down to the extension stop, less what is left at take-off.
+  const LegSpring& s = robot.params().spring;
+  EXPECT_LE(r.energy_used_J, s.stored_energy_J);
+  EXPECT_GT(r.energy_used_J, s.stored_energy_J - s.Energy(robot.params().stops.extension_angle_rad) - 0.5);
+  EXPECT_LE(r.total_kinetic_energy_J, r.energy_used_J);
+  EXPECT_GE(r.total_kinetic_energy_J, r.kinetic_energy_J);
+  EXPECT_GT(r.landing_x_m, 0.0);
+  EXPECT_GT(r.takeoff_velocity_mps.x(), 0.0);
+  // Ballistic figures agree with the take-off velocity.
+  const double vz = r.takeoff_velocity_mps.y();
+  EXPECT_NEAR(r.jump_height_m, vz * vz / (2 * 9.81), 1e-12);
+}
+
+TEST(Hop, VariableFrictionAtSteepKicksSlipsMoreAndIsLessEfficient) {
+  // The paper's Table III ordering: at 60 deg the DEM's mu (0.15-0.37) is below the material's 0.5, so the foot
+  // slips more and less of the spring's energy reaches the body.
+  RobotScenario sc = Scenario();
+  sc.terrain.friction.mode = "fixed";
+  HopperDynamics fixed(MakeHopperParams(sc));
+  const HopResult rf = SimulateHop(fixed, sc.kick_angle_rad, LegDrive::kSpring, std::nullopt, sc.hop);
+  sc.terrain.friction.mode = "table";
+  HopperDynamics variable(MakeHopperParams(sc));
+  const HopResult rv = SimulateHop(variable, sc.kick_angle_rad, LegDrive::kSpring, std::nullopt, sc.hop);
+  std::printf("[ measure  ] efficiency fixed %.3f variable %.3f; slip fixed %.1f mm variable %.1f mm\n", rf.efficiency,
+              rv.efficiency, rf.slip_m * 1e3, rv.slip_m * 1e3);
+  EXPECT_LT(rv.efficiency, rf.efficiency);
+  EXPECT_GT(std::abs(rv.slip_m), std::abs(rf.slip_m));
+}
+
+TEST(Hop, ForceProfileDriveDoesTheProfilesWork) {
+  RobotScenario sc = Scenario();
+  HopperDynamics robot(MakeHopperParams(sc));
+  const auto profile = core::KickoffProfile::HalfSine(150.0, 0.05, sc.kick_angle_rad);
+  const HopResult r = SimulateHop(robot, sc.kick_angle_rad, LegDrive::kForceProfile, profile, sc.hop);
+  std::printf("[ measure  ] 150 N / 50 ms profile: work %.2f J, efficiency %.3f, take-off at %.1f ms\n",
+              r.energy_used_J, r.efficiency, r.takeoff_time_s * 1e3);
+  ASSERT_TRUE(r.took_off);
+  EXPECT_GT(r.energy_used_J, 0.0);
+  EXPECT_GT(r.efficiency, 0.0);
+  EXPECT_LT(r.efficiency, 1.0);
+}
+
+}  // namespace
+}  // namespace granular_hopper::robot
