@@ -18,6 +18,7 @@
 #include "granular_hopper/dem/sweep.h"
 #include "granular_hopper/plate_scenario.h"
 #include "granular_hopper/ros/trial_bag.h"
+#include "tool_args.h"
 
 namespace {
 
@@ -27,14 +28,6 @@ int Usage(const char* why) {
                "usage: dem_sweep --config CONFIG.yaml --out DIR [--angles 90,60,30] [--fmax 500] [--tend 0.1]\n"
                "                 [--threads N] [--no-plots]\n");
   return 2;
-}
-
-double ParseNumber(const std::string& flag, const std::string& text) {
-  char* end = nullptr;
-  const double v = std::strtod(text.c_str(), &end);
-  if (text.empty() || *end != '\0')
-    throw granular_hopper::core::InvalidArgument(flag + " '" + text + "' is not a number");
-  return v;
 }
 
 }  // namespace
@@ -57,17 +50,17 @@ int main(int argc, char** argv) {
       else if (a == "--out")
         out_dir = value();
       else if (a == "--fmax")
-        options.f_max_N = ParseNumber(a, value());
+        options.f_max_N = tools::ParseNumber(a, value());
       else if (a == "--tend")
-        options.t_end_s = ParseNumber(a, value());
+        options.t_end_s = tools::ParseNumber(a, value());
       else if (a == "--threads")
-        threads = static_cast<int>(ParseNumber(a, value()));
+        threads = static_cast<int>(tools::ParseNumber(a, value()));
       else if (a == "--no-plots")
         plots = false;
       else if (a == "--angles") {
         options.angles_deg.clear();
         std::stringstream ss(value());
-        for (std::string tok; std::getline(ss, tok, ',');) options.angles_deg.push_back(ParseNumber(a, tok));
+        for (std::string tok; std::getline(ss, tok, ',');) options.angles_deg.push_back(tools::ParseNumber(a, tok));
       } else if (a == "-h" || a == "--help") {
         Usage(nullptr);
         return 0;

@@ -2,9 +2,6 @@
 // core. Two cases: the same kick repeated (the linkage table is reused) and a new kick angle every hop (as an
 // angle search or a diagnosis fit calls it; the table is rebuilt). The last line is rom_hop_ms=<x>, the latter.
 //   rosrun granular_hopper robot_bench [--config robot_rom.yaml] [--hops 400]
-#include <sys/stat.h>
-#include <unistd.h>
-
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -14,6 +11,7 @@
 
 #include "granular_hopper/core/kickoff_profile.h"
 #include "granular_hopper/robot_scenario.h"
+#include "tool_args.h"
 
 int main(int argc, char** argv) {
   using namespace granular_hopper;
@@ -31,17 +29,7 @@ int main(int argc, char** argv) {
     }
   }
   try {
-    if (config.empty()) {
-      char buf[4096];
-      const ssize_t n = readlink("/proc/self/exe", buf, sizeof(buf) - 1);
-      std::string p = n > 0 ? std::string(buf, n) : ".";
-      for (int up = 0; up < 6 && config.empty(); ++up) {
-        p = p.substr(0, p.find_last_of('/'));
-        struct stat st;
-        if (stat((p + "/config/robot_rom.yaml").c_str(), &st) == 0) config = p + "/config/robot_rom.yaml";
-      }
-      if (config.empty()) config = "config/robot_rom.yaml";
-    }
+    if (config.empty()) config = tools::PackageRoot("config/robot_rom.yaml") + "/config/robot_rom.yaml";
     const RobotScenario sc = LoadRobotScenarioFile(config);
     robot::HopperDynamics robot(MakeHopperParams(sc));
     auto median_ms = [&](bool vary) {

@@ -3,9 +3,6 @@
 //                                       [--dem-sweep SWEEP.csv] [--no-plots]
 // Prints the paper's figures beside ours (fixed mu 0.5 against mu(theta) from the friction table), writes
 // table3.csv, search.csv (angle x spring stiffness x friction) and, unless --no-plots, tradeoff.png.
-#include <sys/stat.h>
-#include <unistd.h>
-
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -17,6 +14,7 @@
 #include "granular_hopper/core/errors.h"
 #include "granular_hopper/core/kickoff_profile.h"
 #include "granular_hopper/robot_scenario.h"
+#include "tool_args.h"
 
 namespace {
 
@@ -30,23 +28,6 @@ int Usage(const char* why) {
   return 2;
 }
 
-std::string PackageRoot(const char* argv0) {
-  // The executable lives in build/devel/lib/granular_hopper (or .rosrun/); the package root holds config/.
-  if (const char* env = std::getenv("GH_ROOT")) return env;
-  std::string p = argv0;
-  char buf[4096];
-  const ssize_t n = readlink("/proc/self/exe", buf, sizeof(buf) - 1);
-  if (n > 0) p.assign(buf, n);
-  for (int up = 0; up < 6; ++up) {
-    const auto slash = p.find_last_of('/');
-    if (slash == std::string::npos) break;
-    p = p.substr(0, slash);
-    struct stat st;
-    if (stat((p + "/config/robot_rom.yaml").c_str(), &st) == 0) return p;
-  }
-  return ".";
-}
-
 struct Row {
   std::string friction;
   double angle_deg, stiffness;
@@ -56,13 +37,6 @@ struct Row {
 robot::HopResult Run(const RobotScenario& sc, double angle_deg) {
   robot::HopperDynamics robot(MakeHopperParams(sc));
   return robot::SimulateHop(robot, core::DegToRad(angle_deg), robot::LegDrive::kSpring, std::nullopt, sc.hop);
-}
-
-double ParseNumber(const std::string& flag, const std::string& text) {
-  char* end = nullptr;
-  const double v = std::strtod(text.c_str(), &end);
-  if (text.empty() || *end != '\0') throw core::InvalidArgument(flag + " '" + text + "' is not a number");
-  return v;
 }
 
 }  // namespace
@@ -83,7 +57,7 @@ int main(int argc, char** argv) {
       else if (a == "--config")
         config = value();
       else if (a == "--angle")
-        angle_deg = ParseNumber(a, value());
+        angle_deg = tools::ParseNumber(a, value());
       else if (a == "--dem-sweep")
         dem_sweep = value();
       else if (a == "--no-plots")
@@ -95,7 +69,7 @@ int main(int argc, char** argv) {
         return Usage(("unknown argument '" + a + "'").c_str());
     }
     if (out_dir.empty()) return Usage("--out is required");
-    const std::string root = PackageRoot(argv[0]);
+    const std::string root = tools::PackageRoot("config/robot_rom.yaml");
     if (config.empty()) config = root + "/config/robot_rom.yaml";
     RobotScenario sc = LoadRobotScenarioFile(config);
     if (!std::isnan(angle_deg)) {
