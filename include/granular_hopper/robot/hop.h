@@ -17,7 +17,7 @@ struct HopOptions {
 };
 
 /// Figures of one hop. Efficiency = kinetic energy of the centre of mass after take-off / energy the drive used
-/// up to take-off (the paper's index); NaN when the robot never takes off.
+/// up to take-off (the paper's index); 0 when the robot never takes off (took_off false).
 struct HopResult {
   bool took_off = false;
   double efficiency = 0.0;
