@@ -120,12 +120,13 @@ void Hop::Fly() {
   // after the apex. March in 1 ms steps to the crossing, then bisect it.
   const double z_floor = std::min(0.0, lowest(0.0));
   const double t_apex = g > 0.0 ? std::max(0.0, v0.y() / g) : 0.0;
-  const double t_max = 60.0;
+  const double t_max = 60.0;    // s; no hop of this robot flies longer
+  const double t_march = 1e-3;  // s; marching step to bracket the crossing
   double t_lo = 0.0, t_hi = 0.0;
   bool above = false, found = false;
   while (t_hi < t_max && g > 0.0) {
     t_lo = t_hi;
-    t_hi += 1e-3;
+    t_hi += t_march;
     const double z = lowest(t_hi);
     above = above || z > 0.0;
     const double level = above ? 0.0 : z_floor;

@@ -5,6 +5,7 @@
 #include <limits>
 
 #include "granular_hopper/core/errors.h"
+#include "granular_hopper/core/kickoff_profile.h"
 #include "granular_hopper/core/plate_state.h"
 
 namespace granular_hopper::robot {
@@ -16,7 +17,6 @@ using core::InvalidArgument;
 using core::RequireIn;
 
 namespace {
-constexpr double kRadToDeg = 180.0 / M_PI;
 constexpr double kJetStep = 1e-4;  // rad; central differences of the linkage: error ~1e-9 m, round-off ~1e-12 m
 inline int Idx(LegLink l) { return static_cast<int>(l); }
 }  // namespace
@@ -74,8 +74,9 @@ HopperDynamics::HopperDynamics(HopperParams params)
   const double wound = p_.spring.WoundAngle();
   if (wound > p_.stops.compression_angle_rad) {
     throw InvalidArgument("spring stored energy " + FormatShort(p_.spring.stored_energy_J) + " J needs half-opening " +
-                          FormatShort(wound * kRadToDeg) + " deg, beyond the compression stop " +
-                          FormatShort(p_.stops.compression_angle_rad * kRadToDeg) + " deg: expected stored energy <= " +
+                          FormatShort(core::RadToDeg(wound)) + " deg, beyond the compression stop " +
+                          FormatShort(core::RadToDeg(p_.stops.compression_angle_rad)) +
+                          " deg: expected stored energy <= " +
                           FormatShort(p_.spring.Energy(p_.stops.compression_angle_rad)) + " J at this stiffness");
   }
   const rom::RomTerrainLaws share = ShareOf(p_.terrain_per_foot, p_.foot.segments);
@@ -228,7 +229,7 @@ void HopperDynamics::Stand(double psi_rad) {
   const HopperModel& m = p_.model;
   const double underside = m.body_box_centre_m.y() - m.body_box_half_m.y();
   if (underside <= lowest) {
-    throw InvalidArgument("kick-off angle " + FormatShort((M_PI / 2 + psi_rad) * kRadToDeg) + " deg puts the foot " +
+    throw InvalidArgument("kick-off angle " + FormatShort(core::RadToDeg(M_PI / 2 + psi_rad)) + " deg puts the foot " +
                           FormatShort((lowest - underside) * 1e3) +
                           " mm above the surface: the body's underside reaches the ground first; use a steeper "
                           "angle or a longer leg");
@@ -251,11 +252,8 @@ void HopperDynamics::Release(LegDrive drive, const std::optional<core::KickoffPr
   drive_ = drive;
   profile_ = profile;
   released_ = true;
+  // With a force profile the actuator replaces the spring: no spring energy is released.
   spring_energy_at_release_J_ = drive == LegDrive::kSpring ? p_.spring.Energy(s_.q[3]) : 0.0;
-  if (drive == LegDrive::kForceProfile) {
-    // The actuator replaces the spring: the leg starts unwound, held at the compression it stands on.
-    spring_energy_at_release_J_ = 0.0;
-  }
 }
 
 void HopperDynamics::ComputeAndApplyContact(const Jets& j, Vec4& Q) {

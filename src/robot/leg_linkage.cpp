@@ -4,6 +4,7 @@
 #include <sstream>
 
 #include "granular_hopper/core/errors.h"
+#include "granular_hopper/core/kickoff_profile.h"
 
 namespace granular_hopper::robot {
 
@@ -13,7 +14,6 @@ using core::InvalidArgument;
 using core::RequireIn;
 
 namespace {
-constexpr double kRadToDeg = 180.0 / M_PI;
 
 void RequireFinite(const std::string& name, const Vec2& p) {
   RequireIn(name + ".x", p.x(), Interval::Any(), "m");
@@ -133,8 +133,8 @@ LegPose LegLinkage::SolveOrThrow(double psi_rad, double beta_rad) const {
   std::string why;
   auto pose = SolveWhy(psi_rad, beta_rad, &why);
   if (!pose) {
-    throw InvalidArgument("leg linkage at leg axis " + FormatShort(psi_rad * kRadToDeg) + " deg, half-opening " +
-                          FormatShort(beta_rad * kRadToDeg) + " deg: " + why);
+    throw InvalidArgument("leg linkage at leg axis " + FormatShort(core::RadToDeg(psi_rad)) + " deg, half-opening " +
+                          FormatShort(core::RadToDeg(beta_rad)) + " deg: " + why);
   }
   return *pose;
 }
@@ -151,10 +151,12 @@ void LegLinkage::CheckStroke(double psi_rad, double beta_lo_rad, double beta_hi_
     const double foot = pose[static_cast<int>(LegLink::kFoot)].angle_rad;
     // A jump of the bracket or foot angle between neighbouring samples means a loop went through a collinear
     // (singular) position, where the real mechanism would lock or flip.
-    if (i > 0 && (std::abs(std::remainder(knee - last_knee, 2 * M_PI)) > 0.2 ||
-                  std::abs(std::remainder(foot - last_foot, 2 * M_PI)) > 0.2)) {
+    constexpr double kMaxTurnPerSampleRad = 0.2;  // a smooth loop turns far less over 1/200 of the stroke
+    if (i > 0 && (std::abs(std::remainder(knee - last_knee, 2 * M_PI)) > kMaxTurnPerSampleRad ||
+                  std::abs(std::remainder(foot - last_foot, 2 * M_PI)) > kMaxTurnPerSampleRad)) {
       throw InvalidArgument("leg linkage passes a singular (collinear) position near half-opening " +
-                            FormatShort(beta * kRadToDeg) + " deg at leg axis " + FormatShort(psi_rad * kRadToDeg) +
+                            FormatShort(core::RadToDeg(beta)) + " deg at leg axis " +
+                            FormatShort(core::RadToDeg(psi_rad)) +
                             " deg: a loop would lock or flip; change the pivots or the stroke");
     }
     last_knee = knee;

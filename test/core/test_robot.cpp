@@ -190,13 +190,11 @@ TEST(HopperDynamics, LatchedRobotFallsFreely) {
   const Vec2 c0 = robot.Kinematics().p_W_com;
   const int steps = 5000;
   for (int i = 0; i < steps; ++i) robot.Step();
-  const double t = steps * robot.dt_s();
   const Vec2 c = robot.Kinematics().p_W_com;
   // Semi-implicit Euler: z = -g dt^2 n (n + 1) / 2.
   EXPECT_NEAR(c.y() - c0.y(), -9.81 * robot.dt_s() * robot.dt_s() * steps * (steps + 1) / 2.0, 1e-12);
   EXPECT_NEAR(c.x(), c0.x(), 1e-12);
   EXPECT_NEAR(robot.state().q[3], robot.params().spring.WoundAngle(), 0.0);
-  (void)t;
 }
 
 TEST(HopperDynamics, TimeStepAboveTheContactLimitIsRefused) {
