@@ -23,7 +23,7 @@ find_package(yaml-cpp REQUIRED)
 find_package(OpenMP REQUIRED)
 find_package(urdfdom REQUIRED)
 
-add_message_files(FILES KickoffProfile.msg FaceForce.msg PlateContact.msg HopMetrics.msg)
+add_message_files(FILES KickoffProfile.msg FaceForce.msg PlateContact.msg HopMetrics.msg HopperState.msg LegCommand.msg)
 generate_messages(DEPENDENCIES std_msgs geometry_msgs)
 
 catkin_package(
@@ -62,6 +62,7 @@ add_library(granular_hopper_core
   src/robot/robot_model.cpp
   src/robot/hopper_dynamics.cpp
   src/robot/hop.cpp
+  src/robot/hopper_frames.cpp
   src/plate_scenario.cpp
   src/robot_scenario.cpp)
 target_include_directories(granular_hopper_core PUBLIC include ${EIGEN3_INCLUDE_DIR})
@@ -80,7 +81,11 @@ add_library(granular_hopper_ros
   src/ros/params.cpp
   src/ros/plate_topics.cpp
   src/ros/trial_bag.cpp
+  src/ros/sim_clock.cpp
   src/ros/terrain_sim.cpp
+  src/ros/robot_conversions.cpp
+  src/ros/robot_topics.cpp
+  src/ros/hopper_sim.cpp
   src/ros/kickoff_controller.cpp)
 target_include_directories(granular_hopper_ros PUBLIC include ${catkin_INCLUDE_DIRS})
 target_link_libraries(granular_hopper_ros PUBLIC granular_hopper_core ${catkin_LIBRARIES})
@@ -121,6 +126,7 @@ install(TARGETS granular_hopper_core granular_hopper_ros ${GH_EXECUTABLES}
   RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 install(DIRECTORY include/ DESTINATION ${CATKIN_GLOBAL_INCLUDE_DESTINATION})
 install(DIRECTORY launch config urdf DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
+catkin_install_python(PROGRAMS examples/minimal_rover_controller.py DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 
 # ---- Tests: gtest for the core (no master), rostest for the node graph ----
 if(CATKIN_ENABLE_TESTING)
@@ -140,8 +146,10 @@ if(CATKIN_ENABLE_TESTING)
   target_link_libraries(test_core granular_hopper_core gtest_main)
   target_compile_definitions(test_core PRIVATE GRANULAR_HOPPER_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
-  catkin_add_gtest(test_ros_adapters test/ros/test_conversions.cpp test/ros/test_bag_writer.cpp)
+  catkin_add_gtest(test_ros_adapters test/ros/test_conversions.cpp test/ros/test_robot_conversions.cpp
+    test/ros/test_bag_writer.cpp)
   target_link_libraries(test_ros_adapters granular_hopper_ros gtest_main)
+  target_compile_definitions(test_ros_adapters PRIVATE GRANULAR_HOPPER_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
   file(GLOB ROSTESTS RELATIVE ${PROJECT_SOURCE_DIR} test/rostest/*.test)
   foreach(t ${ROSTESTS})

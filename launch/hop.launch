@@ -1,21 +1,31 @@
-<!-- One plate kick-off on the simulated terrain, recorded to a bag. Defaults: the paper's 500 N, 0.1 s half
-     sine at 60 deg on the reduced-order terrain. The launch ends when the simulator has finished max_trials. -->
+<!-- One kick-off on the simulated terrain, recorded to a bag. Defaults: the paper's 500 N, 0.1 s half sine at 60 deg
+     pushing the plate on the reduced-order terrain. robot:=true runs the spring-driven hopping robot instead (its
+     URDF, config/robot_rom.yaml, tf and joint_states). The launch ends when the simulator has finished max_trials. -->
 <launch>
-  <arg name="angle_deg" default="60" doc="drive axis from the horizontal, (0, 90] deg, pushing down and forward"/>
-  <arg name="f_max" default="500" doc="peak drive force [N]"/>
+  <arg name="robot" default="false" doc="true: the hopping robot (config/robot_rom.yaml) instead of the plate"/>
+  <arg name="angle_deg" default="60" doc="drive axis (robot: kick-off angle) from the horizontal, (0, 90] deg"/>
+  <arg name="f_max" default="500" doc="peak drive force [N] (robot: only with drive:=profile)"/>
   <arg name="t_end" default="0.1" doc="duration of the half sine [s]"/>
-  <arg name="backend" default="rom" doc="rom | dem: picks the default config (plate_rom.yaml | dem_quick.yaml)"/>
-  <arg name="config" default="$(eval find('granular_hopper') + ('/config/plate_rom.yaml' if arg('backend') == 'rom' else '/config/dem_quick.yaml'))" doc="scenario YAML (backend, plate, terrain or dem, simulation)"/>
-  <arg name="particles_rate" default="50" doc="sim-time rate of /terrain/particles (DEM) [Hz]; 0: never"/>
+  <arg name="drive" default="default" doc="robot: default (the config's) | spring | profile (leg actuator follows the half sine)"/>
+  <arg name="backend" default="rom" doc="plate: rom | dem picks the default config (plate_rom.yaml | dem_quick.yaml)"/>
+  <arg name="config" default="$(eval find('granular_hopper') + ('/config/robot_rom.yaml' if str(arg('robot')).lower() == 'true' else ('/config/plate_rom.yaml' if arg('backend') == 'rom' else '/config/dem_quick.yaml')))" doc="scenario YAML"/>
+  <arg name="urdf" default="$(find granular_hopper)/urdf/hopper.urdf" doc="robot: URDF, used by the simulator and as robot_description"/>
+  <arg name="particles_rate" default="50" doc="plate, DEM: sim-time rate of /terrain/particles [Hz]; 0: never"/>
   <arg name="friction" default="" doc="fixed | table: overrides terrain.friction.mode of the config"/>
   <arg name="bag" default="$(optenv PWD /tmp)/hop.bag" doc="bag the simulator writes everything it publishes to; empty: none"/>
   <arg name="rate" default="0" doc="real-time factor of the simulation; 0 = as fast as possible"/>
   <arg name="max_trials" default="1" doc="trials before the simulator exits; 0 = keep serving kick-off commands"/>
   <arg name="controller" default="true" doc="start kickoff_controller; false to connect your own on /kickoff"/>
+  <arg name="delay" default="0" doc="sim time kickoff_controller waits after the simulator subscribes [s]"/>
+  <arg name="lockstep" default="false" doc="robot: wait for a /hopper/leg_command every control period"/>
+  <arg name="control_period" default="0.001" doc="robot: period of /hopper/state and of the leg commands [s]"/>
+  <arg name="command_timeout" default="1.0" doc="robot, lockstep: wall time to wait for a command before holding the last [s]"/>
   <arg name="world_frame" default="world"/>
   <arg name="plate_frame" default="plate"/>
+  <arg name="tf_prefix" default="" doc="robot: prefix of its link frames (several robots)"/>
 
   <param name="use_sim_time" value="true"/>
+  <param if="$(arg robot)" name="robot_description" textfile="$(arg urdf)"/>
 
   <node pkg="granular_hopper" type="terrain_sim_node" name="terrain_sim" output="screen" required="true">
     <rosparam command="load" file="$(arg config)" ns="config"/>
@@ -24,13 +34,21 @@
     <param name="rate" value="$(arg rate)"/>
     <param name="max_trials" value="$(arg max_trials)"/>
     <param name="world_frame" value="$(arg world_frame)"/>
-    <param name="plate_frame" value="$(arg plate_frame)"/>
-    <param name="particles_rate" value="$(arg particles_rate)"/>
+    <!-- Each mode refuses the other's parameters (a typo must not pass silently), hence the if/unless. -->
+    <param unless="$(arg robot)" name="plate_frame" value="$(arg plate_frame)"/>
+    <param unless="$(arg robot)" name="particles_rate" value="$(arg particles_rate)"/>
+    <param if="$(arg robot)" name="config/robot/urdf" value="$(arg urdf)"/>
+    <param if="$(arg robot)" name="lockstep" value="$(arg lockstep)"/>
+    <param if="$(arg robot)" name="control_period" value="$(arg control_period)"/>
+    <param if="$(arg robot)" name="command_timeout" value="$(arg command_timeout)"/>
+    <param if="$(arg robot)" name="tf_prefix" value="$(arg tf_prefix)"/>
   </node>
 
   <node if="$(arg controller)" pkg="granular_hopper" type="kickoff_controller_node" name="kickoff_controller" output="screen">
     <param name="angle_deg" value="$(arg angle_deg)"/>
     <param name="f_max" value="$(arg f_max)"/>
     <param name="t_end" value="$(arg t_end)"/>
+    <param name="drive" value="$(arg drive)"/>
+    <param name="delay" value="$(arg delay)"/>
   </node>
 </launch>

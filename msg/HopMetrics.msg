@@ -1,5 +1,7 @@
 # Running and final figures of one hop (one trial). Fields that do not apply to the current trial are NaN,
-# never zero: efficiency and take-off figures are NaN for plate trials (they belong to robot hops).
+# never zero: efficiency and take-off figures are NaN for plate trials (they belong to robot hops), the plate's
+# axis_travel and added_mass are NaN for robot hops. For the robot, depth is the deepest sole point so far, slip the
+# sole centre's horizontal travel since release, intrusion_speed the sole centre's downward speed.
 std_msgs/Header header
 
 uint8 PHASE_IDLE=0        # waiting for a kick-off command
@@ -7,6 +9,10 @@ uint8 PHASE_LOADING=1     # drive force rising
 uint8 PHASE_UNLOADING=2   # drive force falling
 uint8 PHASE_REBOUND=3     # drive over, plate moving back out of the bed
 uint8 PHASE_REST=4        # drive over, plate still or sinking under its own weight
+uint8 PHASE_STANCE=5      # robot: leg released, foot on the bed
+uint8 PHASE_FLIGHT=6      # robot: take-off detected, airborne
+uint8 PHASE_LANDED=7      # robot: touched down (the final message)
+uint8 PHASE_STUCK=8       # robot: no take-off within the stance limit (the final message)
 uint8 phase
 string phase_name
 
@@ -24,5 +30,14 @@ float64 mean_mu_eff       # [-] sum(F_friction dt) / sum(N_bottom dt) over the d
 float64 added_mass        # [kg] grain mass moving with the plate; NaN when the terrain model has none (the ROM's
                           # v^2 drag hands momentum to grains left behind, it is not a co-moving mass)
 
-float64 efficiency        # [-] kinetic energy after take-off / energy used; NaN for plate trials
-geometry_msgs/Vector3 takeoff_velocity  # [m/s] world frame; NaN for plate trials
+# Robot hops; NaN for plate trials. Take-off figures are NaN until take-off, flight figures until touch-down.
+float64 efficiency        # [-] kinetic energy of the centre of mass at take-off / energy used up to take-off
+geometry_msgs/Vector3 takeoff_velocity  # [m/s] of the centre of mass, world frame
+float64 takeoff_angle     # [rad] of that velocity above the horizontal
+float64 takeoff_time      # [s] since the trial started
+float64 energy_used       # [J] drive energy spent so far (spring released, actuator and commanded work)
+float64 peak_foot_force   # [N] largest bed force on the foot so far
+float64 jump_height       # [m] ballistic apex of the centre of mass above its take-off height
+float64 jump_distance     # [m] centre of mass, ballistic, back to its take-off height
+float64 landing_x         # [m] sole centre at touch-down, from its position at release
+float64 flight_time       # [s] take-off to touch-down

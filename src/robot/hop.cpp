@@ -1,5 +1,6 @@
 #include "granular_hopper/robot/hop.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -152,6 +153,80 @@ void Hop::Fly() {
   r.landing_x_m = (c + Rotate(phid * t, sole_c - c0)).x() - release_sole_x_m_;
   r.touchdown_pitch_rad = robot_.state().q[2] + phid * t;
   phase_ = RobotPhase::kLanded;
+  flight_ = Flight{k, robot_.state().t_s, robot_.state().t_s + t, phid};
+}
+
+double Hop::FlightStart() const {
+  if (!flight_) throw core::InvalidArgument("hop: no ballistic flight (the hop is not over or never landed)");
+  return flight_->t0_s;
+}
+
+double Hop::Touchdown() const {
+  if (!flight_) throw core::InvalidArgument("hop: no ballistic flight (the hop is not over or never landed)");
+  return flight_->touchdown_s;
+}
+
+HopperKinematics Hop::FlightKinematics(double t_s) const {
+  const double t0 = FlightStart();
+  const Flight& f = *flight_;
+  const double tau = std::clamp(t_s - t0, 0.0, f.touchdown_s - t0);
+  const double g = robot_.params().gravity_mps2;
+  const double turn = f.phid_radps * tau;
+  const Vec2 c0 = f.k0.p_W_com;
+  const Vec2 c = c0 + f.k0.v_W_com * tau + Vec2(0.0, -0.5 * g * tau * tau);
+  auto carry = [&](const LinkPose2& p) { return LinkPose2{c + Rotate(turn, p.p_m - c0), p.angle_rad + turn}; };
+  HopperKinematics k = f.k0;
+  k.body = carry(f.k0.body);
+  for (int i = 0; i < kNumLegLinks; ++i) k.leg[i] = carry(f.k0.leg[i]);
+  k.p_W_com = c;
+  k.v_W_com = f.k0.v_W_com + Vec2(0.0, -g * tau);
+  const Vec2 r_sole = Rotate(turn, f.k0.p_W_sole_centre - c0);
+  k.p_W_sole_centre = c + r_sole;
+  k.v_W_sole_centre = k.v_W_com + f.phid_radps * Perp(r_sole);
+  k.sole_angle_rad = f.k0.sole_angle_rad + turn;
+  return k;
+}
+
+namespace {
+
+void FillLeg(const HopperKinematics& k, HopSample& s) {
+  const Vec2 hip_to_ankle = k.leg[static_cast<int>(LegLink::kFoot)].p_m - k.leg[static_cast<int>(LegLink::kThigh)].p_m;
+  s.leg_length_m = hip_to_ankle.norm();
+  if (s.leg_length_m > 0.0) s.leg_axis_W = hip_to_ankle / s.leg_length_m;
+}
+
+}  // namespace
+
+HopSample SampleOf(const HopperDynamics& robot, RobotPhase phase) {
+  HopSample s;
+  s.t_s = robot.state().t_s;
+  s.phase = phase;
+  s.k = robot.Kinematics();
+  s.v_WBo_mps = robot.state().qd.head<2>();
+  s.w_B_radps = robot.state().qd[2];
+  s.contact = robot.contact();
+  s.beta_rad = robot.state().q[3];
+  s.betad_radps = robot.state().qd[3];
+  s.leg_force_N = robot.released() ? robot.LegForce() : 0.0;
+  s.leg_command_N = robot.LegCommand();
+  s.energy_used_J = robot.DriveWork();
+  FillLeg(s.k, s);
+  return s;
+}
+
+HopSample Hop::Sample() const { return SampleOf(robot_, phase_); }
+
+HopSample Hop::FlightSample(double t_s) const {
+  HopSample s;
+  s.k = FlightKinematics(t_s);
+  s.w_B_radps = flight_->phid_radps;
+  s.v_WBo_mps = s.k.v_W_com + s.w_B_radps * Perp(s.k.body.p_m - s.k.p_W_com);
+  s.t_s = std::clamp(t_s, FlightStart(), Touchdown());
+  s.phase = s.t_s < Touchdown() ? RobotPhase::kFlight : phase_;
+  s.beta_rad = robot_.state().q[3];  // the leg rests on its stop
+  s.energy_used_J = robot_.DriveWork();
+  FillLeg(s.k, s);
+  return s;
 }
 
 HopResult SimulateHop(HopperDynamics& robot, double kick_angle_rad, LegDrive drive,

@@ -210,6 +210,8 @@ void HopperDynamics::Stand(double psi_rad) {
   profile_.reset();
   drive_work_J_ = 0.0;
   leg_force_N_ = 0.0;
+  command_work_J_ = 0.0;
+  leg_command_N_ = 0.0;  // each hop starts without a commanded force
   anchor_valid_ = false;
   step_ = 0;
   for (auto& t : segment_terrain_) t.Reset();
@@ -243,6 +245,13 @@ void HopperDynamics::Stand(double psi_rad) {
     for (int k = 0; k < p_.foot.segments; ++k) segment_terrain_[k].Update(-(s_.q[1] + j.sole[k].r.y()));
   }
   contact_ = FootContact{};
+}
+
+void HopperDynamics::SetLegCommand(double force_N) {
+  if (!std::isfinite(force_N)) {
+    throw InvalidArgument("leg command = " + FormatNumber(force_N) + " N must be finite");
+  }
+  leg_command_N_ = force_N;
 }
 
 void HopperDynamics::Release(LegDrive drive, const std::optional<core::KickoffProfile>& profile) {
@@ -345,6 +354,10 @@ void HopperDynamics::Step() {
       leg_force_N_ = profile_->Force(s_.t_s);
       q_beta += leg_force_N_ * dl_dbeta;  // pushes hip and ankle apart: positive work as the leg lengthens
       drive_work_J_ += leg_force_N_ * dl_dbeta * betad * p_.dt_s;
+    }
+    if (leg_command_N_ != 0.0) {
+      q_beta += leg_command_N_ * dl_dbeta;
+      command_work_J_ += leg_command_N_ * dl_dbeta * betad * p_.dt_s;
     }
   }
   const LegStops& st = p_.stops;

@@ -105,12 +105,18 @@ HopperModel LoadHopperModel(const std::string& urdf_xml, const LoopClosures& clo
   auto joint = [&](LegLink child, const std::string& parent) {
     return r.Joint(names.joints[static_cast<int>(child)], parent, link(child));
   };
-  const auto hip = joint(LegLink::kThigh, names.base);
-  const auto upper_pivot = joint(LegLink::kUpperRocker, names.base);
-  const auto knee = joint(LegLink::kKnee, link(LegLink::kThigh));
-  const auto shin_pivot = joint(LegLink::kShin, link(LegLink::kKnee));
-  const auto lower_pivot = joint(LegLink::kLowerRocker, link(LegLink::kKnee));
-  const auto ankle = joint(LegLink::kFoot, link(LegLink::kShin));
+  // The tree LegLinkParent describes; the node's tf and joint_states follow the same one.
+  std::array<urdf::JointConstSharedPtr, kNumLegLinks> tree_joints;
+  for (int i = 0; i < kNumLegLinks; ++i) {
+    const std::optional<LegLink> parent = LegLinkParent(static_cast<LegLink>(i));
+    tree_joints[i] = joint(static_cast<LegLink>(i), parent ? link(*parent) : names.base);
+  }
+  const auto& hip = tree_joints[static_cast<int>(LegLink::kThigh)];
+  const auto& upper_pivot = tree_joints[static_cast<int>(LegLink::kUpperRocker)];
+  const auto& knee = tree_joints[static_cast<int>(LegLink::kKnee)];
+  const auto& shin_pivot = tree_joints[static_cast<int>(LegLink::kShin)];
+  const auto& lower_pivot = tree_joints[static_cast<int>(LegLink::kLowerRocker)];
+  const auto& ankle = tree_joints[static_cast<int>(LegLink::kFoot)];
   auto origin = [](const urdf::JointConstSharedPtr& j) { return XZ(j->parent_to_joint_origin_transform.position); };
 
   LegGeometry& g = m.geometry;
@@ -139,7 +145,8 @@ HopperModel LoadHopperModel(const std::string& urdf_xml, const LoopClosures& clo
   m.leg[static_cast<int>(LegLink::kShin)].frame_from_bar_rad = Angle(p_shin_ankle);
   m.leg[static_cast<int>(LegLink::kUpperRocker)].frame_from_bar_rad = Angle(closures.p_upper_rocker_tip);
   m.leg[static_cast<int>(LegLink::kLowerRocker)].frame_from_bar_rad = Angle(closures.p_lower_rocker_tip);
-  for (const auto& j : {hip, upper_pivot, knee, shin_pivot, lower_pivot, ankle}) {
+  for (int i = 0; i < kNumLegLinks; ++i) m.joint_axis_sign[i] = tree_joints[i]->axis.y > 0.0 ? 1.0 : -1.0;
+  for (const auto& j : tree_joints) {
     if (std::abs(PlanarAngle(j->parent_to_joint_origin_transform.rotation)) > 1e-9) {
       r.Fail("joint '" + j->name + "' has a pitched origin; give the leg's zero pose through the joint positions");
     }
@@ -168,6 +175,22 @@ HopperModel LoadHopperModel(const std::string& urdf_xml, const LoopClosures& clo
     r.Fail("link '" + names.base + "' needs a <collision> <box> (its underside must stay clear of the ground)");
   }
   return m;
+}
+
+std::optional<LegLink> LegLinkParent(LegLink link) {
+  switch (link) {
+    case LegLink::kThigh:
+    case LegLink::kUpperRocker:
+      return std::nullopt;
+    case LegLink::kKnee:
+      return LegLink::kThigh;
+    case LegLink::kShin:
+    case LegLink::kLowerRocker:
+      return LegLink::kKnee;
+    case LegLink::kFoot:
+      return LegLink::kShin;
+  }
+  return std::nullopt;
 }
 
 HopperModel LoadHopperModelFile(const std::string& path, const LoopClosures& closures, const HopperUrdfNames& names) {

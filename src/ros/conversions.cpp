@@ -44,6 +44,18 @@ core::KickoffProfile FromMsg(const granular_hopper::KickoffProfile& msg) {
   return core::KickoffProfile::Sampled(msg.times, msg.forces, msg.angle);
 }
 
+core::KickoffProfile FromPlateMsg(const granular_hopper::KickoffProfile& msg) {
+  using M = granular_hopper::KickoffProfile;
+  if (msg.drive != M::DRIVE_DEFAULT && msg.drive != M::DRIVE_FORCE_PROFILE) {
+    throw core::InvalidArgument("kick-off drive = " + std::to_string(msg.drive) +
+                                (msg.drive == M::DRIVE_SPRING
+                                     ? " (spring release) needs the robot; a plate has no spring"
+                                     : " is out of range") +
+                                ": expected 0 (default) or 1 (force profile) for a plate trial");
+  }
+  return FromMsg(msg);
+}
+
 granular_hopper::KickoffProfile ToMsg(const core::KickoffProfile& p, const std_msgs::Header& header) {
   granular_hopper::KickoffProfile m;
   m.header = header;
@@ -129,7 +141,8 @@ granular_hopper::HopMetrics ToMsg(const core::HopMetrics& h, std::uint32_t trial
   m.mu_eff = h.mu_eff;
   m.mean_mu_eff = h.mean_mu_eff;
   m.added_mass = h.added_mass_kg;
-  m.efficiency = kNaN;
+  m.efficiency = m.takeoff_angle = m.takeoff_time = m.energy_used = m.peak_foot_force = kNaN;
+  m.jump_height = m.jump_distance = m.landing_x = m.flight_time = kNaN;
   m.takeoff_velocity.x = m.takeoff_velocity.y = m.takeoff_velocity.z = kNaN;
   return m;
 }

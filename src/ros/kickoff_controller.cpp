@@ -9,7 +9,7 @@ namespace granular_hopper_ros {
 using core::Interval;
 
 KickoffControllerOptions ReadKickoffControllerOptions(const ros::NodeHandle& pnh) {
-  RejectUnknownParams(pnh, {"angle_deg", "f_max", "t_end", "times", "forces", "delay"});
+  RejectUnknownParams(pnh, {"angle_deg", "f_max", "t_end", "times", "forces", "delay", "drive"});
   KickoffControllerOptions o;
   // Degrees here because people type them; the message carries radians (REP 103).
   const double angle_deg = GetDouble(pnh, "angle_deg", 60.0, Interval::OpenClosed(0.0, 90.0), "deg");
@@ -18,6 +18,17 @@ KickoffControllerOptions ReadKickoffControllerOptions(const ros::NodeHandle& pnh
   const std::vector<double> times = GetDoubleList(pnh, "times");
   const std::vector<double> forces = GetDoubleList(pnh, "forces");
   o.delay_s = GetDouble(pnh, "delay", 0.0, Interval::Closed(0.0, 3600.0), "s");
+  const std::string drive = GetString(pnh, "drive", "default", false);
+  if (drive == "default") {
+    o.drive = granular_hopper::KickoffProfile::DRIVE_DEFAULT;
+  } else if (drive == "profile") {
+    o.drive = granular_hopper::KickoffProfile::DRIVE_FORCE_PROFILE;
+  } else if (drive == "spring") {
+    o.drive = granular_hopper::KickoffProfile::DRIVE_SPRING;
+  } else {
+    throw core::ConfigError("parameter " + pnh.resolveName("drive") + " is '" + drive +
+                            "'; expected default, profile or spring");
+  }
   try {
     const double angle = core::DegToRad(angle_deg);
     o.profile = times.empty() && forces.empty() ? core::KickoffProfile::HalfSine(f_max, t_end, angle)
@@ -48,7 +59,15 @@ void KickoffController::Run() {
   if (!ros::ok()) return;
   std_msgs::Header header;
   header.stamp = ros::Time::now();
-  pub_.publish(ToMsg(options_.profile, header));
+  granular_hopper::KickoffProfile msg = ToMsg(options_.profile, header);
+  msg.drive = options_.drive;
+  pub_.publish(msg);
+  if (options_.drive == granular_hopper::KickoffProfile::DRIVE_SPRING) {
+    ROS_INFO("kickoff_controller: published kick-off on %s: spring release at %.1f deg", pub_.getTopic().c_str(),
+             core::RadToDeg(options_.profile.angle_rad()));
+    ros::spin();
+    return;
+  }
   ROS_INFO("kickoff_controller: published kick-off on %s: Fmax %.1f N, t_end %.3f s, angle %.1f deg%s",
            pub_.getTopic().c_str(), options_.profile.f_max_N(), options_.profile.DriveEnd(),
            core::RadToDeg(options_.profile.angle_rad()), options_.profile.IsSampled() ? " (sampled)" : "");

@@ -52,6 +52,15 @@ double GetDouble(const ros::NodeHandle& pnh, const std::string& key, double fall
   return d;
 }
 
+bool GetBool(const ros::NodeHandle& pnh, const std::string& key, bool fallback) {
+  XmlRpc::XmlRpcValue v;
+  if (!pnh.getParam(key, v)) return fallback;
+  if (v.getType() != XmlRpc::XmlRpcValue::TypeBoolean) {
+    throw core::ConfigError("parameter " + pnh.resolveName(key) + " is " + TypeName(v) + "; expected true or false");
+  }
+  return static_cast<bool>(v);
+}
+
 int GetInt(const ros::NodeHandle& pnh, const std::string& key, int fallback, int min_value, int max_value) {
   XmlRpc::XmlRpcValue v;
   if (!pnh.getParam(key, v)) return fallback;

@@ -5,7 +5,6 @@
 #include <geometry_msgs/WrenchStamped.h>
 #include <granular_hopper/HopMetrics.h>
 #include <granular_hopper/PlateContact.h>
-#include <rosgraph_msgs/Clock.h>
 #include <std_msgs/String.h>
 #include <tf2_msgs/TFMessage.h>
 
@@ -14,7 +13,6 @@
 namespace granular_hopper_ros {
 
 PlateTopics::PlateTopics(ros::NodeHandle& nh, FrameIds frames, BagWriter* bag) : frames_(std::move(frames)), bag_(bag) {
-  clock_pub_ = nh.advertise<rosgraph_msgs::Clock>("/clock", 100);
   config_pub_ = nh.advertise<std_msgs::String>("granular_hopper/config", 1, /*latch=*/true);
   tf_pub_ = nh.advertise<tf2_msgs::TFMessage>("/tf", 1000);
   contact_pub_ = nh.advertise<granular_hopper::PlateContact>("plate/contact", 1000);
@@ -32,13 +30,6 @@ template <typename M>
 void PlateTopics::Send(ros::Publisher& pub, const M& msg, const ros::Time& stamp) {
   pub.publish(msg);
   if (bag_) bag_->Write(pub.getTopic(), stamp, msg);
-}
-
-void PlateTopics::PublishClock(const ros::Time& now) {
-  // /clock is not written to the bag: `rosbag play --clock` regenerates it from the record times.
-  rosgraph_msgs::Clock c;
-  c.clock = now;
-  clock_pub_.publish(c);
 }
 
 void PlateTopics::PublishConfig(const std::string& yaml, const ros::Time& stamp) {

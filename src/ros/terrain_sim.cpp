@@ -17,13 +17,9 @@ namespace granular_hopper_ros {
 using core::FormatNumber;
 using core::Interval;
 
-std::atomic<bool> TerrainSim::stop_requested_{false};
-
 namespace {
 
-constexpr double kIdleTickS = 0.01;          // sim time per idle tick, and its wall duration at rate 1
-constexpr double kIdlePublishPeriodS = 0.1;  // tf of the resting plate while waiting for a command
-constexpr double kProgressPeriodS = 2.0;     // wall seconds between progress lines of a long trial
+constexpr double kProgressPeriodS = 2.0;  // wall seconds between progress lines of a long trial
 const char* kConfigTopic = "/granular_hopper/config";
 
 std::string DescribeProfile(const core::KickoffProfile& p) {
@@ -67,7 +63,8 @@ TerrainSimOptions ReadTerrainSimOptions(const ros::NodeHandle& pnh) {
   return o;
 }
 
-TerrainSim::TerrainSim(ros::NodeHandle nh, TerrainSimOptions options) : nh_(nh), options_(std::move(options)) {
+TerrainSim::TerrainSim(ros::NodeHandle nh, TerrainSimOptions options)
+    : nh_(nh), options_(std::move(options)), clock_(nh_, options_.rate, options_.start_time_s) {
   if (!options_.replay_bag.empty()) LoadReplay();
   // A DEM bed can take minutes to prepare the first time (then it comes from the cache): say how it goes.
   ros::WallTime last_note = ros::WallTime::now();
@@ -87,8 +84,6 @@ TerrainSim::TerrainSim(ros::NodeHandle nh, TerrainSimOptions options) : nh_(nh),
   if (bag_) ROS_INFO("terrain_sim: recording to %s", bag_->path().c_str());
 }
 
-void TerrainSim::RequestStop() { stop_requested_ = true; }
-
 void TerrainSim::LoadReplay() {
   rosbag::Bag in;
   try {
@@ -105,7 +100,7 @@ void TerrainSim::LoadReplay() {
     const auto cmd = m.instantiate<granular_hopper::KickoffProfile>();
     if (!cmd) continue;
     try {
-      queue_.push_back({*cmd, FromMsg(*cmd), ToNanoseconds(m.getTime())});
+      queue_.push_back({*cmd, FromPlateMsg(*cmd), ToNanoseconds(m.getTime())});
     } catch (const core::InvalidArgument& e) {
       ROS_ERROR("terrain_sim: skipping the recorded command at %.6f s in %s: %s", m.getTime().toSec(),
                 options_.replay_bag.c_str(), e.what());
@@ -129,7 +124,7 @@ void TerrainSim::LoadReplay() {
 
 void TerrainSim::OnCommand(const granular_hopper::KickoffProfile::ConstPtr& msg) {
   try {
-    PendingTrial p{*msg, FromMsg(*msg), std::nullopt};
+    PendingTrial p{*msg, FromPlateMsg(*msg), std::nullopt};
     ROS_INFO("terrain_sim: accepted kick-off: %s", DescribeProfile(p.profile).c_str());
     queue_.push_back(std::move(p));
   } catch (const core::InvalidArgument& e) {
@@ -137,39 +132,18 @@ void TerrainSim::OnCommand(const granular_hopper::KickoffProfile::ConstPtr& msg)
   }
 }
 
-void TerrainSim::PaceTo(std::int64_t sim_ns) {
-  if (options_.rate <= 0.0) return;
-  const double wall_s = static_cast<double>(sim_ns - pace_sim_origin_ns_) * 1e-9 / options_.rate;
-  const ros::WallTime target = pace_wall_origin_ + ros::WallDuration(wall_s);
-  const ros::WallTime now = ros::WallTime::now();
-  if (target > now) (target - now).sleep();
-}
-
-void TerrainSim::IdleTick() {
-  const double rate = options_.rate > 0.0 ? options_.rate : 1.0;
-  ros::WallDuration(kIdleTickS / rate).sleep();
-  now_ns_ += SecondsToNanoseconds(kIdleTickS);
-  const ros::Time now = ToRosTime(now_ns_);
-  topics_->PublishClock(now);
-  if (last_idle_publish_ns_ < 0 || now_ns_ - last_idle_publish_ns_ >= SecondsToNanoseconds(kIdlePublishPeriodS)) {
-    last_idle_publish_ns_ = now_ns_;
-    topics_->PublishTransform(now, backend_->State());
-  }
-}
-
 void TerrainSim::RunTrial(PendingTrial pending) {
   const std::uint32_t index = trials_done_ + 1;
-  std::int64_t start_ns = now_ns_;
+  std::int64_t start_ns = clock_.now_ns();
   if (pending.start_ns) {
-    if (*pending.start_ns >= now_ns_) {
+    if (*pending.start_ns >= start_ns) {
       start_ns = *pending.start_ns;
     } else {
       ROS_WARN("terrain_sim: recorded start %.6f s is before the current sim time %.6f s; starting now",
-               *pending.start_ns * 1e-9, now_ns_ * 1e-9);
+               *pending.start_ns * 1e-9, start_ns * 1e-9);
     }
   }
-  now_ns_ = start_ns;
-  topics_->PublishClock(ToRosTime(now_ns_));
+  clock_.Set(start_ns);
   topics_->RecordCommand(pending.msg, ToRosTime(start_ns));
 
   const granular_hopper::SimulationConfig& sim = options_.scenario.simulation;
@@ -180,35 +154,35 @@ void TerrainSim::RunTrial(PendingTrial pending) {
   ROS_INFO("terrain_sim: trial %u: %s, %lld steps of %s s", index, DescribeProfile(pending.profile).c_str(),
            static_cast<long long>(trial.TotalSteps()), core::FormatShort(dt).c_str());
 
-  pace_wall_origin_ = ros::WallTime::now();
-  pace_sim_origin_ns_ = start_ns;
-  ros::WallTime last_progress = pace_wall_origin_;
+  clock_.StartPacing();
+  const ros::WallTime wall_start = ros::WallTime::now();
+  ros::WallTime last_progress = wall_start;
   const bool with_grains = backend_->Grains().size() > 0 && options_.particles_rate_hz > 0.0;
   const std::int64_t grains_period_ns = with_grains ? SecondsToNanoseconds(1.0 / options_.particles_rate_hz) : 0;
   std::int64_t next_grains_ns = start_ns;
   auto publish = [&](bool final) {
-    const ros::Time stamp = ToRosTime(now_ns_);
+    const ros::Time stamp = clock_.Now();
     topics_->PublishState(stamp, trial.State(), axis_W, trial.Metrics(), index, final);
-    if (with_grains && (now_ns_ >= next_grains_ns || final)) {
+    if (with_grains && (clock_.now_ns() >= next_grains_ns || final)) {
       topics_->PublishParticles(stamp, backend_->Grains(), trial.State());
-      next_grains_ns = now_ns_ + grains_period_ns;
+      next_grains_ns = clock_.now_ns() + grains_period_ns;
     }
   };
   publish(false);
   try {
-    while (!trial.Done() && !stop_requested_) {
+    while (!trial.Done() && !StopRequested()) {
       trial.StepUntil(trial.StepIndex() + publish_every);
       // Stamps from the step count, rounded once, so a replay reproduces them exactly.
-      now_ns_ = start_ns + std::llround(static_cast<double>(trial.StepIndex()) * dt * 1e9);
-      PaceTo(now_ns_);
-      topics_->PublishClock(ToRosTime(now_ns_));
+      const std::int64_t now_ns = start_ns + std::llround(static_cast<double>(trial.StepIndex()) * dt * 1e9);
+      clock_.PaceTo(now_ns);
+      clock_.Set(now_ns);
       publish(trial.Done());
       ros::spinOnce();  // commands that arrive now wait in the queue
       const ros::WallTime wall = ros::WallTime::now();
       if ((wall - last_progress).toSec() > kProgressPeriodS) {
         last_progress = wall;
         const double frac = static_cast<double>(trial.StepIndex()) / static_cast<double>(trial.TotalSteps());
-        const double eta = (wall - pace_wall_origin_).toSec() * (1.0 - frac) / std::max(frac, 1e-9);
+        const double eta = (wall - wall_start).toSec() * (1.0 - frac) / std::max(frac, 1e-9);
         ROS_INFO("terrain_sim: trial %u: t = %.4f s of %.4f s (%.0f%%), ETA %.0f s", index, trial.State().t_s,
                  static_cast<double>(trial.TotalSteps()) * dt, 100.0 * frac, eta);
       }
@@ -244,12 +218,11 @@ void TerrainSim::LogSummary(const core::PlateTrial& trial, std::uint32_t index) 
 }
 
 int TerrainSim::Run() {
-  now_ns_ = SecondsToNanoseconds(options_.start_time_s);
-  const ros::Time start = ToRosTime(now_ns_);
-  topics_->PublishClock(start);
+  clock_.Set(clock_.now_ns());
+  const ros::Time start = clock_.Now();
   topics_->PublishConfig(core::EmitYaml(granular_hopper::ToYaml(options_.scenario)), start);
   const bool replay = !options_.replay_bag.empty();
-  while (!stop_requested_ && ros::ok()) {
+  while (!StopRequested() && ros::ok()) {
     ros::spinOnce();
     if (!queue_.empty()) {
       PendingTrial next = std::move(queue_.front());
@@ -259,7 +232,7 @@ int TerrainSim::Run() {
       continue;
     }
     if (replay) break;
-    IdleTick();
+    if (clock_.IdleTick()) topics_->PublishTransform(clock_.Now(), backend_->State());
   }
   if (bag_) {
     bag_->Close();

@@ -5,9 +5,12 @@
 #include <regex>
 #include <sstream>
 
+#include <urdf_parser/urdf_parser.h>
+
 #include "granular_hopper/core/errors.h"
 #include "granular_hopper/core/yaml_reader.h"
 #include "granular_hopper/robot/hop.h"
+#include "granular_hopper/robot/hopper_frames.h"
 #include "granular_hopper/robot_scenario.h"
 
 namespace granular_hopper::robot {
@@ -266,6 +269,111 @@ TEST(Hop, ForceProfileDriveDoesTheProfilesWork) {
   EXPECT_GT(r.energy_used_J, 0.0);
   EXPECT_GT(r.efficiency, 0.0);
   EXPECT_LT(r.efficiency, 1.0);
+}
+
+TEST(HopperDynamics, CommandedLegForceWorkIsCountedAsEnergyUsed) {
+  // As the free-flight test, plus a constant commanded force along the leg: the energy the links and springs gain
+  // is the command's work (to first order in dt, as there), and DriveWork() counts it on top of the spring's.
+  RobotScenario sc = Scenario();
+  sc.gravity_mps2 = 0.0;
+  sc.terrain.spring.enabled = sc.terrain.plasticity.enabled = sc.terrain.damper.enabled = false;
+  sc.terrain.inertial.enabled = sc.terrain.friction.enabled = false;
+  sc.stops.damping_Nms_per_rad = 0.0;
+  double residual[2], work[2];
+  const double dts[2] = {2e-6, 1e-6};
+  for (int run = 0; run < 2; ++run) {
+    sc.dt_s = dts[run];
+    HopperDynamics robot(MakeHopperParams(sc));
+    robot.Stand(-M_PI / 6);
+    robot.Release(LegDrive::kSpring);
+    robot.SetLegCommand(20.0);
+    const double spring0 = robot.SpringEnergy();
+    const double e0 = robot.KineticEnergy() + spring0 + robot.StopEnergy();
+    // Up to just before the extension stop, where the stiff stop would add its own integration error.
+    const double stop = robot.params().stops.extension_angle_rad;
+    for (int i = 0; i < 200000 && robot.state().q[3] > stop + 0.02; ++i) robot.Step();
+    ASSERT_LE(robot.state().q[3], stop + 0.02);
+    const double e = robot.KineticEnergy() + robot.SpringEnergy() + robot.StopEnergy();
+    work[run] = robot.DriveWork() - (spring0 - robot.SpringEnergy());
+    residual[run] = e - e0 - work[run];
+    std::printf("[ measure  ] 20 N leg command, dt %.0e: work %.4f J, energy gained %.4f J\n", sc.dt_s, work[run],
+                e - e0);
+    EXPECT_EQ(robot.LegCommand(), 20.0);
+    if (run == 1) {
+      const std::string err = ErrorOf([&] { robot.SetLegCommand(std::nan("")); });
+      EXPECT_NE(err.find("leg command = nan N must be finite"), std::string::npos) << err;
+      robot.Stand(-M_PI / 6);
+      EXPECT_EQ(robot.LegCommand(), 0.0);  // a new hop starts without one
+    }
+  }
+  EXPECT_GT(work[1], 1.0);
+  EXPECT_LT(std::abs(residual[1]), 0.02 * work[1]);
+  EXPECT_NEAR(residual[0] / residual[1], 2.0, 0.3);
+}
+
+TEST(HopperFrames, TreePosesSitOnTheUrdfJointsAndJointPositionsRebuildThem) {
+  // What tf and joint_states publish must agree with the URDF: each link's origin in its parent is that joint's
+  // origin, and turning the joints by JointPositions() from the body reproduces the solved poses.
+  const RobotScenario sc = Scenario();
+  const auto urdf = urdf::parseURDF(ReadFile(sc.ResolvedUrdfPath()));
+  ASSERT_TRUE(urdf);
+  HopperDynamics robot(MakeHopperParams(sc));
+  Hop hop(robot, sc.kick_angle_rad, LegDrive::kSpring, std::nullopt, sc.hop);
+  const HopperModel& model = robot.params().model;
+  for (int steps : {0, 400, 800}) {  // standing, and twice during the stroke
+    for (int i = 0; i < steps; ++i) hop.Step();
+    const HopperKinematics k = robot.Kinematics();
+    const auto rel = LegPosesInParents(k);
+    const auto q = JointPositions(model, k);
+    for (int i = 0; i < kNumLegLinks; ++i) {
+      const auto joint = urdf->getJoint(model.names.joints[i]);
+      ASSERT_TRUE(joint);
+      const auto& o = joint->parent_to_joint_origin_transform.position;
+      EXPECT_NEAR(rel[i].p_m.x(), o.x, 1e-9) << joint->name;
+      EXPECT_NEAR(rel[i].p_m.y(), o.z, 1e-9) << joint->name;
+      const std::optional<LegLink> parent = LegLinkParent(static_cast<LegLink>(i));
+      const LinkPose2& X_WP = parent ? k.leg[static_cast<int>(*parent)] : k.body;
+      const double angle = X_WP.angle_rad - joint->axis.y * q[i];
+      EXPECT_NEAR(std::remainder(angle - k.leg[i].angle_rad, 2 * M_PI), 0.0, 1e-9) << joint->name;
+      const Vec2 p = X_WP.p_m + Rotate(X_WP.angle_rad, Vec2(o.x, o.z));
+      EXPECT_NEAR((p - k.leg[i].p_m).norm(), 0.0, 1e-9) << joint->name;
+    }
+  }
+}
+
+TEST(Hop, FlightKinematicsCarriesTheSettledRobotAlongTheParabolaToTouchdown) {
+  const RobotScenario sc = Scenario();
+  HopperDynamics robot(MakeHopperParams(sc));
+  Hop hop(robot, sc.kick_angle_rad, LegDrive::kSpring, std::nullopt, sc.hop);
+  EXPECT_FALSE(hop.HasFlight());
+  EXPECT_NE(ErrorOf([&] { hop.FlightKinematics(0.0); }).find("no ballistic flight"), std::string::npos);
+  while (!hop.Done()) hop.Step();
+  ASSERT_EQ(hop.phase(), RobotPhase::kLanded);
+  ASSERT_TRUE(hop.HasFlight());
+  const double t0 = hop.FlightStart(), t1 = hop.Touchdown();
+  ASSERT_GT(t1, t0);
+  EXPECT_NEAR(t1 - hop.result().takeoff_time_s, hop.result().flight_time_s, 1e-12);
+  const HopperKinematics k_settled = robot.Kinematics();
+  const HopperKinematics k0 = hop.FlightKinematics(t0);
+  EXPECT_NEAR((k0.body.p_m - k_settled.body.p_m).norm(), 0.0, 1e-12);
+  EXPECT_NEAR((k0.p_W_com - k_settled.p_W_com).norm(), 0.0, 1e-12);
+  const double g = sc.gravity_mps2;
+  for (double f : {0.25, 0.5, 1.0}) {
+    const double t = t0 + f * (t1 - t0), tau = t - t0;
+    const HopperKinematics k = hop.FlightKinematics(t);
+    EXPECT_NEAR(k.p_W_com.y(), k0.p_W_com.y() + k0.v_W_com.y() * tau - 0.5 * g * tau * tau, 1e-12);
+    // Rigid: the foot stays where it was relative to the body.
+    EXPECT_NEAR((k.leg[static_cast<int>(LegLink::kFoot)].p_m - k.body.p_m).norm(),
+                (k0.leg[static_cast<int>(LegLink::kFoot)].p_m - k0.body.p_m).norm(), 1e-12);
+  }
+  // At touch-down the lowest sole corner is on the initial surface.
+  const HopperKinematics kt = hop.FlightKinematics(t1);
+  const Vec2 half(0.5 * robot.params().model.sole_length_m, 0.0);
+  const double lowest = std::min((kt.p_W_sole_centre + Rotate(kt.sole_angle_rad, half)).y(),
+                                 (kt.p_W_sole_centre - Rotate(kt.sole_angle_rad, half)).y());
+  EXPECT_NEAR(lowest, 0.0, 1e-9);
+  // Clamped outside the flight.
+  EXPECT_EQ(hop.FlightKinematics(t1 + 1.0).p_W_com, kt.p_W_com);
 }
 
 }  // namespace

@@ -34,6 +34,9 @@ class BadControllerParams(unittest.TestCase):
     def test_mismatched_samples(self):
         self.check("c_samples", {"times": [0.0, 0.1], "forces": [1.0]}, "must match")
 
+    def test_unknown_drive(self):
+        self.check("c_drive", {"drive": "rocket"}, "drive is 'rocket'; expected default, profile or spring")
+
     def test_misspelled_parameter(self):
         self.check("c_typo", {"angel_deg": 30.0}, "c_typo/angel_deg is not a parameter of this node")
 

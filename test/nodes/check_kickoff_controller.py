@@ -17,6 +17,7 @@ class KickoffControllerOutput(unittest.TestCase):
         self.assertEqual(m.t_end, 0.05)
         self.assertEqual(list(m.times), [])
         self.assertGreater(m.header.stamp.to_sec(), 0.0)
+        self.assertEqual(m.drive, KickoffProfile.DRIVE_DEFAULT)
 
     def test_sampled_profile_from_lists(self):
         m = rospy.wait_for_message("/sampled/kickoff", KickoffProfile, timeout=20)
@@ -25,6 +26,11 @@ class KickoffControllerOutput(unittest.TestCase):
         self.assertEqual(m.f_max, 400.0)
         self.assertEqual(m.t_end, 0.06)
         self.assertAlmostEqual(m.angle, math.pi / 2, places=15)
+
+    def test_spring_release_for_the_robot(self):
+        m = rospy.wait_for_message("/spring/kickoff", KickoffProfile, timeout=20)
+        self.assertEqual(m.drive, KickoffProfile.DRIVE_SPRING)
+        self.assertAlmostEqual(m.angle, math.radians(45.0), places=12)
 
 
 if __name__ == "__main__":

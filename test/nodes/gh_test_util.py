@@ -1,6 +1,7 @@
 """Helpers shared by the rostest test nodes: start the simulator as a child process, read bags, wait."""
 import math
 import os
+import re
 import signal
 import subprocess
 import tempfile
@@ -65,3 +66,58 @@ def metrics_key(m):
     return (m.header.stamp.to_nsec(), m.trial, m.final, m.phase, m.phase_name, repr(m.time), repr(m.depth),
             repr(m.axis_travel), repr(m.slip), repr(m.intrusion_speed), repr(m.peak_intrusion_speed),
             repr(m.mu_eff), repr(m.mean_mu_eff), repr(m.added_mass), repr(m.efficiency))
+
+
+def package_path(*parts):
+    import rospkg
+    return os.path.join(rospkg.RosPack().get_path("granular_hopper"), *parts)
+
+
+def robot_config():
+    """config/robot_rom.yaml as a dict, its URDF path made absolute (a rosparam config has no directory)."""
+    import yaml
+    with open(package_path("config", "robot_rom.yaml")) as f:
+        config = yaml.safe_load(f)
+    config["robot"]["urdf"] = package_path("urdf", "hopper.urdf")
+    return config
+
+
+def edited_urdf(pattern, replacement):
+    """The shipped URDF with every match of pattern replaced, written to a temporary file."""
+    with open(package_path("urdf", "hopper.urdf")) as f:
+        text = re.sub(pattern, replacement, f.read())
+    path = temp_path("hopper.urdf")
+    with open(path, "w") as f:
+        f.write(text)
+    return path
+
+
+def spring_command(angle_deg=60.0):
+    m = paper_command(angle_deg)
+    m.drive = KickoffProfile.DRIVE_SPRING
+    return m
+
+
+class RosoutWatch(object):
+    """Collects /rosout lines of one node at or above a level (rostest starts no rosout aggregator)."""
+
+    def __init__(self, node_name, level):
+        import threading
+        from rosgraph_msgs.msg import Log
+        self.lock = threading.Lock()
+        self.lines = []
+        self.node_name, self.level = node_name, level
+        self.sub = rospy.Subscriber("/rosout", Log, self._on_log, queue_size=1000)
+
+    def _on_log(self, log):
+        if log.name == self.node_name and log.level >= self.level:
+            with self.lock:
+                self.lines.append(log.msg)
+
+    def count(self):
+        with self.lock:
+            return len(self.lines)
+
+    def text(self):
+        with self.lock:
+            return "\n".join(self.lines)

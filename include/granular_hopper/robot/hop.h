@@ -41,6 +41,25 @@ struct HopResult {
   double friction_work_J = 0.0;  // work of friction up to take-off (< 0: lost sliding)
 };
 
+/// Everything about the robot at one instant of a hop, for publishing and recording.
+struct HopSample {
+  double t_s = 0.0;  // since release
+  RobotPhase phase = RobotPhase::kStance;
+  HopperKinematics k;
+  Vec2 v_WBo_mps = Vec2::Zero();  // velocity of the body origin
+  double w_B_radps = 0.0;         // body pitch rate, CCW in x-z
+  FootContact contact;            // empty in the ballistic flight
+  double beta_rad = 0.0, betad_radps = 0.0;
+  Vec2 leg_axis_W = Vec2(0.0, -1.0);  // unit vector hip -> ankle
+  double leg_length_m = 0.0;          // hip to ankle
+  double leg_force_N = 0.0;           // the drive's, along the leg axis (spring or actuator)
+  double leg_command_N = 0.0;         // a controller's commanded force on top of it
+  double energy_used_J = 0.0;         // drive energy spent so far
+};
+
+/// The robot's current instant (standing, or any step of a hop) tagged with its phase.
+HopSample SampleOf(const HopperDynamics& robot, RobotPhase phase);
+
 /// Steps a hop one physics step at a time (the ROS node publishes between steps); SimulateHop runs it through.
 class Hop {
  public:
@@ -53,11 +72,29 @@ class Hop {
   RobotPhase phase() const { return phase_; }
   const HopResult& result() const { return result_; }
   const HopperDynamics& robot() const { return robot_; }
+  /// Whether the hop ended in a ballistic flight with a touch-down (then the flight accessors below apply).
+  bool HasFlight() const { return flight_.has_value(); }
+  /// Time the closed-form flight starts (the end of the settle; the robot's state stays there) and touch-down [s].
+  double FlightStart() const;
+  double Touchdown() const;
+  /// Link poses during the ballistic flight at time t_s (clamped to [FlightStart, Touchdown]): the settled robot
+  /// carried rigidly, its centre of mass on the parabola, turning at its pitch rate. Throws if !HasFlight().
+  HopperKinematics FlightKinematics(double t_s) const;
+  /// The current instant (stance and settle, or the end of the hop), or an instant of the ballistic flight.
+  HopSample Sample() const;
+  HopSample FlightSample(double t_s) const;
+  /// Horizontal position of the sole centre at release; slip is measured from it.
+  double ReleaseSoleX() const { return release_sole_x_m_; }
 
  private:
   void RecordTakeoff();
   void Fly();
+  struct Flight {
+    HopperKinematics k0;  // at the start of the ballistic flight
+    double t0_s = 0.0, touchdown_s = 0.0, phid_radps = 0.0;
+  };
   HopperDynamics& robot_;
+  std::optional<Flight> flight_;
   HopOptions options_;
   RobotPhase phase_ = RobotPhase::kStance;
   HopResult result_;

@@ -127,9 +127,15 @@ class HopperDynamics {
   double KineticEnergy() const;
   double SpringEnergy() const;
   double StopEnergy() const;
-  /// Energy the drive has put in so far: spring energy released, or actuator work.
-  double DriveWork() const { return drive_work_J_; }
-  /// The actuator force of the last step (kForceProfile), or the spring's force along the leg axis [N].
+  /// A rover controller's actuator force along the leg axis [N] (+ pushes hip and foot apart), held until the next
+  /// call (Stand() clears it) and acting on top of the drive once the leg is released. Throws InvalidArgument if not
+  /// finite.
+  void SetLegCommand(double force_N);
+  double LegCommand() const { return leg_command_N_; }
+  /// Energy the drive has put in so far: spring energy released, or actuator work, plus the commanded force's work.
+  double DriveWork() const { return drive_work_J_ + command_work_J_; }
+  /// The drive's force along the leg axis in the last step [N]: the actuator's (kForceProfile) or the spring's,
+  /// without the commanded force.
   double LegForce() const { return leg_force_N_; }
   double TotalMass() const { return p_.model.TotalMass(); }
 
@@ -177,6 +183,8 @@ class HopperDynamics {
   std::optional<core::KickoffProfile> profile_;
   double drive_work_J_ = 0.0;
   double leg_force_N_ = 0.0;
+  double leg_command_N_ = 0.0;
+  double command_work_J_ = 0.0;
   double spring_energy_at_release_J_ = 0.0;
   bool anchor_valid_ = false;
   double anchor_x_m_ = 0.0;

@@ -7,6 +7,7 @@
 #pragma once
 
 #include <array>
+#include <optional>
 #include <string>
 
 #include "granular_hopper/robot/leg_linkage.h"
@@ -51,11 +52,16 @@ struct HopperModel {
   Vec2 p_F_sole_centre_m = Vec2::Zero();  // in the foot frame
   double sole_length_m = 0.0;             // along the foot's x
   double sole_width_m = 0.0;
+  // +1 for a joint turning about +y, -1 about -y, in LegLink order (the joint whose child is that link).
+  std::array<double, kNumLegLinks> joint_axis_sign{1.0, 1.0, 1.0, 1.0, 1.0, 1.0};
   // The body's collision box in the body frame (its underside must stay above the sole when standing).
   Vec2 body_box_centre_m = Vec2::Zero();
   Vec2 body_box_half_m = Vec2::Zero();
   double TotalMass() const;
 };
+
+/// The URDF tree's parent of each leg link; nullopt for the body (thigh and upper rocker hang from it).
+std::optional<LegLink> LegLinkParent(LegLink link);
 
 /// Parses URDF text. Throws InvalidArgument naming the element for a missing link, joint, inertial block, foot
 /// collision box, a joint that is not revolute about +-y or hangs under the wrong parent, or a non-positive mass.

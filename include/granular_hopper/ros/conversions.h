@@ -39,6 +39,8 @@ std::int64_t SecondsToNanoseconds(double seconds);
 /// Validates: throws core::InvalidArgument naming the field, its value and the allowed range.
 core::KickoffProfile FromMsg(const granular_hopper::KickoffProfile& msg);
 granular_hopper::KickoffProfile ToMsg(const core::KickoffProfile& profile, const std_msgs::Header& header);
+/// FromMsg for a plate trial: the drive must be DRIVE_DEFAULT or DRIVE_FORCE_PROFILE (a plate has no spring).
+core::KickoffProfile FromPlateMsg(const granular_hopper::KickoffProfile& msg);
 
 /// Per-face forces, N_bottom, F_friction and mu_eff of a plate state (header.frame_id is the world frame).
 granular_hopper::PlateContact ToPlateContactMsg(const core::PlateState& state, const std_msgs::Header& header);

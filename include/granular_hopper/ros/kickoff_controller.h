@@ -2,6 +2,8 @@
 // 500 N, 0.1 s half sine at 60 deg). Any other controller can take its place by publishing on the same topic.
 #pragma once
 
+#include <cstdint>
+
 #include <ros/ros.h>
 
 #include <granular_hopper/KickoffProfile.h>
@@ -15,10 +17,12 @@ namespace core = granular_hopper::core;
 struct KickoffControllerOptions {
   granular_hopper::core::KickoffProfile profile =
       granular_hopper::core::PaperProfile(granular_hopper::core::DegToRad(60.0));
-  double delay_s = 0.0;  // sim time to wait after the first subscriber connects
+  double delay_s = 0.0;    // sim time to wait after the first subscriber connects
+  std::uint8_t drive = 0;  // KickoffProfile::DRIVE_*: default, force profile or (robot) spring release
 };
 
-/// ~angle_deg (0, 90], ~f_max [N], ~t_end [s], optional ~times/~forces; throws core::InvalidArgument naming them.
+/// ~angle_deg (0, 90], ~f_max [N], ~t_end [s], optional ~times/~forces, ~drive (default | profile | spring); throws
+/// core::InvalidArgument naming them.
 KickoffControllerOptions ReadKickoffControllerOptions(const ros::NodeHandle& pnh);
 
 class KickoffController {

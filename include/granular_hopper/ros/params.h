@@ -17,6 +17,7 @@ namespace core = granular_hopper::core;
 double GetDouble(const ros::NodeHandle& pnh, const std::string& key, double fallback, const core::Interval& range,
                  const std::string& unit);
 int GetInt(const ros::NodeHandle& pnh, const std::string& key, int fallback, int min_value, int max_value);
+bool GetBool(const ros::NodeHandle& pnh, const std::string& key, bool fallback);
 std::string GetString(const ros::NodeHandle& pnh, const std::string& key, const std::string& fallback,
                       bool allow_empty);
 /// Absent: empty vector. Present: a list of numbers (ints accepted).

@@ -29,7 +29,6 @@ class PlateTopics {
   /// bag may be null (no recording).
   PlateTopics(ros::NodeHandle& nh, FrameIds frames, BagWriter* bag);
 
-  void PublishClock(const ros::Time& now);
   /// Latched: the effective scenario YAML, so any later subscriber or bag reader knows the model.
   void PublishConfig(const std::string& yaml, const ros::Time& stamp);
   /// Records an accepted command in the bag at the time its trial starts (replay reads it back from there).
@@ -51,8 +50,8 @@ class PlateTopics {
   FrameIds frames_;
   BagWriter* bag_;
   std::string command_topic_;
-  ros::Publisher clock_pub_, config_pub_, tf_pub_, contact_pub_, terrain_wrench_pub_, command_pub_, pose_pub_,
-      twist_pub_, metrics_pub_, particles_pub_, markers_pub_;
+  ros::Publisher config_pub_, tf_pub_, contact_pub_, terrain_wrench_pub_, command_pub_, pose_pub_, twist_pub_,
+      metrics_pub_, particles_pub_, markers_pub_;
 };
 
 }  // namespace granular_hopper_ros

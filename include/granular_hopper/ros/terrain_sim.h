@@ -1,7 +1,6 @@
 // The simulator node: owns sim time, runs plate trials on the configured terrain backend, publishes and records.
 #pragma once
 
-#include <atomic>
 #include <cstdint>
 #include <deque>
 #include <memory>
@@ -17,6 +16,7 @@
 #include "granular_hopper/plate_scenario.h"
 #include "granular_hopper/ros/bag_writer.h"
 #include "granular_hopper/ros/plate_topics.h"
+#include "granular_hopper/ros/sim_clock.h"
 
 namespace granular_hopper_ros {
 
@@ -52,31 +52,23 @@ class TerrainSim {
   TerrainSim(ros::NodeHandle nh, TerrainSimOptions options);
   /// Serves trials until max_trials, the end of a replay, or RequestStop(). Returns the process exit code.
   int Run();
-  /// Async-signal-safe: asks Run() to finish the current publish, close the bag and return.
-  static void RequestStop();
 
  private:
   void OnCommand(const granular_hopper::KickoffProfile::ConstPtr& msg);
   void LoadReplay();
-  void IdleTick();
   void RunTrial(PendingTrial pending);
-  void PaceTo(std::int64_t sim_ns);
   void LogSummary(const core::PlateTrial& trial, std::uint32_t index) const;
 
   ros::NodeHandle nh_;
   TerrainSimOptions options_;
+  SimClock clock_;
   std::unique_ptr<BagWriter> bag_;
   std::unique_ptr<PlateTopics> topics_;
   std::unique_ptr<core::PlateBackend> backend_;
   ros::Subscriber command_sub_;
   std::deque<PendingTrial> queue_;
-  std::int64_t now_ns_ = 0;
-  std::int64_t last_idle_publish_ns_ = -1;
   std::uint32_t trials_done_ = 0;
   bool failed_ = false;
-  ros::WallTime pace_wall_origin_;
-  std::int64_t pace_sim_origin_ns_ = 0;
-  static std::atomic<bool> stop_requested_;
 };
 
 }  // namespace granular_hopper_ros

@@ -1,0 +1,51 @@
+// Everything the simulator publishes about the hopping robot, each message also written to the bag (if any)
+// with the same stamp, as PlateTopics does for the plate.
+#pragma once
+
+#include <cstdint>
+#include <string>
+
+#include <ros/ros.h>
+
+#include <granular_hopper/KickoffProfile.h>
+#include <granular_hopper/LegCommand.h>
+
+#include "granular_hopper/robot/hop.h"
+#include "granular_hopper/ros/bag_writer.h"
+#include "granular_hopper/ros/robot_conversions.h"
+
+namespace granular_hopper_ros {
+
+class RobotTopics {
+ public:
+  /// bag may be null (no recording).
+  RobotTopics(ros::NodeHandle& nh, RobotFrameIds frames, const robot::HopperModel& model, BagWriter* bag);
+
+  /// Latched: the effective robot scenario YAML.
+  void PublishConfig(const std::string& yaml, const ros::Time& stamp);
+  /// Records an accepted kick-off at the time its hop starts, and each leg command when it is applied.
+  void RecordKickoff(const granular_hopper::KickoffProfile& msg, const ros::Time& stamp);
+  void RecordLegCommand(const granular_hopper::LegCommand& msg, const ros::Time& stamp);
+  /// tf and joint_states only (the robot standing between hops).
+  void PublishPose(const ros::Time& stamp, const robot::HopSample& s);
+  /// tf, joint_states, foot and leg wrenches, body and foot poses, and the hop's metrics.
+  void PublishSample(const ros::Time& stamp, const robot::HopSample& s, const robot::HopResult& result,
+                     double release_sole_x_m, std::uint32_t trial, bool final);
+  /// The controller's tick (HopperState).
+  void PublishState(const ros::Time& stamp, const robot::HopSample& s, std::uint32_t trial);
+  std::string KickoffTopic() const { return kickoff_topic_; }
+  std::string LegCommandTopic() const { return leg_command_topic_; }
+
+ private:
+  template <typename M>
+  void Send(ros::Publisher& pub, const M& msg, const ros::Time& stamp);
+
+  RobotFrameIds frames_;
+  const robot::HopperModel& model_;
+  BagWriter* bag_;
+  std::string kickoff_topic_, leg_command_topic_;
+  ros::Publisher config_pub_, tf_pub_, joints_pub_, foot_wrench_pub_, leg_wrench_pub_, body_pose_pub_, foot_pose_pub_,
+      state_pub_, metrics_pub_;
+};
+
+}  // namespace granular_hopper_ros

@@ -1,0 +1,289 @@
+#include "granular_hopper/ros/hopper_sim.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include <ros/callback_queue.h>
+#include <ros/package.h>
+#include <xmlrpcpp/XmlRpcValue.h>
+
+#include "granular_hopper/core/errors.h"
+#include "granular_hopper/core/yaml_reader.h"
+#include "granular_hopper/ros/conversions.h"
+#include "granular_hopper/ros/params.h"
+#include "granular_hopper/ros/xmlrpc_yaml.h"
+
+namespace granular_hopper_ros {
+
+using core::FormatNumber;
+using core::Interval;
+
+namespace {
+
+robot::LegDrive ConfiguredDrive(const granular_hopper::RobotScenario& sc) {
+  return sc.drive == "profile" ? robot::LegDrive::kForceProfile : robot::LegDrive::kSpring;
+}
+
+std::string DescribeKickoff(const granular_hopper::KickoffProfile& msg, robot::LegDrive drive) {
+  const std::string angle = FormatNumber(std::round(core::RadToDeg(msg.angle) * 1000.0) / 1000.0) + " deg";
+  if (drive == robot::LegDrive::kSpring) return "spring release at " + angle;
+  if (!msg.times.empty())
+    return "leg actuator, sampled profile of " + std::to_string(msg.times.size()) + " samples, at " + angle;
+  return "leg actuator, half sine Fmax " + FormatNumber(msg.f_max) + " N, t_end " + FormatNumber(msg.t_end) +
+         " s, at " + angle;
+}
+
+}  // namespace
+
+bool HasRobotConfig(const ros::NodeHandle& pnh) {
+  XmlRpc::XmlRpcValue tree;
+  if (pnh.getParam("config", tree)) {
+    return tree.getType() == XmlRpc::XmlRpcValue::TypeStruct && tree.hasMember("robot");
+  }
+  std::string file;
+  if (!pnh.getParam("config_file", file) || file.empty()) return false;
+  try {
+    return static_cast<bool>(core::LoadYamlFile(file)["robot"]);
+  } catch (const std::exception&) {
+    return false;  // the plate loader reports what is wrong with the file
+  }
+}
+
+HopperSimOptions ReadHopperSimOptions(const ros::NodeHandle& pnh) {
+  if (pnh.hasParam("replay_bag")) {
+    throw core::ConfigError("parameter " + pnh.resolveName("replay_bag") +
+                            ": replaying robot hops is not supported yet (plate trials only); play the bag with "
+                            "`rosbag play` to look at a recorded hop");
+  }
+  RejectUnknownParams(pnh, {"config", "config_file", "bag", "rate", "start_time", "max_trials", "world_frame",
+                            "tf_prefix", "lockstep", "control_period", "command_timeout", "max_leg_force"});
+  HopperSimOptions o;
+  o.bag_path = GetString(pnh, "bag", "", true);
+  o.rate = GetDouble(pnh, "rate", o.rate, Interval::Closed(0.0, 1e6), "");
+  o.start_time_s = GetDouble(pnh, "start_time", o.start_time_s, Interval{0.0, 4.0e9, true, false}, "s");
+  o.max_trials = GetInt(pnh, "max_trials", o.max_trials, 0, 1000000);
+  o.lockstep = GetBool(pnh, "lockstep", o.lockstep);
+  o.control_period_s = GetDouble(pnh, "control_period", o.control_period_s, Interval{0.0, 1.0, true, false}, "s");
+  o.command_timeout_s = GetDouble(pnh, "command_timeout", o.command_timeout_s, Interval{0.0, 3600.0, true, false}, "s");
+  o.max_leg_force_N = GetDouble(pnh, "max_leg_force", o.max_leg_force_N, Interval::Positive(), "N");
+  o.world_frame = GetString(pnh, "world_frame", o.world_frame, false);
+  o.tf_prefix = GetString(pnh, "tf_prefix", o.tf_prefix, true);
+
+  XmlRpc::XmlRpcValue tree;
+  if (pnh.getParam("config", tree)) {
+    o.scenario_source = "parameter " + pnh.resolveName("config");
+    // A config loaded with rosparam has no file: a relative URDF path is taken from the package's config/.
+    o.scenario = granular_hopper::LoadRobotScenario(ToYaml(tree), o.scenario_source,
+                                                    ros::package::getPath("granular_hopper") + "/config");
+  } else {
+    const std::string file = GetString(pnh, "config_file", "", false);
+    o.scenario_source = "'" + file + "'";
+    o.scenario = granular_hopper::LoadRobotScenarioFile(file);
+  }
+  if (o.control_period_s < o.scenario.dt_s) {
+    throw core::ConfigError("parameter " + pnh.resolveName("control_period") + " = " +
+                            FormatNumber(o.control_period_s) + " s is shorter than the physics step dt = " +
+                            FormatNumber(o.scenario.dt_s) + " s; expected a whole number of steps");
+  }
+  return o;
+}
+
+HopperSim::HopperSim(ros::NodeHandle nh, HopperSimOptions options)
+    : nh_(nh), options_(std::move(options)), clock_(nh_, options_.rate, options_.start_time_s) {
+  params_ = granular_hopper::MakeHopperParams(options_.scenario);
+  robot_ = std::make_unique<robot::HopperDynamics>(params_);
+  // Stand at the default angle now: a default that puts the foot above the surface stops the node here.
+  robot_->Stand(options_.scenario.kick_angle_rad - M_PI / 2);
+  if (!options_.bag_path.empty()) bag_ = std::make_unique<BagWriter>(options_.bag_path);
+  topics_ = std::make_unique<RobotTopics>(
+      nh_, MakeRobotFrameIds(robot_->params().model, options_.world_frame, options_.tf_prefix), robot_->params().model,
+      bag_.get());
+  kickoff_sub_ = nh_.subscribe("kickoff", 100, &HopperSim::OnKickoff, this);
+  leg_sub_ = nh_.subscribe("hopper/leg_command", 1000, &HopperSim::OnLegCommand, this);
+  ROS_INFO("terrain_sim: hopping robot, %.3f kg, %s drive, on the reduced-order terrain (from %s)", robot_->TotalMass(),
+           options_.scenario.drive.c_str(), options_.scenario_source.c_str());
+  if (options_.lockstep) {
+    ROS_INFO("terrain_sim: lockstep with the controller every %.4g s (physics dt %.3g s), command timeout %.3g s",
+             options_.control_period_s, robot_->dt_s(), options_.command_timeout_s);
+  }
+  if (bag_) ROS_INFO("terrain_sim: recording to %s", bag_->path().c_str());
+}
+
+void HopperSim::OnKickoff(const granular_hopper::KickoffProfile::ConstPtr& msg) {
+  try {
+    PendingHop p{*msg, RobotDriveOf(*msg, ConfiguredDrive(options_.scenario)), std::nullopt};
+    const core::KickoffProfile profile = FromMsg(*msg);  // the fields are checked whatever the drive
+    if (p.drive == robot::LegDrive::kForceProfile) p.profile = profile;
+    ROS_INFO("terrain_sim: accepted kick-off: %s", DescribeKickoff(p.msg, p.drive).c_str());
+    queue_.push_back(std::move(p));
+  } catch (const core::InvalidArgument& e) {
+    ROS_ERROR("terrain_sim: refused kick-off command: %s", e.what());
+  }
+}
+
+void HopperSim::OnLegCommand(const granular_hopper::LegCommand::ConstPtr& msg) {
+  try {
+    held_command_N_ = FromMsg(*msg, options_.max_leg_force_N);
+    last_command_stamp_ = std::max(last_command_stamp_, msg->header.stamp);
+    topics_->RecordLegCommand(*msg, clock_.Now());
+  } catch (const core::InvalidArgument& e) {
+    ROS_ERROR("terrain_sim: refused leg command: %s (holding %.1f N)", e.what(), held_command_N_);
+  }
+}
+
+void HopperSim::AwaitCommand(const ros::Time& tick) {
+  if (leg_sub_.getNumPublishers() == 0) {
+    // Nobody could answer: waiting would only stall the hop for a timeout per control period.
+    if (missed_ticks_++ == 0) {
+      ROS_WARN("terrain_sim: lockstep: nobody publishes on %s; running on with the last command (%.1f N)",
+               topics_->LegCommandTopic().c_str(), held_command_N_);
+    }
+    ros::spinOnce();
+    return;
+  }
+  const ros::WallTime deadline = ros::WallTime::now() + ros::WallDuration(options_.command_timeout_s);
+  while (last_command_stamp_ < tick) {
+    if (StopRequested() || !ros::ok()) return;
+    if (ros::WallTime::now() >= deadline) {
+      if (missed_ticks_++ == 0) {
+        ROS_WARN(
+            "terrain_sim: lockstep: no leg command on %s stamped >= %.6f s (the state at t = %.4f s) within "
+            "%.3g s; holding the last command (%.1f N) and going on",
+            topics_->LegCommandTopic().c_str(), tick.toSec(), tick.toSec(), options_.command_timeout_s,
+            held_command_N_);
+      }
+      return;
+    }
+    ros::getGlobalCallbackQueue()->callAvailable(ros::WallDuration(0.001));
+  }
+}
+
+void HopperSim::RunHop(const PendingHop& p) {
+  const std::uint32_t index = trials_done_ + 1;
+  const double default_psi = options_.scenario.kick_angle_rad - M_PI / 2;
+  std::optional<robot::Hop> hop;
+  try {
+    hop.emplace(*robot_, p.msg.angle, p.drive, p.profile, options_.scenario.hop);
+  } catch (const core::InvalidArgument& e) {
+    ROS_ERROR("terrain_sim: refused kick-off command: %s", e.what());
+    robot_->Stand(default_psi);  // the refused stand may have moved it
+    return;
+  }
+  const std::int64_t start_ns = clock_.now_ns();
+  topics_->RecordKickoff(p.msg, clock_.Now());
+  held_command_N_ = 0.0;
+  last_command_stamp_ = ros::Time(0);  // commands stamped before this hop answer none of its ticks
+  missed_ticks_ = 0;
+  const double dt = robot_->dt_s();
+  const std::int64_t control_every = std::max<std::int64_t>(1, std::llround(options_.control_period_s / dt));
+  const std::int64_t publish_every =
+      std::max<std::int64_t>(1, std::llround(1.0 / (options_.scenario.publish_rate_hz * dt)));
+  const double release_x = hop->ReleaseSoleX();
+  ROS_INFO("terrain_sim: hop %u: %s", index, DescribeKickoff(p.msg, p.drive).c_str());
+  auto stamp_at = [&](double t_s) -> std::int64_t { return start_ns + std::llround(t_s * 1e9); };
+
+  clock_.StartPacing();
+  std::int64_t n = 0, ticks = 0;
+  try {
+    while (!hop->Done() && !StopRequested() && ros::ok()) {
+      const bool control = n % control_every == 0, publish = n % publish_every == 0;
+      if (control || publish) {
+        // Stamps from the step count, rounded once, as for the plate.
+        const std::int64_t ns = start_ns + std::llround(static_cast<double>(n) * dt * 1e9);
+        clock_.PaceTo(ns);
+        clock_.Set(ns);
+        const robot::HopSample s = hop->Sample();
+        if (publish) topics_->PublishSample(clock_.Now(), s, hop->result(), release_x, index, false);
+        if (control) {
+          topics_->PublishState(clock_.Now(), s, index);
+          ++ticks;
+          if (options_.lockstep) {
+            AwaitCommand(clock_.Now());
+          } else {
+            ros::spinOnce();
+          }
+          robot_->SetLegCommand(held_command_N_);
+        }
+      }
+      hop->Step();
+      ++n;
+    }
+  } catch (const core::SimulationError& e) {
+    ROS_ERROR("terrain_sim: hop %u stopped: %s", index, e.what());
+    ++trials_done_;
+    failed_ = true;
+    robot_->Stand(default_psi);
+    return;
+  }
+  if (!hop->Done()) {
+    ROS_WARN("terrain_sim: hop %u interrupted at t = %.4f s", index, robot_->state().t_s);
+    return;
+  }
+  // The ballistic flight in closed form, published at the publish rate so that rviz and bags show it.
+  robot::HopSample last = hop->Sample();
+  if (hop->HasFlight()) {
+    const double period = 1.0 / options_.scenario.publish_rate_hz;
+    for (double t = hop->FlightStart() + period; t < hop->Touchdown() && !StopRequested() && ros::ok(); t += period) {
+      clock_.PaceTo(stamp_at(t));
+      clock_.Set(stamp_at(t));
+      const robot::HopSample s = hop->FlightSample(t);
+      topics_->PublishSample(clock_.Now(), s, hop->result(), release_x, index, false);
+      topics_->PublishState(clock_.Now(), s, index);
+      ros::spinOnce();
+    }
+    last = hop->FlightSample(hop->Touchdown());
+  }
+  clock_.Set(std::max(clock_.now_ns(), stamp_at(last.t_s)));
+  topics_->PublishSample(clock_.Now(), last, hop->result(), release_x, index, true);
+  topics_->PublishState(clock_.Now(), last, index);
+  ++trials_done_;
+  LogSummary(hop->result(), hop->phase(), index);
+  if (options_.lockstep && missed_ticks_ > 0) {
+    ROS_WARN(
+        "terrain_sim: lockstep: %u of %lld control periods of hop %u had no leg command in time; the last "
+        "command was held for them",
+        missed_ticks_, static_cast<long long>(ticks), index);
+  }
+  robot_->Stand(default_psi);
+}
+
+void HopperSim::LogSummary(const robot::HopResult& r, robot::RobotPhase end, std::uint32_t index) const {
+  ROS_INFO("hop summary, hop %u (%s):", index, robot::RobotPhaseName(end));
+  if (!r.took_off) {
+    ROS_INFO("  no take-off within %.3f s: efficiency 0, sinkage %.2f mm", options_.scenario.hop.max_stance_s,
+             r.sinkage_m * 1e3);
+    return;
+  }
+  ROS_INFO("  hopping efficiency       %8.3f (kinetic energy at take-off / energy used)", r.efficiency);
+  ROS_INFO("  energy used              %8.3f J", r.energy_used_J);
+  ROS_INFO("  take-off                 %8.3f m/s at %.1f deg, t = %.4f s", r.takeoff_velocity_mps.norm(),
+           core::RadToDeg(r.takeoff_angle_rad), r.takeoff_time_s);
+  ROS_INFO("  foot slip                %8.2f mm", r.slip_m * 1e3);
+  ROS_INFO("  sinkage                  %8.2f mm", r.sinkage_m * 1e3);
+  ROS_INFO("  peak foot force          %8.1f N", r.peak_foot_force_N);
+  ROS_INFO("  jump height / distance   %8.3f m / %.3f m (ballistic)", r.jump_height_m, r.jump_distance_m);
+  if (end == robot::RobotPhase::kLanded) ROS_INFO("  lands                    %8.3f m ahead", r.landing_x_m);
+}
+
+int HopperSim::Run() {
+  clock_.Set(clock_.now_ns());
+  topics_->PublishConfig(core::EmitYaml(granular_hopper::ToYaml(options_.scenario)), clock_.Now());
+  while (!StopRequested() && ros::ok()) {
+    ros::spinOnce();
+    if (!queue_.empty()) {
+      const PendingHop next = std::move(queue_.front());
+      queue_.pop_front();
+      RunHop(next);
+      if (options_.max_trials > 0 && static_cast<int>(trials_done_) >= options_.max_trials) break;
+      continue;
+    }
+    if (clock_.IdleTick()) topics_->PublishPose(clock_.Now(), robot::SampleOf(*robot_, robot::RobotPhase::kStanding));
+  }
+  if (bag_) {
+    bag_->Close();
+    ROS_INFO("terrain_sim: wrote %zu messages to %s", bag_->count(), bag_->path().c_str());
+  }
+  return failed_ ? 1 : 0;
+}
+
+}  // namespace granular_hopper_ros
