@@ -19,6 +19,10 @@ inline double ParseNumber(const std::string& flag, const std::string& text) {
   return v;
 }
 
+/// roslaunch appends remapping arguments (__name:=..., __log:=...) to every node's command line; tools started
+/// from a launch file skip them.
+inline bool IsRosRemapArg(const std::string& arg) { return arg.find(":=") != std::string::npos; }
+
 /// The package root: $GH_ROOT, else the first directory above the executable that holds `relative` (the build puts
 /// executables in build/devel/lib/granular_hopper, links in .rosrun/); "." if none does.
 inline std::string PackageRoot(const std::string& relative) {

@@ -1,0 +1,11 @@
+<!-- The paper's Table III beside ours (fixed vs variable friction), the kick-off angle search and its trade-off
+     figure: runs `robot_table3` (no simulator node needed). Writes table3.csv, search.csv and tradeoff.png to out. -->
+<launch>
+  <arg name="out" default="$(optenv PWD /tmp)/table3" doc="output directory"/>
+  <arg name="angle_deg" default="60" doc="kick-off angle of the Table III rows, (0, 90] deg"/>
+  <arg name="config" default="$(find granular_hopper)/config/robot_rom.yaml" doc="robot scenario"/>
+  <arg name="dem_sweep" default="" doc="a dem_sweep's sweep.csv: take the variable-friction table from it"/>
+  <arg name="plots" default="true" doc="false: CSV only"/>
+  <node pkg="granular_hopper" type="robot_table3" name="robot_table3" output="screen" required="true"
+        args="$(eval '--out ' + arg('out') + ' --angle ' + str(arg('angle_deg')) + ' --config ' + arg('config') + ((' --dem-sweep ' + arg('dem_sweep')) if arg('dem_sweep') else '') + ('' if str(arg('plots')).lower() == 'true' else ' --no-plots'))"/>
+</launch>
