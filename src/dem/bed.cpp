@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <numeric>
 #include <random>
 #include <sstream>
 #include <unordered_map>
@@ -316,6 +317,54 @@ Particles PrepareBed(const BedSpec& spec, const BedProgress& progress, BedStats*
   std::fill(out.w.begin(), out.w.end(), Vec3::Zero());
   if (stats) *stats = MeasureBed(out, box);
   return out;
+}
+
+namespace {
+
+// Spreads the low 21 bits of v to every third bit (for a 63-bit 3D Morton key).
+std::uint64_t SpreadBits3(std::uint64_t v) {
+  v &= 0x1fffff;
+  v = (v | v << 32) & 0x1f00000000ffffULL;
+  v = (v | v << 16) & 0x1f0000ff0000ffULL;
+  v = (v | v << 8) & 0x100f00f00f00f00fULL;
+  v = (v | v << 4) & 0x10c30c30c30c30c3ULL;
+  v = (v | v << 2) & 0x1249249249249249ULL;
+  return v;
+}
+
+}  // namespace
+
+void SortSpatially(Particles& p, double cell_m) {
+  RequireIn("spatial sort cell size", cell_m, Interval::Positive(), "m");
+  const std::size_t n = p.size();
+  if (n < 2) return;
+  Vec3 lo = p.x[0];
+  for (const Vec3& x : p.x) lo = lo.cwiseMin(x);
+  std::vector<std::uint64_t> key(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    std::uint64_t k = 0;
+    for (int a = 0; a < 3; ++a) {
+      const auto c = static_cast<std::uint64_t>(std::min(2097151.0, std::floor((p.x[i][a] - lo[a]) / cell_m)));
+      k |= SpreadBits3(c) << a;
+    }
+    key[i] = k;
+  }
+  std::vector<std::size_t> order(n);
+  std::iota(order.begin(), order.end(), std::size_t{0});
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return key[a] < key[b]; });
+  auto permute = [&](auto& v) {
+    std::remove_reference_t<decltype(v)> out;
+    out.reserve(n);
+    for (std::size_t i : order) out.push_back(v[i]);
+    v.swap(out);
+  };
+  permute(p.x);
+  permute(p.v);
+  permute(p.w);
+  permute(p.radius);
+  permute(p.mass);
+  permute(p.inv_mass);
+  permute(p.inv_inertia);
 }
 
 void SaveParticles(const Particles& p, const std::string& path) {

@@ -47,11 +47,32 @@ double DemPlateConfig::TimeStep() const {
 DemPlate::DemPlate(DemPlateConfig config, const DemProgress& progress) : config_(std::move(config)) {
   config_.Validate();
   bed_ = PrepareBedCached(config_.bed, config_.cache_dir, progress, &bed_stats_, &bed_from_cache_);
+  // Cells of one neighbour-list cell (two diameters): neighbours end up within a few cache lines.
+  double max_r = 0.0;
+  for (double r : bed_.radius) max_r = std::max(max_r, r);
+  SortSpatially(bed_, 2.0 * max_r);
   Reset(1.57079632679489661923);
 }
 
 void DemPlate::Reset(double angle_rad) {
   RequireIn("drive angle", angle_rad, Interval::OpenClosed(0.0, 1.57079632679489661923), "rad");
+  // The rest does not depend on the drive angle (the plate sinks straight down), and it takes thousands of steps:
+  // every Reset after the first starts from a copy of the rested world.
+  if (rested_) {
+    world_ = std::make_unique<DemWorld>(*rested_);
+  } else {
+    RestPlate();
+  }
+  Plate& pl = world_->mutable_plate();
+  axis_ = Vec3(std::cos(angle_rad), 0.0, -std::sin(angle_rad));
+  pl.axis = axis_;
+  origin_ = pl.BottomCenter();
+  step_ = 0;
+  state_ = core::PlateState{};
+  UpdateState();
+}
+
+void DemPlate::RestPlate() {
   const GrainSpec& g = config_.bed.grain;
   DemSettings s;
   s.dt_s = config_.TimeStep();
@@ -88,14 +109,8 @@ void DemPlate::Reset(double angle_rad) {
   const double weight = plate.mass_kg * config_.bed.gravity_mps2;
   const std::int64_t max_rest = std::llround(config_.rest_time_max_s / s.dt_s);
   for (std::int64_t k = 0; k < max_rest && world_->plate_loads().total.z() < weight; ++k) world_->Step();
-  Plate& pl = world_->mutable_plate();
-  pl.velocity.setZero();
-  axis_ = Vec3(std::cos(angle_rad), 0.0, -std::sin(angle_rad));
-  pl.axis = axis_;
-  origin_ = pl.BottomCenter();
-  step_ = 0;
-  state_ = core::PlateState{};
-  UpdateState();
+  world_->mutable_plate().velocity.setZero();
+  rested_ = std::make_unique<DemWorld>(*world_);
 }
 
 void DemPlate::Step(double drive_force_N) {
@@ -135,6 +150,7 @@ void DemPlate::SetPlateStartBack(double back_m) {
   DemPlateConfig c = config_;
   c.plate_start_back_m = back_m;
   c.Validate();
+  if (c.plate_start_back_m != config_.plate_start_back_m) rested_.reset();  // the plate rests elsewhere
   config_ = c;
 }
 

@@ -19,7 +19,7 @@ int main(int argc, char** argv) {
   int hops = 400;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
-      if (tools::IsRosRemapArg(a)) continue;
+    if (tools::IsRosRemapArg(a)) continue;
     if (a == "--config" && i + 1 < argc)
       config = argv[++i];
     else if (a == "--hops" && i + 1 < argc)

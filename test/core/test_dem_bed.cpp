@@ -3,8 +3,11 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <random>
+#include <tuple>
 
 #include "granular_hopper/core/errors.h"
 #include "granular_hopper/core/kickoff_profile.h"
@@ -157,6 +160,57 @@ TEST(DemPlateBackend, KickIntoATinyBedGivesConsistentForcesAndIsDeterministic) {
   EXPECT_GT(s.face(core::PlateFace::kBottom).normal_W.z(), 0.0);
   EXPECT_NEAR(s.face(core::PlateFace::kBottom).tangential_W.z(), 0.0, 1e-12);
   EXPECT_GE(s.added_mass_kg, 0.0);
+}
+
+TEST(DemPlateBackend, ResetsAfterTheFirstStartFromTheSameRestedBed) {
+  // The rest is done once and copied: a trial after a trial at another angle equals one on a fresh backend.
+  const PlateScenario sc = LoadPlateScenarioFile(kTinyConfig);
+  DemPlate reused(MakeDemPlateConfig(sc));
+  core::PlateTrial other(reused, core::KickoffProfile::HalfSine(60.0, 0.05, core::DegToRad(30.0)), 0.0);
+  while (!other.Done()) other.Step();
+  const TinyTrial after = RunTiny(reused);
+  DemPlate fresh(MakeDemPlateConfig(sc));
+  const TinyTrial first = RunTiny(fresh);
+  EXPECT_EQ(after.s_axis, first.s_axis);
+  EXPECT_EQ(reused.origin(), fresh.origin());
+}
+
+TEST(DemBed, SpatialSortIsAPermutationThatKeepsNeighboursClose) {
+  Particles p = RandomCloud(SmallBed());
+  Particles sorted = p;
+  SortSpatially(sorted, 4.0 * SmallBed().grain.radius_m);
+  ASSERT_EQ(sorted.size(), p.size());
+  // Same grains (position and mass together), in another order.
+  auto key = [](const Particles& q, std::size_t i) {
+    return std::make_tuple(q.x[i].x(), q.x[i].y(), q.x[i].z(), q.mass[i]);
+  };
+  std::vector<std::tuple<double, double, double, double>> a, b;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    a.push_back(key(p, i));
+    b.push_back(key(sorted, i));
+  }
+  std::sort(a.begin(), a.end());
+  std::sort(b.begin(), b.end());
+  EXPECT_EQ(a, b);
+  // Consecutive grains are closer in space than in the shuffled order.
+  auto mean_step = [](const Particles& q) {
+    double sum = 0.0;
+    for (std::size_t i = 1; i < q.size(); ++i) sum += (q.x[i] - q.x[i - 1]).norm();
+    return sum / static_cast<double>(q.size() - 1);
+  };
+  Particles shuffled = p;
+  std::mt19937 rng(7);
+  std::shuffle(shuffled.x.begin(), shuffled.x.end(), rng);
+  EXPECT_LT(mean_step(sorted), 0.5 * mean_step(shuffled));
+  const std::string e = [&] {
+    try {
+      SortSpatially(sorted, 0.0);
+    } catch (const std::exception& ex) {
+      return std::string(ex.what());
+    }
+    return std::string();
+  }();
+  EXPECT_NE(e.find("spatial sort cell size = 0 m"), std::string::npos) << e;
 }
 
 }  // namespace

@@ -39,7 +39,8 @@ class DemPlate final : public core::PlateBackend {
   explicit DemPlate(DemPlateConfig config, const DemProgress& progress = nullptr);
 
   /// Fresh copy of the prepared bed; the plate is lowered onto the surface and rests under its weight (up to
-  /// rest_time_max_s), then its velocity is zeroed and the drive axis set. Positions are reported relative to
+  /// rest_time_max_s; done once, later Resets copy the rested world), then its velocity is zeroed and the drive
+  /// axis set. Positions are reported relative to
   /// the rested bottom-face centre, so the bed surface under the plate is z = 0 at t = 0.
   void Reset(double angle_rad) override;
   void Step(double drive_force_N) override;
@@ -61,12 +62,15 @@ class DemPlate final : public core::PlateBackend {
 
  private:
   void UpdateState();
+  /// Builds the world from the bed, lowers the plate onto it, lets it rest, and keeps a copy in rested_.
+  void RestPlate();
 
   DemPlateConfig config_;
   Particles bed_;
   BedStats bed_stats_;
   bool bed_from_cache_ = false;
   std::unique_ptr<DemWorld> world_;
+  std::unique_ptr<DemWorld> rested_;  // the world with the plate at rest on the bed, for the next Reset
   Vec3 origin_ = Vec3::Zero();
   Vec3 axis_ = Vec3(0.0, 0.0, -1.0);
   core::PlateState state_;
