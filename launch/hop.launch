@@ -12,6 +12,7 @@
   <arg name="urdf" default="$(find granular_hopper)/urdf/hopper.urdf" doc="robot: URDF, used by the simulator and as robot_description"/>
   <arg name="particles_rate" default="50" doc="plate, DEM: sim-time rate of /terrain/particles [Hz]; 0: never"/>
   <arg name="friction" default="" doc="fixed | table: overrides terrain.friction.mode of the config"/>
+  <arg name="friction_table" default="" doc="a mu(theta) table file (angle_deg, mu), e.g. a dem_sweep's friction_table.yaml: replaces terrain.friction.table"/>
   <arg name="bag" default="$(optenv PWD /tmp)/hop.bag" doc="bag the simulator writes everything it publishes to; empty: none"/>
   <arg name="rate" default="0" doc="real-time factor of the simulation; 0 = as fast as possible"/>
   <arg name="max_trials" default="1" doc="trials before the simulator exits; 0 = keep serving kick-off commands"/>
@@ -30,6 +31,7 @@
   <node pkg="granular_hopper" type="terrain_sim_node" name="terrain_sim" output="screen" required="true">
     <rosparam command="load" file="$(arg config)" ns="config"/>
     <param if="$(eval arg('friction') != '')" name="config/terrain/friction/mode" value="$(arg friction)"/>
+    <rosparam if="$(eval arg('friction_table') != '')" command="load" file="$(arg friction_table)" ns="config/terrain/friction/table"/>
     <param name="bag" value="$(arg bag)"/>
     <param name="rate" value="$(arg rate)"/>
     <param name="max_trials" value="$(arg max_trials)"/>

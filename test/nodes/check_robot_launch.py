@@ -5,6 +5,7 @@ import unittest
 
 import rospy
 import rostest
+from std_msgs.msg import String
 from tf2_msgs.msg import TFMessage
 
 from granular_hopper.msg import HopMetrics
@@ -38,6 +39,10 @@ class RobotLaunch(unittest.TestCase):
             frames = set(self.frames)
         self.assertIn(("map", "rover1/base_link"), frames)
         self.assertIn(("rover1/shin", "rover1/foot"), frames)
+        # The table file replaced the config's, and table mode is on.
+        config = rospy.wait_for_message("/granular_hopper/config", String, timeout=10).data
+        self.assertIn("0.2345", config)
+        self.assertIn("mode: table", config)
 
 
 if __name__ == "__main__":
