@@ -34,8 +34,8 @@ catkin_package(
 
 # ---- ROS-free core: Eigen, yaml-cpp and the standard library only ----
 # Enforced: configuring fails if a core file includes anything from ROS.
-file(GLOB_RECURSE GH_CORE_FILES src/core/* src/rom/* src/dem/* src/robot/* src/plate_scenario.cpp src/robot_scenario.cpp
-  include/granular_hopper/core/* include/granular_hopper/rom/* include/granular_hopper/dem/* include/granular_hopper/robot/*
+file(GLOB_RECURSE GH_CORE_FILES src/core/* src/rom/* src/dem/* src/robot/* src/diagnosis/* src/plate_scenario.cpp src/robot_scenario.cpp
+  include/granular_hopper/core/* include/granular_hopper/rom/* include/granular_hopper/dem/* include/granular_hopper/robot/* include/granular_hopper/diagnosis/*
   include/granular_hopper/plate_scenario.h include/granular_hopper/robot_scenario.h)
 foreach(f ${GH_CORE_FILES})
   file(STRINGS ${f} GH_ROS_INCLUDES REGEX "#include [<\"](ros/|rosbag/|tf2|xmlrpcpp/|[a-z_]+_msgs/|granular_hopper/[A-Z])")
@@ -63,6 +63,7 @@ add_library(granular_hopper_core
   src/robot/hopper_dynamics.cpp
   src/robot/hop.cpp
   src/robot/hopper_frames.cpp
+  src/diagnosis/recording.cpp
   src/plate_scenario.cpp
   src/robot_scenario.cpp)
 target_include_directories(granular_hopper_core PUBLIC include ${EIGEN3_INCLUDE_DIR})
@@ -81,6 +82,7 @@ add_library(granular_hopper_ros
   src/ros/params.cpp
   src/ros/plate_topics.cpp
   src/ros/trial_bag.cpp
+  src/ros/recording_bag.cpp
   src/ros/sim_clock.cpp
   src/ros/terrain_sim.cpp
   src/ros/robot_conversions.cpp
@@ -142,12 +144,13 @@ if(CATKIN_ENABLE_TESTING)
     test/core/test_dem_contact.cpp
     test/core/test_dem_bed.cpp
     test/core/test_dem_sweep.cpp
-    test/core/test_robot.cpp)
+    test/core/test_robot.cpp
+    test/core/test_recording.cpp)
   target_link_libraries(test_core granular_hopper_core gtest_main)
   target_compile_definitions(test_core PRIVATE GRANULAR_HOPPER_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
   catkin_add_gtest(test_ros_adapters test/ros/test_conversions.cpp test/ros/test_robot_conversions.cpp
-    test/ros/test_bag_writer.cpp)
+    test/ros/test_bag_writer.cpp test/ros/test_recording_bag.cpp)
   target_link_libraries(test_ros_adapters granular_hopper_ros gtest_main)
   target_compile_definitions(test_ros_adapters PRIVATE GRANULAR_HOPPER_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 

@@ -1,0 +1,71 @@
+#include "granular_hopper/ros/recording_bag.h"
+
+#include <geometry_msgs/PoseStamped.h>
+#include <geometry_msgs/WrenchStamped.h>
+#include <rosbag/bag.h>
+#include <rosbag/view.h>
+#include <std_msgs/String.h>
+
+#include "granular_hopper/core/errors.h"
+#include "granular_hopper/ros/conversions.h"
+
+namespace granular_hopper_ros {
+
+namespace diagnosis = granular_hopper::diagnosis;
+
+diagnosis::PlateRecording ReadPlateRecording(const std::string& bag_path) {
+  rosbag::Bag bag;
+  try {
+    bag.open(bag_path, rosbag::bagmode::Read);
+  } catch (const rosbag::BagException& e) {
+    throw std::runtime_error("cannot read recording bag '" + bag_path + "': " + e.what());
+  }
+  diagnosis::PlateRecording r;
+  r.source = bag_path;
+  r.command_N.topic = "/plate/command";
+  r.position_m.topic = "/plate/pose";
+  diagnosis::Stream terrain;
+  terrain.topic = "/plate/terrain_wrench";
+  bool wrong_type = false;
+  std::string wrong_topic;
+  const std::vector<std::string> topics{r.command_N.topic, r.position_m.topic, terrain.topic,
+                                        "/granular_hopper/config"};
+  for (const rosbag::MessageInstance& m : rosbag::View(bag, rosbag::TopicQuery(topics))) {
+    const std::string& topic = m.getTopic();
+    if (topic == "/granular_hopper/config") {
+      if (auto s = m.instantiate<std_msgs::String>(); s && r.config_yaml.empty()) r.config_yaml = s->data;
+      continue;
+    }
+    if (topic == r.position_m.topic) {
+      auto p = m.instantiate<geometry_msgs::PoseStamped>();
+      if (!p) {
+        wrong_type = true;
+        wrong_topic = topic + " (" + m.getDataType() + ", expected geometry_msgs/PoseStamped)";
+        break;
+      }
+      r.position_m.t_s.push_back(p->header.stamp.toSec());
+      r.position_m.v.emplace_back(p->pose.position.x, p->pose.position.y, p->pose.position.z);
+      continue;
+    }
+    auto w = m.instantiate<geometry_msgs::WrenchStamped>();
+    if (!w) {
+      wrong_type = true;
+      wrong_topic = topic + " (" + m.getDataType() + ", expected geometry_msgs/WrenchStamped)";
+      break;
+    }
+    diagnosis::Stream& s = topic == r.command_N.topic ? r.command_N : terrain;
+    s.t_s.push_back(w->header.stamp.toSec());
+    s.v.push_back(FromVector3Msg(w->wrench.force));
+  }
+  if (wrong_type) throw core::InvalidArgument("recording '" + bag_path + "': " + wrong_topic);
+  for (const diagnosis::Stream* s : {&r.command_N, &r.position_m}) {
+    if (s->t_s.empty()) {
+      throw core::InvalidArgument("recording '" + bag_path + "' has no " + s->topic +
+                                  " (required: /plate/command and /plate/pose)");
+    }
+  }
+  if (!terrain.t_s.empty()) r.terrain_N = std::move(terrain);
+  return r;
+}
+
+}  // namespace granular_hopper_ros

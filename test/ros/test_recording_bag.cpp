@@ -1,0 +1,101 @@
+// Reading recordings from bags: the simulator's own trial bags are valid input; missing topics are named.
+#include <gtest/gtest.h>
+
+#include <unistd.h>
+
+#include <geometry_msgs/PoseStamped.h>
+#include <rosbag/bag.h>
+#include <cstdio>
+
+#include "granular_hopper/core/errors.h"
+#include "granular_hopper/core/kickoff_profile.h"
+#include "granular_hopper/ros/conversions.h"
+#include "granular_hopper/ros/recording_bag.h"
+#include "granular_hopper/ros/trial_bag.h"
+
+namespace granular_hopper_ros {
+namespace {
+
+std::string TempBag(const std::string& name) {
+  return "/tmp/granular_hopper_test_" + std::to_string(::getpid()) + "_" + name + ".bag";
+}
+
+std::vector<core::PlateState> FakeTrial() {
+  std::vector<core::PlateState> states;
+  for (int i = 0; i <= 200; ++i) {
+    core::PlateState s;
+    s.t_s = i * 1e-3;
+    s.drive_force_N = s.t_s < 0.1 ? 500.0 * std::sin(M_PI * s.t_s / 0.1) : 0.0;
+    s.p_WPo_m = Eigen::Vector3d(0.5 * s.t_s, 0.0, -s.t_s);
+    s.F_Po_W_N = Eigen::Vector3d(-0.1 * s.drive_force_N, 0.0, 0.8 * s.drive_force_N);
+    states.push_back(s);
+  }
+  return states;
+}
+
+TEST(RecordingBag, TheSimulatorsTrialBagReadsBackAndAlignsAtItsStart) {
+  const std::string path = TempBag("trial");
+  const auto profile = core::PaperProfile(core::DegToRad(60.0));
+  WriteTrialBag(path, FakeTrial(), profile, "backend: rom\n", 42.0);
+  const auto r = ReadPlateRecording(path);
+  EXPECT_EQ(r.source, path);
+  ASSERT_EQ(r.command_N.size(), 201u);
+  ASSERT_TRUE(r.terrain_N.has_value());
+  EXPECT_EQ(r.config_yaml, "backend: rom\n");
+  EXPECT_NEAR(r.command_N.t_s[10], 42.010, 1e-9);
+  EXPECT_NEAR(r.terrain_N->v[50].z(), 0.8 * 500.0, 1e-9);
+  const auto a = granular_hopper::diagnosis::Align(r, 1e-3);
+  EXPECT_NEAR(a.clock_offset_s, 42.0, 1e-9);
+  EXPECT_NEAR(a.position_m[100].z(), -0.1, 1e-9);
+  std::remove(path.c_str());
+}
+
+TEST(RecordingBag, AMissingRequiredTopicOrAnUnreadableBagIsNamed) {
+  const std::string path = TempBag("no_pose");
+  {
+    rosbag::Bag bag(path, rosbag::bagmode::Write);
+    std_msgs::Header h;
+    h.stamp = ToRosTime(1000000000);
+    geometry_msgs::WrenchStamped w;
+    w.header = h;
+    bag.write("/plate/command", h.stamp, w);
+  }
+  try {
+    ReadPlateRecording(path);
+    FAIL();
+  } catch (const core::InvalidArgument& e) {
+    EXPECT_NE(std::string(e.what()).find("recording '" + path + "' has no /plate/pose"), std::string::npos) << e.what();
+  }
+  std::remove(path.c_str());
+  try {
+    ReadPlateRecording("/nonexistent/x.bag");
+    FAIL();
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("cannot read recording bag '/nonexistent/x.bag'"), std::string::npos);
+  }
+}
+
+TEST(RecordingBag, AWrongMessageTypeOnARequiredTopicIsNamed) {
+  const std::string path = TempBag("wrong_type");
+  {
+    rosbag::Bag bag(path, rosbag::bagmode::Write);
+    std_msgs::Header h;
+    h.stamp = ToRosTime(1000000000);
+    geometry_msgs::WrenchStamped w;
+    w.header = h;
+    bag.write("/plate/pose", h.stamp, w);  // a wrench where the pose belongs
+  }
+  try {
+    ReadPlateRecording(path);
+    FAIL();
+  } catch (const core::InvalidArgument& e) {
+    EXPECT_NE(
+        std::string(e.what()).find("/plate/pose (geometry_msgs/WrenchStamped, expected geometry_msgs/PoseStamped)"),
+        std::string::npos)
+        << e.what();
+  }
+  std::remove(path.c_str());
+}
+
+}  // namespace
+}  // namespace granular_hopper_ros
