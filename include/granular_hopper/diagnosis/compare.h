@@ -1,0 +1,39 @@
+// Issue 5, steps 2 and 3 (first part): re-simulate a recorded trial with its recorded command through a model, and
+// locate where the two differ: residual per channel and phase.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "granular_hopper/core/hop_metrics.h"
+#include "granular_hopper/diagnosis/recording.h"
+#include "granular_hopper/plate_scenario.h"
+
+namespace granular_hopper::diagnosis {
+
+/// The model's answer to a recorded command, on the recording's grid.
+struct Resimulation {
+  double angle_rad = 0.0;  // drive axis, read from the recorded command's direction
+  std::vector<Eigen::Vector3d> position_m, terrain_N;
+  std::vector<core::HopPhase> phase;  // of the model's trial: loading, unloading, rebound, rest
+};
+
+/// Runs the scenario's plate backend under the recorded drive force (its magnitude as a sampled profile along the
+/// direction it had at its peak) for as long as the recording lasts. Throws InvalidArgument naming the recording if
+/// the command does not keep one direction (more than 1 degree off), or points up or backwards.
+Resimulation Resimulate(const AlignedTrial& trial, const PlateScenario& scenario);
+
+/// Residual of one channel in one phase: root mean square of (recorded - simulated), and that divided by the
+/// channel's recorded range over the whole trial (NRMSE). t_start/t_end: first and last sample of the phase.
+struct Residual {
+  std::string channel;  // depth (-z of the pose), slip (x of the pose), terrain_normal (z), terrain_tangential (x)
+  core::HopPhase phase = core::HopPhase::kLoading;
+  std::size_t samples = 0;
+  double rms = 0.0, nrmse = 0.0;
+  double t_start_s = 0.0, t_end_s = 0.0;
+};
+
+/// Every channel the recording has, per phase with samples, in channel then phase order.
+std::vector<Residual> ResidualsByPhase(const AlignedTrial& trial, const Resimulation& sim);
+
+}  // namespace granular_hopper::diagnosis
