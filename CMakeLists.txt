@@ -67,6 +67,7 @@ add_library(granular_hopper_core
   src/diagnosis/recording.cpp
   src/diagnosis/compare.cpp
   src/diagnosis/recalibrate.cpp
+  src/diagnosis/candidates.cpp
   src/plate_scenario.cpp
   src/robot_scenario.cpp)
 target_include_directories(granular_hopper_core PUBLIC include ${EIGEN3_INCLUDE_DIR})
@@ -150,7 +151,8 @@ if(CATKIN_ENABLE_TESTING)
     test/core/test_robot.cpp
     test/core/test_recording.cpp
     test/core/test_compare.cpp
-    test/core/test_recalibrate.cpp)
+    test/core/test_recalibrate.cpp
+    test/core/test_candidates.cpp)
   target_link_libraries(test_core granular_hopper_core gtest_main)
   target_compile_definitions(test_core PRIVATE GRANULAR_HOPPER_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 

@@ -1,6 +1,6 @@
 # Running and final figures of one hop (one trial). Fields that do not apply to the current trial are NaN,
 # never zero: efficiency and take-off figures are NaN for plate trials (they belong to robot hops), the plate's
-# axis_travel and added_mass are NaN for robot hops. For the robot, depth is the deepest sole point so far, slip the
+# axis_travel, peak_intrusion_speed and added_mass are NaN for robot hops. For the robot, depth is the deepest sole point so far, slip the
 # sole centre's horizontal travel since release, intrusion_speed the sole centre's downward speed.
 std_msgs/Header header
 

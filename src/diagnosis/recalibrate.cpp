@@ -2,6 +2,7 @@
 
 #include <ceres/ceres.h>
 
+#include <algorithm>
 #include <cmath>
 
 #include "granular_hopper/core/errors.h"
@@ -27,25 +28,41 @@ auto Slot(Scenario& sc, const std::string& name) -> decltype(&sc.terrain.spring.
                         "inertial.drag, inertial.depth_gain, plasticity.unloading_stiffness or friction.mu");
 }
 
-// Residuals of one model against every trial: each channel's error scaled by its recorded range.
+// The recorded channels of a trial: depth, slip and, when recorded, the bed's normal and tangential force.
+std::vector<std::vector<double>> RecordedChannels(const AlignedTrial& a, const std::vector<Eigen::Vector3d>& pos,
+                                                  const std::vector<Eigen::Vector3d>* terrain) {
+  std::vector<std::vector<double>> c(terrain ? 4 : 2);
+  for (std::size_t i = 0; i < a.t_s.size(); ++i) {
+    c[0].push_back(-pos[i].z());
+    c[1].push_back(pos[i].x());
+    if (terrain) {
+      c[2].push_back((*terrain)[i].z());
+      c[3].push_back((*terrain)[i].x());
+    }
+  }
+  return c;
+}
+
+// Residuals of one model against every trial. Each channel is scaled by its largest recorded range over all trials
+// (not per trial: a channel that barely moves in one trial, such as slip at 90 deg, would otherwise be all noise
+// magnified to order one).
 std::vector<double> ScaledResiduals(const std::vector<AlignedTrial>& trials, const PlateScenario& model) {
+  std::vector<double> range(4, 0.0);
+  for (const AlignedTrial& a : trials) {
+    const auto real = RecordedChannels(a, a.position_m, a.terrain_N ? &*a.terrain_N : nullptr);
+    for (std::size_t c = 0; c < real.size(); ++c) {
+      const auto [lo, hi] = std::minmax_element(real[c].begin(), real[c].end());
+      range[c] = std::max(range[c], *hi - *lo);
+    }
+  }
   std::vector<double> out;
   for (const AlignedTrial& a : trials) {
     const Resimulation sim = Resimulate(a, model);
-    auto add = [&](auto real, auto simulated) {
-      double lo = real(0), hi = real(0);
-      for (std::size_t i = 0; i < a.t_s.size(); ++i) {
-        lo = std::min(lo, real(i));
-        hi = std::max(hi, real(i));
-      }
-      const double scale = hi > lo ? 1.0 / (hi - lo) : 1.0;
-      for (std::size_t i = 0; i < a.t_s.size(); ++i) out.push_back(scale * (real(i) - simulated(i)));
-    };
-    add([&](std::size_t i) { return a.position_m[i].z(); }, [&](std::size_t i) { return sim.position_m[i].z(); });
-    add([&](std::size_t i) { return a.position_m[i].x(); }, [&](std::size_t i) { return sim.position_m[i].x(); });
-    if (a.terrain_N) {
-      add([&](std::size_t i) { return (*a.terrain_N)[i].z(); }, [&](std::size_t i) { return sim.terrain_N[i].z(); });
-      add([&](std::size_t i) { return (*a.terrain_N)[i].x(); }, [&](std::size_t i) { return sim.terrain_N[i].x(); });
+    const auto real = RecordedChannels(a, a.position_m, a.terrain_N ? &*a.terrain_N : nullptr);
+    const auto simulated = RecordedChannels(a, sim.position_m, a.terrain_N ? &sim.terrain_N : nullptr);
+    for (std::size_t c = 0; c < real.size(); ++c) {
+      const double scale = range[c] > 0.0 ? 1.0 / range[c] : 1.0;
+      for (std::size_t i = 0; i < real[c].size(); ++i) out.push_back(scale * (real[c][i] - simulated[c][i]));
     }
   }
   return out;
@@ -62,20 +79,31 @@ struct ModelResiduals {
   const PlateScenario* model;
   const std::vector<std::string>* names;
   bool operator()(double const* const* log_values, double* residuals) const {
-    PlateScenario sc = *model;
-    for (std::size_t k = 0; k < names->size(); ++k) SetRomParameter(sc, (*names)[k], std::exp(log_values[0][k]));
-    const std::vector<double> r = ScaledResiduals(*trials, sc);
-    std::copy(r.begin(), r.end(), residuals);
-    return true;
+    // A trial step (or a difference probe) the model refuses or cannot integrate is a step Ceres must not take;
+    // exceptions must not unwind through the solver.
+    try {
+      PlateScenario sc = *model;
+      for (std::size_t k = 0; k < names->size(); ++k) SetRomParameter(sc, (*names)[k], std::exp(log_values[0][k]));
+      const std::vector<double> r = ScaledResiduals(*trials, sc);
+      std::copy(r.begin(), r.end(), residuals);
+      return true;
+    } catch (const std::exception&) {
+      return false;
+    }
   }
 };
+
+// The largest value a parameter may take (0: none): a friction coefficient is at most 2, as the friction law checks.
+double UpperBound(const std::string& name) { return name == "friction.mu" ? 2.0 : 0.0; }
 
 }  // namespace
 
 double GetRomParameter(const PlateScenario& sc, const std::string& name) { return *Slot(sc, name); }
 
 void SetRomParameter(PlateScenario& sc, const std::string& name, double value) {
-  core::RequireIn("ROM parameter " + name, value, core::Interval::Positive(), "");
+  const double cap = UpperBound(name);
+  core::RequireIn("ROM parameter " + name, value,
+                  cap > 0.0 ? core::Interval{0.0, cap, true, false} : core::Interval::Positive(), "");
   *Slot(sc, name) = value;
 }
 
@@ -120,7 +148,9 @@ Recalibration Recalibrate(const std::vector<AlignedTrial>& trials, const PlateSc
   problem.AddResidualBlock(cost, nullptr, x.data());
   for (std::size_t k = 0; k < names.size(); ++k) {
     problem.SetParameterLowerBound(x.data(), static_cast<int>(k), x[k] - std::log(1e3));
-    problem.SetParameterUpperBound(x.data(), static_cast<int>(k), x[k] + std::log(1e3));
+    const double cap = UpperBound(names[k]);
+    problem.SetParameterUpperBound(x.data(), static_cast<int>(k),
+                                   cap > 0.0 ? std::min(x[k] + std::log(1e3), std::log(cap)) : x[k] + std::log(1e3));
   }
   ceres::Solver::Options options;
   options.linear_solver_type = ceres::DENSE_QR;

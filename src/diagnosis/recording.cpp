@@ -99,6 +99,10 @@ AlignedTrial Align(const PlateRecording& r, double dt_s, std::size_t min_samples
     throw InvalidArgument("'" + r.source + "': the pose (or terrain force) starts at " + Stamp(start) +
                           " s, after the drive's onset at " + Stamp(a.clock_offset_s) + " s");
   }
+  if (!(end > a.clock_offset_s)) {
+    throw InvalidArgument("'" + r.source + "': a stream ends at " + Stamp(end) + " s, not after the drive's onset at " +
+                          Stamp(a.clock_offset_s) + " s");
+  }
   const auto n = static_cast<std::size_t>(std::floor((end - a.clock_offset_s) / dt_s + 1e-9)) + 1;
   if (n < min_samples) {
     throw InvalidArgument("'" + r.source + "': only " + FormatNumber(end - a.clock_offset_s) +

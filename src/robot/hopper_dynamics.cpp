@@ -357,7 +357,8 @@ void HopperDynamics::Step() {
     }
     if (leg_command_N_ != 0.0) {
       q_beta += leg_command_N_ * dl_dbeta;
-      command_work_J_ += leg_command_N_ * dl_dbeta * betad * p_.dt_s;
+      // Energy used counts what the actuator puts in; braking the leg returns nothing (no regeneration).
+      command_work_J_ += std::max(0.0, leg_command_N_ * dl_dbeta * betad) * p_.dt_s;
     }
   }
   const LegStops& st = p_.stops;

@@ -20,6 +20,8 @@ using core::Interval;
 
 namespace {
 
+constexpr int kMaxConsecutiveMisses = 3;  // lockstep: then the controller is taken as gone for the rest of the hop
+
 robot::LegDrive ConfiguredDrive(const granular_hopper::RobotScenario& sc) {
   return sc.drive == "profile" ? robot::LegDrive::kForceProfile : robot::LegDrive::kSpring;
 }
@@ -82,8 +84,10 @@ HopperSimOptions ReadHopperSimOptions(const ros::NodeHandle& pnh) {
   }
   if (o.control_period_s < o.scenario.dt_s) {
     throw core::ConfigError("parameter " + pnh.resolveName("control_period") + " = " +
-                            FormatNumber(o.control_period_s) + " s is shorter than the physics step dt = " +
-                            FormatNumber(o.scenario.dt_s) + " s; expected a whole number of steps");
+                            FormatNumber(o.control_period_s) +
+                            " s is shorter than the physics step dt = " + FormatNumber(o.scenario.dt_s) +
+                            " s; expected at least one step (it is rounded to a "
+                            "whole number of steps)");
   }
   return o;
 }
@@ -123,18 +127,33 @@ void HopperSim::OnKickoff(const granular_hopper::KickoffProfile::ConstPtr& msg) 
 
 void HopperSim::OnLegCommand(const granular_hopper::LegCommand::ConstPtr& msg) {
   try {
-    held_command_N_ = FromMsg(*msg, options_.max_leg_force_N);
-    last_command_stamp_ = std::max(last_command_stamp_, msg->header.stamp);
+    const double force = FromMsg(*msg, options_.max_leg_force_N);
+    // A late answer to an earlier hop (or to its flight) must not reach into this one.
+    if (msg->header.stamp < hop_start_) return;
+    held_command_N_ = force;
     topics_->RecordLegCommand(*msg, clock_.Now());
+    const ros::Time& stamp = msg->header.stamp;
+    if (stamp >= awaited_tick_ && stamp < awaited_tick_ + ros::Duration(options_.control_period_s)) {
+      tick_answered_ = true;
+    } else if (options_.lockstep && stamp >= awaited_tick_ + ros::Duration(options_.control_period_s) &&
+               !warned_stamp_) {
+      warned_stamp_ = true;
+      ROS_WARN(
+          "terrain_sim: lockstep: a leg command stamped %.6f s answers no state (the awaited one is %.6f s); "
+          "copy the HopperState's header.stamp into the LegCommand",
+          stamp.toSec(), awaited_tick_.toSec());
+    }
   } catch (const core::InvalidArgument& e) {
     ROS_ERROR("terrain_sim: refused leg command: %s (holding %.1f N)", e.what(), held_command_N_);
   }
 }
 
 void HopperSim::AwaitCommand(const ros::Time& tick) {
-  if (leg_sub_.getNumPublishers() == 0) {
+  awaited_tick_ = tick;
+  tick_answered_ = false;
+  if (gave_up_ || leg_sub_.getNumPublishers() == 0) {
     // Nobody could answer: waiting would only stall the hop for a timeout per control period.
-    if (missed_ticks_++ == 0) {
+    if (!gave_up_ && missed_ticks_++ == 0) {
       ROS_WARN("terrain_sim: lockstep: nobody publishes on %s; running on with the last command (%.1f N)",
                topics_->LegCommandTopic().c_str(), held_command_N_);
     }
@@ -142,18 +161,36 @@ void HopperSim::AwaitCommand(const ros::Time& tick) {
     return;
   }
   const ros::WallTime deadline = ros::WallTime::now() + ros::WallDuration(options_.command_timeout_s);
-  while (last_command_stamp_ < tick) {
+  while (!tick_answered_) {
     if (StopRequested() || !ros::ok()) return;
     if (ros::WallTime::now() >= deadline) {
       if (missed_ticks_++ == 0) {
         ROS_WARN(
-            "terrain_sim: lockstep: no leg command on %s stamped >= %.6f s (the state at t = %.4f s) within "
+            "terrain_sim: lockstep: no leg command on %s stamped %.6f s (the state at t = %.4f s) within "
             "%.3g s; holding the last command (%.1f N) and going on",
             topics_->LegCommandTopic().c_str(), tick.toSec(), tick.toSec(), options_.command_timeout_s,
             held_command_N_);
       }
+      if (++consecutive_misses_ >= kMaxConsecutiveMisses) {
+        gave_up_ = true;
+        ROS_WARN(
+            "terrain_sim: lockstep: the controller missed %d control periods in a row; running free with the "
+            "last command for the rest of this hop",
+            kMaxConsecutiveMisses);
+      }
       return;
     }
+    ros::getGlobalCallbackQueue()->callAvailable(ros::WallDuration(0.001));
+  }
+  consecutive_misses_ = 0;
+}
+
+void HopperSim::AwaitController() {
+  // The controller's connections may still be forming when its kick-off arrives: give them up to one timeout, so
+  // that the first control period is not lost to the race.
+  const ros::WallTime deadline = ros::WallTime::now() + ros::WallDuration(options_.command_timeout_s);
+  while ((topics_->StateSubscribers() == 0 || leg_sub_.getNumPublishers() == 0) && ros::WallTime::now() < deadline &&
+         !StopRequested() && ros::ok()) {
     ros::getGlobalCallbackQueue()->callAvailable(ros::WallDuration(0.001));
   }
 }
@@ -172,8 +209,12 @@ void HopperSim::RunHop(const PendingHop& p) {
   const std::int64_t start_ns = clock_.now_ns();
   topics_->RecordKickoff(p.msg, clock_.Now());
   held_command_N_ = 0.0;
-  last_command_stamp_ = ros::Time(0);  // commands stamped before this hop answer none of its ticks
+  hop_start_ = clock_.Now();  // commands stamped before this hop are stale
+  awaited_tick_ = hop_start_;
   missed_ticks_ = 0;
+  consecutive_misses_ = 0;
+  gave_up_ = false;
+  if (options_.lockstep) AwaitController();
   const double dt = robot_->dt_s();
   const std::int64_t control_every = std::max<std::int64_t>(1, std::llround(options_.control_period_s / dt));
   const std::int64_t publish_every =

@@ -72,6 +72,7 @@ TEST(Recalibrate, UnknownParametersAndEmptyInputsAreRefused) {
   }
   EXPECT_THROW(Recalibrate({}, sc, {"spring.stiffness"}), core::InvalidArgument);
   EXPECT_THROW(SetRomParameter(sc, "friction.mu", -0.1), core::InvalidArgument);
+  EXPECT_THROW(SetRomParameter(sc, "friction.mu", 2.5), core::InvalidArgument);  // the friction law's own limit
   const auto names = FittableRomParameters(sc);
   EXPECT_NE(std::find(names.begin(), names.end(), "friction.mu"), names.end());  // fixed friction in the config
 }

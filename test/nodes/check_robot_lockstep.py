@@ -33,10 +33,9 @@ class RobotLockstep(unittest.TestCase):
             # The controller's defaults: 30 N ramped over 20 ms.
             self.assertEqual(b.leg_command, policy(a, 30.0, 0.02), "t = %.4f s" % b.time)
         self.assertGreater(max(s.leg_command for s in stance), 10.0)
-        # One answer per state of the stepped part of the hop (stance and the settle after take-off).
+        # Every stance state was answered with its own stamp.
         answered = {c.header.stamp for c in commands}
-        stepped = [s for s in states if s.phase == HopMetrics.PHASE_STANCE]
-        self.assertTrue(all(s.header.stamp in answered for s in stepped))
+        self.assertTrue(all(s.header.stamp in answered for s in stance))
         final = [m for _, m in util.read_topic(bag, "/hop/metrics") if m.final][0]
         self.assertEqual(final.phase, HopMetrics.PHASE_LANDED)
 

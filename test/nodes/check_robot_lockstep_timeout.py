@@ -29,8 +29,9 @@ class RobotLockstepTimeout(unittest.TestCase):
         self.assertIn("lockstep: no leg command on /hopper/leg_command", out)
         self.assertIn("holding the last command (0.0 N)", out)
         self.assertIn("had no leg command in time", out)
+        self.assertIn("missed 3 control periods in a row", out)
         self.assertIn("hop summary, hop 1 (landed)", out)
-        # Bounded by the timeouts: about 6 periods of 0.05 s, far from a deadlock.
+        # Bounded: 3 timeouts of 0.05 s, then it runs free; far from a deadlock.
         self.assertLess(time.time() - start, 30.0)
         final = [m for _, m in util.read_topic(bag, "/hop/metrics") if m.final]
         self.assertEqual(len(final), 1)

@@ -13,7 +13,7 @@ namespace granular_hopper::diagnosis {
 /// The ROM parameters a recalibration may move (config key under terrain.): spring.stiffness, damper.damping,
 /// inertial.drag, inertial.depth_gain, plasticity.unloading_stiffness, friction.mu.
 double GetRomParameter(const PlateScenario& sc, const std::string& name);
-/// Throws InvalidArgument naming an unknown parameter or a value out of its range.
+/// Throws InvalidArgument naming an unknown parameter or a value out of its range (positive; friction.mu <= 2).
 void SetRomParameter(PlateScenario& sc, const std::string& name, double value);
 /// The parameters whose law the config enables (friction.mu only in fixed mode).
 std::vector<std::string> FittableRomParameters(const PlateScenario& sc);
@@ -27,7 +27,8 @@ struct Recalibration {
 };
 
 /// Fits the named parameters (positive, fitted in log space so they stay positive, within 1e-3x to 1e3x of the
-/// model's value) to every trial's channels at once, each channel scaled by its recorded range.
+/// model's value) to every trial's channels at once, each channel scaled by its largest recorded range over the
+/// trials.
 Recalibration Recalibrate(const std::vector<AlignedTrial>& trials, const PlateScenario& model,
                           const std::vector<std::string>& names);
 

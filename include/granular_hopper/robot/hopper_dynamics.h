@@ -132,7 +132,8 @@ class HopperDynamics {
   /// finite.
   void SetLegCommand(double force_N);
   double LegCommand() const { return leg_command_N_; }
-  /// Energy the drive has put in so far: spring energy released, or actuator work, plus the commanded force's work.
+  /// Energy the drive has put in so far: spring energy released, or actuator work, plus the commanded force's positive
+  /// work.
   double DriveWork() const { return drive_work_J_ + command_work_J_; }
   /// The drive's force along the leg axis in the last step [N]: the actuator's (kForceProfile) or the spring's,
   /// without the commanded force.

@@ -59,8 +59,12 @@ class HopperSim {
   void OnKickoff(const granular_hopper::KickoffProfile::ConstPtr& msg);
   void OnLegCommand(const granular_hopper::LegCommand::ConstPtr& msg);
   void RunHop(const PendingHop& pending);
-  /// Lockstep: spins until a command stamped >= tick arrives, the timeout passes (warns, holds) or a stop.
+  /// Lockstep: spins until a command stamped in [tick, tick + control period) arrives, the timeout passes (warns,
+  /// holds) or a stop. After 3 missed periods in a row it stops waiting for the rest of the hop.
   void AwaitCommand(const ros::Time& tick);
+  /// Lockstep, at the start of a hop: waits (up to the timeout) for the controller's state subscription and
+  /// command publisher.
+  void AwaitController();
   void LogSummary(const robot::HopResult& r, robot::RobotPhase end, std::uint32_t index) const;
 
   ros::NodeHandle nh_;
@@ -73,9 +77,10 @@ class HopperSim {
   ros::Subscriber kickoff_sub_, leg_sub_;
   std::deque<PendingHop> queue_;
   double held_command_N_ = 0.0;
-  ros::Time last_command_stamp_;
+  ros::Time hop_start_, awaited_tick_;
+  bool tick_answered_ = false, gave_up_ = false, warned_stamp_ = false;
   std::uint32_t trials_done_ = 0;
-  std::uint32_t missed_ticks_ = 0;
+  std::uint32_t missed_ticks_ = 0, consecutive_misses_ = 0;
   bool failed_ = false;
 };
 

@@ -35,6 +35,7 @@ class RobotTopics {
   void PublishState(const ros::Time& stamp, const robot::HopSample& s, std::uint32_t trial);
   std::string KickoffTopic() const { return kickoff_topic_; }
   std::string LegCommandTopic() const { return leg_command_topic_; }
+  std::uint32_t StateSubscribers() const { return state_pub_.getNumSubscribers(); }
 
  private:
   template <typename M>

@@ -1,0 +1,81 @@
+// Missing-term search: a term the model lacks is found and supported by BIC even with another parameter
+// miscalibrated at the same time; with nothing missing, no term is supported.
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <random>
+
+#include "granular_hopper/core/plate_trial.h"
+#include "granular_hopper/diagnosis/candidates.h"
+
+namespace granular_hopper::diagnosis {
+namespace {
+
+const std::string kRomConfig = std::string(GRANULAR_HOPPER_SOURCE_DIR) + "/config/plate_rom.yaml";
+
+// The truth's trial recorded at 1 kHz, pose only, with Gaussian position noise of sigma_m (fixed seed).
+AlignedTrial Noisy(const PlateScenario& truth, double angle_deg, double sigma_m, unsigned seed) {
+  auto backend = MakePlateBackend(truth);
+  const auto profile = core::PaperProfile(core::DegToRad(angle_deg));
+  core::PlateTrial trial(*backend, profile, 0.05);
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> noise(0.0, sigma_m);
+  PlateRecording r;
+  r.source = "truth.bag";
+  r.command_N.topic = "/plate/command";
+  r.position_m.topic = "/plate/pose";
+  for (int i = -3; i < 0; ++i) {
+    for (Stream* s : {&r.command_N, &r.position_m}) {
+      s->t_s.push_back(i * 1e-3);
+      s->v.push_back(Eigen::Vector3d::Zero());
+    }
+  }
+  const auto every = static_cast<std::int64_t>(std::llround(1e-3 / trial.TimeStep()));
+  while (true) {
+    const core::PlateState& s = trial.State();
+    r.command_N.t_s.push_back(s.t_s);
+    r.position_m.t_s.push_back(s.t_s);
+    r.command_N.v.push_back(s.drive_force_N * profile.Axis_W());
+    r.position_m.v.push_back(s.p_WPo_m + Eigen::Vector3d(noise(rng), 0.0, noise(rng)));
+    if (trial.Done()) break;
+    trial.StepUntil(trial.StepIndex() + every);
+  }
+  return Align(r, 1e-3);
+}
+
+std::vector<AlignedTrial> ThreeAngles(const PlateScenario& truth) {
+  return {Noisy(truth, 90.0, 2e-4, 1), Noisy(truth, 60.0, 2e-4, 2), Noisy(truth, 30.0, 2e-4, 3)};
+}
+
+TEST(MissingTerms, ViscousDampingIsFoundDespiteAMiscalibratedStiffness) {
+  PlateScenario model = LoadPlateScenarioFile(kRomConfig);
+  model.terrain.damper.enabled = false;
+  PlateScenario truth = LoadPlateScenarioFile(kRomConfig);
+  truth.terrain.damper.damping_Ns_per_m = 60.0;
+  truth.terrain.spring.stiffness_N_per_m *= 1.5;
+  const TermSearch s = SearchMissingTerms(ThreeAngles(truth), model, {"spring.stiffness", "inertial.drag"});
+  std::printf("[ measure  ] recalibrated only: NRMSE %.2e -> %.2e\n", s.recalibrated.nrmse_before,
+              s.recalibrated.nrmse_after);
+  for (const TermFit& f : s.fits) {
+    std::printf("[ measure  ] term %-22s NRMSE %.2e  delta BIC %.1f", f.term.c_str(), f.nrmse, f.delta_bic);
+    for (const auto& [name, value] : f.parameters) std::printf("  %s = %.2f", name.c_str(), value);
+    std::printf("\n");
+  }
+  ASSERT_FALSE(s.fits.empty());
+  EXPECT_EQ(s.fits.front().term, "viscous_damping");
+  EXPECT_LT(s.fits.front().delta_bic, -10.0);
+  EXPECT_NEAR(s.fits.front().parameters.at("damper.damping"), 60.0, 12.0);
+}
+
+TEST(MissingTerms, NothingMissingSupportsNoTerm) {
+  PlateScenario model = LoadPlateScenarioFile(kRomConfig);
+  model.terrain.damper.enabled = false;
+  const TermSearch s = SearchMissingTerms(ThreeAngles(model), model, {"spring.stiffness", "inertial.drag"});
+  for (const TermFit& f : s.fits) {
+    std::printf("[ measure  ] null: term %-22s delta BIC %.1f\n", f.term.c_str(), f.delta_bic);
+    EXPECT_GT(f.delta_bic, -2.0) << f.term;
+  }
+}
+
+}  // namespace
+}  // namespace granular_hopper::diagnosis
