@@ -51,6 +51,12 @@ TEST(Recording, BadStreamsAreNamedWithTopicAndTime) {
   r.position_m.v.resize(3);
   e = ErrorOf([&] { Align(r, 1e-3); });
   EXPECT_NE(e.find("/plate/pose has 3 samples; at least 10 are needed"), std::string::npos) << e;
+  // A pose that stops before the drive starts.
+  r = HalfSineRecording(10.0);
+  r.position_m.t_s.resize(4);
+  r.position_m.v.resize(4);
+  e = ErrorOf([&] { Align(r, 1e-3, 3); });
+  EXPECT_NE(e.find("a stream ends at 9.998 s, not after the drive's onset at 10 s"), std::string::npos) << e;
   // A recording that starts after the drive is on cannot be aligned.
   r = HalfSineRecording(10.0, -3.0);
   e = ErrorOf([&] { Align(r, 1e-3); });
