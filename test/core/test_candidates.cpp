@@ -3,10 +3,10 @@
 #include <gtest/gtest.h>
 
 #include <cstdio>
-#include <random>
 
 #include "granular_hopper/core/plate_trial.h"
 #include "granular_hopper/diagnosis/candidates.h"
+#include "truth_recording.h"
 
 namespace granular_hopper::diagnosis {
 namespace {
@@ -15,32 +15,10 @@ const std::string kRomConfig = std::string(GRANULAR_HOPPER_SOURCE_DIR) + "/confi
 
 // The truth's trial recorded at 1 kHz, pose only, with Gaussian position noise of sigma_m (fixed seed).
 AlignedTrial Noisy(const PlateScenario& truth, double angle_deg, double sigma_m, unsigned seed) {
-  auto backend = MakePlateBackend(truth);
-  const auto profile = core::PaperProfile(core::DegToRad(angle_deg));
-  core::PlateTrial trial(*backend, profile, 0.05);
-  std::mt19937 rng(seed);
-  std::normal_distribution<double> noise(0.0, sigma_m);
-  PlateRecording r;
-  r.source = "truth.bag";
-  r.command_N.topic = "/plate/command";
-  r.position_m.topic = "/plate/pose";
-  for (int i = -3; i < 0; ++i) {
-    for (Stream* s : {&r.command_N, &r.position_m}) {
-      s->t_s.push_back(i * 1e-3);
-      s->v.push_back(Eigen::Vector3d::Zero());
-    }
-  }
-  const auto every = static_cast<std::int64_t>(std::llround(1e-3 / trial.TimeStep()));
-  while (true) {
-    const core::PlateState& s = trial.State();
-    r.command_N.t_s.push_back(s.t_s);
-    r.position_m.t_s.push_back(s.t_s);
-    r.command_N.v.push_back(s.drive_force_N * profile.Axis_W());
-    r.position_m.v.push_back(s.p_WPo_m + Eigen::Vector3d(noise(rng), 0.0, noise(rng)));
-    if (trial.Done()) break;
-    trial.StepUntil(trial.StepIndex() + every);
-  }
-  return Align(r, 1e-3);
+  testing::RecordOptions o;
+  o.pose_sigma_m = sigma_m;
+  o.seed = seed;
+  return Align(testing::RecordTrial(truth, angle_deg, o), 1e-3);
 }
 
 std::vector<AlignedTrial> ThreeAngles(const PlateScenario& truth) {

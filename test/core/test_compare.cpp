@@ -7,40 +7,20 @@
 #include "granular_hopper/core/errors.h"
 #include "granular_hopper/core/plate_trial.h"
 #include "granular_hopper/diagnosis/compare.h"
+#include "truth_recording.h"
 
 namespace granular_hopper::diagnosis {
 namespace {
 
 const std::string kRomConfig = std::string(GRANULAR_HOPPER_SOURCE_DIR) + "/config/plate_rom.yaml";
 
-// A "real" recording written by a truth model: the paper's kick at 60 deg, recorded at 1 kHz on a clock offset by
-// 7 s, from 5 ms before the drive.
-PlateRecording Record(const PlateScenario& truth, double angle_deg = 60.0) {
-  auto backend = MakePlateBackend(truth);
-  const auto profile = core::PaperProfile(core::DegToRad(angle_deg));
-  core::PlateTrial trial(*backend, profile, 0.05);
-  PlateRecording r;
+PlateRecording Record(const PlateScenario& truth) {
+  testing::RecordOptions o;
+  o.offset_s = 7.0;
+  o.pre_samples = 5;
+  o.with_terrain = true;
+  PlateRecording r = testing::RecordTrial(truth, 60.0, o);
   r.source = "truth.bag";
-  r.command_N.topic = "/plate/command";
-  r.position_m.topic = "/plate/pose";
-  r.terrain_N = Stream{"/plate/terrain_wrench", {}, {}};
-  const double offset = 7.0;
-  for (int i = -5; i < 0; ++i) {
-    for (Stream* s : {&r.command_N, &r.position_m, &*r.terrain_N}) {
-      s->t_s.push_back(offset + i * 1e-3);
-      s->v.push_back(Eigen::Vector3d::Zero());
-    }
-  }
-  const auto every = static_cast<std::int64_t>(std::llround(1e-3 / trial.TimeStep()));
-  while (true) {
-    const core::PlateState& s = trial.State();
-    for (Stream* st : {&r.command_N, &r.position_m, &*r.terrain_N}) st->t_s.push_back(offset + s.t_s);
-    r.command_N.v.push_back(s.drive_force_N * profile.Axis_W());
-    r.position_m.v.push_back(s.p_WPo_m);
-    r.terrain_N->v.push_back(s.F_Po_W_N);
-    if (trial.Done()) break;
-    trial.StepUntil(trial.StepIndex() + every);
-  }
   return r;
 }
 

@@ -6,38 +6,15 @@
 #include "granular_hopper/core/errors.h"
 #include "granular_hopper/core/plate_trial.h"
 #include "granular_hopper/diagnosis/recalibrate.h"
+#include "truth_recording.h"
 
 namespace granular_hopper::diagnosis {
 namespace {
 
 const std::string kRomConfig = std::string(GRANULAR_HOPPER_SOURCE_DIR) + "/config/plate_rom.yaml";
 
-// A recording of the truth's trial (as the drive onset at the first sample after 3 zero samples), at 1 kHz.
 AlignedTrial Recorded(const PlateScenario& truth, double angle_deg) {
-  auto backend = MakePlateBackend(truth);
-  const auto profile = core::PaperProfile(core::DegToRad(angle_deg));
-  core::PlateTrial trial(*backend, profile, 0.05);
-  PlateRecording r;
-  r.source = "truth_" + std::to_string(static_cast<int>(angle_deg)) + ".bag";
-  r.command_N.topic = "/plate/command";
-  r.position_m.topic = "/plate/pose";
-  for (int i = -3; i < 0; ++i) {
-    for (Stream* s : {&r.command_N, &r.position_m}) {
-      s->t_s.push_back(i * 1e-3);
-      s->v.push_back(Eigen::Vector3d::Zero());
-    }
-  }
-  const auto every = static_cast<std::int64_t>(std::llround(1e-3 / trial.TimeStep()));
-  while (true) {
-    const core::PlateState& s = trial.State();
-    r.command_N.t_s.push_back(s.t_s);
-    r.position_m.t_s.push_back(s.t_s);
-    r.command_N.v.push_back(s.drive_force_N * profile.Axis_W());
-    r.position_m.v.push_back(s.p_WPo_m);
-    if (trial.Done()) break;
-    trial.StepUntil(trial.StepIndex() + every);
-  }
-  return Align(r, 1e-3);
+  return Align(testing::RecordTrial(truth, angle_deg), 1e-3);
 }
 
 TEST(Recalibrate, AMiscalibratedModelIsFittedBackToTheTruthFromMotionAlone) {

@@ -4,20 +4,13 @@
 #include <cmath>
 #include <limits>
 
+#include "../test_util.h"
 #include "granular_hopper/diagnosis/recording.h"
 
 namespace granular_hopper::diagnosis {
 namespace {
 
-template <typename F>
-std::string ErrorOf(F&& f) {
-  try {
-    f();
-  } catch (const std::exception& e) {
-    return e.what();
-  }
-  return "";
-}
+using gh_test::ErrorOf;
 
 // A half-sine drive of 500 N over 0.1 s recorded at 1 kHz from 5 ms before its onset, on a clock offset by
 // `offset`; the plate sinks along z as z(t) = -t^2 (a smooth stand-in).

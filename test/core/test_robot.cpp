@@ -7,6 +7,7 @@
 
 #include <urdf_parser/urdf_parser.h>
 
+#include "../test_util.h"
 #include "granular_hopper/core/errors.h"
 #include "granular_hopper/core/yaml_reader.h"
 #include "granular_hopper/robot/hop.h"
@@ -27,15 +28,7 @@ std::string ReadFile(const std::string& path) {
 
 RobotScenario Scenario() { return LoadRobotScenarioFile(kSource + "/config/robot_rom.yaml"); }
 
-template <typename F>
-std::string ErrorOf(F&& f) {
-  try {
-    f();
-  } catch (const std::exception& e) {
-    return e.what();
-  }
-  return "";
-}
+using gh_test::ErrorOf;
 
 TEST(LegLinkage, ParallelogramLegKeepsTheFootLevelAndTheAnkleOnTheLegAxis) {
   const LegGeometry g;

@@ -3,6 +3,7 @@
 
 #include <cmath>
 
+#include "../test_util.h"
 #include "granular_hopper/core/errors.h"
 #include "granular_hopper/robot_scenario.h"
 #include "granular_hopper/ros/conversions.h"
@@ -14,15 +15,7 @@ namespace {
 using robot::LegLink;
 using robot::Vec2;
 
-template <typename F>
-std::string ErrorOf(F&& f) {
-  try {
-    f();
-  } catch (const std::exception& e) {
-    return e.what();
-  }
-  return "";
-}
+using gh_test::ErrorOf;
 
 // A hop of the shipped robot, a few milliseconds into the stroke (foot loaded, leg moving).
 struct HopFixture {
