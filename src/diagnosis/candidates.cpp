@@ -11,7 +11,7 @@ namespace {
 
 std::size_t ResidualCount(const std::vector<AlignedTrial>& trials) {
   std::size_t n = 0;
-  for (const AlignedTrial& a : trials) n += a.t_s.size() * (a.terrain_N ? 4 : 2);
+  for (const AlignedTrial& a : trials) n += a.t_s.size() * ChannelNames(a.terrain_N.has_value()).size();
   return n;
 }
 

@@ -62,46 +62,47 @@ Resimulation Resimulate(const AlignedTrial& trial, const PlateScenario& scenario
   return out;
 }
 
-std::vector<Residual> ResidualsByPhase(const AlignedTrial& trial, const Resimulation& sim) {
-  struct Channel {
-    std::string name;
-    std::vector<double> real, model;
-  };
-  std::vector<Channel> channels(2);
-  channels[0].name = "depth";
-  channels[1].name = "slip";
-  for (std::size_t i = 0; i < trial.t_s.size(); ++i) {
-    channels[0].real.push_back(-trial.position_m[i].z());
-    channels[0].model.push_back(-sim.position_m[i].z());
-    channels[1].real.push_back(trial.position_m[i].x());
-    channels[1].model.push_back(sim.position_m[i].x());
-  }
-  if (trial.terrain_N) {
-    Channel n{"terrain_normal", {}, {}}, t{"terrain_tangential", {}, {}};
-    for (std::size_t i = 0; i < trial.t_s.size(); ++i) {
-      n.real.push_back((*trial.terrain_N)[i].z());
-      n.model.push_back(sim.terrain_N[i].z());
-      t.real.push_back((*trial.terrain_N)[i].x());
-      t.model.push_back(sim.terrain_N[i].x());
+std::vector<std::string> ChannelNames(bool with_terrain) {
+  std::vector<std::string> names{"depth", "slip"};
+  if (with_terrain) names.insert(names.end(), {"terrain_normal", "terrain_tangential"});
+  return names;
+}
+
+std::vector<std::vector<double>> Channels(const std::vector<Eigen::Vector3d>& position_m,
+                                          const std::vector<Eigen::Vector3d>* terrain_N) {
+  std::vector<std::vector<double>> c(terrain_N ? 4 : 2);
+  for (std::size_t i = 0; i < position_m.size(); ++i) {
+    c[0].push_back(-position_m[i].z());
+    c[1].push_back(position_m[i].x());
+    if (terrain_N) {
+      c[2].push_back((*terrain_N)[i].z());
+      c[3].push_back((*terrain_N)[i].x());
     }
-    channels.push_back(n);
-    channels.push_back(t);
   }
+  return c;
+}
+
+std::vector<Residual> ResidualsByPhase(const AlignedTrial& trial, const Resimulation& sim) {
+  const bool terrain = trial.terrain_N.has_value();
+  const auto names = ChannelNames(terrain);
+  const auto real = Channels(trial.position_m, terrain ? &*trial.terrain_N : nullptr);
+  const auto model = Channels(sim.position_m, terrain ? &sim.terrain_N : nullptr);
   std::vector<Residual> out;
-  for (const Channel& c : channels) {
-    const auto [lo, hi] = std::minmax_element(c.real.begin(), c.real.end());
+  for (std::size_t ch = 0; ch < names.size(); ++ch) {
+    const std::vector<double>& c_real = real[ch];
+    const auto [lo, hi] = std::minmax_element(c_real.begin(), c_real.end());
     const double range = *hi - *lo;
     std::map<core::HopPhase, Residual> by_phase;
-    for (std::size_t i = 0; i < c.real.size(); ++i) {
+    for (std::size_t i = 0; i < c_real.size(); ++i) {
       Residual& r = by_phase[sim.phase[i]];
       if (r.samples == 0) {
-        r.channel = c.name;
+        r.channel = names[ch];
         r.phase = sim.phase[i];
         r.t_start_s = trial.t_s[i];
       }
       ++r.samples;
       r.t_end_s = trial.t_s[i];
-      const double e = c.real[i] - c.model[i];
+      const double e = c_real[i] - model[ch][i];
       r.rms += e * e;
     }
     for (auto& [phase, r] : by_phase) {

@@ -28,54 +28,52 @@ auto Slot(Scenario& sc, const std::string& name) -> decltype(&sc.terrain.spring.
                         "inertial.drag, inertial.depth_gain, plasticity.unloading_stiffness or friction.mu");
 }
 
-// The recorded channels of a trial: depth, slip and, when recorded, the bed's normal and tangential force.
-std::vector<std::vector<double>> RecordedChannels(const AlignedTrial& a, const std::vector<Eigen::Vector3d>& pos,
-                                                  const std::vector<Eigen::Vector3d>* terrain) {
-  std::vector<std::vector<double>> c(terrain ? 4 : 2);
-  for (std::size_t i = 0; i < a.t_s.size(); ++i) {
-    c[0].push_back(-pos[i].z());
-    c[1].push_back(pos[i].x());
-    if (terrain) {
-      c[2].push_back((*terrain)[i].z());
-      c[3].push_back((*terrain)[i].x());
-    }
-  }
-  return c;
-}
+// What the model is fitted to: each trial's recorded channels, and each channel's scale, its largest recorded range
+// over all trials (not per trial: a channel that barely moves in one trial, such as slip at 90 deg, would otherwise
+// be all noise magnified to order one). Fixed for a fit, so built once, not on every evaluation of the cost.
+struct Targets {
+  const std::vector<AlignedTrial>* trials = nullptr;
+  std::vector<std::vector<std::vector<double>>> recorded;  // [trial][channel][sample]
+  std::vector<double> scale;                               // per channel
+  std::size_t size = 0;                                    // residual count
+};
 
-// Residuals of one model against every trial. Each channel is scaled by its largest recorded range over all trials
-// (not per trial: a channel that barely moves in one trial, such as slip at 90 deg, would otherwise be all noise
-// magnified to order one).
-std::vector<double> ScaledResiduals(const std::vector<AlignedTrial>& trials, const PlateScenario& model) {
+Targets MakeTargets(const std::vector<AlignedTrial>& trials) {
+  Targets t;
+  t.trials = &trials;
   std::vector<double> range(4, 0.0);
   for (const AlignedTrial& a : trials) {
-    const auto real = RecordedChannels(a, a.position_m, a.terrain_N ? &*a.terrain_N : nullptr);
-    for (std::size_t c = 0; c < real.size(); ++c) {
-      const auto [lo, hi] = std::minmax_element(real[c].begin(), real[c].end());
+    t.recorded.push_back(Channels(a.position_m, a.terrain_N ? &*a.terrain_N : nullptr));
+    for (std::size_t c = 0; c < t.recorded.back().size(); ++c) {
+      const auto& v = t.recorded.back()[c];
+      const auto [lo, hi] = std::minmax_element(v.begin(), v.end());
       range[c] = std::max(range[c], *hi - *lo);
+      t.size += v.size();
     }
   }
+  for (double r : range) t.scale.push_back(r > 0.0 ? 1.0 / r : 1.0);
+  return t;
+}
+
+// Residuals of one model against every trial, scaled as the targets say.
+std::vector<double> ScaledResiduals(const Targets& t, const PlateScenario& model) {
   std::vector<double> out;
-  for (const AlignedTrial& a : trials) {
+  out.reserve(t.size);
+  for (std::size_t k = 0; k < t.trials->size(); ++k) {
+    const AlignedTrial& a = (*t.trials)[k];
     const Resimulation sim = Resimulate(a, model);
-    const auto real = RecordedChannels(a, a.position_m, a.terrain_N ? &*a.terrain_N : nullptr);
-    const auto simulated = RecordedChannels(a, sim.position_m, a.terrain_N ? &sim.terrain_N : nullptr);
-    for (std::size_t c = 0; c < real.size(); ++c) {
-      const double scale = range[c] > 0.0 ? 1.0 / range[c] : 1.0;
-      for (std::size_t i = 0; i < real[c].size(); ++i) out.push_back(scale * (real[c][i] - simulated[c][i]));
+    const auto simulated = Channels(sim.position_m, a.terrain_N ? &sim.terrain_N : nullptr);
+    for (std::size_t c = 0; c < simulated.size(); ++c) {
+      for (std::size_t i = 0; i < simulated[c].size(); ++i) {
+        out.push_back(t.scale[c] * (t.recorded[k][c][i] - simulated[c][i]));
+      }
     }
   }
   return out;
 }
 
-double Rms(const std::vector<double>& r) {
-  double s = 0.0;
-  for (double v : r) s += v * v;
-  return r.empty() ? 0.0 : std::sqrt(s / static_cast<double>(r.size()));
-}
-
 struct ModelResiduals {
-  const std::vector<AlignedTrial>* trials;
+  const Targets* targets;
   const PlateScenario* model;
   const std::vector<std::string>* names;
   bool operator()(double const* const* log_values, double* residuals) const {
@@ -84,7 +82,7 @@ struct ModelResiduals {
     try {
       PlateScenario sc = *model;
       for (std::size_t k = 0; k < names->size(); ++k) SetRomParameter(sc, (*names)[k], std::exp(log_values[0][k]));
-      const std::vector<double> r = ScaledResiduals(*trials, sc);
+      const std::vector<double> r = ScaledResiduals(*targets, sc);
       std::copy(r.begin(), r.end(), residuals);
       return true;
     } catch (const std::exception&) {
@@ -92,6 +90,9 @@ struct ModelResiduals {
     }
   }
 };
+
+// A fitted parameter stays within this factor of the model's value, either way [-].
+constexpr double kMaxFactor = 1e3;
 
 // The largest value a parameter may take (0: none): a friction coefficient is at most 2, as the friction law checks.
 double UpperBound(const std::string& name) { return name == "friction.mu" ? 2.0 : 0.0; }
@@ -121,10 +122,6 @@ std::vector<std::string> FittableRomParameters(const PlateScenario& sc) {
   return names;
 }
 
-double ModelNrmse(const std::vector<AlignedTrial>& trials, const PlateScenario& model) {
-  return Rms(ScaledResiduals(trials, model));
-}
-
 Recalibration Recalibrate(const std::vector<AlignedTrial>& trials, const PlateScenario& model,
                           const std::vector<std::string>& names) {
   if (trials.empty()) throw InvalidArgument("recalibration needs at least one trial");
@@ -136,21 +133,22 @@ Recalibration Recalibrate(const std::vector<AlignedTrial>& trials, const PlateSc
       throw InvalidArgument("ROM parameter " + n + " = " + core::FormatNumber(v) + " cannot be fitted in log space");
     x.push_back(std::log(v));
   }
-  const std::size_t m = ScaledResiduals(trials, model).size();
+  const Targets targets = MakeTargets(trials);
+  const std::size_t m = targets.size;
   Recalibration out;
-  out.nrmse_before = ModelNrmse(trials, model);
 
   auto* cost = new ceres::DynamicNumericDiffCostFunction<ModelResiduals, ceres::CENTRAL>(
-      new ModelResiduals{&trials, &model, &names});
+      new ModelResiduals{&targets, &model, &names});
   cost->AddParameterBlock(static_cast<int>(names.size()));
   cost->SetNumResiduals(static_cast<int>(m));
   ceres::Problem problem;
   problem.AddResidualBlock(cost, nullptr, x.data());
   for (std::size_t k = 0; k < names.size(); ++k) {
-    problem.SetParameterLowerBound(x.data(), static_cast<int>(k), x[k] - std::log(1e3));
+    const double reach = std::log(kMaxFactor);
+    problem.SetParameterLowerBound(x.data(), static_cast<int>(k), x[k] - reach);
     const double cap = UpperBound(names[k]);
     problem.SetParameterUpperBound(x.data(), static_cast<int>(k),
-                                   cap > 0.0 ? std::min(x[k] + std::log(1e3), std::log(cap)) : x[k] + std::log(1e3));
+                                   cap > 0.0 ? std::min(x[k] + reach, std::log(cap)) : x[k] + reach);
   }
   ceres::Solver::Options options;
   options.linear_solver_type = ceres::DENSE_QR;
@@ -168,7 +166,9 @@ Recalibration Recalibrate(const std::vector<AlignedTrial>& trials, const PlateSc
   }
   out.iterations = static_cast<int>(summary.iterations.size());
   out.converged = summary.termination_type == ceres::CONVERGENCE;
-  out.nrmse_after = ModelNrmse(trials, out.scenario);
+  // Ceres' cost is half the sum of squared residuals: the NRMSE before and after without simulating again.
+  out.nrmse_before = std::sqrt(2.0 * summary.initial_cost / static_cast<double>(m));
+  out.nrmse_after = std::sqrt(2.0 * summary.final_cost / static_cast<double>(m));
   return out;
 }
 

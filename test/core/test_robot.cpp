@@ -28,6 +28,16 @@ std::string ReadFile(const std::string& path) {
 
 RobotScenario Scenario() { return LoadRobotScenarioFile(kSource + "/config/robot_rom.yaml"); }
 
+// No gravity, no terrain, no stop damping: nothing outside the robot does work on it.
+RobotScenario FreeFlightScenario() {
+  RobotScenario sc = Scenario();
+  sc.gravity_mps2 = 0.0;
+  sc.terrain.spring.enabled = sc.terrain.plasticity.enabled = sc.terrain.damper.enabled = false;
+  sc.terrain.inertial.enabled = sc.terrain.friction.enabled = false;
+  sc.stops.damping_Nms_per_rad = 0.0;
+  return sc;
+}
+
 using gh_test::ErrorOf;
 
 TEST(LegLinkage, ParallelogramLegKeepsTheFootLevelAndTheAnkleOnTheLegAxis) {
@@ -140,11 +150,7 @@ TEST(HopperConfig, KickAngleThatLeavesTheFootAboveTheSurfaceIsRefused) {
 TEST(HopperDynamics, FreeFlightConservesEnergyAndMomentum) {
   // No gravity, no terrain, no stop damping: the released spring only moves energy between the spring and the
   // links, and no outside force acts, so the centre of mass keeps its (zero) velocity.
-  RobotScenario sc = Scenario();
-  sc.gravity_mps2 = 0.0;
-  sc.terrain.spring.enabled = sc.terrain.plasticity.enabled = sc.terrain.damper.enabled = false;
-  sc.terrain.inertial.enabled = sc.terrain.friction.enabled = false;
-  sc.stops.damping_Nms_per_rad = 0.0;
+  RobotScenario sc = FreeFlightScenario();
   // Semi-implicit Euler with a configuration-dependent mass matrix conserves both only to first order in dt, so
   // the check is that the errors are small and halve with the step.
   double energy_error[2], momentum_error[2];
@@ -267,11 +273,7 @@ TEST(Hop, ForceProfileDriveDoesTheProfilesWork) {
 TEST(HopperDynamics, CommandedLegForceWorkIsCountedAsEnergyUsed) {
   // As the free-flight test, plus a constant commanded force along the leg: the energy the links and springs gain
   // is the command's work (to first order in dt, as there), and DriveWork() counts it on top of the spring's.
-  RobotScenario sc = Scenario();
-  sc.gravity_mps2 = 0.0;
-  sc.terrain.spring.enabled = sc.terrain.plasticity.enabled = sc.terrain.damper.enabled = false;
-  sc.terrain.inertial.enabled = sc.terrain.friction.enabled = false;
-  sc.stops.damping_Nms_per_rad = 0.0;
+  RobotScenario sc = FreeFlightScenario();
   double residual[2], work[2];
   const double dts[2] = {2e-6, 1e-6};
   for (int run = 0; run < 2; ++run) {

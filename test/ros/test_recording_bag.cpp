@@ -20,6 +20,14 @@ std::string TempBag(const std::string& name) {
   return "/tmp/granular_hopper_test_" + std::to_string(::getpid()) + "_" + name + ".bag";
 }
 
+// A bag holding one empty WrenchStamped on `topic`, at t = 1 s.
+void WriteOneWrench(const std::string& path, const std::string& topic) {
+  rosbag::Bag bag(path, rosbag::bagmode::Write);
+  geometry_msgs::WrenchStamped w;
+  w.header.stamp = ToRosTime(1000000000);
+  bag.write(topic, w.header.stamp, w);
+}
+
 std::vector<core::PlateState> FakeTrial() {
   std::vector<core::PlateState> states;
   for (int i = 0; i <= 200; ++i) {
@@ -52,14 +60,7 @@ TEST(RecordingBag, TheSimulatorsTrialBagReadsBackAndAlignsAtItsStart) {
 
 TEST(RecordingBag, AMissingRequiredTopicOrAnUnreadableBagIsNamed) {
   const std::string path = TempBag("no_pose");
-  {
-    rosbag::Bag bag(path, rosbag::bagmode::Write);
-    std_msgs::Header h;
-    h.stamp = ToRosTime(1000000000);
-    geometry_msgs::WrenchStamped w;
-    w.header = h;
-    bag.write("/plate/command", h.stamp, w);
-  }
+  WriteOneWrench(path, "/plate/command");
   try {
     ReadPlateRecording(path);
     FAIL();
@@ -77,14 +78,7 @@ TEST(RecordingBag, AMissingRequiredTopicOrAnUnreadableBagIsNamed) {
 
 TEST(RecordingBag, AWrongMessageTypeOnARequiredTopicIsNamed) {
   const std::string path = TempBag("wrong_type");
-  {
-    rosbag::Bag bag(path, rosbag::bagmode::Write);
-    std_msgs::Header h;
-    h.stamp = ToRosTime(1000000000);
-    geometry_msgs::WrenchStamped w;
-    w.header = h;
-    bag.write("/plate/pose", h.stamp, w);  // a wrench where the pose belongs
-  }
+  WriteOneWrench(path, "/plate/pose");  // a wrench where the pose belongs
   try {
     ReadPlateRecording(path);
     FAIL();

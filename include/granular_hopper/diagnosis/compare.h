@@ -33,6 +33,12 @@ struct Residual {
   double t_start_s = 0.0, t_end_s = 0.0;
 };
 
+/// The channels residuals are taken on: depth (-z of the pose) and slip (x), plus the bed's normal (z) and
+/// tangential (x) force when `terrain_N` is given. Names as in Residual::channel.
+std::vector<std::string> ChannelNames(bool with_terrain);
+std::vector<std::vector<double>> Channels(const std::vector<Eigen::Vector3d>& position_m,
+                                          const std::vector<Eigen::Vector3d>* terrain_N);
+
 /// Every channel the recording has, per phase with samples, in channel then phase order.
 std::vector<Residual> ResidualsByPhase(const AlignedTrial& trial, const Resimulation& sim);
 

@@ -32,7 +32,4 @@ struct Recalibration {
 Recalibration Recalibrate(const std::vector<AlignedTrial>& trials, const PlateScenario& model,
                           const std::vector<std::string>& names);
 
-/// NRMSE of a model over trials (as Recalibration's before/after).
-double ModelNrmse(const std::vector<AlignedTrial>& trials, const PlateScenario& model);
-
 }  // namespace granular_hopper::diagnosis
