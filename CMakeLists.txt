@@ -23,6 +23,7 @@ find_package(yaml-cpp REQUIRED)
 find_package(OpenMP REQUIRED)
 find_package(urdfdom REQUIRED)
 find_package(Ceres REQUIRED)
+find_package(NLopt REQUIRED PATHS /usr/lib/${CMAKE_LIBRARY_ARCHITECTURE}/cmake/nlopt_cxx NO_DEFAULT_PATH)
 
 add_message_files(FILES KickoffProfile.msg FaceForce.msg PlateContact.msg HopMetrics.msg HopperState.msg LegCommand.msg)
 generate_messages(DEPENDENCIES std_msgs geometry_msgs)
@@ -68,10 +69,12 @@ add_library(granular_hopper_core
   src/diagnosis/compare.cpp
   src/diagnosis/recalibrate.cpp
   src/diagnosis/candidates.cpp
+  src/diagnosis/diagnose.cpp
+  src/diagnosis/concealed.cpp
   src/plate_scenario.cpp
   src/robot_scenario.cpp)
 target_include_directories(granular_hopper_core PUBLIC include ${EIGEN3_INCLUDE_DIR})
-target_link_libraries(granular_hopper_core PUBLIC yaml-cpp OpenMP::OpenMP_CXX urdfdom::urdfdom_model Ceres::ceres)
+target_link_libraries(granular_hopper_core PUBLIC yaml-cpp OpenMP::OpenMP_CXX urdfdom::urdfdom_model Ceres::ceres NLopt::nlopt_cxx)
 # The DEM inner loop is where the time goes; let the compiler use this machine's vector units only when asked.
 option(GH_NATIVE "Compile the core for this machine's CPU (-march=native)" OFF)
 if(GH_NATIVE)
@@ -152,7 +155,8 @@ if(CATKIN_ENABLE_TESTING)
     test/core/test_recording.cpp
     test/core/test_compare.cpp
     test/core/test_recalibrate.cpp
-    test/core/test_candidates.cpp)
+    test/core/test_candidates.cpp
+    test/core/test_diagnose.cpp)
   target_link_libraries(test_core granular_hopper_core gtest_main)
   target_compile_definitions(test_core PRIVATE GRANULAR_HOPPER_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 

@@ -30,6 +30,7 @@
   <depend>tf2_msgs</depend>
   <depend>urdfdom</depend>
   <depend>libceres-dev</depend>
+  <depend>libnlopt-cxx-dev</depend>
 
   <exec_depend>message_runtime</exec_depend>
   <exec_depend>roslaunch</exec_depend>

@@ -8,6 +8,8 @@
 #               unloading leaves a crater (permanent deformation) with little rebound
 #   damper      c v
 #   inertial    (drag + depth_gain * z_max) v^2 while moving in (grains set in motion; z_max = crater depth)
+#   added_mass  co-moving grains m_a = mass_per_depth * z: the bed's reaction is d(m_a v)/dt, m_a a plus
+#               v^2 dm_a/dz while moving in (off by default: the anchor fit did not need it)
 #   friction    |F_t| <= mu N on the bottom face, mu fixed or mu(theta) from a table in the intrusion angle
 #
 # Coefficients: least-squares fit of this model to the LAMMPS anchor runs (40k-grain bed, R = 3 mm,
@@ -36,6 +38,9 @@ terrain:
     enabled: true
     drag: 300.0                 # N s^2/m^2 (Katsuragi-Durian m/d1)
     depth_gain: 800.0           # N s^2/m^3
+  added_mass:
+    enabled: false
+    mass_per_depth: 10.0        # kg/m: bulk density 1350 kg/m^3 x the plate's 150 x 50 mm
   friction:
     enabled: true
     mode: fixed                 # fixed | table

@@ -68,6 +68,13 @@ RomTerrainConfig ReadRomTerrainConfig(YamlReader r) {
     c.inertial.depth_gain_Ns2_per_m3 = s.Number("depth_gain", c.inertial.depth_gain_Ns2_per_m3, any, "N s^2/m^3");
     s.RejectUnknownKeys();
   }
+  if (r.Has("added_mass")) {
+    YamlReader s = r.Child("added_mass");
+    c.added_mass.enabled = s.Bool("enabled", c.added_mass.enabled);
+    c.added_mass.mass_per_depth_kg_per_m =
+        s.Number("mass_per_depth", c.added_mass.mass_per_depth_kg_per_m, any, "kg/m");
+    s.RejectUnknownKeys();
+  }
   {
     YamlReader s = r.Child("friction");
     c.friction.enabled = s.Bool("enabled", c.friction.enabled);
@@ -190,6 +197,8 @@ rom::RomTerrainLaws MakeRomTerrainLaws(const RomTerrainConfig& c) {
   const auto inertial = UnderKey("terrain.inertial", [&] {
     return rom::InertialDrag(c.inertial.drag_Ns2_per_m2, c.inertial.depth_gain_Ns2_per_m3);
   });
+  const auto added =
+      UnderKey("terrain.added_mass", [&] { return rom::AddedMass(c.added_mass.mass_per_depth_kg_per_m); });
   const auto fixed = UnderKey("terrain.friction.mu", [&] { return rom::CoulombFriction::Fixed(c.friction.mu); });
   const auto table = UnderKey("terrain.friction.table", [&] {
     std::vector<double> rad;
@@ -202,6 +211,7 @@ rom::RomTerrainLaws MakeRomTerrainLaws(const RomTerrainConfig& c) {
   if (c.plasticity.enabled) laws.plasticity = plastic;
   if (c.damper.enabled) laws.damper = damper;
   if (c.inertial.enabled) laws.inertial = inertial;
+  if (c.added_mass.enabled) laws.added_mass = added;
   if (c.friction.enabled) laws.friction = c.friction.mode == "table" ? table : fixed;
   return laws;
 }
@@ -259,6 +269,8 @@ YAML::Node ToYaml(const RomTerrainConfig& t) {
   terrain["inertial"]["enabled"] = t.inertial.enabled;
   terrain["inertial"]["drag"] = Num(t.inertial.drag_Ns2_per_m2);
   terrain["inertial"]["depth_gain"] = Num(t.inertial.depth_gain_Ns2_per_m3);
+  terrain["added_mass"]["enabled"] = t.added_mass.enabled;
+  terrain["added_mass"]["mass_per_depth"] = Num(t.added_mass.mass_per_depth_kg_per_m);
   terrain["friction"]["enabled"] = t.friction.enabled;
   terrain["friction"]["mode"] = t.friction.mode;
   terrain["friction"]["mu"] = Num(t.friction.mu);

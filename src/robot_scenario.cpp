@@ -123,6 +123,11 @@ RobotScenario LoadRobotScenario(const YAML::Node& root, const std::string& sourc
     }
     r.RejectUnknownKeys();
     UnderKey("terrain", [&] { MakeRomTerrainLaws(sc.terrain); });
+    if (sc.terrain.added_mass.enabled) {
+      throw ConfigError(
+          "terrain.added_mass.enabled = true: the robot's foot contact has no added-mass law (it is a "
+          "plate-intrusion law); expected false");
+    }
     return sc;
   } catch (const ConfigError& e) {
     throw ConfigError(source + ": " + e.what());

@@ -40,6 +40,10 @@ struct RomTerrainConfig {
     double drag_Ns2_per_m2 = 300.0;
     double depth_gain_Ns2_per_m3 = 800.0;
   } inertial;
+  struct AddedMass {
+    bool enabled = false;
+    double mass_per_depth_kg_per_m = 10.0;  // bulk density 1350 kg/m^3 x the 150 x 50 mm plate's area
+  } added_mass;
   struct Friction {
     bool enabled = true;
     std::string mode = "fixed";  // "fixed" or "table"

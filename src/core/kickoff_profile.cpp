@@ -58,6 +58,8 @@ KickoffProfile KickoffProfile::Sampled(std::vector<double> times_s, std::vector<
   p.t_end_s_ = times_s.back();
   p.times_s_ = std::move(times_s);
   p.forces_N_ = std::move(forces_N);
+  const auto peak = std::max_element(p.forces_N_.begin(), p.forces_N_.end());
+  p.peak_time_s_ = p.times_s_[static_cast<std::size_t>(peak - p.forces_N_.begin())];
   return p;
 }
 
@@ -76,11 +78,7 @@ double KickoffProfile::Force(double t_s) const {
 
 double KickoffProfile::DriveEnd() const { return IsSampled() ? times_s_.back() : t_end_s_; }
 
-double KickoffProfile::PeakTime() const {
-  if (!IsSampled()) return 0.5 * t_end_s_;
-  const auto it = std::max_element(forces_N_.begin(), forces_N_.end());
-  return times_s_[static_cast<std::size_t>(it - forces_N_.begin())];
-}
+double KickoffProfile::PeakTime() const { return IsSampled() ? peak_time_s_ : 0.5 * t_end_s_; }
 
 Eigen::Vector3d KickoffProfile::Axis_W() const {
   return Eigen::Vector3d(std::cos(angle_rad_), 0.0, -std::sin(angle_rad_));

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "granular_hopper/core/errors.h"
 
@@ -9,34 +10,108 @@ namespace granular_hopper::diagnosis {
 
 namespace {
 
+void EnsurePositive(PlateScenario& sc, const std::string& name, double fallback) {
+  if (!(GetRomParameter(sc, name) > 0.0)) SetRomParameter(sc, name, fallback);
+}
+
+// Inclined drive angles closer than this are one node of a friction table [deg].
+constexpr double kAngleResolutionDeg = 0.5;
+constexpr std::size_t kMaxTableNodes = 4;
+
+std::vector<double> InclinedAngles(const std::vector<AlignedTrial>& trials) {
+  std::vector<double> deg;
+  for (const AlignedTrial& a : trials) {
+    const double d = DriveAngle(a) * 180.0 / M_PI;
+    if (d > 90.0 - kAngleResolutionDeg) continue;
+    if (std::none_of(deg.begin(), deg.end(), [&](double e) { return std::abs(e - d) < kAngleResolutionDeg; }))
+      deg.push_back(std::round(d * 10.0) / 10.0);
+  }
+  std::sort(deg.begin(), deg.end());
+  if (deg.size() > kMaxTableNodes) {
+    const double lo = deg.front(), hi = deg.back();
+    deg.clear();
+    for (std::size_t i = 0; i < kMaxTableNodes; ++i)
+      deg.push_back(std::round((lo + (hi - lo) * static_cast<double>(i) / (kMaxTableNodes - 1)) * 10.0) / 10.0);
+  }
+  return deg;
+}
+
+// A term with one coefficient is also fitted from where a scan over four decades around its default fits best (the
+// others held): from the default alone, a fit can stall in a minimum the existing parameters make for it.
+PlateScenario ScannedStart(const std::vector<AlignedTrial>& trials, const PlateScenario& start,
+                           const CandidateTerm& term, const std::vector<double>& scale, int* simulations) {
+  if (term.params.size() != 1) return start;
+  const std::string& p = term.params.front();
+  const double v0 = GetRomParameter(start, p);
+  PlateScenario best = start;
+  double best_cost = std::numeric_limits<double>::infinity();
+  for (int e = -4; e <= 4; ++e) {
+    PlateScenario sc = start;
+    try {
+      SetRomParameter(sc, p, v0 * std::pow(10.0, 0.5 * e));
+      const double cost = ScaledNrmse(trials, sc, scale);
+      if (simulations) ++*simulations;
+      if (cost < best_cost) {
+        best_cost = cost;
+        best = sc;
+      }
+    } catch (const std::exception&) {
+      // A value the model refuses or cannot integrate is no start.
+    }
+  }
+  return best;
+}
+
+std::string NodeName(double deg) { return "friction.mu@" + core::FormatShort(deg); }
+
+}  // namespace
+
 std::size_t ResidualCount(const std::vector<AlignedTrial>& trials) {
   std::size_t n = 0;
   for (const AlignedTrial& a : trials) n += a.t_s.size() * ChannelNames(a.terrain_N.has_value()).size();
   return n;
 }
 
-double Bic(double nrmse, std::size_t n, std::size_t k) {
-  // nrmse is the RMS of the scaled residuals, so RSS / n = nrmse^2.
-  const double nn = static_cast<double>(n);
-  return nn * std::log(std::max(nrmse * nrmse, 1e-300)) + static_cast<double>(k) * std::log(nn);
+double Bic(const std::vector<double>& channel_rss, const std::vector<std::size_t>& channel_count, std::size_t k) {
+  double bic = 0.0, n = 0.0;
+  for (std::size_t c = 0; c < channel_rss.size() && c < channel_count.size(); ++c) {
+    if (channel_count[c] == 0) continue;
+    const double nc = static_cast<double>(channel_count[c]);
+    bic += nc * std::log(std::max(channel_rss[c] / nc, 1e-300));
+    n += nc;
+  }
+  return bic + static_cast<double>(k) * std::log(std::max(n, 1.0));
 }
 
-void EnsurePositive(PlateScenario& sc, const std::string& name, double fallback) {
-  if (!(GetRomParameter(sc, name) > 0.0)) SetRomParameter(sc, name, fallback);
+std::vector<std::string> FittedWith(const std::vector<std::string>& existing, const CandidateTerm& term) {
+  std::vector<std::string> names;
+  for (const std::string& p : existing) {
+    if (std::find(term.replaces.begin(), term.replaces.end(), p) == term.replaces.end()) names.push_back(p);
+  }
+  for (const std::string& p : term.params) {
+    if (std::find(names.begin(), names.end(), p) == names.end()) names.push_back(p);
+  }
+  return names;
 }
 
-}  // namespace
-
-std::vector<CandidateTerm> MissingTerms(const PlateScenario& model) {
+std::vector<CandidateTerm> MissingTerms(const PlateScenario& model, const std::vector<AlignedTrial>& trials) {
   const RomTerrainConfig& t = model.terrain;
   std::vector<CandidateTerm> out;
   if (!t.damper.enabled) out.push_back({"viscous_damping", {"damper.damping"}});
-  if (!t.inertial.enabled) {
-    out.push_back({"velocity_squared_drag", {"inertial.drag"}});
-    out.push_back({"added_mass", {"inertial.drag", "inertial.depth_gain"}});
-  }
-  if (!t.plasticity.enabled) out.push_back({"plastic_deformation", {"plasticity.unloading_stiffness"}});
+  if (!t.inertial.enabled) out.push_back({"velocity_squared_drag", {"inertial.drag"}});
+  if (!t.added_mass.enabled) out.push_back({"added_mass", {"added_mass.mass_per_depth"}});
+  // The plastic branch unloads the spring's load: no spring, nothing to unload.
+  if (!t.plasticity.enabled && t.spring.enabled)
+    out.push_back({"plastic_deformation", {"plasticity.unloading_stiffness"}});
   if (!t.spring.enabled) out.push_back({"depth_dependent_resistance", {"spring.stiffness"}});
+  if (t.friction.enabled && t.friction.mode == "fixed") {
+    const std::vector<double> nodes = InclinedAngles(trials);
+    if (nodes.size() >= 2) {
+      CandidateTerm c{"angle_dependent_friction", {}, {"friction.mu"}, nodes};
+      for (double d : nodes) c.params.push_back(NodeName(d));
+      out.push_back(c);
+    }
+  }
   return out;
 }
 
@@ -46,49 +121,75 @@ PlateScenario WithTerm(const PlateScenario& model, const CandidateTerm& term) {
   if (term.term == "viscous_damping") {
     t.damper.enabled = true;
     EnsurePositive(sc, "damper.damping", 1.0);
-  } else if (term.term == "velocity_squared_drag" || term.term == "added_mass") {
+  } else if (term.term == "velocity_squared_drag") {
     t.inertial.enabled = true;
     EnsurePositive(sc, "inertial.drag", 100.0);
-    // A drag that does not grow with depth has no co-moving mass: depth gain 0 unless it is the term.
-    if (term.term == "velocity_squared_drag") {
-      t.inertial.depth_gain_Ns2_per_m3 = 0.0;
-    } else {
-      EnsurePositive(sc, "inertial.depth_gain", 100.0);
-    }
+    // The rate-dependent drag alone: a coefficient growing with depth is the depth gain, not this term.
+    t.inertial.depth_gain_Ns2_per_m3 = 0.0;
+  } else if (term.term == "added_mass") {
+    t.added_mass.enabled = true;
+    EnsurePositive(sc, "added_mass.mass_per_depth", 1.0);
   } else if (term.term == "plastic_deformation") {
     t.plasticity.enabled = true;
     EnsurePositive(sc, "plasticity.unloading_stiffness", 1e6);
   } else if (term.term == "depth_dependent_resistance") {
     t.spring.enabled = true;
     EnsurePositive(sc, "spring.stiffness", 100.0);
+  } else if (term.term == "angle_dependent_friction") {
+    if (term.angles_deg.empty()) throw core::InvalidArgument("angle_dependent_friction needs the table's angles");
+    t.friction.enabled = true;
+    t.friction.mode = "table";
+    t.friction.table_angle_deg = term.angles_deg;
+    // Every node starts at the fixed coefficient: the fit starts from the model it extends.
+    t.friction.table_mu.assign(term.angles_deg.size(), std::max(t.friction.mu, 0.05));
   } else {
     throw core::InvalidArgument("unknown candidate term '" + term.term + "'");
   }
   return sc;
 }
 
-TermSearch SearchMissingTerms(const std::vector<AlignedTrial>& trials, const PlateScenario& model,
-                              const std::vector<std::string>& existing) {
-  const std::size_t n = ResidualCount(trials);
-  TermSearch s;
-  s.recalibrated = Recalibrate(trials, model, existing);
-  s.bic_recalibrated = Bic(s.recalibrated.nrmse_after, n, existing.size());
-  for (const CandidateTerm& term : MissingTerms(model)) {
-    std::vector<std::string> names = existing;
-    for (const std::string& p : term.params) {
-      if (std::find(names.begin(), names.end(), p) == names.end()) names.push_back(p);
-    }
-    const Recalibration fit = Recalibrate(trials, WithTerm(s.recalibrated.scenario, term), names);
+std::vector<TermFit> SearchTerms(const std::vector<AlignedTrial>& trials, const PlateScenario& base,
+                                 const std::vector<std::string>& existing, double base_bic,
+                                 const std::vector<double>& scale, const Progress& progress, int* simulations) {
+  std::vector<TermFit> out;
+  const std::vector<CandidateTerm> terms = MissingTerms(base, trials);
+  for (std::size_t i = 0; i < terms.size(); ++i) {
+    if (progress)
+      progress("fitting " + terms[i].term + " (" + std::to_string(i + 1) + " of " + std::to_string(terms.size()) + ")");
+    const std::vector<std::string> names = FittedWith(existing, terms[i]);
     TermFit f;
-    f.term = term.term;
-    for (const std::string& p : term.params) f.parameters[p] = fit.values.at(p);
-    f.nrmse = fit.nrmse_after;
-    f.bic = Bic(fit.nrmse_after, n, names.size());
-    f.delta_bic = f.bic - s.bic_recalibrated;
-    s.fits.push_back(f);
+    f.term = terms[i].term;
+    f.candidate = terms[i];
+    const std::vector<double> s = scale.empty() ? ChannelScales(trials) : scale;
+    try {
+      const PlateScenario start = WithTerm(base, terms[i]);
+      f.full = Recalibrate(trials, start, names, s);
+      if (simulations) *simulations += f.full.evaluations;
+      const PlateScenario scanned = ScannedStart(trials, start, terms[i], s, simulations);
+      if (terms[i].params.size() == 1 &&
+          GetRomParameter(scanned, terms[i].params[0]) != GetRomParameter(start, terms[i].params[0])) {
+        Recalibration other = Recalibrate(trials, scanned, names, s);
+        if (simulations) *simulations += other.evaluations;
+        if (other.nrmse_after < f.full.nrmse_after) f.full = std::move(other);
+      }
+    } catch (const std::exception& e) {
+      // A term whose start the model refuses is no candidate for these trials; the others still are.
+      f.delta_bic = std::numeric_limits<double>::infinity();
+      f.failure = e.what();
+      out.push_back(f);
+      continue;
+    }
+    for (const std::string& p : terms[i].params) f.parameters[p] = f.full.values.at(p);
+    f.nrmse = f.full.nrmse_after;
+    f.bic = Bic(f.full.channel_rss_after, f.full.channel_count, names.size());
+    f.delta_bic = f.bic - base_bic;
+    // A fit that failed outright (every step refused) supports nothing; NaN must not reach the ordering.
+    if (!std::isfinite(f.delta_bic)) f.delta_bic = std::numeric_limits<double>::infinity();
+    out.push_back(f);
   }
-  std::sort(s.fits.begin(), s.fits.end(), [](const TermFit& a, const TermFit& b) { return a.delta_bic < b.delta_bic; });
-  return s;
+  std::stable_sort(out.begin(), out.end(),
+                   [](const TermFit& a, const TermFit& b) { return a.delta_bic < b.delta_bic; });
+  return out;
 }
 
 }  // namespace granular_hopper::diagnosis

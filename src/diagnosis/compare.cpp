@@ -12,18 +12,47 @@ namespace granular_hopper::diagnosis {
 using core::FormatShort;
 using core::InvalidArgument;
 
-Resimulation Resimulate(const AlignedTrial& trial, const PlateScenario& scenario) {
-  // The drive axis: the command's direction at its peak; the rest of the command must keep it.
+namespace {
+
+std::size_t PeakIndex(const AlignedTrial& trial) {
   std::size_t peak = 0;
   for (std::size_t i = 1; i < trial.command_N.size(); ++i) {
     if (trial.command_N[i].norm() > trial.command_N[peak].norm()) peak = i;
   }
-  const Eigen::Vector3d axis = trial.command_N[peak].normalized();
+  return peak;
+}
+
+// The drive axis: the command's direction at its peak (Resimulate checks that the rest of the command keeps it).
+Eigen::Vector3d DriveAxis(const AlignedTrial& trial) {
+  const Eigen::Vector3d axis = trial.command_N[PeakIndex(trial)].normalized();
   if (!(axis.z() < 0.0 && axis.x() >= -1e-9)) {
     throw InvalidArgument("'" + trial.source + "': the drive force at its peak points (" + FormatShort(axis.x()) +
                           ", " + FormatShort(axis.y()) + ", " + FormatShort(axis.z()) +
                           "); the model's drive pushes down and forward (x >= 0, z < 0)");
   }
+  return axis;
+}
+
+}  // namespace
+
+PlateScenario StableStep(const PlateScenario& scenario) {
+  if (scenario.backend != "rom") return scenario;
+  const double critical =
+      rom::RomTerrain(MakeRomTerrainLaws(scenario.terrain)).CriticalTimeStep(scenario.plate.mass_kg);
+  PlateScenario sc = scenario;
+  // 0.45 rather than the backend's limit of 0.5, so that rounding never puts the step just above it.
+  if (std::isfinite(critical) && sc.simulation.dt_s > 0.5 * critical) sc.simulation.dt_s = 0.45 * critical;
+  return sc;
+}
+
+double DriveAngle(const AlignedTrial& trial) {
+  const Eigen::Vector3d axis = DriveAxis(trial);
+  return std::atan2(-axis.z(), axis.x());
+}
+
+Resimulation Resimulate(const AlignedTrial& trial, const PlateScenario& scenario) {
+  const std::size_t peak = PeakIndex(trial);
+  const Eigen::Vector3d axis = DriveAxis(trial);
   std::vector<double> forces(trial.t_s.size());
   for (std::size_t i = 0; i < forces.size(); ++i) {
     const Eigen::Vector3d& f = trial.command_N[i];
@@ -46,7 +75,7 @@ Resimulation Resimulate(const AlignedTrial& trial, const PlateScenario& scenario
   const std::size_t n_drive = std::min(forces.size(), last + 2);
   const std::vector<double> drive_t(trial.t_s.begin(), trial.t_s.begin() + n_drive);
   const std::vector<double> drive_f(forces.begin(), forces.begin() + n_drive);
-  auto backend = MakePlateBackend(scenario);
+  auto backend = MakePlateBackend(StableStep(scenario));
   core::PlateTrial sim(*backend, core::KickoffProfile::Sampled(drive_t, drive_f, out.angle_rad),
                        std::max(0.0, trial.t_s.back() - drive_t.back()));
   const double dt = sim.TimeStep();

@@ -1,9 +1,12 @@
 #include "granular_hopper/diagnosis/recalibrate.h"
 
 #include <ceres/ceres.h>
+#include <nlopt.hpp>
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
+#include <exception>
 
 #include "granular_hopper/core/errors.h"
 
@@ -13,24 +16,44 @@ using core::InvalidArgument;
 
 namespace {
 
+std::string FormatList(const std::vector<double>& v) {
+  std::string s = "[";
+  for (std::size_t i = 0; i < v.size(); ++i) s += (i ? ", " : "") + core::FormatShort(v[i]);
+  return s + "]";
+}
+
 // The field a parameter name stands for; const or not with the scenario.
 template <typename Scenario>
 auto Slot(Scenario& sc, const std::string& name) -> decltype(&sc.terrain.spring.stiffness_N_per_m) {
   auto& t = sc.terrain;
+  const std::string table = "friction.mu@";
+  if (name.rfind(table, 0) == 0) {
+    // An entry of the friction table, named by its angle in degrees (friction.mu@30).
+    char* end = nullptr;
+    const double deg = std::strtod(name.c_str() + table.size(), &end);
+    for (std::size_t i = 0; end != nullptr && *end == '\0' && i < t.friction.table_angle_deg.size(); ++i) {
+      if (std::abs(t.friction.table_angle_deg[i] - deg) < 1e-6) return &t.friction.table_mu[i];
+    }
+    throw InvalidArgument("ROM parameter '" + name + "' names no entry of the friction table (angles " +
+                          FormatList(t.friction.table_angle_deg) + " deg)");
+  }
   if (name == "spring.stiffness") return &t.spring.stiffness_N_per_m;
   if (name == "damper.damping") return &t.damper.damping_Ns_per_m;
   if (name == "inertial.drag") return &t.inertial.drag_Ns2_per_m2;
   if (name == "inertial.depth_gain") return &t.inertial.depth_gain_Ns2_per_m3;
   if (name == "plasticity.unloading_stiffness") return &t.plasticity.unloading_stiffness_N_per_m;
+  if (name == "added_mass.mass_per_depth") return &t.added_mass.mass_per_depth_kg_per_m;
   if (name == "friction.mu") return &t.friction.mu;
-  throw InvalidArgument("ROM parameter '" + name +
-                        "' is not one a recalibration can fit: expected spring.stiffness, damper.damping, "
-                        "inertial.drag, inertial.depth_gain, plasticity.unloading_stiffness or friction.mu");
+  throw InvalidArgument(
+      "ROM parameter '" + name +
+      "' is not one a recalibration can fit: expected spring.stiffness, damper.damping, "
+      "inertial.drag, inertial.depth_gain, plasticity.unloading_stiffness, added_mass.mass_per_depth, "
+      "friction.mu or "
+      "friction.mu@ANGLE_DEG (a friction-table entry)");
 }
 
-// What the model is fitted to: each trial's recorded channels, and each channel's scale, its largest recorded range
-// over all trials (not per trial: a channel that barely moves in one trial, such as slip at 90 deg, would otherwise
-// be all noise magnified to order one). Fixed for a fit, so built once, not on every evaluation of the cost.
+// What the model is fitted to: each trial's recorded channels and each channel's scale (ChannelScales). Fixed for a
+// fit, so built once, not on every evaluation of the cost.
 struct Targets {
   const std::vector<AlignedTrial>* trials = nullptr;
   std::vector<std::vector<std::vector<double>>> recorded;  // [trial][channel][sample]
@@ -38,50 +61,84 @@ struct Targets {
   std::size_t size = 0;                                    // residual count
 };
 
-Targets MakeTargets(const std::vector<AlignedTrial>& trials) {
+Targets MakeTargets(const std::vector<AlignedTrial>& trials, const std::vector<double>& scale) {
   Targets t;
   t.trials = &trials;
-  std::vector<double> range(4, 0.0);
   for (const AlignedTrial& a : trials) {
     t.recorded.push_back(Channels(a.position_m, a.terrain_N ? &*a.terrain_N : nullptr));
-    for (std::size_t c = 0; c < t.recorded.back().size(); ++c) {
-      const auto& v = t.recorded.back()[c];
-      const auto [lo, hi] = std::minmax_element(v.begin(), v.end());
-      range[c] = std::max(range[c], *hi - *lo);
-      t.size += v.size();
-    }
+    for (const auto& c : t.recorded.back()) t.size += c.size();
   }
-  for (double r : range) t.scale.push_back(r > 0.0 ? 1.0 / r : 1.0);
+  t.scale = scale.empty() ? ChannelScales(trials) : scale;
   return t;
 }
 
-// Residuals of one model against every trial, scaled as the targets say.
+// Residuals of one model against every trial, scaled as the targets say. Trials are simulated in parallel (each
+// writes its own slice, so the result does not depend on the thread count); the first failure is rethrown.
 std::vector<double> ScaledResiduals(const Targets& t, const PlateScenario& model) {
-  std::vector<double> out;
-  out.reserve(t.size);
-  for (std::size_t k = 0; k < t.trials->size(); ++k) {
-    const AlignedTrial& a = (*t.trials)[k];
-    const Resimulation sim = Resimulate(a, model);
-    const auto simulated = Channels(sim.position_m, a.terrain_N ? &sim.terrain_N : nullptr);
-    for (std::size_t c = 0; c < simulated.size(); ++c) {
-      for (std::size_t i = 0; i < simulated[c].size(); ++i) {
-        out.push_back(t.scale[c] * (t.recorded[k][c][i] - simulated[c][i]));
+  const std::size_t n_trials = t.trials->size();
+  std::vector<std::size_t> offset(n_trials + 1, 0);
+  for (std::size_t k = 0; k < n_trials; ++k) {
+    std::size_t n = 0;
+    for (const auto& c : t.recorded[k]) n += c.size();
+    offset[k + 1] = offset[k] + n;
+  }
+  std::vector<double> out(offset.back());
+  std::vector<std::exception_ptr> failure(n_trials);
+#pragma omp parallel for schedule(dynamic)
+  for (std::size_t k = 0; k < n_trials; ++k) {
+    try {
+      const AlignedTrial& a = (*t.trials)[k];
+      const Resimulation sim = Resimulate(a, model);
+      const auto simulated = Channels(sim.position_m, a.terrain_N ? &sim.terrain_N : nullptr);
+      std::size_t j = offset[k];
+      for (std::size_t c = 0; c < simulated.size(); ++c) {
+        for (std::size_t i = 0; i < simulated[c].size(); ++i) {
+          out[j++] = t.scale[c] * (t.recorded[k][c][i] - simulated[c][i]);
+        }
       }
+    } catch (...) {
+      failure[k] = std::current_exception();
     }
+  }
+  for (const auto& f : failure) {
+    if (f) std::rethrow_exception(f);
   }
   return out;
 }
+
+// Bounds come from the coordinates below rather than from Ceres: with bounds its trust-region steps end in a line
+// search that evaluates the numeric Jacobian several times per iteration.
+
+// Fitted coordinates: ln v = c + h tanh(x - kOffset), which keeps v positive and within its range [e^(c-h), e^(c+h)]
+// smoothly. A clamp would leave the cost flat beyond a bound, and a solve that stepped there would have no slope to
+// come back along. The offset keeps x away from zero, where Ceres' relative difference step would vanish.
+constexpr double kOffset = 10.0;
+struct Coordinates {
+  std::vector<double> c, h;
+  double Value(std::size_t k, double x) const { return std::exp(c[k] + h[k] * std::tanh(x - kOffset)); }
+  // The coordinate of value v (strictly inside the range).
+  double Of(std::size_t k, double v) const {
+    return kOffset + std::atanh(std::clamp((std::log(v) - c[k]) / h[k], -1.0 + 1e-12, 1.0 - 1e-12));
+  }
+  void Add(double v0, double lo, double hi) {
+    c.push_back(0.5 * (std::log(lo) + std::log(hi)));
+    h.push_back(0.5 * (std::log(hi) - std::log(lo)));
+  }
+};
 
 struct ModelResiduals {
   const Targets* targets;
   const PlateScenario* model;
   const std::vector<std::string>* names;
-  bool operator()(double const* const* log_values, double* residuals) const {
+  const Coordinates* coordinates;
+  int* evaluations;
+  bool operator()(double const* const* x, double* residuals) const {
     // A trial step (or a difference probe) the model refuses or cannot integrate is a step Ceres must not take;
     // exceptions must not unwind through the solver.
+    ++*evaluations;
     try {
       PlateScenario sc = *model;
-      for (std::size_t k = 0; k < names->size(); ++k) SetRomParameter(sc, (*names)[k], std::exp(log_values[0][k]));
+      for (std::size_t k = 0; k < names->size(); ++k) SetRomParameter(sc, (*names)[k], coordinates->Value(k, x[0][k]));
       const std::vector<double> r = ScaledResiduals(*targets, sc);
       std::copy(r.begin(), r.end(), residuals);
       return true;
@@ -91,13 +148,112 @@ struct ModelResiduals {
   }
 };
 
+ceres::NumericDiffOptions DiffOptions() {
+  ceres::NumericDiffOptions o;
+  // The simulated channels move in tiny steps as contact and friction events cross step boundaries; a difference
+  // step of 1e-8 in ln v can straddle one and report a slope of noise. ~1e-4 in ln v (0.01 % of the value) averages
+  // over them: fits that stalled short of the optimum now reach it.
+  o.relative_step_size = 1.5e-6;  // of x ~ kOffset: 1.5e-5 in tanh's argument, ~1e-4 in ln v
+  return o;
+}
+
+// Sum of squares and count per channel index (ChannelNames(true) order) of residuals laid out as ScaledResiduals
+// writes them: trial by trial, channel by channel.
+void ChannelSums(const Targets& t, const std::vector<double>& r, std::vector<double>* rss,
+                 std::vector<std::size_t>* n) {
+  rss->assign(4, 0.0);
+  n->assign(4, 0);
+  std::size_t j = 0;
+  for (const auto& trial : t.recorded) {
+    for (std::size_t c = 0; c < trial.size(); ++c) {
+      for (std::size_t i = 0; i < trial[c].size(); ++i, ++j) (*rss)[c] += r[j] * r[j];
+      (*n)[c] += trial[c].size();
+    }
+  }
+}
+
+// Derivative-free polish (NLopt's BOBYQA, bounded): quadratic models built from cost values, not from differences,
+// step over the kinks where the trust region of a Jacobian-based solve collapses.
+struct PolishData {
+  const Targets* targets;
+  const PlateScenario* model;
+  const std::vector<std::string>* names;
+  const Coordinates* coordinates;
+  int* evaluations;
+};
+
+double PolishCost(const std::vector<double>& x, std::vector<double>& /*grad*/, void* data) {
+  const auto* d = static_cast<const PolishData*>(data);
+  ++*d->evaluations;
+  try {
+    PlateScenario sc = *d->model;
+    for (std::size_t k = 0; k < x.size(); ++k) SetRomParameter(sc, (*d->names)[k], d->coordinates->Value(k, x[k]));
+    double cost = 0.0;
+    for (double r : ScaledResiduals(*d->targets, sc)) cost += 0.5 * r * r;
+    return cost;
+  } catch (const std::exception&) {
+    return HUGE_VAL;
+  }
+}
+
+void Polish(const Targets& targets, const PlateScenario& model, const std::vector<std::string>& names,
+            const Coordinates& coordinates, const FitSettings& settings, std::vector<double>* x, int* evaluations) {
+  const std::size_t n = names.size();
+  // The coordinates are unbounded; the polish stays within a few units of tanh's argument, beyond which it is flat.
+  std::vector<double> lo(n), hi(n), step(n, 0.02);
+  for (std::size_t k = 0; k < n; ++k) {
+    (*x)[k] = std::clamp((*x)[k], kOffset - 8.0, kOffset + 8.0);
+    lo[k] = kOffset - 9.0;
+    hi[k] = kOffset + 9.0;
+  }
+  PolishData data{&targets, &model, &names, &coordinates, evaluations};
+  nlopt::opt opt(n == 1 ? nlopt::LN_COBYLA : nlopt::LN_BOBYQA, static_cast<unsigned>(n));
+  opt.set_lower_bounds(lo);
+  opt.set_upper_bounds(hi);
+  opt.set_initial_step(step);
+  opt.set_min_objective(PolishCost, &data);
+  opt.set_ftol_rel(1e-10);
+  opt.set_maxeval(settings.polish_evaluations);
+  std::vector<double> y = *x;
+  double cost = 0.0;
+  try {
+    opt.optimize(y, cost);
+  } catch (const std::exception&) {
+    // NLopt ends on round-off or its own limits by throwing; what it holds is still its best point.
+  }
+  std::vector<double> unused;
+  if (PolishCost(y, unused, &data) <= PolishCost(*x, unused, &data)) *x = y;
+}
+
 // A fitted parameter stays within this factor of the model's value, either way [-].
 constexpr double kMaxFactor = 1e3;
 
 // The largest value a parameter may take (0: none): a friction coefficient is at most 2, as the friction law checks.
-double UpperBound(const std::string& name) { return name == "friction.mu" ? 2.0 : 0.0; }
+double UpperBound(const std::string& name) { return name.rfind("friction.mu", 0) == 0 ? 2.0 : 0.0; }
 
 }  // namespace
+
+std::vector<double> ChannelScales(const std::vector<AlignedTrial>& trials) {
+  std::vector<double> range(4, 0.0);
+  for (const AlignedTrial& a : trials) {
+    const auto channels = Channels(a.position_m, a.terrain_N ? &*a.terrain_N : nullptr);
+    for (std::size_t c = 0; c < channels.size(); ++c) {
+      const auto [lo, hi] = std::minmax_element(channels[c].begin(), channels[c].end());
+      range[c] = std::max(range[c], *hi - *lo);
+    }
+  }
+  std::vector<double> scale;
+  for (double r : range) scale.push_back(r > 0.0 ? 1.0 / r : 1.0);
+  return scale;
+}
+
+double ScaledNrmse(const std::vector<AlignedTrial>& trials, const PlateScenario& model,
+                   const std::vector<double>& scale) {
+  const std::vector<double> r = ScaledResiduals(MakeTargets(trials, scale), model);
+  double sum = 0.0;
+  for (double x : r) sum += x * x;
+  return r.empty() ? 0.0 : std::sqrt(sum / static_cast<double>(r.size()));
+}
 
 double GetRomParameter(const PlateScenario& sc, const std::string& name) { return *Slot(sc, name); }
 
@@ -118,57 +274,81 @@ std::vector<std::string> FittableRomParameters(const PlateScenario& sc) {
     names.push_back("inertial.depth_gain");
   }
   if (t.plasticity.enabled) names.push_back("plasticity.unloading_stiffness");
+  if (t.added_mass.enabled) names.push_back("added_mass.mass_per_depth");
   if (t.friction.enabled && t.friction.mode == "fixed") names.push_back("friction.mu");
+  // A coefficient set to zero is a piece the config leaves out (the depth gain of a constant drag); fits run in log
+  // space and could not move it anyway.
+  names.erase(std::remove_if(names.begin(), names.end(), [&](const std::string& n) { return !(*Slot(sc, n) > 0.0); }),
+              names.end());
   return names;
 }
 
 Recalibration Recalibrate(const std::vector<AlignedTrial>& trials, const PlateScenario& model,
-                          const std::vector<std::string>& names) {
+                          const std::vector<std::string>& names, const std::vector<double>& scale,
+                          const FitSettings& settings) {
   if (trials.empty()) throw InvalidArgument("recalibration needs at least one trial");
   if (names.empty()) throw InvalidArgument("recalibration needs at least one parameter to fit");
+  Coordinates coordinates;
   std::vector<double> x;
   for (const std::string& n : names) {
     const double v = GetRomParameter(model, n);
     if (!(v > 0.0))
-      throw InvalidArgument("ROM parameter " + n + " = " + core::FormatNumber(v) + " cannot be fitted in log space");
-    x.push_back(std::log(v));
+      throw InvalidArgument("ROM parameter " + n + " = " + core::FormatNumber(v) +
+                            " cannot start a fit: expected a positive value to fit relative to");
+    const double cap = UpperBound(n);
+    // The range spans kMaxFactor either way of the start, less what lies above a cap (a start at the cap keeps a
+    // sliver above it, so that it is inside).
+    const double hi = cap > 0.0 ? std::max(std::min(v * kMaxFactor, cap), v * (1.0 + 1e-9)) : v * kMaxFactor;
+    coordinates.Add(v, v / kMaxFactor, hi);
+    x.push_back(coordinates.Of(x.size(), v));
   }
-  const Targets targets = MakeTargets(trials);
+  const Targets targets = MakeTargets(trials, scale);
+
   const std::size_t m = targets.size;
   Recalibration out;
 
   auto* cost = new ceres::DynamicNumericDiffCostFunction<ModelResiduals, ceres::CENTRAL>(
-      new ModelResiduals{&targets, &model, &names});
+      new ModelResiduals{&targets, &model, &names, &coordinates, &out.evaluations}, ceres::TAKE_OWNERSHIP,
+      DiffOptions());
   cost->AddParameterBlock(static_cast<int>(names.size()));
   cost->SetNumResiduals(static_cast<int>(m));
+  ChannelSums(targets, ScaledResiduals(targets, model), &out.channel_rss_before, &out.channel_count);
   ceres::Problem problem;
   problem.AddResidualBlock(cost, nullptr, x.data());
-  for (std::size_t k = 0; k < names.size(); ++k) {
-    const double reach = std::log(kMaxFactor);
-    problem.SetParameterLowerBound(x.data(), static_cast<int>(k), x[k] - reach);
-    const double cap = UpperBound(names[k]);
-    problem.SetParameterUpperBound(x.data(), static_cast<int>(k),
-                                   cap > 0.0 ? std::min(x[k] + reach, std::log(cap)) : x[k] + reach);
-  }
   ceres::Solver::Options options;
   options.linear_solver_type = ceres::DENSE_QR;
-  options.max_num_iterations = 100;
-  options.function_tolerance = 1e-10;
+  options.max_num_iterations = settings.max_iterations;
+  options.function_tolerance = settings.function_tolerance;
   options.parameter_tolerance = 1e-10;
   options.logging_type = ceres::SILENT;
+  // Contact and friction events make the cost piecewise smooth; at a kink the trust region collapses and Ceres
+  // reports convergence short of the optimum. A fresh solve from there, with a fresh trust region, goes on until a
+  // restart no longer lowers the cost.
   ceres::Solver::Summary summary;
-  ceres::Solve(options, &problem, &summary);
+  double initial_cost = 0.0;
+  int iterations = 0;
+  for (int solve = 0; solve <= settings.restarts; ++solve) {
+    ceres::Solve(options, &problem, &summary);
+    iterations += static_cast<int>(summary.iterations.size());
+    if (solve == 0) initial_cost = summary.initial_cost;
+    if (!(summary.initial_cost - summary.final_cost > 1e-6 * summary.initial_cost)) break;
+  }
+
+  if (settings.polish_evaluations > 0) Polish(targets, model, names, coordinates, settings, &x, &out.evaluations);
 
   out.scenario = model;
   for (std::size_t k = 0; k < names.size(); ++k) {
-    out.values[names[k]] = std::exp(x[k]);
-    SetRomParameter(out.scenario, names[k], std::exp(x[k]));
+    out.values[names[k]] = coordinates.Value(k, x[k]);
+    SetRomParameter(out.scenario, names[k], out.values[names[k]]);
   }
-  out.iterations = static_cast<int>(summary.iterations.size());
+  ChannelSums(targets, ScaledResiduals(targets, out.scenario), &out.channel_rss_after, &out.channel_count);
+  out.iterations = iterations;
   out.converged = summary.termination_type == ceres::CONVERGENCE;
-  // Ceres' cost is half the sum of squared residuals: the NRMSE before and after without simulating again.
-  out.nrmse_before = std::sqrt(2.0 * summary.initial_cost / static_cast<double>(m));
-  out.nrmse_after = std::sqrt(2.0 * summary.final_cost / static_cast<double>(m));
+  // Ceres' cost is half the sum of squared residuals.
+  out.nrmse_before = std::sqrt(2.0 * initial_cost / static_cast<double>(m));
+  double rss = 0.0;
+  for (double r : out.channel_rss_after) rss += r;
+  out.nrmse_after = std::sqrt(rss / static_cast<double>(m));
   return out;
 }
 

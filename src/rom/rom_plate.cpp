@@ -35,9 +35,14 @@ RomPlate::RomPlate(PlateGeometry plate, RomTerrain terrain, double dt_s, double 
 void RomPlate::Reset(double angle_rad) {
   RequireIn("drive angle", angle_rad, Interval::OpenClosed(0.0, 1.57079632679489661923), "rad");
   angle_rad_ = angle_rad;
+  sin_a_ = std::sin(angle_rad);
+  cos_a_ = std::cos(angle_rad);
+  // The plate moves only along its axis, so its intrusion angle is the axis angle whenever it moves (and
+  // IntrusionAngle's fallback when it does not): friction is fixed for the trial.
+  mu_ = terrain_.Mu(angle_rad);
   terrain_.Reset();
   step_ = 0;
-  state_ = core::PlateState{};  // added_mass_kg stays NaN: these laws have no co-moving grain mass
+  state_ = core::PlateState{};  // added_mass_kg stays NaN unless the added-mass law is on
   last_normal_ = NormalForce{};
 }
 
@@ -51,27 +56,34 @@ void RomPlate::SetAxisVelocity(double v_axis_mps) {
 
 void RomPlate::Step(double drive_force_N) {
   const double m = plate_.mass_kg;
-  const double sin_a = std::sin(angle_rad_);
-  const double cos_a = std::cos(angle_rad_);
+  const double sin_a = sin_a_;
+  const double cos_a = cos_a_;
   const double s = state_.s_axis_m;
   const double v = state_.v_axis_mps;
 
   const double z = s * sin_a;
   const NormalForce normal = terrain_.Normal(z, v * sin_a);
   const double n = normal.total_N;
-  const Eigen::Vector3d v_W(v * cos_a, 0.0, -v * sin_a);
-  const double mu = terrain_.Mu(core::IntrusionAngle(v_W, angle_rad_));
+  const double mu = mu_;
+
+  // Co-moving grains (added mass) move with the plate along its axis: they add their mass to its inertia and take
+  // the momentum of the grains that join them, k v_in^2 per unit depth (axis share: / sin a, times sin a).
+  const auto& added = terrain_.laws().added_mass;
+  const double m_a = added && normal.in_contact ? added->Mass(z) : 0.0;
+  const double k_a = added && normal.in_contact ? added->mass_per_depth_kg_per_m() : 0.0;
+  const double flux_axis = v > 0.0 ? k_a * sin_a * v * v : 0.0;
+  const double m_eff = m + m_a;
 
   // Axis components: the drive, gravity (g sin a) and the normal force (-N sin a); friction acts along x.
-  const double f_free = drive_force_N + m * gravity_mps2_ * sin_a - n * sin_a;
-  const double v_free = v + dt_s_ * f_free / m;
+  const double f_free = drive_force_N + m * gravity_mps2_ * sin_a - n * sin_a - flux_axis;
+  const double v_free = v + dt_s_ * f_free / m_eff;
   double f_friction_x = 0.0;  // horizontal friction force on the plate
   double v_next = v_free;
   if (cos_a > 1e-12 && mu > 0.0 && n > 0.0) {
     const double cap_axis = mu * n * cos_a;
-    const double stop_axis = -m * v_free / dt_s_;  // axis force that would stop the plate within this step
+    const double stop_axis = -m_eff * v_free / dt_s_;  // axis force that would stop the plate within this step
     const double f_axis = std::abs(stop_axis) <= cap_axis ? stop_axis : std::copysign(cap_axis, stop_axis);
-    v_next = std::abs(stop_axis) <= cap_axis ? 0.0 : v_free + dt_s_ * f_axis / m;
+    v_next = std::abs(stop_axis) <= cap_axis ? 0.0 : v_free + dt_s_ * f_axis / m_eff;
     f_friction_x = f_axis / cos_a;
   }
   const double s_next = s + dt_s_ * v_next;
@@ -92,11 +104,14 @@ void RomPlate::Step(double drive_force_N) {
   st.v_WPo_mps = Eigen::Vector3d(v_next * cos_a, 0.0, -v_next * sin_a);
   st.drive_force_N = drive_force_N;
   core::FaceForce& bottom = st.face(core::PlateFace::kBottom);
-  bottom.normal_W = Eigen::Vector3d(0.0, 0.0, n);
-  bottom.tangential_W = Eigen::Vector3d(f_friction_x, 0.0, 0.0);
+  // The co-moving grains' reaction, -m_a dv/dt - flux, along the axis: part of the bed's force on the bottom face.
+  const double f_added_axis = -m_a * (v_next - v) / dt_s_ - flux_axis;
+  bottom.normal_W = Eigen::Vector3d(0.0, 0.0, n - f_added_axis * sin_a);
+  bottom.tangential_W = Eigen::Vector3d(f_friction_x + f_added_axis * cos_a, 0.0, 0.0);
   st.F_Po_W_N = bottom.normal_W + bottom.tangential_W;
   st.n_bottom_N = n;
   st.f_friction_N = std::abs(f_friction_x);
+  if (added) st.added_mass_kg = m_a;
 }
 
 std::string RomPlate::Describe() const {

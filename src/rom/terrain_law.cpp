@@ -42,6 +42,8 @@ InertialDrag::InertialDrag(double b0, double b1) : b0_(b0), b1_(b1) {
   RequireIn("InertialDrag depth_gain", b1, Interval::NonNegative(), "N s^2/m^3");
 }
 
+AddedMass::AddedMass(double k) : k_(k) { RequireIn("AddedMass mass_per_depth", k, Interval::NonNegative(), "kg/m"); }
+
 double InertialDrag::Force(double v_in_mps, double crater_depth_m) const {
   // Grains ahead of the plate are set in motion only while it moves in; moving out it leaves a cavity.
   if (v_in_mps <= 0.0) return 0.0;
@@ -178,6 +180,7 @@ std::string RomTerrain::Describe() const {
     add("inertial b0=" + FormatNumber(laws_.inertial->drag_Ns2_per_m2()) +
         " N s^2/m^2 b1=" + FormatNumber(laws_.inertial->depth_gain_Ns2_per_m3()) + " N s^2/m^3");
   }
+  if (laws_.added_mass) add("added mass " + FormatNumber(laws_.added_mass->mass_per_depth_kg_per_m()) + " kg/m");
   if (laws_.friction) add(laws_.friction->Describe());
   return s.empty() ? "no terrain terms (free fall)" : s;
 }

@@ -25,13 +25,28 @@ std::vector<AlignedTrial> ThreeAngles(const PlateScenario& truth) {
   return {Noisy(truth, 90.0, 2e-4, 1), Noisy(truth, 60.0, 2e-4, 2), Noisy(truth, 30.0, 2e-4, 3)};
 }
 
+struct Search {
+  Recalibration recalibrated;
+  std::vector<TermFit> fits;
+};
+
+// The existing parameters recalibrated, then one round of the term search on top of them.
+Search RecalibrateThenSearch(const std::vector<AlignedTrial>& trials, const PlateScenario& model,
+                             const std::vector<std::string>& existing) {
+  Search s;
+  s.recalibrated = Recalibrate(trials, model, existing);
+  const double bic = Bic(s.recalibrated.channel_rss_after, s.recalibrated.channel_count, existing.size());
+  s.fits = SearchTerms(trials, s.recalibrated.scenario, existing, bic);
+  return s;
+}
+
 TEST(MissingTerms, ViscousDampingIsFoundDespiteAMiscalibratedStiffness) {
   PlateScenario model = LoadPlateScenarioFile(kRomConfig);
   model.terrain.damper.enabled = false;
   PlateScenario truth = LoadPlateScenarioFile(kRomConfig);
   truth.terrain.damper.damping_Ns_per_m = 60.0;
   truth.terrain.spring.stiffness_N_per_m *= 1.5;
-  const TermSearch s = SearchMissingTerms(ThreeAngles(truth), model, {"spring.stiffness", "inertial.drag"});
+  const Search s = RecalibrateThenSearch(ThreeAngles(truth), model, {"spring.stiffness", "inertial.drag"});
   std::printf("[ measure  ] recalibrated only: NRMSE %.2e -> %.2e\n", s.recalibrated.nrmse_before,
               s.recalibrated.nrmse_after);
   for (const TermFit& f : s.fits) {
@@ -48,7 +63,7 @@ TEST(MissingTerms, ViscousDampingIsFoundDespiteAMiscalibratedStiffness) {
 TEST(MissingTerms, NothingMissingSupportsNoTerm) {
   PlateScenario model = LoadPlateScenarioFile(kRomConfig);
   model.terrain.damper.enabled = false;
-  const TermSearch s = SearchMissingTerms(ThreeAngles(model), model, {"spring.stiffness", "inertial.drag"});
+  const Search s = RecalibrateThenSearch(ThreeAngles(model), model, {"spring.stiffness", "inertial.drag"});
   for (const TermFit& f : s.fits) {
     std::printf("[ measure  ] null: term %-22s delta BIC %.1f\n", f.term.c_str(), f.delta_bic);
     EXPECT_GT(f.delta_bic, -2.0) << f.term;

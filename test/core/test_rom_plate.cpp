@@ -76,6 +76,36 @@ TEST(RomPlateAnalytic, StaticSinkageUnderConstantForce) {
   }
 }
 
+TEST(RomPlateAnalytic, AddedMassConservesTheMomentumOfPlateAndCoMovingGrains) {
+  // Only the added-mass law, no gravity: d((m + k z) v)/dt = F, so m z + k z^2 / 2 = F t^2 / 2.
+  const double m = 0.585, k = 10.0, f0 = 50.0, dt = 1e-6;
+  RomTerrainLaws laws;
+  laws.added_mass = AddedMass(k);
+  RomPlate plate(Plate(m), RomTerrain(laws), dt, 0.0);
+  plate.Reset(kHalfPi);
+  const int steps = 100000;
+  for (int n = 0; n < steps; ++n) plate.Step(f0);
+  const double t = steps * dt;
+  const double z = (-m + std::sqrt(m * m + k * f0 * t * t)) / k;
+  const double z_free = f0 * t * t / (2.0 * m);
+  std::printf("[ measure  ] added mass: depth %.6f m (closed form %.6f, without the law %.6f), mass %.4f kg\n",
+              plate.State().depth_m(), z, z_free, plate.State().added_mass_kg);
+  EXPECT_NEAR(plate.State().depth_m(), z, 1e-4 * z);
+  EXPECT_NEAR(plate.State().added_mass_kg, k * z, 1e-4 * k * z);
+  // The bed's force on the plate is the co-moving grains' reaction: F - m dv/dt.
+  EXPECT_NEAR((m + k * z) * plate.State().v_axis_mps, f0 * t, 1e-3 * f0 * t);
+  EXPECT_GT(plate.State().F_Po_W_N.z(), 0.0);
+}
+
+TEST(RomTerrainLaw, AddedMassRefusesANegativeMassPerDepth) {
+  try {
+    AddedMass bad(-1.0);
+    FAIL() << "accepted";
+  } catch (const core::InvalidArgument& e) {
+    EXPECT_NE(std::string(e.what()).find("mass_per_depth"), std::string::npos) << e.what();
+  }
+}
+
 struct EnergyBudget {
   double drive = 0.0, gravity = 0.0, stored = 0.0, dissipated = 0.0;
   double Residual() const { return std::abs(drive + gravity - stored - dissipated); }

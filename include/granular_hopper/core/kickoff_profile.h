@@ -38,6 +38,7 @@ class KickoffProfile {
   double f_max_N_ = 0.0;
   double t_end_s_ = 0.0;
   double angle_rad_ = 0.0;
+  double peak_time_s_ = 0.0;  // cached: the phase tracker asks on every step
   std::vector<double> times_s_;
   std::vector<double> forces_N_;
 };

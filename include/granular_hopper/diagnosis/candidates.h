@@ -1,7 +1,8 @@
-// Issue 5, step 5 (first part): named physics terms the model's config leaves out, each added through the ROM law
+// Issue 5, step 5: named physics terms the model's config leaves out, each added through the ROM law
 // that carries it and fitted together with the existing parameters; compared by the Bayesian information criterion.
 #pragma once
 
+#include <functional>
 #include <map>
 #include <string>
 #include <vector>
@@ -12,32 +13,48 @@ namespace granular_hopper::diagnosis {
 
 /// A term of the issue's vocabulary and the ROM law that adds it.
 struct CandidateTerm {
-  std::string term;                 // viscous_damping, velocity_squared_drag, added_mass, plastic_deformation,
-                                    // depth_dependent_resistance
-  std::vector<std::string> params;  // its own parameters (SetRomParameter names)
+  std::string term;                   // viscous_damping, velocity_squared_drag, added_mass, plastic_deformation,
+                                      // depth_dependent_resistance, angle_dependent_friction
+  std::vector<std::string> params;    // its own parameters (SetRomParameter names)
+  std::vector<std::string> replaces;  // existing parameters it takes the place of (friction.mu for a table)
+  std::vector<double> angles_deg;     // angle_dependent_friction: the table's nodes
 };
 
 /// The candidates whose law the model's config has switched off (a term already in the model is no candidate).
-std::vector<CandidateTerm> MissingTerms(const PlateScenario& model);
-/// The model with the candidate's law switched on (its coefficients as the config has them, or a default if zero).
+/// angle_dependent_friction is one when the model's friction is a fixed coefficient and the trials are driven at
+/// two or more inclined angles (one inclined angle cannot tell mu(theta) from a recalibrated fixed mu; at 90 deg
+/// the plate does not slide): a table with a node at each distinct inclined angle (at most four, evenly spread).
+std::vector<CandidateTerm> MissingTerms(const PlateScenario& model, const std::vector<AlignedTrial>& trials);
+/// The model with the candidate's law switched on (its coefficients as the config has them, or a default if zero;
+/// a friction table starts at the fixed coefficient).
 PlateScenario WithTerm(const PlateScenario& model, const CandidateTerm& term);
+/// The parameters fitted with the term: the existing ones, less those it replaces, then its own.
+std::vector<std::string> FittedWith(const std::vector<std::string>& existing, const CandidateTerm& term);
+/// BIC of a fit with k parameters under Gaussian noise of its own unknown variance in each channel:
+/// sum over channels of n_c ln(RSS_c / n_c), plus k ln(n). One pooled variance would let a noisy channel that no
+/// parameter affects (slip at 90 deg) drown the evidence in the others.
+double Bic(const std::vector<double>& channel_rss, const std::vector<std::size_t>& channel_count, std::size_t k);
+/// Number of scaled residuals the trials give (samples x channels).
+std::size_t ResidualCount(const std::vector<AlignedTrial>& trials);
+
+using Progress = std::function<void(const std::string&)>;
 
 struct TermFit {
   std::string term;
   std::map<std::string, double> parameters;  // the term's own, fitted
   double nrmse = 0.0;
-  double bic = 0.0;        // n ln(RSS / n) + k ln(n) over the scaled residuals, k = parameters fitted
-  double delta_bic = 0.0;  // against the recalibrated model without the term (< 0: the term is supported)
+  double bic = 0.0;        // Bic() of the fit, k = parameters fitted
+  double delta_bic = 0.0;  // against the model without the term (< 0: the term is supported; +inf: the fit failed)
+  CandidateTerm candidate;
+  Recalibration full;   // the whole fit: every parameter, and the model with them
+  std::string failure;  // why the fit could not run (delta_bic is then +inf)
 };
 
-struct TermSearch {
-  Recalibration recalibrated;  // existing parameters only
-  double bic_recalibrated = 0.0;
-  std::vector<TermFit> fits;  // best (lowest delta_bic) first
-};
-
-/// Recalibrates the existing parameters `existing`, then fits each missing term with them.
-TermSearch SearchMissingTerms(const std::vector<AlignedTrial>& trials, const PlateScenario& model,
-                              const std::vector<std::string>& existing);
+/// One round of the search: every term `base` lacks, fitted on top of it with `existing` re-fitted alongside, its
+/// BIC against base_bic (the BIC of `base` with `existing` fitted). Best (lowest delta_bic) first.
+std::vector<TermFit> SearchTerms(const std::vector<AlignedTrial>& trials, const PlateScenario& base,
+                                 const std::vector<std::string>& existing, double base_bic,
+                                 const std::vector<double>& scale = {}, const Progress& progress = nullptr,
+                                 int* simulations = nullptr);
 
 }  // namespace granular_hopper::diagnosis

@@ -18,9 +18,17 @@ struct Resimulation {
   std::vector<core::HopPhase> phase;  // of the model's trial: loading, unloading, rebound, rest
 };
 
-/// Runs the scenario's plate backend under the recorded drive force (its magnitude as a sampled profile along the
-/// direction it had at its peak) for as long as the recording lasts. Throws InvalidArgument naming the recording if
-/// the command does not keep one direction (more than 1 degree off), or points up or backwards.
+/// The drive's angle below the horizontal [rad], from the recorded command's direction at its peak; throws
+/// InvalidArgument naming the recording if it points up or backwards.
+double DriveAngle(const AlignedTrial& trial);
+
+/// The scenario with its ROM step shortened to one its laws are stable with, if its own step is not: a fit may
+/// try laws stiffer than the config's step resolves, and the step is numerics, not the model being fitted.
+PlateScenario StableStep(const PlateScenario& scenario);
+
+/// Runs the scenario's plate backend (at StableStep) under the recorded drive force (its magnitude as a sampled profile
+/// along the direction it had at its peak) for as long as the recording lasts. Throws InvalidArgument naming the
+/// recording if the command does not keep one direction (more than 1 degree off), or points up or backwards.
 Resimulation Resimulate(const AlignedTrial& trial, const PlateScenario& scenario);
 
 /// Residual of one channel in one phase: root mean square of (recorded - simulated), and that divided by the

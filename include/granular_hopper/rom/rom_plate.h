@@ -44,6 +44,8 @@ class RomPlate final : public core::PlateBackend {
   double dt_s_;
   double gravity_mps2_;
   double angle_rad_ = 0.0;
+  double sin_a_ = 1.0, cos_a_ = 0.0;  // of angle_rad_, set by Reset
+  double mu_ = 0.0;                   // friction at angle_rad_, set by Reset
   std::int64_t step_ = 0;
   core::PlateState state_;
   NormalForce last_normal_;

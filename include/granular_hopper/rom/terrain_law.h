@@ -64,6 +64,19 @@ class InertialDrag {
   double b1_;
 };
 
+/// Co-moving grain mass growing with depth (the added-mass region of the paper's Fig. 8): m_a = mass_per_depth * z
+/// while the plate is in the bed. Its reaction on the plate is d(m_a v)/dt: m_a times the plate's acceleration plus
+/// the momentum handed to grains joining it, v_in^2 dm_a/dz, while moving in. Unlike InertialDrag it adds inertia.
+class AddedMass {
+ public:
+  explicit AddedMass(double mass_per_depth_kg_per_m);
+  double mass_per_depth_kg_per_m() const { return k_; }
+  double Mass(double depth_m) const { return depth_m > 0.0 ? k_ * depth_m : 0.0; }
+
+ private:
+  double k_;
+};
+
 /// mu(theta) by linear interpolation in the intrusion angle, held constant beyond the first and last entry.
 class FrictionTable {
  public:
@@ -99,6 +112,7 @@ struct RomTerrainLaws {
   std::optional<PlasticUnloading> plasticity;  // requires spring, with unloading stiffness >= its stiffness
   std::optional<ViscousDamper> damper;
   std::optional<InertialDrag> inertial;
+  std::optional<AddedMass> added_mass;  // acts through the body's inertia: RomPlate applies it, not Normal()
   std::optional<CoulombFriction> friction;
 };
 

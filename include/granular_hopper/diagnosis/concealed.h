@@ -1,0 +1,70 @@
+// Issue 5, proof on concealed effects: "real" recordings written by a truth model that has one effect more than the
+// model the diagnosis is given (or, for the null cases, none), with that effect concealed: no terrain-wrench topic,
+// so friction shows only through motion; an effect whose sign varies across trials, so that one fixed parameter fits
+// their mean; noise larger than the effect in the raw channel; another parameter miscalibrated at the same time.
+// The ground truth goes to a sidecar file the diagnosis never reads.
+#pragma once
+
+#include <map>
+#include <string>
+#include <vector>
+
+#include "granular_hopper/diagnosis/recording.h"
+#include "granular_hopper/plate_scenario.h"
+
+namespace granular_hopper::diagnosis {
+
+/// A plate trial to record: the half-sine drive F(t) = f_max sin(pi t / t_end) at angle_deg.
+struct TrialDesign {
+  double angle_deg = 90.0;
+  double f_max_N = 500.0;
+  double t_end_s = 0.1;
+};
+
+/// How a recording is written (the schema of README "Recordings").
+struct RecordOptions {
+  double offset_s = 0.0;         // the rig's clock at the drive's onset
+  int pre_samples = 3;           // zero samples before the onset
+  double period_s = 1e-3;        // recording period
+  double post_drive_s = 0.05;    // recorded after the drive
+  double pose_sigma_m = 0.0;     // Gaussian noise on x and z of the pose
+  double terrain_sigma_N = 0.0;  // Gaussian noise on x and z of the terrain wrench
+  bool with_terrain = false;     // record /plate/terrain_wrench too
+  unsigned seed = 1;
+};
+
+/// The truth's trial as a recording. Noise is drawn in a fixed order (pose x, pose z, wrench x, wrench z per
+/// sample), so the same seed gives the same recording everywhere. Throws what the truth's backend throws.
+PlateRecording RecordTruthTrial(const PlateScenario& truth, const TrialDesign& design, const RecordOptions& options,
+                                const std::string& source);
+
+struct ConcealedCase {
+  std::string name;
+  std::string expected_verdict;                // missing_physics, parameters_only, consistent, confounded
+  std::string hidden_term;                     // the term the model lacks ("" for the null cases)
+  std::vector<std::string> confounded_terms;   // the terms a confounded design cannot tell apart
+  std::map<std::string, double> truth_values;  // the truth's values of the hidden term and miscalibrated ones
+  std::map<std::string, double> model_values;  // the model's values of those
+  std::vector<std::string> concealment;        // how the effect is hidden, one line each
+  PlateScenario truth, model;
+  std::vector<TrialDesign> trials;
+  RecordOptions record;
+};
+
+/// viscous_damping, velocity_squared_drag, added_mass, plastic_deformation, depth_dependent_resistance,
+/// angle_dependent_friction, parameters_only, consistent, confounded.
+std::vector<std::string> ConcealedCaseNames();
+/// The named case built on `base` (a ROM scenario, e.g. config/plate_rom.yaml). Throws InvalidArgument naming the
+/// known cases for an unknown name.
+ConcealedCase MakeConcealedCase(const std::string& name, const PlateScenario& base);
+/// Its recordings, one per trial design; trial k is seeded with record.seed + k and offset by a different clock.
+std::vector<PlateRecording> RecordCase(const ConcealedCase& c);
+
+/// Size of the hidden effect in each recorded channel: RMS over the trials of (truth - truth without the effect),
+/// depth and slip [m]; zero for the null cases.
+std::map<std::string, double> EffectSize(const ConcealedCase& c);
+
+/// The sidecar: the case, its truth and its concealment, as YAML.
+std::string TruthSidecarYaml(const ConcealedCase& c);
+
+}  // namespace granular_hopper::diagnosis

@@ -1,0 +1,74 @@
+// The diagnosis proven on concealed effects (issue 5): every case of the generator diagnosed right, with the term
+// named, its value recovered, the held-out error lowered; no discovery on the null cases.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cstdio>
+
+#include "granular_hopper/diagnosis/concealed.h"
+#include "granular_hopper/diagnosis/diagnose.h"
+
+namespace granular_hopper::diagnosis {
+namespace {
+
+const std::string kRomConfig = std::string(GRANULAR_HOPPER_SOURCE_DIR) + "/config/plate_rom.yaml";
+
+std::vector<AlignedTrial> AlignAll(const std::vector<PlateRecording>& recordings) {
+  std::vector<AlignedTrial> out;
+  for (const PlateRecording& r : recordings) out.push_back(Align(r, 1e-3));
+  return out;
+}
+
+void Print(const ConcealedCase& c, const Diagnosis& d) {
+  const auto effect = EffectSize(c);
+  std::printf("[ measure  ] case %s: verdict %s (expected %s); effect RMS depth %.2f mm, slip %.2f mm, noise %.2f mm\n",
+              c.name.c_str(), d.verdict.c_str(), c.expected_verdict.c_str(), effect.at("depth_m") * 1e3,
+              effect.at("slip_m") * 1e3, c.record.pose_sigma_m * 1e3);
+  std::printf("[ measure  ]   NRMSE train/held-out: baseline %.3e/%.3e recalibrated %.3e/%.3e augmented %.3e/%.3e\n",
+              d.baseline.train_nrmse, d.baseline.heldout_nrmse, d.recalibrated_fit.train_nrmse,
+              d.recalibrated_fit.heldout_nrmse, d.augmented.train_nrmse, d.augmented.heldout_nrmse);
+  for (const TermFit& f : d.candidates)
+    std::printf("[ measure  ]   candidate %-26s dBIC %9.1f\n", f.term.c_str(), f.delta_bic);
+  for (const MissingTerm& m : d.missing_physics) {
+    for (const auto& [p, v] : m.parameters) {
+      const auto ci = m.ci95.count(p) ? m.ci95.at(p) : std::make_pair(0.0, 0.0);
+      const double truth = c.truth_values.count(p) ? c.truth_values.at(p) : 0.0;
+      std::printf("[ measure  ]   %s %s = %.4g (truth %.4g), 95%% CI [%.4g, %.4g]\n", m.term.c_str(), p.c_str(), v,
+                  truth, ci.first, ci.second);
+    }
+  }
+  for (const std::string& line : d.reasoning) std::printf("[ measure  ]   > %s\n", line.c_str());
+  std::printf("[ measure  ]   mismatch: %s in %s, %.3f-%.3f s, share %.2f; %zu simulations\n",
+              d.mismatch.channel.c_str(), core::PhaseName(d.mismatch.phase), d.mismatch.t_start_s, d.mismatch.t_end_s,
+              d.mismatch.share, static_cast<std::size_t>(d.simulations));
+}
+
+class ConcealedCaseTest : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(ConcealedCaseTest, IsDiagnosedRight) {
+  const ConcealedCase c = MakeConcealedCase(GetParam(), LoadPlateScenarioFile(kRomConfig));
+  const Diagnosis d = Diagnose(AlignAll(RecordCase(c)), c.model);
+  Print(c, d);
+  EXPECT_EQ(d.verdict, c.expected_verdict);
+  if (c.expected_verdict == "missing_physics") {
+    ASSERT_FALSE(d.missing_physics.empty());
+    EXPECT_EQ(d.missing_physics.front().term, c.hidden_term);
+    EXPECT_EQ(d.missing_physics.size(), 1u) << "a second term was added";
+    for (const auto& [p, v] : d.missing_physics.front().parameters) {
+      if (c.truth_values.count(p)) EXPECT_NEAR(v, c.truth_values.at(p), 0.25 * c.truth_values.at(p)) << p;
+    }
+    EXPECT_LT(d.augmented.heldout_nrmse, d.recalibrated_fit.heldout_nrmse);
+  } else {
+    EXPECT_TRUE(d.missing_physics.empty());
+  }
+  if (c.expected_verdict == "confounded") {
+    for (const std::string& t : c.confounded_terms)
+      EXPECT_NE(std::find(d.confounded_with.begin(), d.confounded_with.end(), t), d.confounded_with.end()) << t;
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Diagnosis, ConcealedCaseTest, ::testing::ValuesIn(ConcealedCaseNames()),
+                         [](const auto& info) { return info.param; });
+
+}  // namespace
+}  // namespace granular_hopper::diagnosis
