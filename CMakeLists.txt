@@ -71,6 +71,7 @@ add_library(granular_hopper_core
   src/diagnosis/candidates.cpp
   src/diagnosis/diagnose.cpp
   src/diagnosis/concealed.cpp
+  src/diagnosis/report.cpp
   src/plate_scenario.cpp
   src/robot_scenario.cpp)
 target_include_directories(granular_hopper_core PUBLIC include ${EIGEN3_INCLUDE_DIR})
@@ -101,8 +102,8 @@ target_link_libraries(granular_hopper_ros PUBLIC granular_hopper_core ${catkin_L
 add_dependencies(granular_hopper_ros ${PROJECT_NAME}_generate_messages_cpp)
 
 set(GH_NODES terrain_sim_node kickoff_controller_node)
-set(GH_TOOLS dem_sweep dem_bench)
-set(GH_CORE_TOOLS robot_table3 robot_bench)  # ROS-free: link the core only
+set(GH_TOOLS dem_sweep dem_bench hop_diagnose hop_conceal)
+set(GH_CORE_TOOLS robot_table3 robot_bench diagnosis_bench)  # ROS-free: link the core only
 set(GH_EXECUTABLES ${GH_NODES} ${GH_TOOLS} ${GH_CORE_TOOLS})
 foreach(node ${GH_NODES})
   add_executable(${node} src/nodes/${node}.cpp)
@@ -167,6 +168,7 @@ if(CATKIN_ENABLE_TESTING)
 
   file(GLOB ROSTESTS RELATIVE ${PROJECT_SOURCE_DIR} test/rostest/*.test)
   foreach(t ${ROSTESTS})
-    add_rostest(${t} DEPENDENCIES terrain_sim_node kickoff_controller_node ${PROJECT_NAME}_generate_messages_py)
+    add_rostest(${t} DEPENDENCIES terrain_sim_node kickoff_controller_node hop_diagnose hop_conceal
+                ${PROJECT_NAME}_generate_messages_py)
   endforeach()
 endif()

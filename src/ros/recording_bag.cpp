@@ -6,7 +6,10 @@
 #include <rosbag/view.h>
 #include <std_msgs/String.h>
 
+#include <cmath>
+
 #include "granular_hopper/core/errors.h"
+#include "granular_hopper/ros/bag_writer.h"
 #include "granular_hopper/ros/conversions.h"
 
 namespace granular_hopper_ros {
@@ -66,6 +69,54 @@ diagnosis::PlateRecording ReadPlateRecording(const std::string& bag_path) {
   }
   if (!terrain.t_s.empty()) r.terrain_N = std::move(terrain);
   return r;
+}
+
+namespace {
+
+ros::Time StampOf(double t_s, const diagnosis::Stream& s) {
+  if (!std::isfinite(t_s) || t_s < 0.0) {
+    throw core::InvalidArgument("recording stream " + s.topic + ": stamp " + core::FormatNumber(t_s) +
+                                " s cannot be written to a bag (expected a finite time >= 0)");
+  }
+  return ros::Time(t_s);
+}
+
+}  // namespace
+
+void WritePlateRecording(const std::string& bag_path, const diagnosis::PlateRecording& r, const std::string& frame_id) {
+  // Checked before the bag is opened, so that a bad recording leaves no file behind.
+  for (const diagnosis::Stream* s : {&r.command_N, &r.position_m, r.terrain_N ? &*r.terrain_N : nullptr}) {
+    if (!s) continue;
+    for (double t : s->t_s) StampOf(t, *s);
+  }
+  BagWriter bag(bag_path);
+  if (!r.config_yaml.empty() && !r.command_N.t_s.empty()) {
+    std_msgs::String config;
+    config.data = r.config_yaml;
+    bag.Write("/granular_hopper/config", StampOf(r.command_N.t_s.front(), r.command_N), config);
+  }
+  auto wrenches = [&](const diagnosis::Stream& s) {
+    for (std::size_t i = 0; i < s.size(); ++i) {
+      geometry_msgs::WrenchStamped w;
+      w.header.stamp = StampOf(s.t_s[i], s);
+      w.header.frame_id = frame_id;
+      w.wrench.force = ToVector3Msg(s.v[i]);
+      bag.Write(s.topic, w.header.stamp, w);
+    }
+  };
+  wrenches(r.command_N);
+  if (r.terrain_N) wrenches(*r.terrain_N);
+  for (std::size_t i = 0; i < r.position_m.size(); ++i) {
+    geometry_msgs::PoseStamped p;
+    p.header.stamp = StampOf(r.position_m.t_s[i], r.position_m);
+    p.header.frame_id = frame_id;
+    p.pose.position.x = r.position_m.v[i].x();
+    p.pose.position.y = r.position_m.v[i].y();
+    p.pose.position.z = r.position_m.v[i].z();
+    p.pose.orientation.w = 1.0;
+    bag.Write(r.position_m.topic, p.header.stamp, p);
+  }
+  bag.Close();
 }
 
 }  // namespace granular_hopper_ros

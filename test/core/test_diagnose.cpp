@@ -72,3 +72,28 @@ INSTANTIATE_TEST_SUITE_P(Diagnosis, ConcealedCaseTest, ::testing::ValuesIn(Conce
 
 }  // namespace
 }  // namespace granular_hopper::diagnosis
+
+namespace granular_hopper::diagnosis {
+namespace {
+
+TEST(Confounded, TheProposedTrialSeparatesTheTerms) {
+  ConcealedCase c = MakeConcealedCase("confounded", LoadPlateScenarioFile(kRomConfig));
+  const Diagnosis first = Diagnose(AlignAll(RecordCase(c)), c.model);
+  ASSERT_EQ(first.verdict, "confounded");
+  const SeparatingTrial& s = first.separating_trial;
+  std::printf(
+      "[ measure  ] proposed trial: %.0f deg, %.0f N over %.3f s (models differ by %.2f mm depth, %.2f mm slip, "
+      "%.1f x noise)\n",
+      s.angle_deg, s.f_max_N, s.t_end_s, s.depth_difference_m * 1e3, s.slip_difference_m * 1e3, s.noise_ratio);
+  EXPECT_GT(s.noise_ratio, 3.0);
+  // Run it on the truth (the "rig"), and diagnose again with it.
+  c.trials.push_back({s.angle_deg, s.f_max_N, s.t_end_s});
+  const Diagnosis second = Diagnose(AlignAll(RecordCase(c)), c.model);
+  Print(c, second);
+  EXPECT_EQ(second.verdict, "missing_physics");
+  ASSERT_FALSE(second.missing_physics.empty());
+  EXPECT_EQ(second.missing_physics.front().term, c.hidden_term);
+}
+
+}  // namespace
+}  // namespace granular_hopper::diagnosis

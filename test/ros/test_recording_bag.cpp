@@ -41,6 +41,52 @@ std::vector<core::PlateState> FakeTrial() {
   return states;
 }
 
+TEST(RecordingBag, AWrittenRecordingReadsBackExactly) {
+  namespace diagnosis = granular_hopper::diagnosis;
+  diagnosis::PlateRecording r;
+  r.command_N.topic = "/plate/command";
+  r.position_m.topic = "/plate/pose";
+  r.terrain_N = diagnosis::Stream{"/plate/terrain_wrench", {}, {}};
+  r.config_yaml = "backend: rom\n";
+  for (int i = 0; i < 50; ++i) {
+    const double t = 1000.0 + 1e-3 * i;  // microsecond stamps: a bag stores nanoseconds
+    for (diagnosis::Stream* s : {&r.command_N, &r.position_m, &*r.terrain_N}) s->t_s.push_back(t);
+    r.command_N.v.emplace_back(0.25 * i, 0.0, -1.5 * i);
+    r.position_m.v.emplace_back(1e-4 * i, 0.0, -2e-4 * i);
+    r.terrain_N->v.emplace_back(-0.1 * i, 0.0, 0.7 * i);
+  }
+  const std::string path = TempBag("round_trip");
+  WritePlateRecording(path, r);
+  const auto back = ReadPlateRecording(path);
+  EXPECT_EQ(back.config_yaml, r.config_yaml);
+  ASSERT_TRUE(back.terrain_N.has_value());
+  for (const auto& [a, b] :
+       {std::make_pair(&r.command_N, &back.command_N), std::make_pair(&r.position_m, &back.position_m),
+        std::make_pair(&*r.terrain_N, &*back.terrain_N)}) {
+    ASSERT_EQ(a->size(), b->size()) << a->topic;
+    for (std::size_t i = 0; i < a->size(); ++i) {
+      EXPECT_NEAR(a->t_s[i], b->t_s[i], 1e-9) << a->topic;
+      EXPECT_EQ(a->v[i], b->v[i]) << a->topic;
+    }
+  }
+  std::remove(path.c_str());
+}
+
+TEST(RecordingBag, ANegativeStampIsRefusedAndLeavesNoBag) {
+  granular_hopper::diagnosis::PlateRecording r;
+  r.command_N = {"/plate/command", {-1.0, 0.0}, {Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()}};
+  r.position_m = {"/plate/pose", {0.0, 1.0}, {Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()}};
+  const std::string path = TempBag("negative");
+  try {
+    WritePlateRecording(path, r);
+    FAIL() << "accepted";
+  } catch (const core::InvalidArgument& e) {
+    EXPECT_NE(std::string(e.what()).find("/plate/command"), std::string::npos) << e.what();
+  }
+  EXPECT_NE(::access(path.c_str(), F_OK), 0);
+  EXPECT_NE(::access((path + ".active").c_str(), F_OK), 0);
+}
+
 TEST(RecordingBag, TheSimulatorsTrialBagReadsBackAndAlignsAtItsStart) {
   const std::string path = TempBag("trial");
   const auto profile = core::PaperProfile(core::DegToRad(60.0));

@@ -12,4 +12,10 @@ namespace granular_hopper_ros {
 /// required topic that is missing or holds another message type.
 granular_hopper::diagnosis::PlateRecording ReadPlateRecording(const std::string& bag_path);
 
+/// Writes a recording in the same schema (record time = header stamp; the pose's orientation is the identity), in
+/// `frame_id`. Throws std::runtime_error if the bag cannot be written and core::InvalidArgument for a stamp that a
+/// bag cannot hold (negative or not finite); the bag appears under its name only once complete.
+void WritePlateRecording(const std::string& bag_path, const granular_hopper::diagnosis::PlateRecording& recording,
+                         const std::string& frame_id = "world");
+
 }  // namespace granular_hopper_ros

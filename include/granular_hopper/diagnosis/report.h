@@ -1,0 +1,24 @@
+// Issue 5, output: diagnosis.json (the schema of README "Diagnosis"), report.md, and the per-trial series the
+// figures are drawn from (scripts/plot_diagnosis.py turns them into PNGs).
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "granular_hopper/diagnosis/diagnose.h"
+
+namespace granular_hopper::diagnosis {
+
+/// The diagnosis as JSON; numbers that are not finite (a held-out score of a single trial) are null.
+std::string DiagnosisJson(const Diagnosis& d, const std::vector<AlignedTrial>& trials);
+
+/// The report: verdict, where the mismatch is, what was tried and why it was kept or not, the fits before and
+/// after, and the figures (named; drawn by the plot script).
+std::string DiagnosisReport(const Diagnosis& d, const std::vector<AlignedTrial>& trials);
+
+/// Writes dir/diagnosis.json, dir/report.md and dir/series_<k>.csv for trial k (t, phase, then per channel: recorded,
+/// baseline, recalibrated, final model, and the held-out predictions of the recalibrated and final families).
+/// Creates dir if needed; throws std::runtime_error naming a file it cannot write.
+void WriteDiagnosis(const std::string& dir, const Diagnosis& d, const std::vector<AlignedTrial>& trials);
+
+}  // namespace granular_hopper::diagnosis

@@ -1,0 +1,248 @@
+#include "granular_hopper/diagnosis/report.h"
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <sstream>
+#include <stdexcept>
+
+#include "granular_hopper/core/errors.h"
+
+namespace granular_hopper::diagnosis {
+
+using core::FormatShort;
+
+namespace {
+
+std::string Quote(const std::string& s) {
+  std::string out = "\"";
+  for (char c : s) {
+    if (c == '"' || c == '\\') {
+      out += '\\';
+      out += c;
+    } else if (c == '\n') {
+      out += "\\n";
+    } else if (static_cast<unsigned char>(c) < 0x20) {
+      char buf[8];
+      std::snprintf(buf, sizeof(buf), "\\u%04x", c);
+      out += buf;
+    } else {
+      out += c;
+    }
+  }
+  return out + "\"";
+}
+
+std::string Num(double v) { return std::isfinite(v) ? core::FormatNumber(v) : "null"; }
+
+template <typename Range, typename F>
+std::string Join(const Range& r, F f) {
+  std::string s;
+  for (const auto& x : r) s += (s.empty() ? "" : ", ") + f(x);
+  return s;
+}
+
+std::string ValueMap(const std::map<std::string, double>& m) {
+  return "{" + Join(m, [](const auto& kv) { return Quote(kv.first) + ": " + Num(kv.second); }) + "}";
+}
+
+std::string Score(const FitScore& s) {
+  return "{\"train_nrmse\": " + Num(s.train_nrmse) + ", \"heldout_nrmse\": " + Num(s.heldout_nrmse) + "}";
+}
+
+double AngleDeg(const AlignedTrial& a) { return DriveAngle(a) * 180.0 / M_PI; }
+
+std::string Fixed(double v, int digits) {
+  if (!std::isfinite(v)) return "n/a";
+  std::ostringstream o;
+  o.setf(std::ios::fixed);
+  o.precision(digits);
+  o << v;
+  return o.str();
+}
+
+std::string Sci(double v) {
+  if (!std::isfinite(v)) return "n/a";
+  char buf[32];
+  std::snprintf(buf, sizeof(buf), "%.3e", v);
+  return buf;
+}
+
+void WriteFile(const std::string& path, const std::string& text) {
+  std::ofstream f(path);
+  f << text;
+  f.close();
+  if (!f) throw std::runtime_error("cannot write '" + path + "'");
+}
+
+}  // namespace
+
+std::string DiagnosisJson(const Diagnosis& d, const std::vector<AlignedTrial>& trials) {
+  std::ostringstream j;
+  j << "{\n  \"verdict\": " << Quote(d.verdict) << ",\n";
+  const Mismatch& m = d.mismatch;
+  j << "  \"mismatch\": {\"channel\": " << Quote(m.channel) << ", \"phase\": " << Quote(core::PhaseName(m.phase))
+    << ", \"t_start\": " << Num(m.t_start_s) << ", \"t_end\": " << Num(m.t_end_s) << ", \"trials\": ["
+    << Join(m.trials, Quote) << "], \"share\": " << Num(m.share) << ",\n    \"by_trial\": ["
+    << Join(m.by_trial,
+            [](const Mismatch::PerTrial& t) {
+              return "{\"trial\": " + Quote(t.source) + ", \"angle_deg\": " + Num(t.angle_deg) +
+                     ", \"nrmse\": " + Num(t.nrmse) + "}";
+            })
+    << "]},\n";
+  j << "  \"missing_physics\": [" << Join(d.missing_physics, [](const MissingTerm& t) {
+    return "{\"term\": " + Quote(t.term) + ", \"parameters\": " + ValueMap(t.parameters) + ", \"ci95\": {" +
+           Join(t.ci95,
+                [](const auto& kv) {
+                  return Quote(kv.first) + ": [" + Num(kv.second.first) + ", " + Num(kv.second.second) + "]";
+                }) +
+           "}, \"delta_bic\": " + Num(t.delta_bic) + "}";
+  }) << "],\n";
+  j << "  \"recalibrated\": " << ValueMap(d.recalibrated) << ",\n";
+  j << "  \"fit\": {\"baseline\": " << Score(d.baseline) << ", \"recalibrated\": " << Score(d.recalibrated_fit)
+    << ", \"augmented\": " << Score(d.augmented) << "},\n";
+  j << "  \"confounded_with\": [" << Join(d.confounded_with, Quote) << "],\n";
+  if (d.verdict == "confounded") {
+    const SeparatingTrial& s = d.separating_trial;
+    j << "  \"separating_trial\": {\"angle_deg\": " << Num(s.angle_deg) << ", \"f_max_N\": " << Num(s.f_max_N)
+      << ", \"t_end_s\": " << Num(s.t_end_s) << ", \"depth_difference_m\": " << Num(s.depth_difference_m)
+      << ", \"slip_difference_m\": " << Num(s.slip_difference_m) << ", \"noise_ratio\": " << Num(s.noise_ratio)
+      << "},\n";
+  }
+  j << "  \"candidates\": [" << Join(d.candidates, [](const TermFit& f) {
+    return "{\"term\": " + Quote(f.term) + ", \"delta_bic\": " + Num(f.delta_bic) + ", \"nrmse\": " + Num(f.nrmse) +
+           ", \"parameters\": " + ValueMap(f.parameters) + "}";
+  }) << "],\n";
+  std::map<std::string, double> noise;
+  for (std::size_t c = 0; c < d.noise_nrmse.size() && c < d.channels.size(); ++c)
+    noise[d.channels[c]] = d.noise_nrmse[c];
+  j << "  \"noise_nrmse\": " << ValueMap(noise) << ",\n";
+  j << "  \"trials\": [" << Join(trials, [](const AlignedTrial& a) {
+    return "{\"source\": " + Quote(a.source) + ", \"angle_deg\": " + Num(AngleDeg(a)) +
+           ", \"clock_offset_s\": " + Num(a.clock_offset_s) + ", \"samples\": " + std::to_string(a.t_s.size()) +
+           ", \"terrain_wrench\": " + (a.terrain_N ? "true" : "false") + "}";
+  }) << "],\n";
+  j << "  \"reasoning\": [" << Join(d.reasoning, Quote) << "],\n";
+  j << "  \"simulations\": " << d.simulations << "\n}\n";
+  return j.str();
+}
+
+std::string DiagnosisReport(const Diagnosis& d, const std::vector<AlignedTrial>& trials) {
+  std::ostringstream r;
+  r << "# Diagnosis: " << d.verdict << "\n\n";
+  r << trials.size() << " trial(s), " << d.simulations << " simulations of the trial set.\n\n";
+  r << "| trial | angle [deg] | samples | terrain wrench | clock offset [s] |\n|---|---|---|---|---|\n";
+  for (const AlignedTrial& a : trials) {
+    r << "| " << a.source << " | " << Fixed(AngleDeg(a), 1) << " | " << a.t_s.size() << " | "
+      << (a.terrain_N ? "yes" : "no") << " | " << Fixed(a.clock_offset_s, 6) << " |\n";
+  }
+  const Mismatch& m = d.mismatch;
+  r << "\n## Where the mismatch is\n\n";
+  r << "Model " << (d.verdict == "missing_physics" || d.verdict == "confounded" ? "recalibrated" : "as given")
+    << ": the largest share of the squared residual (" << Fixed(100.0 * m.share, 0) << " %) is in **" << m.channel
+    << "** during **" << core::PhaseName(m.phase) << "**, " << Fixed(m.t_start_s, 3) << " to " << Fixed(m.t_end_s, 3)
+    << " s after the drive's onset, carried by " << m.trials.size() << " of " << trials.size() << " trials.\n\n";
+  r << "| trial | angle [deg] | NRMSE of " << m.channel << " |\n|---|---|---|\n";
+  for (const Mismatch::PerTrial& t : m.by_trial)
+    r << "| " << t.source << " | " << Fixed(t.angle_deg, 1) << " | " << Sci(t.nrmse) << " |\n";
+  // How it varies across trials: the mean over the trials at each drive angle.
+  std::map<double, std::pair<double, int>> by_angle;
+  for (const Mismatch::PerTrial& t : m.by_trial) {
+    auto& [sum, n] = by_angle[std::round(t.angle_deg * 10.0) / 10.0];
+    sum += t.nrmse;
+    ++n;
+  }
+  if (by_angle.size() > 1) {
+    r << "\nBy drive angle (mean NRMSE of " << m.channel << "):";
+    for (const auto& [angle, sn] : by_angle) r << " " << Fixed(angle, 0) << " deg " << Sci(sn.first / sn.second) << ";";
+    r << "\n";
+  }
+  r << "\n![residuals](residuals.png)\n\n";
+  r << "## Fits\n\nNRMSE: root mean square of the residuals, each channel divided by its largest recorded range. "
+       "Held out: each trial predicted by the model fitted to the others.\n\n";
+  r << "| model | train NRMSE | held-out NRMSE |\n|---|---|---|\n";
+  r << "| as given | " << Sci(d.baseline.train_nrmse) << " | " << Sci(d.baseline.heldout_nrmse) << " |\n";
+  r << "| recalibrated | " << Sci(d.recalibrated_fit.train_nrmse) << " | " << Sci(d.recalibrated_fit.heldout_nrmse)
+    << " |\n";
+  r << "| with the terms found | " << Sci(d.augmented.train_nrmse) << " | " << Sci(d.augmented.heldout_nrmse)
+    << " |\n\n";
+  r << "Noise level of the recordings (NRMSE units):";
+  for (std::size_t c = 0; c < d.channels.size() && c < d.noise_nrmse.size(); ++c)
+    r << (c ? ", " : " ") << d.channels[c] << " " << Sci(d.noise_nrmse[c]);
+  r << ".\n\n![held-out fit](heldout.png)\n\n";
+  r << "## Recalibrated parameters (existing ones, no new term)\n\n| parameter | value |\n|---|---|\n";
+  for (const auto& [k, v] : d.recalibrated) r << "| " << k << " | " << core::FormatShort(v) << " |\n";
+  r << "\n## Candidate terms (first round, fitted with the existing parameters)\n\n"
+       "| term | delta BIC | NRMSE | parameters |\n|---|---|---|---|\n";
+  for (const TermFit& f : d.candidates) {
+    r << "| " << f.term << " | " << Fixed(f.delta_bic, 1) << " | " << Sci(f.nrmse) << " | "
+      << Join(f.parameters, [](const auto& kv) { return kv.first + " = " + FormatShort(kv.second); })
+      << (f.failure.empty() ? "" : " (fit failed: " + f.failure + ")") << " |\n";
+  }
+  if (!d.missing_physics.empty()) {
+    r << "\n## Missing physics\n\n| term | parameter | value | 95 % interval (bootstrap over trials) | delta BIC |\n"
+         "|---|---|---|---|---|\n";
+    for (const MissingTerm& t : d.missing_physics) {
+      for (const auto& [k, v] : t.parameters) {
+        const auto ci = t.ci95.find(k);
+        r << "| " << t.term << " | " << k << " | " << FormatShort(v) << " | "
+          << (ci == t.ci95.end() ? "n/a"
+                                 : "[" + FormatShort(ci->second.first) + ", " + FormatShort(ci->second.second) + "]")
+          << " | " << Fixed(t.delta_bic, 1) << " |\n";
+      }
+    }
+    r << "\n![the term against the data](term.png)\n";
+  }
+  if (d.verdict == "confounded") {
+    const SeparatingTrial& s = d.separating_trial;
+    r << "\n## Confounded\n\n"
+      << Join(d.confounded_with, [](const std::string& t) { return "`" + t + "`"; })
+      << " explain these trials equally well. A trial at " << Fixed(s.angle_deg, 0) << " deg with a "
+      << Fixed(s.f_max_N, 0) << " N half-sine drive over " << Fixed(s.t_end_s, 3)
+      << " s would separate them: their fitted models differ there by " << Fixed(s.depth_difference_m * 1e3, 2)
+      << " mm RMS in depth and " << Fixed(s.slip_difference_m * 1e3, 2) << " mm in slip"
+      << (s.noise_ratio > 0.0 ? " (" + Fixed(s.noise_ratio, 1) + " times the noise)" : "") << ".\n";
+  }
+  r << "\n## How the verdict was reached\n\n";
+  for (const std::string& line : d.reasoning) r << "- " << line << "\n";
+  return r.str();
+}
+
+void WriteDiagnosis(const std::string& dir, const Diagnosis& d, const std::vector<AlignedTrial>& trials) {
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (ec) throw std::runtime_error("cannot create output directory '" + dir + "': " + ec.message());
+  WriteFile(dir + "/diagnosis.json", DiagnosisJson(d, trials));
+  WriteFile(dir + "/report.md", DiagnosisReport(d, trials));
+  for (std::size_t k = 0; k < trials.size(); ++k) {
+    const AlignedTrial& a = trials[k];
+    std::vector<Resimulation> sims{Resimulate(a, d.baseline_model), Resimulate(a, d.recalibrated_model),
+                                   Resimulate(a, d.final_model)};
+    sims.push_back(k < d.heldout_recalibrated.size() ? Resimulate(a, d.heldout_recalibrated[k]) : sims[1]);
+    sims.push_back(k < d.heldout_final.size() ? Resimulate(a, d.heldout_final[k]) : sims[2]);
+    const auto rec = Channels(a.position_m, a.terrain_N ? &*a.terrain_N : nullptr);
+    std::vector<std::vector<std::vector<double>>> sim;
+    for (const Resimulation& s : sims) sim.push_back(Channels(s.position_m, a.terrain_N ? &s.terrain_N : nullptr));
+    std::ostringstream csv;
+    csv << "# " << a.source << ", angle_deg " << Fixed(AngleDeg(a), 2) << "\nt,phase";
+    const auto names = ChannelNames(a.terrain_N.has_value());
+    for (const std::string& n : names) {
+      for (const char* what :
+           {"recorded", "baseline", "recalibrated", "final", "heldout_recalibrated", "heldout_final"})
+        csv << "," << n << "_" << what;
+    }
+    csv << "\n";
+    for (std::size_t i = 0; i < a.t_s.size(); ++i) {
+      csv << core::FormatNumber(a.t_s[i]) << "," << core::PhaseName(sims[2].phase[i]);
+      for (std::size_t c = 0; c < names.size(); ++c) {
+        csv << "," << core::FormatNumber(rec[c][i]);
+        for (const auto& s : sim) csv << "," << core::FormatNumber(s[c][i]);
+      }
+      csv << "\n";
+    }
+    WriteFile(dir + "/series_" + std::to_string(k) + ".csv", csv.str());
+  }
+}
+
+}  // namespace granular_hopper::diagnosis

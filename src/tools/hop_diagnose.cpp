@@ -1,0 +1,161 @@
+// hop_diagnose: where a simulation and real recordings differ, which physics the model left out, and the fit with
+// it added (issue 5).
+//   rosrun granular_hopper hop_diagnose --model CONFIG.yaml --out DIR [options] REAL.bag...
+// Writes DIR/diagnosis.json, DIR/report.md, DIR/series_<k>.csv and, unless --no-plots, the report's PNGs.
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <string>
+#include <vector>
+
+#include "granular_hopper/core/errors.h"
+#include "granular_hopper/diagnosis/diagnose.h"
+#include "granular_hopper/diagnosis/report.h"
+#include "granular_hopper/ros/recording_bag.h"
+#include "tool_args.h"
+
+namespace {
+
+using namespace granular_hopper;
+
+int Usage(const char* why) {
+  if (why) std::fprintf(stderr, "hop_diagnose: %s\n", why);
+  std::fprintf(stderr,
+               "usage: hop_diagnose --model CONFIG.yaml --out DIR [options] REAL.bag...\n"
+               "  --model CONFIG.yaml  the ROM configuration the simulation used (default: the config the first\n"
+               "                       bag carries on /granular_hopper/config, as the simulator's bags do)\n"
+               "  --fit a,b,...        existing parameters to recalibrate (default: every one the model enables)\n"
+               "  --dt S               alignment grid step [s] (default 0.001)\n"
+               "  --bootstrap N        resamples of the trials for the 95 %% intervals (default 20; 0: none)\n"
+               "  --max-terms N        terms added one after another at most (default 2)\n"
+               "  --seed N             of the bootstrap (default 1)\n"
+               "  --no-plots           tables and report only\n"
+               "  --quiet              no progress lines\n"
+               "exit status: 0 diagnosed, 1 bad arguments or input (the message names it), 2 failed while running\n");
+  return 1;
+}
+
+std::vector<std::string> SplitComma(const std::string& s) {
+  std::vector<std::string> out;
+  std::size_t start = 0;
+  while (start <= s.size()) {
+    const std::size_t comma = s.find(',', start);
+    const std::string item = s.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
+    if (!item.empty()) out.push_back(item);
+    if (comma == std::string::npos) break;
+    start = comma + 1;
+  }
+  return out;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::string model_path, out_dir;
+  std::vector<std::string> bags;
+  double dt_s = 1e-3;
+  bool plots = true, quiet = false;
+  diagnosis::DiagnosisOptions options;
+  std::vector<diagnosis::AlignedTrial> trials;
+  PlateScenario model;
+  const auto t0 = std::chrono::steady_clock::now();
+  auto elapsed = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); };
+  try {
+    for (int i = 1; i < argc; ++i) {
+      const std::string a = argv[i];
+      if (tools::IsRosRemapArg(a)) continue;
+      auto value = [&]() -> std::string {
+        if (i + 1 >= argc) throw core::InvalidArgument(a + " needs a value");
+        return argv[++i];
+      };
+      if (a == "--model") {
+        model_path = value();
+      } else if (a == "--out") {
+        out_dir = value();
+      } else if (a == "--fit") {
+        options.existing = SplitComma(value());
+      } else if (a == "--dt") {
+        dt_s = tools::ParseNumber(a, value());
+      } else if (a == "--bootstrap") {
+        options.bootstrap = static_cast<int>(tools::ParseNumber(a, value()));
+      } else if (a == "--max-terms") {
+        const double n = tools::ParseNumber(a, value());
+        core::RequireIn("--max-terms", n, core::Interval::Closed(1.0, 6.0));
+        options.max_terms = static_cast<std::size_t>(n);
+      } else if (a == "--seed") {
+        options.seed = static_cast<unsigned>(tools::ParseNumber(a, value()));
+      } else if (a == "--no-plots") {
+        plots = false;
+      } else if (a == "--quiet") {
+        quiet = true;
+      } else if (a == "-h" || a == "--help") {
+        Usage(nullptr);
+        return 0;
+      } else if (!a.empty() && a[0] == '-') {
+        return Usage(("unknown option '" + a + "'").c_str());
+      } else {
+        bags.push_back(a);
+      }
+    }
+    if (out_dir.empty()) return Usage("--out is required");
+    if (bags.empty()) return Usage("no recording bags given");
+    core::RequireIn("--dt", dt_s, core::Interval::OpenClosed(0.0, 0.1), "s");
+    options.Validate();
+
+    std::vector<diagnosis::PlateRecording> recordings;
+    for (const std::string& b : bags) recordings.push_back(granular_hopper_ros::ReadPlateRecording(b));
+    if (model_path.empty()) {
+      if (recordings.front().config_yaml.empty())
+        throw core::InvalidArgument("no --model given, and '" + bags.front() +
+                                    "' carries no /granular_hopper/config to take the model from");
+      model = LoadPlateScenario(YAML::Load(recordings.front().config_yaml), "'" + bags.front() + "' config");
+      model_path = bags.front() + " (/granular_hopper/config)";
+    } else {
+      model = LoadPlateScenarioFile(model_path);
+    }
+    if (model.backend != "rom") {
+      throw core::InvalidArgument("model '" + model_path + "' has backend: " + model.backend +
+                                  "; the diagnosis fits the reduced-order model, expected backend: rom");
+    }
+    for (const auto& r : recordings) trials.push_back(diagnosis::Align(r, dt_s));
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "hop_diagnose: %s\n", e.what());
+    return 1;
+  }
+  try {
+    if (!quiet) {
+      std::fprintf(stderr, "hop_diagnose: %zu trial(s) against %s\n", trials.size(), model_path.c_str());
+    }
+    const auto progress = [&](const std::string& line) {
+      if (!quiet) std::fprintf(stderr, "[%6.1f s] %s\n", elapsed(), line.c_str());
+    };
+    const diagnosis::Diagnosis d = diagnosis::Diagnose(trials, model, options, progress);
+    diagnosis::WriteDiagnosis(out_dir, d, trials);
+    if (plots) {
+      const std::string root = tools::PackageRoot("scripts/plot_diagnosis.py");
+      const std::string cmd = "/usr/bin/python3 '" + root + "/scripts/plot_diagnosis.py' '" + out_dir + "'";
+      if (std::system(cmd.c_str()) != 0)
+        std::fprintf(stderr, "hop_diagnose: plotting failed (diagnosis.json and report.md are written)\n");
+    }
+    std::printf("verdict: %s\n", d.verdict.c_str());
+    for (const auto& t : d.missing_physics) {
+      std::printf("missing physics: %s (delta BIC %.1f)", t.term.c_str(), t.delta_bic);
+      for (const auto& [k, v] : t.parameters) std::printf("  %s = %s", k.c_str(), core::FormatShort(v).c_str());
+      std::printf("\n");
+    }
+    if (!d.confounded_with.empty()) {
+      std::printf("cannot tell apart:");
+      for (const auto& t : d.confounded_with) std::printf(" %s", t.c_str());
+      std::printf("\n");
+    }
+    std::printf("mismatch: %s in %s, %.3f-%.3f s\n", d.mismatch.channel.c_str(), core::PhaseName(d.mismatch.phase),
+                d.mismatch.t_start_s, d.mismatch.t_end_s);
+    std::printf("held-out NRMSE: baseline %.4g, recalibrated %.4g, augmented %.4g\n", d.baseline.heldout_nrmse,
+                d.recalibrated_fit.heldout_nrmse, d.augmented.heldout_nrmse);
+    std::printf("wrote %s/diagnosis.json and %s/report.md in %.1f s\n", out_dir.c_str(), out_dir.c_str(), elapsed());
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "hop_diagnose: %s\n", e.what());
+    return 2;
+  }
+  return 0;
+}
