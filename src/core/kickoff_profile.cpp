@@ -76,6 +76,16 @@ double KickoffProfile::Force(double t_s) const {
   return forces_N_[i - 1] + w * (forces_N_[i] - forces_N_[i - 1]);
 }
 
+double KickoffProfile::Force(double t_s, std::size_t* hint) const {
+  if (!IsSampled() || t_s < times_s_.front() || t_s > times_s_.back()) return Force(t_s);
+  std::size_t i = *hint < times_s_.size() && times_s_[*hint] <= t_s ? *hint : 0;
+  while (i + 1 < times_s_.size() && times_s_[i + 1] <= t_s) ++i;
+  *hint = i;
+  if (i + 1 >= times_s_.size()) return forces_N_.back();
+  const double w = (t_s - times_s_[i]) / (times_s_[i + 1] - times_s_[i]);
+  return forces_N_[i] + w * (forces_N_[i + 1] - forces_N_[i]);
+}
+
 double KickoffProfile::DriveEnd() const { return IsSampled() ? times_s_.back() : t_end_s_; }
 
 double KickoffProfile::PeakTime() const { return IsSampled() ? peak_time_s_ : 0.5 * t_end_s_; }

@@ -18,7 +18,7 @@ void PlateTrial::Step() {
   if (Done()) return;
   // t from the integer step count, not an accumulated sum, so every run sees the same times.
   const double t = static_cast<double>(step_) * backend_.TimeStep();
-  backend_.Step(profile_.Force(t));
+  backend_.Step(profile_.Force(t, &profile_hint_));
   ++step_;
   tracker_.Update(backend_.State());
 }

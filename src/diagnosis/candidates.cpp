@@ -4,6 +4,8 @@
 #include <cmath>
 #include <limits>
 
+#include <nlopt.hpp>
+
 #include "granular_hopper/core/errors.h"
 
 namespace granular_hopper::diagnosis {
@@ -36,29 +38,49 @@ std::vector<double> InclinedAngles(const std::vector<AlignedTrial>& trials) {
   return deg;
 }
 
-// A term with one coefficient is also fitted from where a scan over four decades around its default fits best (the
-// others held): from the default alone, a fit can stall in a minimum the existing parameters make for it.
+// A term with one coefficient is also fitted from where a global derivative-free search (NLopt's DIRECT-L, the
+// others held) over four decades around its default fits best: from the default alone, a fit can stall in a
+// minimum the existing parameters make for it.
+struct ScanData {
+  const std::vector<AlignedTrial>* trials;
+  const PlateScenario* start;
+  const std::string* param;
+  double v0;
+  const std::vector<double>* scale;
+  int* simulations;
+};
+
+double ScanCost(const std::vector<double>& e, std::vector<double>& /*grad*/, void* data) {
+  const auto* d = static_cast<const ScanData*>(data);
+  PlateScenario sc = *d->start;
+  try {
+    SetRomParameter(sc, *d->param, d->v0 * std::pow(10.0, e[0]));
+    if (d->simulations) ++*d->simulations;
+    return ScaledNrmse(*d->trials, sc, *d->scale);
+  } catch (const std::exception&) {
+    return HUGE_VAL;  // a value the model refuses or cannot integrate is no start
+  }
+}
+
 PlateScenario ScannedStart(const std::vector<AlignedTrial>& trials, const PlateScenario& start,
                            const CandidateTerm& term, const std::vector<double>& scale, int* simulations) {
   if (term.params.size() != 1) return start;
-  const std::string& p = term.params.front();
-  const double v0 = GetRomParameter(start, p);
-  PlateScenario best = start;
-  double best_cost = std::numeric_limits<double>::infinity();
-  for (int e = -4; e <= 4; ++e) {
-    PlateScenario sc = start;
-    try {
-      SetRomParameter(sc, p, v0 * std::pow(10.0, 0.5 * e));
-      const double cost = ScaledNrmse(trials, sc, scale);
-      if (simulations) ++*simulations;
-      if (cost < best_cost) {
-        best_cost = cost;
-        best = sc;
-      }
-    } catch (const std::exception&) {
-      // A value the model refuses or cannot integrate is no start.
-    }
+  ScanData data{&trials, &start,     &term.params.front(), GetRomParameter(start, term.params.front()),
+                &scale,  simulations};
+  nlopt::opt opt(nlopt::GN_DIRECT_L, 1);
+  opt.set_lower_bounds(std::vector<double>{-2.0});
+  opt.set_upper_bounds(std::vector<double>{2.0});
+  opt.set_min_objective(ScanCost, &data);
+  opt.set_maxeval(15);
+  std::vector<double> e{0.0};
+  double cost = 0.0;
+  try {
+    opt.optimize(e, cost);
+  } catch (const std::exception&) {
+    // NLopt signals its own limits by throwing; e holds its best point.
   }
+  PlateScenario best = start;
+  if (std::isfinite(cost)) SetRomParameter(best, term.params.front(), data.v0 * std::pow(10.0, e[0]));
   return best;
 }
 

@@ -78,6 +78,9 @@ double TotalNoise(const std::vector<AlignedTrial>& trials, const std::vector<dou
 
 // Held-out predictions and bootstrap refits: their scores are not compared by BIC, and they are most of the work.
 const FitSettings kQuick{1e-6, 100, 1};
+// A bootstrap refit starts at the full fit, a small step from its resample's optimum; the spread of the draws, not
+// their last digits, makes the interval.
+const FitSettings kBootstrap{1e-5, 20, 0};
 
 std::vector<AlignedTrial> Without(const std::vector<AlignedTrial>& trials, std::size_t k) {
   std::vector<AlignedTrial> out;
@@ -140,7 +143,7 @@ std::map<std::string, std::pair<double, double>> BootstrapCi(const std::vector<A
   for (int b = 0; b < resamples; ++b) {
     std::vector<AlignedTrial> sample;
     for (std::size_t i = 0; i < trials.size(); ++i) sample.push_back(trials[pick(rng)]);
-    const Recalibration fit = Recalibrate(sample, fitted, names, scale, kQuick);
+    const Recalibration fit = Recalibrate(sample, fitted, names, scale, kBootstrap);
     *simulations += fit.evaluations;
     for (const std::string& p : report) draws[p].push_back(fit.values.at(p));
   }
@@ -355,6 +358,13 @@ Diagnosis Diagnose(const std::vector<AlignedTrial>& trials, const PlateScenario&
   FitScore current_score = d.recalibrated_fit;
   std::vector<PlateScenario> current_heldout(trials.size(), model);
   for (std::size_t round = 0; round < options.max_terms; ++round) {
+    // Once a term has taken the residual down to the recordings' own noise there is nothing left to explain (the
+    // first round always runs: an effect can hide below the noise of single samples and still be found).
+    if (round > 0 && noise > 0.0 && current_score.train_nrmse < 1.02 * noise) {
+      say("the remaining residual (" + FormatShort(current_score.train_nrmse) + ") is at the noise level (" +
+          FormatShort(noise) + "): no further term tried");
+      break;
+    }
     const std::vector<TermFit> round_fits =
         SearchTerms(trials, current, names, current_bic, scale, progress, &d.simulations);
     if (round == 0) d.candidates = round_fits;
@@ -392,11 +402,11 @@ Diagnosis Diagnose(const std::vector<AlignedTrial>& trials, const PlateScenario&
     const Heldout out =
         LeaveOneOut(trials, with, scale, [&](std::size_t k) { return WithTerm(current_heldout[k], best.candidate); });
     d.simulations += out.simulations;
-    // Held out, the term must not predict worse (5 % slack: with one trial per angle, a table node is unseen in the
-    // fold that drops that trial, so the held-out check can only refute, not confirm, such a term).
-    if (!std::isnan(out.nrmse) && out.nrmse > 1.05 * current_score.heldout_nrmse) {
+    // Held out, the term must predict better. (With one trial per drive angle, a friction-table node is unseen in
+    // the fold that drops its trial, and the check cannot confirm angle dependence: record two trials per angle.)
+    if (!std::isnan(out.nrmse) && !(out.nrmse < current_score.heldout_nrmse)) {
       say(best.term + " is supported by BIC (" + FormatShort(best.delta_bic) +
-          ") but predicts held-out trials worse (" + FormatShort(out.nrmse) + " against " +
+          ") but does not predict held-out trials better (" + FormatShort(out.nrmse) + " against " +
           FormatShort(current_score.heldout_nrmse) + "): not added");
       break;
     }
@@ -406,8 +416,12 @@ Diagnosis Diagnose(const std::vector<AlignedTrial>& trials, const PlateScenario&
     mt.delta_bic = best.delta_bic;
     if (progress && options.bootstrap > 0)
       progress("bootstrap: " + std::to_string(options.bootstrap) + " resamples for " + best.term);
-    mt.ci95 = BootstrapCi(trials, best.full.scenario, with, best.candidate.params, scale, options.bootstrap,
-                          options.seed + static_cast<unsigned>(round), &d.simulations);
+    // Resamples of one or two trials are one or two distinct sets: no interval worth the name.
+    if (trials.size() < 3 && options.bootstrap > 0)
+      say("no bootstrap interval for " + best.term + ": it needs at least 3 trials");
+    if (trials.size() >= 3)
+      mt.ci95 = BootstrapCi(trials, best.full.scenario, with, best.candidate.params, scale, options.bootstrap,
+                            options.seed + static_cast<unsigned>(round), &d.simulations);
     say("added " + mt.term + ": delta BIC " + FormatShort(mt.delta_bic) + ", NRMSE " +
         FormatShort(current_score.train_nrmse) + " -> " + FormatShort(best.nrmse) + ", held out " +
         FormatShort(current_score.heldout_nrmse) + " -> " + FormatShort(out.nrmse));
@@ -422,7 +436,6 @@ Diagnosis Diagnose(const std::vector<AlignedTrial>& trials, const PlateScenario&
   d.final_model = d.missing_physics.empty() ? d.recalibrated_model : current;
   d.augmented = current_score;
   d.heldout_final = d.missing_physics.empty() ? recal_out.models : current_heldout;
-  std::vector<Resimulation> sims;
   if (d.verdict.empty()) {
     if (!d.missing_physics.empty()) {
       d.verdict = "missing_physics";

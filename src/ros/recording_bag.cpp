@@ -61,6 +61,15 @@ diagnosis::PlateRecording ReadPlateRecording(const std::string& bag_path) {
     s.v.push_back(FromVector3Msg(w->wrench.force));
   }
   if (wrong_type) throw core::InvalidArgument("recording '" + bag_path + "': " + wrong_topic);
+  if (r.command_N.t_s.empty()) {
+    // A hop recording is documented (README "Recordings") but not yet diagnosed; say so rather than "no topic".
+    rosbag::View hop(bag, rosbag::TopicQuery(std::vector<std::string>{"/hopper/foot_wrench", "/hopper/body_pose"}));
+    if (hop.size() > 0) {
+      throw core::InvalidArgument("recording '" + bag_path +
+                                  "' is a robot hop (/hopper/... topics): the diagnosis reads plate trials "
+                                  "(/plate/command, /plate/pose) only so far");
+    }
+  }
   for (const diagnosis::Stream* s : {&r.command_N, &r.position_m}) {
     if (s->t_s.empty()) {
       throw core::InvalidArgument("recording '" + bag_path + "' has no " + s->topic +

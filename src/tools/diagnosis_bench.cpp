@@ -41,7 +41,11 @@ int main(int argc, char** argv) {
     std::vector<diagnosis::AlignedTrial> trials;
     for (const auto& r : diagnosis::RecordCase(c)) trials.push_back(diagnosis::Align(r, 1e-3));
     const auto t0 = std::chrono::steady_clock::now();
-    const diagnosis::Diagnosis d = diagnosis::Diagnose(trials, c.model, options);
+    const auto progress = [&](const std::string& line) {
+      std::fprintf(stderr, "[%6.1f s] %s\n",
+                   std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), line.c_str());
+    };
+    const diagnosis::Diagnosis d = diagnosis::Diagnose(trials, c.model, options, progress);
     const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     std::printf("case %s, %d trials: verdict %s", name.c_str(), n_trials, d.verdict.c_str());
     for (const auto& t : d.missing_physics) std::printf(", %s", t.term.c_str());

@@ -81,3 +81,16 @@ TEST(KickoffProfile, SampledRejectsMalformedArrays) {
 
 }  // namespace
 }  // namespace granular_hopper::core
+
+namespace granular_hopper::core {
+namespace {
+
+TEST(KickoffProfileSampled, TheHintedLookupIsBitIdenticalForwardAndBackward) {
+  const auto p = KickoffProfile::Sampled({0.0, 0.01, 0.02, 0.05, 0.08}, {0.0, 100.0, 250.0, 40.0, 0.0}, DegToRad(60.0));
+  std::size_t hint = 0;
+  for (double t = -0.005; t < 0.09; t += 1e-4) EXPECT_EQ(p.Force(t, &hint), p.Force(t)) << t;
+  for (double t : {0.08, 0.05, 0.0, 0.03, 0.01, 0.079, 0.0}) EXPECT_EQ(p.Force(t, &hint), p.Force(t)) << t;
+}
+
+}  // namespace
+}  // namespace granular_hopper::core

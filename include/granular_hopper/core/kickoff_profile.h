@@ -24,6 +24,9 @@ class KickoffProfile {
 
   /// Drive force magnitude [N] at trial time t [s].
   double Force(double t_s) const;
+  /// The same, for times that mostly move forward: *hint (start at 0) keeps the sample interval last used, so a
+  /// trial's step-by-step lookups are O(1) instead of a search over the samples each step.
+  double Force(double t_s, std::size_t* hint) const;
   /// Time after which the force stays zero [s].
   double DriveEnd() const;
   /// Time of the largest force [s] (the first one for a plateau); separates loading from unloading.

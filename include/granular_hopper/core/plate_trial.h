@@ -36,6 +36,7 @@ class PlateTrial {
   HopMetricsTracker tracker_;
   std::int64_t step_ = 0;
   std::int64_t total_steps_ = 0;
+  std::size_t profile_hint_ = 0;  // the sampled drive's interval at the current step
 };
 
 }  // namespace granular_hopper::core
