@@ -1,4 +1,4 @@
-#!/usr/bin/env python3
+#!/usr/bin/python3
 """Figures of a diagnosis (hop_diagnose writes the data, this draws it).
 
 usage: plot_diagnosis.py DIR     (reads DIR/diagnosis.json and DIR/series_*.csv, writes DIR/residuals.png,
@@ -35,6 +35,12 @@ def read_series(path):
     return data
 
 
+def short(path):
+    """The last two components of a bag's path: trials of different sweeps often share a file name."""
+    parts = path.strip().split("/")
+    return "/".join(parts[-2:])
+
+
 def residual(s, channel, model):
     return [a - b for a, b in zip(s[channel + "_recorded"], s[channel + "_" + model])]
 
@@ -60,7 +66,7 @@ def main(d):
             col = colors[i % len(colors)]
             ax.plot(s["t"], [k * r for r in residual(s, c, "baseline")], "--", color=col, lw=0.8, alpha=0.7)
             ax.plot(s["t"], [k * r for r in residual(s, c, "final")], "-", color=col, lw=1.0,
-                    label=os.path.basename(s["title"].split(",")[0]))
+                    label=short(s["title"].split(",")[0]))
         if c == mm["channel"]:
             ax.axvspan(mm["t_start"], mm["t_end"], color="orange", alpha=0.2, label="located window")
         ax.set_ylabel("%s residual [%s]" % (c, unit))
@@ -88,7 +94,7 @@ def main(d):
             if diag["missing_physics"]:
                 ax.plot(s["t"], [k * v for v in s[c + "_final"]], "-", color="tab:red",
                         label="+ " + ", ".join(t["term"] for t in diag["missing_physics"]))
-        ax.set_title(os.path.basename(s["title"]), fontsize=8)
+        ax.set_title(short(s["title"]), fontsize=8)
         ax.set_xlabel("t [s]")
         ax.set_ylabel("%s [%s]" % (c, unit))
     for j in range(n, rows * cols):
@@ -118,7 +124,7 @@ def main(d):
     ax.bar([x + 0.2 for x in xs], [nrmse(s, "heldout_final") for s in series], 0.4,
            label="with the terms found" if diag["missing_physics"] else "final (= recalibrated)")
     ax.set_xticks(list(xs))
-    ax.set_xticklabels([os.path.basename(s["title"].split(",")[0]).replace(".bag", "") for s in series],
+    ax.set_xticklabels([short(s["title"].split(",")[0]).replace(".bag", "") for s in series],
                        rotation=30, ha="right", fontsize=7)
     ax.set_ylabel("held-out NRMSE")
     ax.set_title("each trial predicted by the model fitted to the others")

@@ -84,6 +84,13 @@ PlateScenario ScannedStart(const std::vector<AlignedTrial>& trials, const PlateS
   return best;
 }
 
+CandidateTerm Term(const std::string& name, const std::string& param) {
+  CandidateTerm c;
+  c.term = name;
+  c.params = {param};
+  return c;
+}
+
 std::string NodeName(double deg) { return "friction.mu@" + core::FormatShort(deg); }
 
 }  // namespace
@@ -119,17 +126,20 @@ std::vector<std::string> FittedWith(const std::vector<std::string>& existing, co
 std::vector<CandidateTerm> MissingTerms(const PlateScenario& model, const std::vector<AlignedTrial>& trials) {
   const RomTerrainConfig& t = model.terrain;
   std::vector<CandidateTerm> out;
-  if (!t.damper.enabled) out.push_back({"viscous_damping", {"damper.damping"}});
-  if (!t.inertial.enabled) out.push_back({"velocity_squared_drag", {"inertial.drag"}});
-  if (!t.added_mass.enabled) out.push_back({"added_mass", {"added_mass.mass_per_depth"}});
+  if (!t.damper.enabled) out.push_back(Term("viscous_damping", "damper.damping"));
+  if (!t.inertial.enabled) out.push_back(Term("velocity_squared_drag", "inertial.drag"));
+  if (!t.added_mass.enabled) out.push_back(Term("added_mass", "added_mass.mass_per_depth"));
   // The plastic branch unloads the spring's load: no spring, nothing to unload.
   if (!t.plasticity.enabled && t.spring.enabled)
-    out.push_back({"plastic_deformation", {"plasticity.unloading_stiffness"}});
-  if (!t.spring.enabled) out.push_back({"depth_dependent_resistance", {"spring.stiffness"}});
+    out.push_back(Term("plastic_deformation", "plasticity.unloading_stiffness"));
+  if (!t.spring.enabled) out.push_back(Term("depth_dependent_resistance", "spring.stiffness"));
   if (t.friction.enabled && t.friction.mode == "fixed") {
     const std::vector<double> nodes = InclinedAngles(trials);
     if (nodes.size() >= 2) {
-      CandidateTerm c{"angle_dependent_friction", {}, {"friction.mu"}, nodes};
+      CandidateTerm c;
+      c.term = "angle_dependent_friction";
+      c.replaces = {"friction.mu"};
+      c.angles_deg = nodes;
       for (double d : nodes) c.params.push_back(NodeName(d));
       out.push_back(c);
     }

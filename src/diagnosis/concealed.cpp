@@ -149,6 +149,9 @@ ConcealedCase MakeConcealedCase(const std::string& name, const PlateScenario& ba
     t.added_mass.mass_per_depth_kg_per_m = 8.0;
     hide([](RomTerrainConfig& m) { m.added_mass.enabled = false; });
     c.truth_values["added_mass.mass_per_depth"] = 8.0;
+    // Noise above the effect: the co-moving mass moves depth and slip by 1.2 and 1.7 mm RMS, the noise is 2 mm.
+    c.record.pose_sigma_m = 2e-3;
+    c.concealment[1] = "pose noise sigma 2 mm on x and z: more than the effect's RMS in either channel";
     Miscalibrate(c, "inertial.drag", 0.7);
   } else if (name == "plastic_deformation") {
     // Unloading 500x stiffer than loading: 1 to 2 mm of elastic rebound at these loads, about the noise.

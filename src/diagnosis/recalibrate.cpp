@@ -120,7 +120,7 @@ struct Coordinates {
   double Of(std::size_t k, double v) const {
     return kOffset + std::atanh(std::clamp((std::log(v) - c[k]) / h[k], -1.0 + 1e-12, 1.0 - 1e-12));
   }
-  void Add(double v0, double lo, double hi) {
+  void Add(double lo, double hi) {
     c.push_back(0.5 * (std::log(lo) + std::log(hi)));
     h.push_back(0.5 * (std::log(hi) - std::log(lo)));
   }
@@ -299,7 +299,7 @@ Recalibration Recalibrate(const std::vector<AlignedTrial>& trials, const PlateSc
     // The range spans kMaxFactor either way of the start, less what lies above a cap (a start at the cap keeps a
     // sliver above it, so that it is inside).
     const double hi = cap > 0.0 ? std::max(std::min(v * kMaxFactor, cap), v * (1.0 + 1e-9)) : v * kMaxFactor;
-    coordinates.Add(v, v / kMaxFactor, hi);
+    coordinates.Add(v / kMaxFactor, hi);
     x.push_back(coordinates.Of(x.size(), v));
   }
   const Targets targets = MakeTargets(trials, scale);

@@ -55,7 +55,9 @@ TEST_P(ConcealedCaseTest, IsDiagnosedRight) {
     EXPECT_EQ(d.missing_physics.front().term, c.hidden_term);
     EXPECT_EQ(d.missing_physics.size(), 1u) << "a second term was added";
     for (const auto& [p, v] : d.missing_physics.front().parameters) {
-      if (c.truth_values.count(p)) EXPECT_NEAR(v, c.truth_values.at(p), 0.25 * c.truth_values.at(p)) << p;
+      if (c.truth_values.count(p)) {
+        EXPECT_NEAR(v, c.truth_values.at(p), 0.25 * c.truth_values.at(p)) << p;
+      }
     }
     EXPECT_LT(d.augmented.heldout_nrmse, d.recalibrated_fit.heldout_nrmse);
   } else {
@@ -88,6 +90,7 @@ TEST(Confounded, TheProposedTrialSeparatesTheTerms) {
   EXPECT_GT(s.noise_ratio, 3.0);
   // Run it on the truth (the "rig"), and diagnose again with it.
   c.trials.push_back({s.angle_deg, s.f_max_N, s.t_end_s});
+  c.expected_verdict = "missing_physics";
   const Diagnosis second = Diagnose(AlignAll(RecordCase(c)), c.model);
   Print(c, second);
   EXPECT_EQ(second.verdict, "missing_physics");
