@@ -106,7 +106,7 @@ double Bic(const std::vector<double>& channel_rss, const std::vector<std::size_t
   for (std::size_t c = 0; c < channel_rss.size() && c < channel_count.size(); ++c) {
     if (channel_count[c] == 0) continue;
     const double nc = static_cast<double>(channel_count[c]);
-    bic += nc * std::log(std::max(channel_rss[c] / nc, 1e-300));
+    bic += nc * std::log(std::max(channel_rss[c] / nc, kResolution * kResolution));
     n += nc;
   }
   return bic + static_cast<double>(k) * std::log(std::max(n, 1.0));

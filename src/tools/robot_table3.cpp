@@ -49,10 +49,7 @@ int main(int argc, char** argv) {
     for (int i = 1; i < argc; ++i) {
       const std::string a = argv[i];
       if (tools::IsRosRemapArg(a)) continue;
-      auto value = [&]() -> std::string {
-        if (i + 1 >= argc) throw core::InvalidArgument(a + " needs a value");
-        return argv[++i];
-      };
+      auto value = [&] { return tools::NextArg(argc, argv, i); };
       if (a == "--out")
         out_dir = value();
       else if (a == "--config")

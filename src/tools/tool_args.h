@@ -19,6 +19,13 @@ inline double ParseNumber(const std::string& flag, const std::string& text) {
   return v;
 }
 
+/// The value after the flag at argv[i] (and i moved onto it); an error naming the flag if there is none.
+inline std::string NextArg(int argc, char** argv, int& i) {
+  const std::string flag = argv[i];
+  if (i + 1 >= argc) throw core::InvalidArgument(flag + " needs a value");
+  return argv[++i];
+}
+
 /// roslaunch appends remapping arguments (__name:=..., __log:=...) to every node's command line; tools started
 /// from a launch file skip them.
 inline bool IsRosRemapArg(const std::string& arg) { return arg.find(":=") != std::string::npos; }

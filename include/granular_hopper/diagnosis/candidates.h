@@ -30,9 +30,14 @@ std::vector<CandidateTerm> MissingTerms(const PlateScenario& model, const std::v
 PlateScenario WithTerm(const PlateScenario& model, const CandidateTerm& term);
 /// The parameters fitted with the term: the existing ones, less those it replaces, then its own.
 std::vector<std::string> FittedWith(const std::vector<std::string>& existing, const CandidateTerm& term);
+/// Residuals below this fraction of a channel's recorded range count as a match: re-simulating a trial from its
+/// own recorded (sampled) command reproduces it to ~1e-4, so a noise-free recording must not make that
+/// difference "significant".
+constexpr double kResolution = 1e-3;
+
 /// BIC of a fit with k parameters under Gaussian noise of its own unknown variance in each channel:
-/// sum over channels of n_c ln(RSS_c / n_c), plus k ln(n). One pooled variance would let a noisy channel that no
-/// parameter affects (slip at 90 deg) drown the evidence in the others.
+/// sum over channels of n_c ln(max(RSS_c / n_c, kResolution^2)), plus k ln(n). One pooled variance would let a
+/// noisy channel that no parameter affects (slip at 90 deg) drown the evidence in the others.
 double Bic(const std::vector<double>& channel_rss, const std::vector<std::size_t>& channel_count, std::size_t k);
 /// Number of scaled residuals the trials give (samples x channels).
 std::size_t ResidualCount(const std::vector<AlignedTrial>& trials);
