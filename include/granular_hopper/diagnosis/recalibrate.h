@@ -48,8 +48,8 @@ struct FitSettings {
   int polish_evaluations = 0;         // then a derivative-free polish (NLopt BOBYQA) with at most this many
 };
 
-/// Fits the named parameters (positive, fitted in log space so they stay positive, within 1e-3x to 1e3x of the
-/// model's value) to every trial's channels at once, each channel scaled by `scale` (empty: ChannelScales of
+/// Fits the named parameters (positive, in smooth bounded log coordinates that keep them within 1e-3x to 1e3x of
+/// the model's value, friction coefficients at most 2) to every trial's channels at once with Ceres, each channel scaled by `scale` (empty: ChannelScales of
 /// these trials).
 Recalibration Recalibrate(const std::vector<AlignedTrial>& trials, const PlateScenario& model,
                           const std::vector<std::string>& names, const std::vector<double>& scale = {},
