@@ -3,20 +3,23 @@
 #include <yaml-cpp/yaml.h>
 
 #include <cmath>
+#include <filesystem>
 #include <random>
+#include <stdexcept>
 
 #include "granular_hopper/core/errors.h"
 #include "granular_hopper/core/plate_trial.h"
 #include "granular_hopper/diagnosis/recalibrate.h"
+#include "granular_hopper/diagnosis/report.h"
 
 namespace granular_hopper::diagnosis {
 
-PlateRecording RecordTruthTrial(const PlateScenario& truth, const TrialDesign& design, const RecordOptions& o,
-                                const std::string& source) {
+PlateRecording SimulateRecording(const PlateScenario& scenario, const TrialDesign& design, const RecordOptions& o,
+                                 const std::string& source) {
   core::RequireIn("recording period", o.period_s, core::Interval::Positive(), "s");
   core::RequireIn("pose noise sigma", o.pose_sigma_m, core::Interval::NonNegative(), "m");
   core::RequireIn("terrain noise sigma", o.terrain_sigma_N, core::Interval::NonNegative(), "N");
-  auto backend = MakePlateBackend(truth);
+  auto backend = MakePlateBackend(StableStep(scenario));
   const auto profile = core::KickoffProfile::HalfSine(design.f_max_N, design.t_end_s, core::DegToRad(design.angle_deg));
   core::PlateTrial trial(*backend, profile, o.post_drive_s);
   std::mt19937 rng(o.seed);
@@ -225,7 +228,7 @@ std::vector<PlateRecording> RecordCase(const ConcealedCase& c) {
     const TrialDesign& d = c.trials[k];
     const std::string source = c.name + "_" + std::to_string(k) + "_" + core::FormatShort(d.angle_deg) + "deg_" +
                                core::FormatShort(d.f_max_N) + "N.bag";
-    out.push_back(RecordTruthTrial(c.truth, d, o, source));
+    out.push_back(SimulateRecording(c.truth, d, o, source));
   }
   return out;
 }
@@ -240,8 +243,8 @@ std::map<std::string, double> EffectSize(const ConcealedCase& c) {
   double sd = 0.0, ss = 0.0;
   std::size_t n = 0;
   for (const TrialDesign& d : c.trials) {
-    const PlateRecording a = RecordTruthTrial(c.truth, d, clean, "with");
-    const PlateRecording b = RecordTruthTrial(without, d, clean, "without");
+    const PlateRecording a = SimulateRecording(c.truth, d, clean, "with");
+    const PlateRecording b = SimulateRecording(without, d, clean, "without");
     const std::size_t m = std::min(a.position_m.size(), b.position_m.size());
     for (std::size_t i = 0; i < m; ++i) {
       const Eigen::Vector3d e = a.position_m.v[i] - b.position_m.v[i];
@@ -282,6 +285,17 @@ std::string TruthSidecarYaml(const ConcealedCase& c) {
   e << YAML::EndSeq;
   e << YAML::EndMap;
   return std::string(e.c_str()) + "\n";
+}
+
+void WriteCaseFiles(const std::string& dir, const ConcealedCase& c) {
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (ec) throw std::runtime_error("cannot create '" + dir + "': " + ec.message());
+  YAML::Emitter model;
+  model << ToYaml(c.model);
+  WriteTextFile(dir + "/model.yaml",
+                "# the model the diagnosis is given (case " + c.name + ")\n" + std::string(model.c_str()) + "\n");
+  WriteTextFile(dir + "/truth.yaml", "# ground truth: the diagnosis never reads this file\n" + TruthSidecarYaml(c));
 }
 
 }  // namespace granular_hopper::diagnosis

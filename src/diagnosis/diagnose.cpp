@@ -5,7 +5,7 @@
 #include <random>
 
 #include "granular_hopper/core/errors.h"
-#include "granular_hopper/core/plate_trial.h"
+#include "granular_hopper/diagnosis/concealed.h"
 
 namespace granular_hopper::diagnosis {
 
@@ -75,6 +75,11 @@ double TotalNoise(const std::vector<AlignedTrial>& trials, const std::vector<dou
   }
   return count > 0.0 ? std::sqrt(sum / count) : 0.0;
 }
+
+// A trial carries the mismatch when its residual in the located channel is at least this share of the largest
+// trial's [-]; the moving window spans this share of a trial's samples either side [-].
+constexpr double kCarryingFraction = 0.5;
+constexpr double kWindowHalfWidth = 0.025;
 
 // Held-out predictions and bootstrap refits: their scores are not compared by BIC, and they are most of the work.
 const FitSettings kQuick{1e-6, 100, 1};
@@ -162,21 +167,14 @@ std::pair<double, double> DriveOf(const AlignedTrial& a) {
   return {peak, end};
 }
 
-// Depth and slip of a model under a half-sine drive, every millisecond.
-std::pair<std::vector<double>, std::vector<double>> Predict(const PlateScenario& model, double angle_deg,
-                                                            double f_max_N, double t_end_s) {
-  auto backend = MakePlateBackend(StableStep(model));
-  core::PlateTrial trial(*backend, core::KickoffProfile::HalfSine(f_max_N, t_end_s, core::DegToRad(angle_deg)),
-                         model.simulation.post_drive_s);
-  const auto every = std::max<std::int64_t>(1, std::llround(1e-3 / trial.TimeStep()));
-  std::vector<double> depth, slip;
-  while (true) {
-    depth.push_back(-trial.State().p_WPo_m.z());
-    slip.push_back(trial.State().p_WPo_m.x());
-    if (trial.Done()) break;
-    trial.StepUntil(trial.StepIndex() + every);
-  }
-  return {depth, slip};
+// Depth and slip of a model under a half-sine drive, every millisecond (a noise-free recording of it).
+std::pair<std::vector<double>, std::vector<double>> Predict(const PlateScenario& model, const TrialDesign& design) {
+  RecordOptions o;
+  o.pre_samples = 0;
+  o.post_drive_s = model.simulation.post_drive_s;
+  const PlateRecording r = SimulateRecording(model, design, o, "prediction");
+  const auto c = Channels(r.position_m.v, nullptr);
+  return {c[0], c[1]};
 }
 
 double RmsDifference(const std::vector<double>& a, const std::vector<double>& b) {
@@ -196,18 +194,19 @@ SeparatingTrial Separate(const std::vector<AlignedTrial>& trials, const PlateSce
     f0 = std::max(f0, f);
     t0 = std::max(t0, e);
   }
+  // Differences in noise units when the recordings are noisy, else in units of the channel's range [m].
+  const double sd = noise_nrmse[0] > 0.0 ? noise_nrmse[0] / scale[0] : 1.0 / scale[0];
+  const double ss = noise_nrmse[1] > 0.0 ? noise_nrmse[1] / scale[1] : 1.0 / scale[1];
   SeparatingTrial best;
   double best_score = -1.0;
   for (double angle : {90.0, 75.0, 60.0, 45.0, 30.0, 15.0}) {
     for (double ff : {0.5, 1.0, 2.0}) {
       for (double tf : {0.5, 1.0, 2.0}) {
         try {
-          const auto pa = Predict(a, angle, ff * f0, tf * t0);
-          const auto pb = Predict(b, angle, ff * f0, tf * t0);
+          const TrialDesign design{angle, ff * f0, tf * t0};
+          const auto pa = Predict(a, design);
+          const auto pb = Predict(b, design);
           const double dd = RmsDifference(pa.first, pb.first), ds = RmsDifference(pa.second, pb.second);
-          // In noise units when the recordings are noisy, else in units of the channel's range.
-          const double sd = noise_nrmse[0] > 0.0 ? noise_nrmse[0] / scale[0] : 1.0 / scale[0];
-          const double ss = noise_nrmse[1] > 0.0 ? noise_nrmse[1] / scale[1] : 1.0 / scale[1];
           const double score = std::max(dd / sd, ds / ss);
           if (score > best_score) {
             best_score = score;
@@ -228,23 +227,24 @@ Mismatch Locate(const std::vector<AlignedTrial>& trials, const std::vector<Resim
                 double window_fraction) {
   const std::vector<double> scale = ChannelScales(trials);
   const std::vector<std::string> names = ChannelNames(true);
-  // Sum of squares per channel x phase over trials, and per trial x channel.
+  auto index = [&](const std::string& channel) {
+    return static_cast<std::size_t>(std::find(names.begin(), names.end(), channel) - names.begin());
+  };
+  Mismatch m;
+  // Scaled sum of squares per channel x phase over trials, and per trial x channel, from each trial's residuals.
   std::map<std::pair<std::size_t, core::HopPhase>, double> cell;
-  std::vector<std::vector<double>> per_trial(trials.size(), std::vector<double>(4, 0.0));
+  std::vector<std::vector<double>> per_trial(trials.size(), std::vector<double>(names.size(), 0.0));
   double total = 0.0;
   for (std::size_t k = 0; k < trials.size(); ++k) {
-    const auto rec = RecordedChannels(trials[k]);
-    const auto sim = SimulatedChannels(trials[k], sims[k]);
-    for (std::size_t c = 0; c < rec.size(); ++c) {
-      for (std::size_t i = 0; i < rec[c].size(); ++i) {
-        const double r = scale[c] * (rec[c][i] - sim[c][i]);
-        cell[{c, sims[k].phase[i]}] += r * r;
-        per_trial[k][c] += r * r;
-        total += r * r;
-      }
+    m.residuals.push_back(ResidualsByPhase(trials[k], sims[k]));
+    for (const Residual& r : m.residuals.back()) {
+      const std::size_t c = index(r.channel);
+      const double ss = std::pow(scale[c] * r.rms, 2) * static_cast<double>(r.samples);
+      cell[{c, r.phase}] += ss;
+      per_trial[k][c] += ss;
+      total += ss;
     }
   }
-  Mismatch m;
   if (cell.empty()) return m;
   const auto worst =
       std::max_element(cell.begin(), cell.end(), [](const auto& a, const auto& b) { return a.second < b.second; });
@@ -258,33 +258,31 @@ Mismatch Locate(const std::vector<AlignedTrial>& trials, const std::vector<Resim
   for (std::size_t k = 0; k < trials.size(); ++k) {
     m.by_trial.push_back({trials[k].source, DriveAngle(trials[k]) * 180.0 / M_PI,
                           std::sqrt(per_trial[k][c] / static_cast<double>(trials[k].t_s.size()))});
-    if (per_trial[k][c] >= 0.5 * largest && largest > 0.0) {
+    if (per_trial[k][c] >= kCarryingFraction * largest && largest > 0.0) {
       m.trials.push_back(trials[k].source);
       carrying.push_back(k);
     }
   }
-  // The window: the moving mean square of the residual over the carrying trials (aligned grids share t = 0), its
-  // peak within the phase, and the contiguous stretch around it above window_fraction of that peak.
+  // The window: the moving mean square of the residual over the carrying trials (aligned grids share t = 0, so a
+  // sample index is a time), its peak within the phase, and the contiguous stretch around it above window_fraction
+  // of that peak. Prefix sums make each moving mean one subtraction.
   std::vector<double> ms, t;
   std::vector<bool> in_phase;
   for (std::size_t k : carrying) {
     const auto rec = RecordedChannels(trials[k]);
     const auto sim = SimulatedChannels(trials[k], sims[k]);
     const std::size_t n = rec[c].size();
+    std::vector<double> prefix(n + 1, 0.0);
+    for (std::size_t i = 0; i < n; ++i) prefix[i + 1] = prefix[i] + std::pow(scale[c] * (rec[c][i] - sim[c][i]), 2);
     if (ms.size() < n) {
       ms.resize(n, 0.0);
       t.resize(n, 0.0);
       in_phase.resize(n, false);
     }
-    const std::size_t half = std::max<std::size_t>(1, n / 40);
+    const auto half = std::max<std::size_t>(1, static_cast<std::size_t>(kWindowHalfWidth * static_cast<double>(n)));
     for (std::size_t i = 0; i < n; ++i) {
-      double s = 0.0;
       const std::size_t lo = i > half ? i - half : 0, hi = std::min(n - 1, i + half);
-      for (std::size_t j = lo; j <= hi; ++j) {
-        const double r = scale[c] * (rec[c][j] - sim[c][j]);
-        s += r * r;
-      }
-      ms[i] += s / static_cast<double>(hi - lo + 1);
+      ms[i] += (prefix[hi + 1] - prefix[lo]) / static_cast<double>(hi - lo + 1);
       t[i] = trials[k].t_s[i];
       if (sims[k].phase[i] == m.phase) in_phase[i] = true;
     }

@@ -1,7 +1,6 @@
 #include "granular_hopper/diagnosis/recalibrate.h"
 
 #include <ceres/ceres.h>
-#include <nlopt.hpp>
 
 #include <algorithm>
 #include <cmath>
@@ -58,15 +57,18 @@ struct Targets {
   const std::vector<AlignedTrial>* trials = nullptr;
   std::vector<std::vector<std::vector<double>>> recorded;  // [trial][channel][sample]
   std::vector<double> scale;                               // per channel
-  std::size_t size = 0;                                    // residual count
+  std::vector<std::size_t> offset;                         // of trial k's residuals; offset.back() = count
 };
 
 Targets MakeTargets(const std::vector<AlignedTrial>& trials, const std::vector<double>& scale) {
   Targets t;
   t.trials = &trials;
+  t.offset.push_back(0);
   for (const AlignedTrial& a : trials) {
     t.recorded.push_back(Channels(a.position_m, a.terrain_N ? &*a.terrain_N : nullptr));
-    for (const auto& c : t.recorded.back()) t.size += c.size();
+    std::size_t n = 0;
+    for (const auto& c : t.recorded.back()) n += c.size();
+    t.offset.push_back(t.offset.back() + n);
   }
   t.scale = scale.empty() ? ChannelScales(trials) : scale;
   return t;
@@ -76,13 +78,7 @@ Targets MakeTargets(const std::vector<AlignedTrial>& trials, const std::vector<d
 // writes its own slice, so the result does not depend on the thread count); the first failure is rethrown.
 std::vector<double> ScaledResiduals(const Targets& t, const PlateScenario& model) {
   const std::size_t n_trials = t.trials->size();
-  std::vector<std::size_t> offset(n_trials + 1, 0);
-  for (std::size_t k = 0; k < n_trials; ++k) {
-    std::size_t n = 0;
-    for (const auto& c : t.recorded[k]) n += c.size();
-    offset[k + 1] = offset[k] + n;
-  }
-  std::vector<double> out(offset.back());
+  std::vector<double> out(t.offset.back());
   std::vector<std::exception_ptr> failure(n_trials);
 #pragma omp parallel for schedule(dynamic)
   for (std::size_t k = 0; k < n_trials; ++k) {
@@ -90,7 +86,7 @@ std::vector<double> ScaledResiduals(const Targets& t, const PlateScenario& model
       const AlignedTrial& a = (*t.trials)[k];
       const Resimulation sim = Resimulate(a, model);
       const auto simulated = Channels(sim.position_m, a.terrain_N ? &sim.terrain_N : nullptr);
-      std::size_t j = offset[k];
+      std::size_t j = t.offset[k];
       for (std::size_t c = 0; c < simulated.size(); ++c) {
         for (std::size_t i = 0; i < simulated[c].size(); ++i) {
           out[j++] = t.scale[c] * (t.recorded[k][c][i] - simulated[c][i]);
@@ -106,12 +102,10 @@ std::vector<double> ScaledResiduals(const Targets& t, const PlateScenario& model
   return out;
 }
 
-// Bounds come from the coordinates below rather than from Ceres: with bounds its trust-region steps end in a line
-// search that evaluates the numeric Jacobian several times per iteration.
-
 // Fitted coordinates: ln v = c + h tanh(x - kOffset), which keeps v positive and within its range [e^(c-h), e^(c+h)]
-// smoothly. A clamp would leave the cost flat beyond a bound, and a solve that stepped there would have no slope to
-// come back along. The offset keeps x away from zero, where Ceres' relative difference step would vanish.
+// smoothly. Ceres' own bounds would end its trust-region steps in a line search that evaluates the numeric Jacobian
+// several times per iteration; a clamp would leave the cost flat beyond a bound, with no slope to come back along.
+// The offset keeps x away from zero, where Ceres' relative difference step would vanish.
 constexpr double kOffset = 10.0;
 struct Coordinates {
   std::vector<double> c, h;
@@ -123,6 +117,12 @@ struct Coordinates {
   void Add(double lo, double hi) {
     c.push_back(0.5 * (std::log(lo) + std::log(hi)));
     h.push_back(0.5 * (std::log(hi) - std::log(lo)));
+  }
+  // The model with the named parameters at coordinates x.
+  PlateScenario Apply(const PlateScenario& model, const std::vector<std::string>& names, const double* x) const {
+    PlateScenario sc = model;
+    for (std::size_t k = 0; k < names.size(); ++k) SetRomParameter(sc, names[k], Value(k, x[k]));
+    return sc;
   }
 };
 
@@ -137,9 +137,7 @@ struct ModelResiduals {
     // exceptions must not unwind through the solver.
     ++*evaluations;
     try {
-      PlateScenario sc = *model;
-      for (std::size_t k = 0; k < names->size(); ++k) SetRomParameter(sc, (*names)[k], coordinates->Value(k, x[0][k]));
-      const std::vector<double> r = ScaledResiduals(*targets, sc);
+      const std::vector<double> r = ScaledResiduals(*targets, coordinates->Apply(*model, *names, x[0]));
       std::copy(r.begin(), r.end(), residuals);
       return true;
     } catch (const std::exception&) {
@@ -170,59 +168,6 @@ void ChannelSums(const Targets& t, const std::vector<double>& r, std::vector<dou
       (*n)[c] += trial[c].size();
     }
   }
-}
-
-// Derivative-free polish (NLopt's BOBYQA, bounded): quadratic models built from cost values, not from differences,
-// step over the kinks where the trust region of a Jacobian-based solve collapses.
-struct PolishData {
-  const Targets* targets;
-  const PlateScenario* model;
-  const std::vector<std::string>* names;
-  const Coordinates* coordinates;
-  int* evaluations;
-};
-
-double PolishCost(const std::vector<double>& x, std::vector<double>& /*grad*/, void* data) {
-  const auto* d = static_cast<const PolishData*>(data);
-  ++*d->evaluations;
-  try {
-    PlateScenario sc = *d->model;
-    for (std::size_t k = 0; k < x.size(); ++k) SetRomParameter(sc, (*d->names)[k], d->coordinates->Value(k, x[k]));
-    double cost = 0.0;
-    for (double r : ScaledResiduals(*d->targets, sc)) cost += 0.5 * r * r;
-    return cost;
-  } catch (const std::exception&) {
-    return HUGE_VAL;
-  }
-}
-
-void Polish(const Targets& targets, const PlateScenario& model, const std::vector<std::string>& names,
-            const Coordinates& coordinates, const FitSettings& settings, std::vector<double>* x, int* evaluations) {
-  const std::size_t n = names.size();
-  // The coordinates are unbounded; the polish stays within a few units of tanh's argument, beyond which it is flat.
-  std::vector<double> lo(n), hi(n), step(n, 0.02);
-  for (std::size_t k = 0; k < n; ++k) {
-    (*x)[k] = std::clamp((*x)[k], kOffset - 8.0, kOffset + 8.0);
-    lo[k] = kOffset - 9.0;
-    hi[k] = kOffset + 9.0;
-  }
-  PolishData data{&targets, &model, &names, &coordinates, evaluations};
-  nlopt::opt opt(n == 1 ? nlopt::LN_COBYLA : nlopt::LN_BOBYQA, static_cast<unsigned>(n));
-  opt.set_lower_bounds(lo);
-  opt.set_upper_bounds(hi);
-  opt.set_initial_step(step);
-  opt.set_min_objective(PolishCost, &data);
-  opt.set_ftol_rel(1e-10);
-  opt.set_maxeval(settings.polish_evaluations);
-  std::vector<double> y = *x;
-  double cost = 0.0;
-  try {
-    opt.optimize(y, cost);
-  } catch (const std::exception&) {
-    // NLopt ends on round-off or its own limits by throwing; what it holds is still its best point.
-  }
-  std::vector<double> unused;
-  if (PolishCost(y, unused, &data) <= PolishCost(*x, unused, &data)) *x = y;
 }
 
 // A fitted parameter stays within this factor of the model's value, either way [-].
@@ -276,8 +221,8 @@ std::vector<std::string> FittableRomParameters(const PlateScenario& sc) {
   if (t.plasticity.enabled) names.push_back("plasticity.unloading_stiffness");
   if (t.added_mass.enabled) names.push_back("added_mass.mass_per_depth");
   if (t.friction.enabled && t.friction.mode == "fixed") names.push_back("friction.mu");
-  // A coefficient set to zero is a piece the config leaves out (the depth gain of a constant drag); fits run in log
-  // space and could not move it anyway.
+  // A coefficient set to zero is a piece the config leaves out (the depth gain of a constant drag); a fit relative
+  // to its starting value could not move it anyway.
   names.erase(std::remove_if(names.begin(), names.end(), [&](const std::string& n) { return !(*Slot(sc, n) > 0.0); }),
               names.end());
   return names;
@@ -304,7 +249,7 @@ Recalibration Recalibrate(const std::vector<AlignedTrial>& trials, const PlateSc
   }
   const Targets targets = MakeTargets(trials, scale);
 
-  const std::size_t m = targets.size;
+  const std::size_t m = targets.offset.back();
   Recalibration out;
 
   auto* cost = new ceres::DynamicNumericDiffCostFunction<ModelResiduals, ceres::CENTRAL>(
@@ -325,30 +270,24 @@ Recalibration Recalibrate(const std::vector<AlignedTrial>& trials, const PlateSc
   // reports convergence short of the optimum. A fresh solve from there, with a fresh trust region, goes on until a
   // restart no longer lowers the cost.
   ceres::Solver::Summary summary;
-  double initial_cost = 0.0;
   int iterations = 0;
   for (int solve = 0; solve <= settings.restarts; ++solve) {
     ceres::Solve(options, &problem, &summary);
     iterations += static_cast<int>(summary.iterations.size());
-    if (solve == 0) initial_cost = summary.initial_cost;
     if (!(summary.initial_cost - summary.final_cost > 1e-6 * summary.initial_cost)) break;
   }
 
-  if (settings.polish_evaluations > 0) Polish(targets, model, names, coordinates, settings, &x, &out.evaluations);
-
-  out.scenario = model;
-  for (std::size_t k = 0; k < names.size(); ++k) {
-    out.values[names[k]] = coordinates.Value(k, x[k]);
-    SetRomParameter(out.scenario, names[k], out.values[names[k]]);
-  }
+  out.scenario = coordinates.Apply(model, names, x.data());
+  for (std::size_t k = 0; k < names.size(); ++k) out.values[names[k]] = coordinates.Value(k, x[k]);
   ChannelSums(targets, ScaledResiduals(targets, out.scenario), &out.channel_rss_after, &out.channel_count);
   out.iterations = iterations;
-  out.converged = summary.termination_type == ceres::CONVERGENCE;
-  // Ceres' cost is half the sum of squared residuals.
-  out.nrmse_before = std::sqrt(2.0 * initial_cost / static_cast<double>(m));
-  double rss = 0.0;
-  for (double r : out.channel_rss_after) rss += r;
-  out.nrmse_after = std::sqrt(rss / static_cast<double>(m));
+  auto nrmse = [m](const std::vector<double>& rss) {
+    double sum = 0.0;
+    for (double r : rss) sum += r;
+    return std::sqrt(sum / static_cast<double>(m));
+  };
+  out.nrmse_before = nrmse(out.channel_rss_before);
+  out.nrmse_after = nrmse(out.channel_rss_after);
   return out;
 }
 

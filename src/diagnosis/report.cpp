@@ -69,13 +69,6 @@ std::string Sci(double v) {
   return buf;
 }
 
-void WriteFile(const std::string& path, const std::string& text) {
-  std::ofstream f(path);
-  f << text;
-  f.close();
-  if (!f) throw std::runtime_error("cannot write '" + path + "'");
-}
-
 }  // namespace
 
 std::string DiagnosisJson(const Diagnosis& d, const std::vector<AlignedTrial>& trials) {
@@ -89,6 +82,20 @@ std::string DiagnosisJson(const Diagnosis& d, const std::vector<AlignedTrial>& t
             [](const Mismatch::PerTrial& t) {
               return "{\"trial\": " + Quote(t.source) + ", \"angle_deg\": " + Num(t.angle_deg) +
                      ", \"nrmse\": " + Num(t.nrmse) + "}";
+            })
+    << "],\n    \"residuals\": ["
+    << Join(m.residuals,
+            [](const std::vector<Residual>& trial) {
+              return "[" +
+                     Join(trial,
+                          [](const Residual& r) {
+                            return "{\"channel\": " + Quote(r.channel) +
+                                   ", \"phase\": " + Quote(core::PhaseName(r.phase)) +
+                                   ", \"samples\": " + std::to_string(r.samples) + ", \"rms\": " + Num(r.rms) +
+                                   ", \"nrmse\": " + Num(r.nrmse) + ", \"t_start\": " + Num(r.t_start_s) +
+                                   ", \"t_end\": " + Num(r.t_end_s) + "}";
+                          }) +
+                     "]";
             })
     << "]},\n";
   j << "  \"missing_physics\": [" << Join(d.missing_physics, [](const MissingTerm& t) {
@@ -209,12 +216,19 @@ std::string DiagnosisReport(const Diagnosis& d, const std::vector<AlignedTrial>&
   return r.str();
 }
 
+void WriteTextFile(const std::string& path, const std::string& text) {
+  std::ofstream f(path);
+  f << text;
+  f.close();
+  if (!f) throw std::runtime_error("cannot write '" + path + "'");
+}
+
 void WriteDiagnosis(const std::string& dir, const Diagnosis& d, const std::vector<AlignedTrial>& trials) {
   std::error_code ec;
   std::filesystem::create_directories(dir, ec);
   if (ec) throw std::runtime_error("cannot create output directory '" + dir + "': " + ec.message());
-  WriteFile(dir + "/diagnosis.json", DiagnosisJson(d, trials));
-  WriteFile(dir + "/report.md", DiagnosisReport(d, trials));
+  WriteTextFile(dir + "/diagnosis.json", DiagnosisJson(d, trials));
+  WriteTextFile(dir + "/report.md", DiagnosisReport(d, trials));
   for (std::size_t k = 0; k < trials.size(); ++k) {
     const AlignedTrial& a = trials[k];
     std::vector<Resimulation> sims{Resimulate(a, d.baseline_model), Resimulate(a, d.recalibrated_model),
@@ -241,7 +255,7 @@ void WriteDiagnosis(const std::string& dir, const Diagnosis& d, const std::vecto
       }
       csv << "\n";
     }
-    WriteFile(dir + "/series_" + std::to_string(k) + ".csv", csv.str());
+    WriteTextFile(dir + "/series_" + std::to_string(k) + ".csv", csv.str());
   }
 }
 

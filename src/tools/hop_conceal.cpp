@@ -2,11 +2,7 @@
 // the effect concealed, and the ground truth in a sidecar the diagnosis never reads (issue 5).
 //   rosrun granular_hopper hop_conceal --case NAME|all --out DIR [--base CONFIG.yaml]
 // Writes DIR/<case>/trial_<k>.bag, DIR/<case>/model.yaml (what to diagnose against) and DIR/<case>/truth.yaml.
-#include <yaml-cpp/yaml.h>
-
 #include <cstdio>
-#include <filesystem>
-#include <fstream>
 #include <string>
 #include <vector>
 
@@ -26,13 +22,6 @@ int Usage(const char* why) {
   std::fprintf(stderr, "usage: hop_conceal --case NAME|all --out DIR [--base CONFIG.yaml]\n  cases:%s\n",
                names.c_str());
   return 1;
-}
-
-void WriteText(const std::string& path, const std::string& text) {
-  std::ofstream f(path);
-  f << text;
-  f.close();
-  if (!f) throw std::runtime_error("cannot write '" + path + "'");
 }
 
 }  // namespace
@@ -65,18 +54,12 @@ int main(int argc, char** argv) {
     for (const std::string& name : names) {
       const diagnosis::ConcealedCase c = diagnosis::MakeConcealedCase(name, base);
       const std::string dir = out_dir + "/" + name;
-      std::filesystem::create_directories(dir);
+      diagnosis::WriteCaseFiles(dir, c);
       const auto recordings = diagnosis::RecordCase(c);
       for (std::size_t k = 0; k < recordings.size(); ++k) {
         // A real rig's bag says nothing of the truth: no config topic.
         granular_hopper_ros::WritePlateRecording(dir + "/trial_" + std::to_string(k) + ".bag", recordings[k]);
       }
-      YAML::Emitter model;
-      model << ToYaml(c.model);
-      WriteText(dir + "/model.yaml",
-                std::string("# the model the diagnosis is given (case " + name + ")\n") + model.c_str() + "\n");
-      WriteText(dir + "/truth.yaml",
-                "# ground truth: the diagnosis never reads this file\n" + diagnosis::TruthSidecarYaml(c));
       std::printf("%s: %zu trial bag(s), model.yaml, truth.yaml in %s (expected verdict %s)\n", name.c_str(),
                   recordings.size(), dir.c_str(), c.expected_verdict.c_str());
     }

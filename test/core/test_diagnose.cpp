@@ -3,7 +3,9 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
+#include <random>
 
 #include "granular_hopper/diagnosis/concealed.h"
 #include "granular_hopper/diagnosis/diagnose.h"
@@ -41,6 +43,21 @@ void Print(const ConcealedCase& c, const Diagnosis& d) {
   std::printf("[ measure  ]   mismatch: %s in %s, %.3f-%.3f s, share %.2f; %zu simulations\n",
               d.mismatch.channel.c_str(), core::PhaseName(d.mismatch.phase), d.mismatch.t_start_s, d.mismatch.t_end_s,
               d.mismatch.share, static_cast<std::size_t>(d.simulations));
+}
+
+TEST(EstimateNoise, RecoversTheSigmaOfWhiteNoiseOnASmoothSignal) {
+  // A plate-like depth history (100 mm over 0.15 s at 1 kHz) plus Gaussian noise of 1 mm; and the same signal clean.
+  std::mt19937 rng(7);
+  std::normal_distribution<double> noise(0.0, 1e-3);
+  std::vector<double> noisy, clean;
+  for (int i = 0; i < 1000; ++i) {
+    const double t = 1e-3 * (i % 150);
+    const double x = 0.1 * (1.0 - std::cos(M_PI * t / 0.15)) / 2.0;
+    clean.push_back(x);
+    noisy.push_back(x + noise(rng));
+  }
+  EXPECT_NEAR(EstimateNoise(noisy), 1e-3, 0.1e-3);
+  EXPECT_LT(EstimateNoise(clean), 1e-5);
 }
 
 class ConcealedCaseTest : public ::testing::TestWithParam<std::string> {};

@@ -33,10 +33,11 @@ struct RecordOptions {
   unsigned seed = 1;
 };
 
-/// The truth's trial as a recording. Noise is drawn in a fixed order (pose x, pose z, wrench x, wrench z per
-/// sample), so the same seed gives the same recording everywhere. Throws what the truth's backend throws.
-PlateRecording RecordTruthTrial(const PlateScenario& truth, const TrialDesign& design, const RecordOptions& options,
-                                const std::string& source);
+/// A scenario's trial (the "rig" of a concealed case, or a fitted model's prediction) as a recording, simulated at
+/// StableStep. Noise is drawn in a fixed order (pose x, pose z, wrench x, wrench z per sample), so the same seed
+/// gives the same recording everywhere. Throws what the scenario's backend throws.
+PlateRecording SimulateRecording(const PlateScenario& scenario, const TrialDesign& design, const RecordOptions& options,
+                                 const std::string& source);
 
 struct ConcealedCase {
   std::string name;
@@ -66,5 +67,9 @@ std::map<std::string, double> EffectSize(const ConcealedCase& c);
 
 /// The sidecar: the case, its truth and its concealment, as YAML.
 std::string TruthSidecarYaml(const ConcealedCase& c);
+
+/// Writes dir/model.yaml (the model the diagnosis is given) and dir/truth.yaml (the sidecar), creating dir; throws
+/// std::runtime_error naming what it cannot write. The recordings are the caller's to write (as bags).
+void WriteCaseFiles(const std::string& dir, const ConcealedCase& c);
 
 }  // namespace granular_hopper::diagnosis

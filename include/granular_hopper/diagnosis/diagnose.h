@@ -46,6 +46,7 @@ struct Mismatch {
     double nrmse = 0.0;  // of that channel over the whole trial
   };
   std::vector<PerTrial> by_trial;
+  std::vector<std::vector<Residual>> residuals;  // per trial: every channel x phase (ResidualsByPhase)
 };
 
 struct MissingTerm {

@@ -23,12 +23,11 @@ std::vector<std::string> FittableRomParameters(const PlateScenario& sc);
 struct Recalibration {
   std::map<std::string, double> values;          // fitted
   double nrmse_before = 0.0, nrmse_after = 0.0;  // root mean square over trials and channels of the NRMSE
-  int iterations = 0;
-  int evaluations = 0;  // simulations of the whole trial set
+  int iterations = 0;                            // over every solve
+  int evaluations = 0;                           // simulations of the whole trial set
   // Sum of squared scaled residuals per channel (ChannelNames(true) order; 0 and count 0 for an absent channel).
   std::vector<double> channel_rss_before, channel_rss_after;
   std::vector<std::size_t> channel_count;
-  bool converged = false;
   PlateScenario scenario;  // the model with the fitted values
 };
 
@@ -45,12 +44,11 @@ struct FitSettings {
   double function_tolerance = 1e-10;  // relative cost change that ends the fit
   int max_iterations = 100;           // per solve
   int restarts = 3;                   // further solves from the result while they still lower the cost
-  int polish_evaluations = 0;         // then a derivative-free polish (NLopt BOBYQA) with at most this many
 };
 
 /// Fits the named parameters (positive, in smooth bounded log coordinates that keep them within 1e-3x to 1e3x of
-/// the model's value, friction coefficients at most 2) to every trial's channels at once with Ceres, each channel scaled by `scale` (empty: ChannelScales of
-/// these trials).
+/// the model's value, friction coefficients at most 2) to every trial's channels at once with Ceres, each channel
+/// scaled by `scale` (empty: ChannelScales of these trials).
 Recalibration Recalibrate(const std::vector<AlignedTrial>& trials, const PlateScenario& model,
                           const std::vector<std::string>& names, const std::vector<double>& scale = {},
                           const FitSettings& settings = {});

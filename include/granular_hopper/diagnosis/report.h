@@ -16,6 +16,9 @@ std::string DiagnosisJson(const Diagnosis& d, const std::vector<AlignedTrial>& t
 /// after, and the figures (named; drawn by the plot script).
 std::string DiagnosisReport(const Diagnosis& d, const std::vector<AlignedTrial>& trials);
 
+/// Writes text to path; throws std::runtime_error naming the path if it cannot.
+void WriteTextFile(const std::string& path, const std::string& text);
+
 /// Writes dir/diagnosis.json, dir/report.md and dir/series_<k>.csv for trial k (t, phase, then per channel: recorded,
 /// baseline, recalibrated, final model, and the held-out predictions of the recalibrated and final families).
 /// Creates dir if needed; throws std::runtime_error naming a file it cannot write.
