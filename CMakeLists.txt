@@ -76,7 +76,11 @@ add_library(granular_hopper_core
   src/robot_scenario.cpp)
 target_include_directories(granular_hopper_core PUBLIC include ${EIGEN3_INCLUDE_DIR})
 target_link_libraries(granular_hopper_core PUBLIC yaml-cpp OpenMP::OpenMP_CXX urdfdom::urdfdom_model Ceres::ceres NLopt::nlopt_cxx)
-# The DEM inner loop is where the time goes; let the compiler use this machine's vector units only when asked.
+# sqrt never sets errno here, which lets loops that take square roots vectorize (the DEM contact kernel).
+# No semantic interposition: the library's own calls to its exported functions may be inlined (the DEM step's
+# per-grain helpers).
+target_compile_options(granular_hopper_core PRIVATE -fno-math-errno -fno-semantic-interposition)
+# The DEM contact kernel picks AVX-512 / AVX2 at load time anyway; this builds everything else for this CPU too.
 option(GH_NATIVE "Compile the core for this machine's CPU (-march=native)" OFF)
 if(GH_NATIVE)
   target_compile_options(granular_hopper_core PRIVATE -march=native)

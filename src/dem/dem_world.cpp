@@ -35,6 +35,80 @@ void ForEachBlock(int blocks, std::int64_t n, F&& f) {
   }
 }
 
+// Grain-grain contacts are evaluated in batches: the touching pairs of a run of rows are gathered into arrays
+// (one per quantity), the law runs over the arrays in vector registers, and the results are scattered back. The
+// batch stays in L1/L2 cache.
+constexpr int kBatch = 128;
+struct PairBatch {
+  std::int32_t k[kBatch], i[kBatch], j[kBatch];  // list entry and the two grains
+  std::int32_t open[kBatch];                     // entries of pairs that do not touch (their history is cleared)
+  // In: separation x_i - x_j, radii, masses, velocities, angular velocities, histories (updated in place).
+  alignas(64) double dx[kBatch], dy[kBatch], dz[kBatch], ri[kBatch], rj[kBatch], mi[kBatch], mj[kBatch];
+  alignas(64) double vi[3][kBatch], vj[3][kBatch], wi[3][kBatch], wj[3][kBatch], ht[3][kBatch], hr[3][kBatch];
+  // Out: force on i (j gets the opposite) and the torques on i and on j.
+  alignas(64) double f[3][kBatch], ti[3][kBatch], tj[3][kBatch];
+};
+
+template <bool kRolling>
+[[gnu::always_inline]] inline void PairLaw(const ContactModel& model, double dt, int count, PairBatch& b) {
+  const ContactModel m = model;  // a local copy: the stores into the batch cannot alias the coefficients
+#pragma GCC ivdep
+  for (int c = 0; c < count; ++c) {
+    const double r = std::sqrt(b.dx[c] * b.dx[c] + b.dy[c] * b.dy[c] + b.dz[c] * b.dz[c]);
+    const double inv_r = 1.0 / r;
+    const double n[3] = {b.dx[c] * inv_r, b.dy[c] * inv_r, b.dz[c] * inv_r};
+    const double ri = b.ri[c], rj = b.rj[c], rsum = ri + rj;
+    // v_rel = v_i - v_j - (r_i w_i + r_j w_j) x n;  w_rel = w_i - w_j
+    double rw[3], v_rel[3], w_rel[3];
+    for (int a = 0; a < 3; ++a) rw[a] = ri * b.wi[a][c] + rj * b.wj[a][c];
+    v_rel[0] = b.vi[0][c] - b.vj[0][c] - (rw[1] * n[2] - rw[2] * n[1]);
+    v_rel[1] = b.vi[1][c] - b.vj[1][c] - (rw[2] * n[0] - rw[0] * n[2]);
+    v_rel[2] = b.vi[2][c] - b.vj[2][c] - (rw[0] * n[1] - rw[1] * n[0]);
+    for (int a = 0; a < 3; ++a) w_rel[a] = b.wi[a][c] - b.wj[a][c];
+    double ht[3] = {b.ht[0][c], b.ht[1][c], b.ht[2][c]}, hr[3] = {b.hr[0][c], b.hr[1][c], b.hr[2][c]};
+    double f_i[3], f_t[3], f_n, t_roll[3];
+    ContactLaw<kRolling>(m, dt, n, rsum - r, ri * rj / rsum, b.mi[c] * b.mj[c] / (b.mi[c] + b.mj[c]), v_rel, w_rel, ht,
+                         hr, f_i, f_t, f_n, t_roll);
+    // Tangential torques: -r_i n x F_t on i, -r_j n x F_t on j; the rolling torque is equal and opposite.
+    const double nxft[3] = {n[1] * f_t[2] - n[2] * f_t[1], n[2] * f_t[0] - n[0] * f_t[2],
+                            n[0] * f_t[1] - n[1] * f_t[0]};
+    for (int a = 0; a < 3; ++a) {
+      b.ht[a][c] = ht[a];
+      b.hr[a][c] = hr[a];
+      b.f[a][c] = f_i[a];
+      b.ti[a][c] = -ri * nxft[a] + t_roll[a];
+      b.tj[a][c] = -rj * nxft[a] - t_roll[a];
+    }
+  }
+}
+
+// Built for this machine's vector width at load time (AVX-512, AVX2 + FMA, or the baseline), so a generic
+// build still uses the wide units. One machine always runs the same clone: results stay bit-identical there.
+__attribute__((target_clones("default", "arch=x86-64-v3", "arch=x86-64-v4"))) void RunPairLaw(const ContactModel& m,
+                                                                                              double dt, int count,
+                                                                                              PairBatch& b) {
+  if (m.k_roll > 0.0) {
+    PairLaw<true>(m, dt, count, b);
+  } else {
+    PairLaw<false>(m, dt, count, b);
+  }
+}
+
+// As ForEachBlock, over the given block boundaries: block b covers [bounds[b], bounds[b + 1]).
+template <typename F>
+void ForEachRange(const std::vector<std::int64_t>& bounds, F&& f) {
+  const int blocks = static_cast<int>(bounds.size()) - 1;
+  if (blocks <= 1) {
+    f(0, bounds.front(), bounds.back());
+    return;
+  }
+#pragma omp parallel num_threads(blocks)
+  {
+    const int team = omp_get_num_threads();
+    for (int b = omp_get_thread_num(); b < blocks; b += team) f(b, bounds[b], bounds[b + 1]);
+  }
+}
+
 std::string Vec(const Vec3& v) {
   return "(" + FormatNumber(v.x()) + ", " + FormatNumber(v.y()) + ", " + FormatNumber(v.z()) + ")";
 }
@@ -126,6 +200,7 @@ void DemWorld::SetPlate(const Plate& plate, const ContactModel& grain_plate) {
   plate_ = plate;
   grain_plate_ = grain_plate;
   plate_hist_.assign(p_.size(), ContactHistory{});
+  plate_touch_.assign(p_.size(), 0);
   ComputeForces();
 }
 
@@ -133,13 +208,16 @@ void DemWorld::RemovePlate() {
   plate_.reset();
   grain_plate_.reset();
   plate_hist_.clear();
+  plate_touch_.clear();
   plate_loads_ = PlateLoads{};
 }
 
 void DemWorld::ResetNeighbors() {
   for (auto& h : wall_hist_) h.Clear();
   for (auto& h : plate_hist_) h.Clear();
+  std::fill(plate_touch_.begin(), plate_touch_.end(), 0);
   nl_hist_.clear();
+  nl_touch_.clear();
   nl_start_.clear();
   nl_j_.clear();
   BuildNeighbors();
@@ -188,6 +266,7 @@ void DemWorld::BuildNeighbors() {
   std::vector<std::int32_t> new_start(n + 1, 0);
   std::vector<std::vector<std::int32_t>> rows_j(nt);
   std::vector<std::vector<ContactHistory>> rows_h(nt);
+  std::vector<std::vector<std::uint8_t>> rows_t(nt);
   std::vector<std::int32_t>& row_count = scratch_row_count_;
   row_count.assign(n, 0);
   const double skin = settings_.skin_m;
@@ -240,7 +319,10 @@ void DemWorld::BuildNeighbors() {
       for (std::int32_t j : cand) {
         while (old_k < old_end && nl_j_[old_k] < j) ++old_k;
         rows_j[tid].push_back(j);
-        rows_h[tid].push_back(old_k < old_end && nl_j_[old_k] == j ? nl_hist_[old_k] : ContactHistory{});
+        const bool kept = old_k < old_end && nl_j_[old_k] == j;
+        rows_h[tid].push_back(kept ? nl_hist_[old_k] : ContactHistory{});
+        // A pair whose history is zero needs no clearing when it opens; the pair loop keeps the flags current.
+        rows_t[tid].push_back(kept && nl_touch_[old_k]);
       }
       row_count[i] = static_cast<std::int32_t>(cand.size());
     }
@@ -251,19 +333,30 @@ void DemWorld::BuildNeighbors() {
   for (std::int32_t i = 0; i < n; ++i) new_start[i + 1] = new_start[i] + row_count[i];
   std::vector<std::int32_t> new_j(new_start[n]);
   std::vector<ContactHistory> new_h(new_start[n]);
+  std::vector<std::uint8_t> new_t(new_start[n]);
   // Each block holds one contiguous range of rows, so block order is row order.
   std::size_t offset = 0;
   for (int t = 0; t < nt; ++t) {
     std::copy(rows_j[t].begin(), rows_j[t].end(), new_j.begin() + offset);
     std::copy(rows_h[t].begin(), rows_h[t].end(), new_h.begin() + offset);
+    std::copy(rows_t[t].begin(), rows_t[t].end(), new_t.begin() + offset);
     offset += rows_j[t].size();
   }
   nl_start_.swap(new_start);
   nl_j_.swap(new_j);
   nl_hist_.swap(new_h);
+  nl_touch_.swap(new_t);
   block_lo_.assign(nt + 1, 0);
   block_hi_.assign(nt, 0);
-  for (int b = 0; b <= nt; ++b) block_lo_[b] = static_cast<std::int64_t>(n) * b / nt;
+  // Blocks of about equal numbers of list entries (grains near the surface or a wall have fewer neighbours, so
+  // equal numbers of rows leave one thread waiting).
+  const std::int64_t entries = nl_start_[n];
+  block_lo_[nt] = n;
+  for (int b = 1; b < nt; ++b) {
+    const std::int64_t target = entries * b / nt;
+    block_lo_[b] = std::upper_bound(nl_start_.begin(), nl_start_.end(), target) - nl_start_.begin() - 1;
+    block_lo_[b] = std::max(block_lo_[b], block_lo_[b - 1]);
+  }
   for (int b = 0; b < nt; ++b) {
     std::int64_t hi = block_lo_[b + 1];
     for (std::int64_t k = nl_start_[block_lo_[b]]; k < nl_start_[block_lo_[b + 1]]; ++k) {
@@ -323,7 +416,7 @@ void DemWorld::ComputeForces(bool packed) {
   }
 
   // Block b writes only its own buffer (for i and for the partners j), so no two threads touch one vector.
-  ForEachBlock(nt, n, [&](int tid, std::int64_t lo_i, std::int64_t hi_i) {
+  ForEachRange(block_lo_, [&](int tid, std::int64_t lo_i, std::int64_t hi_i) {
     Accum* acc = acc_[tid].data();
     std::fill(acc + block_lo_[tid], acc + block_hi_[tid], Accum{});
     PlateLoads& loads = plate_loads_thread_[tid];
@@ -336,6 +429,80 @@ void DemWorld::ComputeForces(bool packed) {
         acc[k].t[a] += t[a];
       }
     };
+    // Grain-grain pairs of this block's rows, a batch at a time.
+    PairBatch b;  // on the stack: ~40 KB, no initialisation needed
+    int nc = 0, no = 0;
+    auto flush = [&]() {
+      for (int q = 0; q < no; ++q) nl_hist_[b.open[q]].Clear();
+      for (int q = 0; q < nc; ++q) {
+        const PosR& pi = pos_r_[b.i[q]];
+        const PosR& pj = pos_r_[b.j[q]];
+        const Motion& mi = motion_[b.i[q]];
+        const Motion& mj = motion_[b.j[q]];
+        const ContactHistory& h = nl_hist_[b.k[q]];
+        b.dx[q] = pi.x - pj.x;
+        b.dy[q] = pi.y - pj.y;
+        b.dz[q] = pi.z - pj.z;
+        b.ri[q] = pi.r;
+        b.rj[q] = pj.r;
+        b.mi[q] = mi.m;
+        b.mj[q] = mj.m;
+        for (int a = 0; a < 3; ++a) {
+          b.vi[a][q] = mi.v[a];
+          b.vj[a][q] = mj.v[a];
+          b.wi[a][q] = mi.w[a];
+          b.wj[a][q] = mj.w[a];
+          b.ht[a][q] = h.tangential[a];
+          b.hr[a][q] = h.rolling[a];
+        }
+      }
+      RunPairLaw(grain_grain_, dt, nc, b);
+      for (int q = 0; q < nc; ++q) {
+        ContactHistory& h = nl_hist_[b.k[q]];
+        Accum& ai = acc[b.i[q]];
+        Accum& aj = acc[b.j[q]];
+        for (int a = 0; a < 3; ++a) {
+          h.tangential[a] = b.ht[a][q];
+          h.rolling[a] = b.hr[a][q];
+          ai.f[a] += b.f[a][q];
+          ai.t[a] += b.ti[a][q];
+          aj.f[a] -= b.f[a][q];
+          aj.t[a] += b.tj[a][q];
+        }
+      }
+      nc = no = 0;
+    };
+    // Partners are scattered over a few megabytes: ask for their data well before it is read (the list entry
+    // kAhead places on for positions; for a touching pair, its motion and force buffer before the batch runs).
+    constexpr std::int32_t kAhead = 16;
+    const std::int32_t last_k = nl_start_[hi_i] - 1;
+    std::uint8_t* touched = nl_touch_.data();
+    for (std::int64_t i = lo_i; i < hi_i; ++i) {
+      const PosR pi = pos_r_[i];
+      for (std::int32_t k = nl_start_[i]; k < nl_start_[i + 1]; ++k) {
+        const std::int32_t j = nl_j_[k];
+        __builtin_prefetch(&pos_r_[nl_j_[std::min(k + kAhead, last_k)]]);
+        __builtin_prefetch(&motion_[j]);
+        __builtin_prefetch(&acc[j], 1);
+        const PosR& pj = pos_r_[j];
+        const double dx = pi.x - pj.x, dy = pi.y - pj.y, dz = pi.z - pj.z;
+        const double rsum = pi.r + pj.r;
+        // Branch-free sorting into touching and open pairs (whether a pair touches is a coin flip to the CPU).
+        const bool touch = dx * dx + dy * dy + dz * dz < rsum * rsum;
+        // Only a pair that touched last step and no longer does has a history to clear.
+        const bool was = touched[k];
+        touched[k] = touch;
+        b.k[nc] = k;
+        b.i[nc] = static_cast<std::int32_t>(i);
+        b.j[nc] = j;
+        b.open[no] = k;
+        nc += touch;
+        no += was && !touch;
+        if (nc == kBatch || no == kBatch) flush();
+      }
+    }
+    flush();
+
     for (std::int64_t i = lo_i; i < hi_i; ++i) {
       const PosR pi = pos_r_[i];
       const Vec3 xi(pi.x, pi.y, pi.z);
@@ -344,35 +511,6 @@ void DemWorld::ComputeForces(bool packed) {
       const double mi = mo_i.m;
       const Vec3 vi(mo_i.v[0], mo_i.v[1], mo_i.v[2]);
       const Vec3 wi(mo_i.w[0], mo_i.w[1], mo_i.w[2]);
-      Vec3 fi = Vec3::Zero(), ti = Vec3::Zero();
-      for (std::int32_t k = nl_start_[i]; k < nl_start_[i + 1]; ++k) {
-        const std::int32_t j = nl_j_[k];
-        const PosR& pj = pos_r_[j];
-        const Vec3 d(pi.x - pj.x, pi.y - pj.y, pi.z - pj.z);
-        const double rsum = ri + pj.r;
-        const double r2 = d.squaredNorm();
-        if (r2 >= rsum * rsum) {
-          nl_hist_[k].Clear();
-          continue;
-        }
-        const Motion& mo_j = motion_[j];
-        const Vec3 vj(mo_j.v[0], mo_j.v[1], mo_j.v[2]);
-        const Vec3 wj(mo_j.w[0], mo_j.w[1], mo_j.w[2]);
-        const double r = std::sqrt(r2);
-        const double rj = pj.r;
-        c.n = d / r;
-        c.delta = rsum - r;
-        c.R_eff = ri * rj / rsum;
-        c.m_eff = mi * mo_j.m / (mi + mo_j.m);
-        c.v_rel = vi - vj - (ri * wi + rj * wj).cross(c.n);
-        c.w_rel = wi - wj;
-        EvaluateContact(grain_grain_, c, dt, nl_hist_[k], o);
-        const Vec3 nxft = c.n.cross(o.tangential);
-        fi += o.force_i;
-        ti += -ri * nxft + o.roll_torque_i;
-        add(j, -o.force_i, -rj * nxft - o.roll_torque_i);
-      }
-      add(i, fi, ti);
       Vec3 f_i = Vec3::Zero(), t_i = Vec3::Zero();
 
       // Walls: planes with inward normals; the wall is at rest with infinite radius and mass. Only grains that
@@ -404,10 +542,16 @@ void DemWorld::ComputeForces(bool packed) {
         // Closest point of the box to the centre; inside the box the nearest face decides.
         const Vec3 q = xi.cwiseMax(plate_lo).cwiseMin(plate_hi);
         Vec3 d = xi - q;
-        double dist = d.norm();
-        if (dist >= ri) {
-          h.Clear();
+        const double dist2 = d.squaredNorm();
+        if (dist2 >= ri * ri) {
+          // Almost every grain, every step: only one that just left the plate has a history to clear.
+          if (plate_touch_[i]) {
+            h.Clear();
+            plate_touch_[i] = 0;
+          }
         } else {
+          plate_touch_[i] = 1;
+          double dist = std::sqrt(dist2);
           Vec3 normal;
           if (dist > 0.0) {
             normal = d / dist;
@@ -601,6 +745,7 @@ double DemWorld::BytesPerParticle() const {
   const double n = static_cast<double>(p_.size());
   double bytes = 3.0 * sizeof(Vec3) * n + 4.0 * sizeof(double) * n;  // state
   bytes += (sizeof(std::int32_t) + sizeof(ContactHistory)) * static_cast<double>(nl_j_.capacity());
+  bytes += static_cast<double>(nl_touch_.capacity() + plate_touch_.capacity());                  // touch flags
   bytes += sizeof(std::int32_t) * static_cast<double>(nl_start_.capacity()) + sizeof(Vec3) * n;  // list, x at build
   bytes += sizeof(ContactHistory) * static_cast<double>(wall_hist_.capacity() + plate_hist_.capacity());
   bytes += (sizeof(Accum) * settings_.threads + 2.0 * sizeof(Vec3) + sizeof(PosR) + sizeof(Motion)) * n;

@@ -9,7 +9,9 @@
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <cmath>
+#include <limits>
 #include <optional>
 #include <string>
 
@@ -124,58 +126,103 @@ struct ContactOutput {
   Vec3 roll_torque_i;  // rolling-resistance torque on i (j gets the opposite)
 };
 
-/// Evaluates one contact and advances its history by dt. The tangential torques follow from force and
-/// radii (-R_i n x F_t on i, -R_j n x F_t on j); the caller applies them.
-[[gnu::always_inline]] inline void EvaluateContact(const ContactModel& m, const ContactInput& c, double dt,
-                                                   ContactHistory& h, ContactOutput& out) {
-  const double a = std::sqrt(c.R_eff * c.delta);
+namespace internal {
+
+/// Keeps a history vector xi in the tangent plane of unit normal n, at its old length. Branch-free (selects, not
+/// jumps) so that a loop over contacts vectorizes; xi = 0 stays 0.
+[[gnu::always_inline]] inline void RotateIntoPlane(const double n[3], double xi[3]) {
+  const double len2 = xi[0] * xi[0] + xi[1] * xi[1] + xi[2] * xi[2];
+  const double s = xi[0] * n[0] + xi[1] * n[1] + xi[2] * n[2];
+  for (int a = 0; a < 3; ++a) xi[a] -= s * n[a];
+  const double new2 = xi[0] * xi[0] + xi[1] * xi[1] + xi[2] * xi[2];
+  // Every value is computed before it is selected: a vectorizing compiler must not see a branch.
+  const double grow = std::sqrt(len2 / std::max(new2, std::numeric_limits<double>::min()));
+  const double scale = new2 > 0.0 ? grow : 1.0;
+  for (int a = 0; a < 3; ++a) xi[a] *= scale;
+}
+
+/// Scales f to at most `cap` in length; when it was longer, the history spring is reset to the one that gives the
+/// capped force, xi = -(f + eta v) / k (sliding). Branch-free, as above.
+[[gnu::always_inline]] inline void CapAndSlide(double cap, double k, double eta, const double v[3], double f[3],
+                                               double xi[3]) {
+  const double mag2 = f[0] * f[0] + f[1] * f[1] + f[2] * f[2];
+  const bool slip = mag2 > cap * cap;
+  const double shrink = cap / std::sqrt(std::max(mag2, std::numeric_limits<double>::min()));
+  const double scale = slip ? shrink : 1.0;
+  const double inv_k = 1.0 / k;
+  for (int a = 0; a < 3; ++a) {
+    f[a] *= scale;
+    const double slid = -(f[a] + eta * v[a]) * inv_k;
+    xi[a] = slip ? slid : xi[a];
+  }
+}
+
+}  // namespace internal
+
+/// The contact law on plain doubles: n (unit, from j to i), overlap delta > 0, R*, m*, the contact-point velocity
+/// of i relative to j and omega_i - omega_j. Advances the tangential (ht) and rolling (hr) histories by dt and
+/// returns the force on i, its tangential part, the normal force and the rolling torque on i. Free of branches
+/// on the data, so the grain-grain kernel runs it over many contacts at once in vector registers; kRolling is
+/// whether the model has a rolling law (m.k_roll > 0).
+template <bool kRolling>
+[[gnu::always_inline]] inline void ContactLaw(const ContactModel& m, double dt, const double n[3], double delta,
+                                              double R_eff, double m_eff, const double v_rel[3], const double w_rel[3],
+                                              double ht[3], double hr[3], double f_i[3], double f_t[3], double& f_n,
+                                              double t_roll[3]) {
+  const double a = std::sqrt(R_eff * delta);
   const double k_n = m.four_thirds_E_eff * a;
-  const double eta_n = m.alpha * std::sqrt(c.m_eff * k_n);
-  const double v_n = c.v_rel.dot(c.n);
+  const double eta_n = m.alpha * std::sqrt(m_eff * k_n);
+  const double v_n = v_rel[0] * n[0] + v_rel[1] * n[1] + v_rel[2] * n[2];
   // limit_damping: the pair never attracts.
-  const double f_n = std::max(0.0, k_n * c.delta - eta_n * v_n);
-  const Vec3 v_t = c.v_rel - v_n * c.n;
+  f_n = std::max(0.0, k_n * delta - eta_n * v_n);
+  double v_t[3];
+  for (int c = 0; c < 3; ++c) v_t[c] = v_rel[c] - v_n * n[c];
 
-  // Keep the history in the current tangent plane, at its old length.
-  auto rotate_into_plane = [&c](Vec3& xi) {
-    const double len2 = xi.squaredNorm();
-    if (len2 == 0.0) return;
-    xi -= xi.dot(c.n) * c.n;
-    const double new2 = xi.squaredNorm();
-    if (new2 > 0.0) xi *= std::sqrt(len2 / new2);
-  };
-
-  rotate_into_plane(h.tangential);
-  h.tangential += v_t * dt;
+  internal::RotateIntoPlane(n, ht);
   const double k_t = m.eight_G_eff * a;
   const double eta_t = m.x_t * eta_n;
-  Vec3 f_t = -k_t * h.tangential - eta_t * v_t;
-  const double f_t_cap = m.mu * f_n;
-  const double f_t_mag2 = f_t.squaredNorm();
-  if (f_t_mag2 > f_t_cap * f_t_cap) {
-    f_t *= f_t_cap / std::sqrt(f_t_mag2);
-    h.tangential = -(f_t + eta_t * v_t) / k_t;
+  for (int c = 0; c < 3; ++c) {
+    ht[c] += v_t[c] * dt;
+    f_t[c] = -k_t * ht[c] - eta_t * v_t[c];
   }
+  internal::CapAndSlide(m.mu * f_n, k_t, eta_t, v_t, f_t, ht);
+  for (int c = 0; c < 3; ++c) f_i[c] = f_n * n[c] + f_t[c];
 
-  out.normal = f_n;
-  out.tangential = f_t;
-  out.force_i = f_n * c.n + f_t;
-
-  if (m.k_roll > 0.0) {
-    const Vec3 v_roll = c.R_eff * c.w_rel.cross(c.n);
-    rotate_into_plane(h.rolling);
-    h.rolling += v_roll * dt;
-    Vec3 f_r = -m.k_roll * h.rolling - m.gamma_roll * v_roll;
-    const double f_r_cap = m.mu_roll * f_n;
-    const double f_r_mag2 = f_r.squaredNorm();
-    if (f_r_mag2 > f_r_cap * f_r_cap) {
-      f_r *= f_r_cap / std::sqrt(f_r_mag2);
-      h.rolling = -(f_r + m.gamma_roll * v_roll) / m.k_roll;
+  if constexpr (kRolling) {
+    // v_roll = R* w_rel x n
+    const double v_roll[3] = {R_eff * (w_rel[1] * n[2] - w_rel[2] * n[1]), R_eff * (w_rel[2] * n[0] - w_rel[0] * n[2]),
+                              R_eff * (w_rel[0] * n[1] - w_rel[1] * n[0])};
+    internal::RotateIntoPlane(n, hr);
+    double f_r[3];
+    for (int c = 0; c < 3; ++c) {
+      hr[c] += v_roll[c] * dt;
+      f_r[c] = -m.k_roll * hr[c] - m.gamma_roll * v_roll[c];
     }
-    out.roll_torque_i = c.R_eff * c.n.cross(f_r);
+    internal::CapAndSlide(m.mu_roll * f_n, m.k_roll, m.gamma_roll, v_roll, f_r, hr);
+    // R* n x f_r
+    t_roll[0] = R_eff * (n[1] * f_r[2] - n[2] * f_r[1]);
+    t_roll[1] = R_eff * (n[2] * f_r[0] - n[0] * f_r[2]);
+    t_roll[2] = R_eff * (n[0] * f_r[1] - n[1] * f_r[0]);
   } else {
-    out.roll_torque_i.setZero();
+    for (int c = 0; c < 3; ++c) t_roll[c] = 0.0;
   }
+}
+
+/// Evaluates one contact and advances its history by dt (ContactLaw on Eigen types). The tangential torques
+/// follow from force and radii (-R_i n x F_t on i, -R_j n x F_t on j); the caller applies them.
+[[gnu::always_inline]] inline void EvaluateContact(const ContactModel& m, const ContactInput& c, double dt,
+                                                   ContactHistory& h, ContactOutput& out) {
+  double f_i[3], f_t[3], t_roll[3];
+  if (m.k_roll > 0.0) {
+    ContactLaw<true>(m, dt, c.n.data(), c.delta, c.R_eff, c.m_eff, c.v_rel.data(), c.w_rel.data(), h.tangential.data(),
+                     h.rolling.data(), f_i, f_t, out.normal, t_roll);
+  } else {
+    ContactLaw<false>(m, dt, c.n.data(), c.delta, c.R_eff, c.m_eff, c.v_rel.data(), c.w_rel.data(), h.tangential.data(),
+                      h.rolling.data(), f_i, f_t, out.normal, t_roll);
+  }
+  out.force_i = Vec3(f_i[0], f_i[1], f_i[2]);
+  out.tangential = Vec3(f_t[0], f_t[1], f_t[2]);
+  out.roll_torque_i = Vec3(t_roll[0], t_roll[1], t_roll[2]);
 }
 
 /// Rayleigh critical time step of a grain of radius R and density rho [s].

@@ -142,6 +142,7 @@ class DemWorld {
   // Half Verlet list in CSR form: the pairs (i, nl_j_[k]) for k in [nl_start_[i], nl_start_[i+1]), j > i.
   std::vector<std::int32_t> nl_start_, nl_j_;
   std::vector<ContactHistory> nl_hist_;
+  std::vector<std::uint8_t> nl_touch_;  // per entry: the pair touched in the last step (else its history is zero)
   std::vector<Vec3> x_at_build_;
   std::vector<std::int32_t> wall_slot_;  // per grain: its block in wall_hist_, -1 if it was not near a wall
   // Per-grain scratch of BuildNeighbors, reused from one rebuild to the next.
@@ -149,6 +150,7 @@ class DemWorld {
   std::vector<std::int64_t> scratch_cell_index_;
   std::vector<ContactHistory> wall_hist_;   // NumWalls() per grain near a wall
   std::vector<ContactHistory> plate_hist_;  // one per grain
+  std::vector<std::uint8_t> plate_touch_;   // per grain: touched the plate in the last step
   // Hot per-grain data packed for the pair loop (one or two cache lines per partner), refreshed every step.
   struct alignas(32) PosR {
     double x, y, z, r;
