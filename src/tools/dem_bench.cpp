@@ -1,7 +1,9 @@
 // dem_bench: DEM throughput on the plate-intrusion workload (90 deg kick, first --steps steps of the drive) for
 // several bed sizes and thread counts, plus memory per grain. With --export DIR it also writes each prepared
 // bed, with the plate, as a LAMMPS data file so scripts/bench_dem can run the same scenario in LAMMPS.
-//   dem_bench [--sizes 10000,40000,160000] [--threads 1,2] [--steps 2000] [--reps 3] [--export DIR]
+// With --curve FILE it then runs the whole kick (to t_end) on the first bed with the last thread count and writes
+// the plate's travel along the axis every 100 steps (t_s,depth_m), to compare with LAMMPS' on the same deck.
+//   dem_bench [--sizes 10000,40000,160000] [--threads 1,2] [--steps 2000] [--reps 3] [--export DIR] [--curve FILE]
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -19,6 +21,10 @@
 namespace {
 
 using namespace granular_hopper;
+
+constexpr const char* kUsage =
+    "dem_bench [--sizes 10000,40000,160000] [--threads 1,2] [--steps 2000] [--reps 3] [--export DIR] "
+    "[--curve FILE] [--cache DIR]";
 
 std::vector<double> List(const std::string& text) {
   std::vector<double> out;
@@ -57,8 +63,8 @@ double LammpsRestitution(double alpha) {
   return 0.5 * (lo + hi);
 }
 
-void WriteLammpsDeck(const dem::DemPlateConfig& c, std::size_t plate_spheres, const std::string& data_file,
-                     const std::string& path) {
+void WriteLammpsDeck(const dem::DemPlateConfig& c, std::size_t plate_spheres, double plate_z0,
+                     const std::string& data_file, const std::string& path) {
   const dem::GrainSpec& g = c.bed.grain;
   const double e = LammpsRestitution(dem::RestitutionDamping::AlphaForRestitution(g.restitution));
   char law[512];
@@ -78,7 +84,8 @@ void WriteLammpsDeck(const dem::DemPlateConfig& c, std::size_t plate_spheres, co
     << "units si\natom_style sphere\natom_modify map array\nboundary f f f\nnewton on\ncomm_modify vel yes\n"
     // Split the box along x only, as the anchor does: the bed fills only the bottom of the tall box.
     << "processors * 1 1\n"
-    << "read_data " << data_file << "\n"
+    // The deck runs next to its data file (scripts/bench_dem runs LAMMPS in that directory).
+    << "read_data " << data_file.substr(data_file.find_last_of('/') + 1) << "\n"
     << "neighbor " << 0.3 * g.radius_m << " bin\nneigh_modify delay 0 every 1 check yes exclude type 2 2\n"
     << "pair_style granular\n"
     << "pair_coeff 1 1 " << model(g.friction) << "\n"
@@ -96,6 +103,11 @@ void WriteLammpsDeck(const dem::DemPlateConfig& c, std::size_t plate_spheres, co
     << "fix drive plate addforce 0.0 0.0 v_fz\n"
     << "timestep " << c.TimeStep() << "\n"
     << "thermo 500\n"
+    << "# The plate's travel along the axis (down), every 100 steps, for the depth-curve comparison.\n"
+    << "variable curve index plate_depth.csv\n"
+    << "variable z0 equal " << plate_z0 << "\n"
+    << "variable t equal elapsed*dt\nvariable depth equal v_z0-xcm(plate,z)\n"
+    << "fix curve all print 100 \"${t},${depth}\" file ${curve} screen no title \"t_s,depth_m\"\n"
     << "run ${steps}\n";
 }
 
@@ -128,7 +140,10 @@ void ExportLammps(const dem::DemPlate& plate, const std::string& path) {
   for (const auto& x : plate_spheres)
     f << id++ << " 2 " << 2 * rp << " " << plate_rho << " " << x.x() << " " << x.y() << " " << x.z() << "\n";
   std::fprintf(stderr, "  exported %s: %zu grains, %zu plate spheres\n", path.c_str(), p.size(), plate_spheres.size());
-  WriteLammpsDeck(plate.config(), plate_spheres.size(), path, path.substr(0, path.size() - 5) + ".in");
+  dem::Vec3 centroid = dem::Vec3::Zero();
+  for (const auto& x : plate_spheres) centroid += x;
+  centroid /= static_cast<double>(plate_spheres.size());
+  WriteLammpsDeck(plate.config(), plate_spheres.size(), centroid.z(), path, path.substr(0, path.size() - 5) + ".in");
 }
 
 }  // namespace
@@ -136,10 +151,15 @@ void ExportLammps(const dem::DemPlate& plate, const std::string& path) {
 int main(int argc, char** argv) {
   std::vector<double> sizes{10000, 40000, 160000}, threads{1, 2};
   int steps = 2000, reps = 3;
-  std::string export_dir;
+  std::string export_dir, curve_file;
   std::string cache = std::string(std::getenv("HOME") ? std::getenv("HOME") : "/tmp") + "/.cache/granular_hopper/beds";
-  for (int i = 1; i + 1 < argc; i += 2) {
-    const std::string a = argv[i], v = argv[i + 1];
+  for (int i = 1; i < argc; i += 2) {
+    const std::string a = argv[i];
+    if (i + 1 == argc) {
+      std::fprintf(stderr, "dem_bench: %s needs a value\nusage: %s\n", a.c_str(), kUsage);
+      return 2;
+    }
+    const std::string v = argv[i + 1];
     if (a == "--sizes")
       sizes = List(v);
     else if (a == "--threads")
@@ -152,8 +172,10 @@ int main(int argc, char** argv) {
       export_dir = v;
     else if (a == "--cache")
       cache = v;
+    else if (a == "--curve")
+      curve_file = v;
     else {
-      std::fprintf(stderr, "dem_bench: unknown argument %s\n", a.c_str());
+      std::fprintf(stderr, "dem_bench: unknown argument %s\nusage: %s\n", a.c_str(), kUsage);
       return 2;
     }
   }
@@ -182,6 +204,27 @@ int main(int argc, char** argv) {
           std::fflush(stdout);
         }
       }
+    }
+    if (!curve_file.empty()) {
+      // The whole kick on the first bed, with the last thread count, as the LAMMPS deck runs it.
+      dem::DemPlateConfig c =
+          Scenario(static_cast<std::int64_t>(sizes.front()), static_cast<int>(threads.back()), cache);
+      dem::DemPlate plate(c, nullptr);
+      const auto profile = core::PaperProfile(core::DegToRad(90.0));
+      plate.Reset(profile.angle_rad());
+      std::ofstream out(curve_file);
+      if (!out) throw core::InvalidArgument("dem_bench: cannot write --curve " + curve_file);
+      out << "t_s,depth_m\n";
+      out.precision(9);
+      const std::int64_t steps_to_end = std::llround(profile.t_end_s() / c.TimeStep());
+      for (std::int64_t s = 0; s <= steps_to_end; ++s) {
+        if (s % 100 == 0) out << s * c.TimeStep() << "," << plate.State().s_axis_m << "\n";
+        if (s % 2000 == 0)
+          std::fprintf(stderr, "  depth curve: step %lld of %lld\n", static_cast<long long>(s),
+                       static_cast<long long>(steps_to_end));
+        if (s < steps_to_end) plate.Step(profile.Force(s * c.TimeStep()));
+      }
+      std::fprintf(stderr, "  wrote %s (%lld steps)\n", curve_file.c_str(), static_cast<long long>(steps_to_end));
     }
     return 0;
   } catch (const std::exception& e) {
