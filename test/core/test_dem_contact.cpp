@@ -107,6 +107,110 @@ TEST(DemHertz, PeakForceAndContactTimeMatchHertzTheory) {
   EXPECT_NEAR(hit.exit_speed, v0, 1e-3 * v0);  // no damping: elastic
 }
 
+// Two equal grains head on (the batched grain-grain kernel): R* = r/2, m* = m/2, relative speed v0.
+TEST(DemHertz, TwoGrainsCollideAsHertzTheorySays) {
+  const double r = 1e-3, v0 = 1.0;
+  const double m = kRho * 4.0 / 3.0 * kPi * r * r * r;
+  const double e_star = kE / (2.0 * (1.0 - kNu * kNu));
+  const double r_eff = 0.5 * r, m_eff = 0.5 * m;
+  const double k = 4.0 / 3.0 * e_star * std::sqrt(r_eff);
+  const double d_max = std::pow(1.25 * m_eff * v0 * v0 / k, 0.4);
+  const double f_max = k * std::pow(d_max, 1.5);
+  const double t_c = 2.0 * d_max / v0 * 0.4 * std::tgamma(0.4) * std::tgamma(0.5) / std::tgamma(0.9);
+  for (double e : {1.0, 0.5}) {
+    Particles p;
+    p.Add(Vec3(0.5 - 1.0005 * r, 0.5, 0.5), r, kRho);
+    p.Add(Vec3(0.5 + 1.0005 * r, 0.5, 0.5), r, kRho);
+    p.v[0] = Vec3(0.5 * v0, 0.0, 0.0);
+    p.v[1] = Vec3(-0.5 * v0, 0.0, 0.0);
+    Container box;
+    DemSettings s;
+    s.dt_s = t_c / 4000.0;
+    s.gravity = Vec3::Zero();
+    DemWorld w(std::move(p), box, Model(e, 0.3), Model(e, 0.3), s);
+    double peak = 0.0;
+    int in_contact = 0;
+    bool touched = false;
+    for (int step = 0; step < 100000; ++step) {
+      w.Step();
+      const double gap = w.particles().x[1].x() - w.particles().x[0].x() - 2.0 * r;
+      if (gap < 0.0) {
+        touched = true;
+        ++in_contact;
+        peak = std::max(peak, -w.forces()[0].x());
+        EXPECT_EQ(w.forces()[0].x(), -w.forces()[1].x());  // action and reaction
+      } else if (touched) {
+        break;
+      }
+    }
+    const double exit = w.particles().v[1].x() - w.particles().v[0].x();
+    std::printf("[ measure  ] two grains e=%.1f: peak %.4f N (theory %.4f), contact %.4g s (theory %.4g), e %.4f\n", e,
+                peak, f_max, in_contact * s.dt_s, t_c, exit / v0);
+    EXPECT_NEAR(exit / v0, e, 0.02 * e);
+    if (e == 1.0) {
+      EXPECT_NEAR(peak / f_max, 1.0, 0.02);
+      EXPECT_NEAR(in_contact * s.dt_s / t_c, 1.0, 0.02);
+    }
+  }
+}
+
+// The batched grain-grain kernel applies the same law as the single-contact one: an oblique, spinning, sliding
+// pair (friction and rolling caps both active), force and torques on both grains, over several steps of history.
+TEST(DemLaws, BatchedGrainPairsMatchTheSingleContactLaw) {
+  const double r0 = 1.0e-3, r1 = 1.3e-3;
+  const ContactModel law = Model(0.6, 0.45, SdsRolling(5000.0, 1.0, 0.15));
+  Particles p;
+  p.Add(Vec3(0.5, 0.5, 0.5), r0, kRho);
+  const Vec3 n_dir = Vec3(0.3, -0.5, 0.8).normalized();
+  p.Add(Vec3(0.5, 0.5, 0.5) - (r0 + r1 - 2e-6) * n_dir, r1, kRho);  // 2 um overlap; n points from 1 to 0
+  p.v[0] = Vec3(0.3, 0.1, -0.03);
+  p.v[1] = Vec3(-0.01, 0.04, 0.02);
+  p.w[0] = Vec3(50.0, -30.0, 20.0);
+  p.w[1] = Vec3(-10.0, 40.0, 60.0);
+  Container box;
+  DemSettings s;
+  s.dt_s = 1e-8;
+  s.gravity = Vec3::Zero();
+  DemWorld w(p, box, law, law, s);
+  ContactHistory h;
+  for (int step = 0; step < 5; ++step) {
+    // The reference: the same state through EvaluateContact. Velocity Verlet evaluates forces at the half-kicked
+    // velocities, v(t + dt) - dt/2 F/m (at the start, at v(0)).
+    const Particles& q = w.particles();
+    const double half = step == 0 ? 0.0 : 0.5 * s.dt_s;
+    Vec3 v[2], om[2];
+    for (int g = 0; g < 2; ++g) {
+      v[g] = q.v[g] - half * q.inv_mass[g] * w.forces()[g];
+      om[g] = q.w[g] - half * q.inv_inertia[g] * w.torques()[g];
+    }
+    const Vec3 d = q.x[0] - q.x[1];
+    ContactInput c;
+    c.n = d.normalized();
+    c.delta = r0 + r1 - d.norm();
+    c.R_eff = r0 * r1 / (r0 + r1);
+    c.m_eff = q.mass[0] * q.mass[1] / (q.mass[0] + q.mass[1]);
+    c.v_rel = v[0] - v[1] - (r0 * om[0] + r1 * om[1]).cross(c.n);
+    c.w_rel = om[0] - om[1];
+    ContactOutput o;
+    EvaluateContact(law, c, s.dt_s, h, o);
+    const Vec3 t0 = -r0 * c.n.cross(o.tangential) + o.roll_torque_i;
+    const Vec3 t1 = -r1 * c.n.cross(o.tangential) - o.roll_torque_i;
+    const double f_scale = o.force_i.norm(), t_scale = t0.norm() + t1.norm();
+    ASSERT_GT(o.tangential.norm(), 0.0);
+    ASSERT_GT(o.roll_torque_i.norm(), 0.0);
+    EXPECT_LT((w.forces()[0] - o.force_i).norm(), 1e-9 * f_scale) << "step " << step;
+    EXPECT_LT((w.forces()[1] + o.force_i).norm(), 1e-9 * f_scale) << "step " << step;
+    EXPECT_LT((w.torques()[0] - t0).norm(), 1e-9 * t_scale) << "step " << step;
+    EXPECT_LT((w.torques()[1] - t1).norm(), 1e-9 * t_scale) << "step " << step;
+    if (step == 0) {
+      // Sliding and skidding: friction and rolling resistance sit on their caps.
+      EXPECT_NEAR(o.tangential.norm(), 0.45 * o.normal, 1e-9 * o.normal);
+      EXPECT_NEAR(o.roll_torque_i.norm(), c.R_eff * 0.15 * o.normal, 1e-9 * c.R_eff * o.normal);
+    }
+    w.Step();
+  }
+}
+
 TEST(DemDamping, RestitutionMatchesTheConfiguredValueAtAnySpeed) {
   for (double e : {0.2, 0.5, 0.8}) {
     for (double v0 : {0.3, 3.0}) {
