@@ -315,7 +315,10 @@ int HopperSim::Run() {
       const PendingHop next = std::move(queue_.front());
       queue_.pop_front();
       RunHop(next);
-      if (options_.max_trials > 0 && static_cast<int>(trials_done_) >= options_.max_trials) break;
+      if (options_.max_trials > 0 && static_cast<int>(trials_done_) >= options_.max_trials) {
+        LetPublishersDrain();  // the last trial's final messages, before the node exits
+        break;
+      }
       continue;
     }
     if (clock_.IdleTick()) topics_->PublishPose(clock_.Now(), robot::SampleOf(*robot_, robot::RobotPhase::kStanding));

@@ -57,4 +57,12 @@ bool SimClock::IdleTick() {
   return true;
 }
 
+void LetPublishersDrain(double wall_s) {
+  const ros::WallTime end = ros::WallTime::now() + ros::WallDuration(wall_s);
+  while (ros::ok() && !StopRequested() && ros::WallTime::now() < end) {
+    ros::spinOnce();
+    ros::WallDuration(0.01).sleep();
+  }
+}
+
 }  // namespace granular_hopper_ros

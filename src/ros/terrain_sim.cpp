@@ -228,7 +228,10 @@ int TerrainSim::Run() {
       PendingTrial next = std::move(queue_.front());
       queue_.pop_front();
       RunTrial(std::move(next));
-      if (options_.max_trials > 0 && static_cast<int>(trials_done_) >= options_.max_trials) break;
+      if (options_.max_trials > 0 && static_cast<int>(trials_done_) >= options_.max_trials) {
+        LetPublishersDrain();  // the last trial's final messages, before the node exits
+        break;
+      }
       continue;
     }
     if (replay) break;

@@ -77,7 +77,9 @@ class RobotTopics(unittest.TestCase):
         pub.publish(util.spring_command(60.0))
         code, out = util.finish(sim, 60)
         self.assertEqual(code, 0, out)
-        time.sleep(0.5)  # wall time: the simulator, and with it /clock, has stopped
+        # Wall time: the simulator, and with it /clock, has stopped. Its final metrics may still be in flight.
+        util.wait_for(lambda: self.finals(), 5, "the final /hop/metrics")
+        time.sleep(0.2)
         with self.lock:
             got = {t: list(v) for t, v in self.got.items()}
         for topic in TOPICS:

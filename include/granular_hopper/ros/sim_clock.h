@@ -12,6 +12,10 @@ namespace granular_hopper_ros {
 void RequestStop();
 bool StopRequested();
 
+/// Spins for wall_s seconds (or until a stop request) so that messages still queued on outgoing connections reach
+/// their subscribers: roscpp drops them if the process exits first, e.g. the final hop metrics after max_trials.
+void LetPublishersDrain(double wall_s = 0.5);
+
 class SimClock {
  public:
   /// rate: real-time factor, 0 = as fast as possible. start_time_s: the first /clock (never 0, which ROS reads as
