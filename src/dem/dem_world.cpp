@@ -19,20 +19,27 @@ using core::SimulationError;
 namespace {
 constexpr double kPi = 3.14159265358979323846;
 
-// Runs f(block, begin, end) over `blocks` contiguous blocks of [0, n), in parallel when blocks > 1. Block b
-// always covers the same range and writes its own buffers, so results do not depend on thread scheduling; a
+// Runs f(block, bound(block), bound(block + 1)) for each of `blocks` contiguous blocks, in parallel when blocks > 1.
+// Block b always covers the same range and writes its own buffers, so results do not depend on thread scheduling; a
 // single block runs inline, without OpenMP's overhead.
-template <typename F>
-void ForEachBlock(int blocks, std::int64_t n, F&& f) {
+template <typename Bound, typename F>
+void ForEachBlockOf(int blocks, Bound&& bound, F&& f) {
   if (blocks <= 1) {
-    f(0, std::int64_t{0}, n);
+    f(0, bound(0), bound(1));
     return;
   }
 #pragma omp parallel num_threads(blocks)
   {
     const int team = omp_get_num_threads();
-    for (int b = omp_get_thread_num(); b < blocks; b += team) f(b, n * b / blocks, n * (b + 1) / blocks);
+    for (int b = omp_get_thread_num(); b < blocks; b += team) f(b, bound(b), bound(b + 1));
   }
+}
+
+// Equal blocks of [0, n).
+template <typename F>
+void ForEachBlock(int blocks, std::int64_t n, F&& f) {
+  ForEachBlockOf(
+      blocks, [n, blocks](int b) { return n * b / blocks; }, f);
 }
 
 // Grain-grain contacts are evaluated in batches: the touching pairs of a run of rows are gathered into arrays
@@ -97,16 +104,8 @@ __attribute__((target_clones("default", "arch=x86-64-v3", "arch=x86-64-v4"))) vo
 // As ForEachBlock, over the given block boundaries: block b covers [bounds[b], bounds[b + 1]).
 template <typename F>
 void ForEachRange(const std::vector<std::int64_t>& bounds, F&& f) {
-  const int blocks = static_cast<int>(bounds.size()) - 1;
-  if (blocks <= 1) {
-    f(0, bounds.front(), bounds.back());
-    return;
-  }
-#pragma omp parallel num_threads(blocks)
-  {
-    const int team = omp_get_num_threads();
-    for (int b = omp_get_thread_num(); b < blocks; b += team) f(b, bounds[b], bounds[b + 1]);
-  }
+  ForEachBlockOf(
+      static_cast<int>(bounds.size()) - 1, [&bounds](int b) { return bounds[b]; }, f);
 }
 
 std::string Vec(const Vec3& v) {

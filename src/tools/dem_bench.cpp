@@ -146,6 +146,26 @@ void ExportLammps(const dem::DemPlate& plate, const std::string& path) {
   WriteLammpsDeck(plate.config(), plate_spheres.size(), centroid.z(), path, path.substr(0, path.size() - 5) + ".in");
 }
 
+// The whole 90 deg kick (to t_end) on a prepared plate, as the LAMMPS deck runs it: travel every 100 steps.
+void WriteDepthCurve(dem::DemPlate& plate, const std::string& path) {
+  const auto profile = core::PaperProfile(core::DegToRad(90.0));
+  const double dt = plate.config().TimeStep();
+  plate.Reset(profile.angle_rad());
+  std::ofstream out(path);
+  if (!out) throw core::InvalidArgument("dem_bench: cannot write --curve " + path);
+  out << "t_s,depth_m\n";
+  out.precision(9);
+  const std::int64_t steps_to_end = std::llround(profile.t_end_s() / dt);
+  for (std::int64_t s = 0; s <= steps_to_end; ++s) {
+    if (s % 100 == 0) out << s * dt << "," << plate.State().s_axis_m << "\n";
+    if (s % 2000 == 0)
+      std::fprintf(stderr, "  depth curve: step %lld of %lld\n", static_cast<long long>(s),
+                   static_cast<long long>(steps_to_end));
+    if (s < steps_to_end) plate.Step(profile.Force(s * dt));
+  }
+  std::fprintf(stderr, "  wrote %s (%lld steps)\n", path.c_str(), static_cast<long long>(steps_to_end));
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -203,28 +223,9 @@ int main(int argc, char** argv) {
                       n * steps / loop, plate.world().BytesPerParticle());
           std::fflush(stdout);
         }
+        // The curve reuses this bed and its rested plate (first bed, last thread count).
+        if (!curve_file.empty() && n == sizes.front() && t == threads.back()) WriteDepthCurve(plate, curve_file);
       }
-    }
-    if (!curve_file.empty()) {
-      // The whole kick on the first bed, with the last thread count, as the LAMMPS deck runs it.
-      dem::DemPlateConfig c =
-          Scenario(static_cast<std::int64_t>(sizes.front()), static_cast<int>(threads.back()), cache);
-      dem::DemPlate plate(c, nullptr);
-      const auto profile = core::PaperProfile(core::DegToRad(90.0));
-      plate.Reset(profile.angle_rad());
-      std::ofstream out(curve_file);
-      if (!out) throw core::InvalidArgument("dem_bench: cannot write --curve " + curve_file);
-      out << "t_s,depth_m\n";
-      out.precision(9);
-      const std::int64_t steps_to_end = std::llround(profile.t_end_s() / c.TimeStep());
-      for (std::int64_t s = 0; s <= steps_to_end; ++s) {
-        if (s % 100 == 0) out << s * c.TimeStep() << "," << plate.State().s_axis_m << "\n";
-        if (s % 2000 == 0)
-          std::fprintf(stderr, "  depth curve: step %lld of %lld\n", static_cast<long long>(s),
-                       static_cast<long long>(steps_to_end));
-        if (s < steps_to_end) plate.Step(profile.Force(s * c.TimeStep()));
-      }
-      std::fprintf(stderr, "  wrote %s (%lld steps)\n", curve_file.c_str(), static_cast<long long>(steps_to_end));
     }
     return 0;
   } catch (const std::exception& e) {
