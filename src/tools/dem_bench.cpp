@@ -3,12 +3,17 @@
 // bed, with the plate, as a LAMMPS data file so scripts/bench_dem can run the same scenario in LAMMPS.
 // With --curve FILE it then runs the whole kick (to t_end) on the first bed with the last thread count and writes
 // the plate's travel along the axis every 100 steps (t_s,depth_m), to compare with LAMMPS' on the same deck.
+// --lammps-plate picks how the exported deck represents the plate (flat, the default, or spheres; see LammpsPlate).
 //   dem_bench [--sizes 10000,40000,160000] [--threads 1,2] [--steps 2000] [--reps 3] [--export DIR] [--curve FILE]
+//             [--cache DIR] [--lammps-plate flat|spheres] [--lammps CMD]
+// --lammps CMD runs LAMMPS on the exported deck right after each of our timed runs, with the same thread count as
+// MPI ranks (CMD is run in the export directory with {deck} {ranks} {steps} {log} filled in), and prints its rows.
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
+#include <memory>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -24,7 +29,7 @@ using namespace granular_hopper;
 
 constexpr const char* kUsage =
     "dem_bench [--sizes 10000,40000,160000] [--threads 1,2] [--steps 2000] [--reps 3] [--export DIR] "
-    "[--curve FILE] [--cache DIR]";
+    "[--curve FILE] [--cache DIR] [--lammps-plate flat|spheres] [--lammps CMD]";
 
 std::vector<double> List(const std::string& text) {
   std::vector<double> out;
@@ -63,10 +68,28 @@ double LammpsRestitution(double alpha) {
   return 0.5 * (lo + hi);
 }
 
-void WriteLammpsDeck(const dem::DemPlateConfig& c, std::size_t plate_spheres, double plate_z0,
-                     const std::string& data_file, const std::string& path) {
+// How the plate appears in the LAMMPS deck. LAMMPS has no force-driven box, so either
+//  - kFlat: a block region whose faces are granular walls (fix wall/gran/region), moved each step to follow a
+//    proxy particle that carries the plate's mass and integrates F(t) - M g - (force of the plate on the bed);
+//    that force is what the bed feels beyond its gravity and container walls. Same flat faces as ours; or
+//  - kSpheres: a rigid body of touching r = 1.5 mm spheres (the reference anchor's way): bumpy faces, rounded
+//    edges and a smaller footprint, which is a different plate.
+enum class LammpsPlate { kFlat, kSpheres };
+
+struct LammpsPlateExport {
+  LammpsPlate kind = LammpsPlate::kFlat;
+  std::size_t atoms = 1;                      // type-2 atoms: the proxy, or the plate's spheres
+  dem::Vec3 lo = dem::Vec3::Zero(), hi = lo;  // kFlat: the plate's faces
+  double z0 = 0.0;                            // height of the plate's tracked point at the start
+};
+
+void WriteLammpsDeck(const dem::DemPlateConfig& c, const LammpsPlateExport& plate, const std::string& data_file,
+                     const std::string& path) {
   const dem::GrainSpec& g = c.bed.grain;
   const double e = LammpsRestitution(dem::RestitutionDamping::AlphaForRestitution(g.restitution));
+  const auto profile = core::PaperProfile(core::DegToRad(90.0));
+  const double gz = c.bed.gravity_mps2;
+  const bool flat = plate.kind == LammpsPlate::kFlat;
   char law[512];
   auto model = [&](double mu) {
     std::snprintf(law, sizeof(law),
@@ -76,6 +99,8 @@ void WriteLammpsDeck(const dem::DemPlateConfig& c, std::size_t plate_spheres, do
                   g.rolling_friction);
     return std::string(law);
   };
+  // With a flat plate the container walls report their per-grain forces (`contacts`) for the plate's balance.
+  const std::string report = flat ? " contacts" : "";
   std::ofstream f(path);
   f.precision(12);
   f << "# Written by granular_hopper dem_bench: the same bed, contact laws, step and 90 deg kick as its own run.\n"
@@ -86,46 +111,79 @@ void WriteLammpsDeck(const dem::DemPlateConfig& c, std::size_t plate_spheres, do
     << "processors * 1 1\n"
     // The deck runs next to its data file (scripts/bench_dem runs LAMMPS in that directory).
     << "read_data " << data_file.substr(data_file.find_last_of('/') + 1) << "\n"
-    << "neighbor " << 0.3 * g.radius_m << " bin\nneigh_modify delay 0 every 1 check yes exclude type 2 2\n"
+    << "neighbor " << 0.3 * g.radius_m << " bin\nneigh_modify delay 0 every 1 check yes "
+    << (flat ? "exclude type 1 2 exclude type 2 2" : "exclude type 2 2") << "\n"
     << "pair_style granular\n"
     << "pair_coeff 1 1 " << model(g.friction) << "\n"
     << "pair_coeff 1 2 " << model(c.plate_friction) << "\n"
     << "pair_coeff 2 2 " << model(g.friction) << "\n"
     << "group bed type 1\ngroup plate type 2\n"
-    << "fix g all gravity " << c.bed.gravity_mps2 << " vector 0 0 -1\n"
-    << "fix wx bed wall/gran granular " << model(g.wall_friction) << " xplane 0 " << c.bed.box_size_m.x() << "\n"
-    << "fix wy bed wall/gran granular " << model(g.wall_friction) << " yplane 0 " << c.bed.box_size_m.y() << "\n"
-    << "fix wz bed wall/gran granular " << model(g.wall_friction) << " zplane 0 NULL\n"
+    << "fix g " << (flat ? "bed" : "all") << " gravity " << gz << " vector 0 0 -1\n"
+    << "fix wx bed wall/gran granular " << model(g.wall_friction) << " xplane 0 " << c.bed.box_size_m.x() << report
+    << "\n"
+    << "fix wy bed wall/gran granular " << model(g.wall_friction) << " yplane 0 " << c.bed.box_size_m.y() << report
+    << "\n"
+    << "fix wz bed wall/gran granular " << model(g.wall_friction) << " zplane 0 NULL" << report << "\n"
     << "fix int bed nve/sphere\n"
-    << "# The plate: one rigid body free only along z (the 90 deg axis), driven by F(t) = 500 sin(pi t / 0.1).\n"
-    << "fix body plate rigid/nve single force * off off on torque * off off off\n"
-    << "variable fz equal -500.0*sin(PI*elapsed*dt/0.1)/" << plate_spheres << "\n"
-    << "fix drive plate addforce 0.0 0.0 v_fz\n"
-    << "timestep " << c.TimeStep() << "\n"
+    << "variable z0 equal " << plate.z0 << "\n"
+    << "variable t equal elapsed*dt\n";
+  char drive[128];
+  std::snprintf(drive, sizeof(drive), "-%.9g*sin(PI*v_t/%.9g)", profile.f_max_N(), profile.t_end_s());
+  if (flat) {
+    f << "# The plate: a flat box free only along z (the 90 deg axis), driven by F(t) = Fmax sin(pi t / t_end).\n"
+      << "# Its faces are a granular-wall region that follows the proxy particle (type 2, the plate's mass).\n"
+      << "variable dz equal xcm(plate,z)-v_z0\n"
+      << "region slab block " << plate.lo.x() << " " << plate.hi.x() << " " << plate.lo.y() << " " << plate.hi.y()
+      << " " << plate.lo.z() << " " << plate.hi.z() << " side out move NULL NULL v_dz units box\n"
+      << "fix pw bed wall/gran/region granular " << model(c.plate_friction) << " region slab\n"
+      << "fix pint plate nve\n"
+      // Grain-grain forces cancel in the sum, so what the bed feels beyond gravity and the walls is the plate.
+      << "compute fb bed reduce sum fz\n"
+      << "compute fw bed reduce sum f_wx[4] f_wy[4] f_wz[4]\n"
+      << "variable mbed equal mass(bed)\n"
+      << "variable fpg equal c_fb+v_mbed*" << gz << "-c_fw[1]-c_fw[2]-c_fw[3]\n"
+      << "variable fz equal " << drive << "-" << c.plate_mass_kg << "*" << gz
+      << "-v_fpg\n"
+      // Defined after the walls, so it sees this step's complete grain forces.
+      << "fix drive plate addforce 0.0 0.0 v_fz\n";
+  } else {
+    f << "# The plate: one rigid body of spheres free only along z (the 90 deg axis), driven by F(t).\n"
+      << "fix body plate rigid/nve single force * off off on torque * off off off\n"
+      << "variable fz equal (" << drive << ")/" << plate.atoms << "\n"
+      << "fix drive plate addforce 0.0 0.0 v_fz\n";
+  }
+  f << "timestep " << c.TimeStep() << "\n"
     << "thermo 500\n"
     << "# The plate's travel along the axis (down), every 100 steps, for the depth-curve comparison.\n"
     << "variable curve index plate_depth.csv\n"
-    << "variable z0 equal " << plate_z0 << "\n"
-    << "variable t equal elapsed*dt\nvariable depth equal v_z0-xcm(plate,z)\n"
+    << "variable depth equal v_z0-xcm(plate,z)\n"
     << "fix curve all print 100 \"${t},${depth}\" file ${curve} screen no title \"t_s,depth_m\"\n"
     << "run ${steps}\n";
 }
 
-void ExportLammps(const dem::DemPlate& plate, const std::string& path) {
-  // Grains are type 1; the plate is a grid of type-2 spheres on its faces (LAMMPS has no force-driven box).
+void ExportLammps(const dem::DemPlate& plate, LammpsPlate kind, const std::string& path) {
+  // Grains are type 1; the plate is type 2: its proxy particle (kFlat) or the spheres on a grid (kSpheres).
   const dem::Particles& p = plate.world().particles();
   const dem::Plate& pl = plate.world().plate();
-  const double rp = 0.0015;
-  std::vector<dem::Vec3> plate_spheres;
-  const dem::Vec3 lo = pl.center - pl.half_extents, hi = pl.center + pl.half_extents;
-  for (double x = lo.x() + rp; x <= hi.x() - rp + 1e-12; x += 2 * rp)
-    for (double y = lo.y() + rp; y <= hi.y() - rp + 1e-12; y += 2 * rp)
-      for (double z = lo.z() + rp; z <= hi.z() - rp + 1e-12; z += 2 * rp) plate_spheres.emplace_back(x, y, z);
+  LammpsPlateExport ex;
+  ex.kind = kind;
+  ex.lo = pl.center - pl.half_extents;
+  ex.hi = pl.center + pl.half_extents;
+  const double rp = kind == LammpsPlate::kFlat ? 0.0005 : 0.0015;
+  std::vector<dem::Vec3> plate_atoms;
+  if (kind == LammpsPlate::kFlat) {
+    plate_atoms.push_back(pl.center);
+  } else {
+    for (double x = ex.lo.x() + rp; x <= ex.hi.x() - rp + 1e-12; x += 2 * rp)
+      for (double y = ex.lo.y() + rp; y <= ex.hi.y() - rp + 1e-12; y += 2 * rp)
+        for (double z = ex.lo.z() + rp; z <= ex.hi.z() - rp + 1e-12; z += 2 * rp) plate_atoms.emplace_back(x, y, z);
+  }
+  ex.atoms = plate_atoms.size();
   const dem::Vec3 box = plate.config().bed.box_size_m;
   std::ofstream f(path);
   f.precision(12);
-  f << "granular_hopper bed for LAMMPS (grains type 1, plate spheres type 2)\n\n"
-    << p.size() + plate_spheres.size() << " atoms\n2 atom types\n\n"
+  f << "granular_hopper bed for LAMMPS (grains type 1, plate type 2)\n\n"
+    << p.size() + plate_atoms.size() << " atoms\n2 atom types\n\n"
     << -0.01 << " " << box.x() + 0.01 << " xlo xhi\n"
     << -0.01 << " " << box.y() + 0.01 << " ylo yhi\n"
     << -0.01 << " " << 2.0 * box.z() << " zlo zhi\n\nAtoms # sphere\n\n";
@@ -135,15 +193,17 @@ void ExportLammps(const dem::DemPlate& plate, const std::string& path) {
     f << id++ << " 1 " << 2 * p.radius[i] << " " << rho << " " << p.x[i].x() << " " << p.x[i].y() << " " << p.x[i].z()
       << "\n";
   }
+  // The type-2 atoms together carry the plate's mass.
   const double sphere_volume = 4.0 / 3.0 * 3.14159265358979323846 * rp * rp * rp;
-  const double plate_rho = pl.mass_kg / (static_cast<double>(plate_spheres.size()) * sphere_volume);
-  for (const auto& x : plate_spheres)
+  const double plate_rho = pl.mass_kg / (static_cast<double>(plate_atoms.size()) * sphere_volume);
+  for (const auto& x : plate_atoms)
     f << id++ << " 2 " << 2 * rp << " " << plate_rho << " " << x.x() << " " << x.y() << " " << x.z() << "\n";
-  std::fprintf(stderr, "  exported %s: %zu grains, %zu plate spheres\n", path.c_str(), p.size(), plate_spheres.size());
+  std::fprintf(stderr, "  exported %s: %zu grains, plate as %s\n", path.c_str(), p.size(),
+               kind == LammpsPlate::kFlat ? "a flat wall region" : (std::to_string(ex.atoms) + " spheres").c_str());
   dem::Vec3 centroid = dem::Vec3::Zero();
-  for (const auto& x : plate_spheres) centroid += x;
-  centroid /= static_cast<double>(plate_spheres.size());
-  WriteLammpsDeck(plate.config(), plate_spheres.size(), centroid.z(), path, path.substr(0, path.size() - 5) + ".in");
+  for (const auto& x : plate_atoms) centroid += x;
+  ex.z0 = centroid.z() / static_cast<double>(plate_atoms.size());
+  WriteLammpsDeck(plate.config(), ex, path, path.substr(0, path.size() - 5) + ".in");
 }
 
 // The whole 90 deg kick (to t_end) on a prepared plate, as the LAMMPS deck runs it: travel every 100 steps.
@@ -166,12 +226,38 @@ void WriteDepthCurve(dem::DemPlate& plate, const std::string& path) {
   std::fprintf(stderr, "  wrote %s (%lld steps)\n", path.c_str(), static_cast<long long>(steps_to_end));
 }
 
+// Runs LAMMPS on the exported deck of `n` grains with `ranks` MPI ranks: the command template, run in the export
+// directory, with {deck} {ranks} {steps} {log} replaced. Returns the loop time LAMMPS reports.
+double RunLammps(const std::string& tmpl, const std::string& dir, std::int64_t n, int ranks, int steps, int rep) {
+  const std::string deck = "bed_" + std::to_string(n) + ".in";
+  const std::string log =
+      "lammps_" + std::to_string(n) + "_np" + std::to_string(ranks) + "_" + std::to_string(rep) + ".log";
+  std::string cmd = tmpl;
+  auto put = [&cmd](const std::string& key, const std::string& value) {
+    for (std::size_t at; (at = cmd.find(key)) != std::string::npos;) cmd.replace(at, key.size(), value);
+  };
+  put("{deck}", deck);
+  put("{ranks}", std::to_string(ranks));
+  put("{steps}", std::to_string(steps));
+  put("{log}", log);
+  const std::string full = "cd '" + dir + "' && " + cmd;
+  if (std::system(full.c_str()) != 0) throw core::SimulationError("dem_bench: LAMMPS failed: " + full);
+  std::ifstream in(dir + "/" + log);
+  double loop = -1.0;
+  for (std::string line; std::getline(in, line);) {
+    if (line.rfind("Loop time of ", 0) == 0) loop = std::atof(line.c_str() + 13);
+  }
+  if (!(loop > 0.0)) throw core::SimulationError("dem_bench: no 'Loop time of' in " + dir + "/" + log);
+  return loop;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   std::vector<double> sizes{10000, 40000, 160000}, threads{1, 2};
   int steps = 2000, reps = 3;
-  std::string export_dir, curve_file;
+  std::string export_dir, curve_file, lammps_cmd;
+  LammpsPlate lammps_plate = LammpsPlate::kFlat;
   std::string cache = std::string(std::getenv("HOME") ? std::getenv("HOME") : "/tmp") + "/.cache/granular_hopper/beds";
   for (int i = 1; i < argc; i += 2) {
     const std::string a = argv[i];
@@ -194,37 +280,75 @@ int main(int argc, char** argv) {
       cache = v;
     else if (a == "--curve")
       curve_file = v;
-    else {
+    else if (a == "--lammps")
+      lammps_cmd = v;
+    else if (a == "--lammps-plate") {
+      if (v != "flat" && v != "spheres") {
+        std::fprintf(stderr, "dem_bench: --lammps-plate %s: expected flat or spheres\nusage: %s\n", v.c_str(), kUsage);
+        return 2;
+      }
+      lammps_plate = v == "flat" ? LammpsPlate::kFlat : LammpsPlate::kSpheres;
+    } else {
       std::fprintf(stderr, "dem_bench: unknown argument %s\nusage: %s\n", a.c_str(), kUsage);
       return 2;
     }
   }
   try {
+    if (!lammps_cmd.empty() && export_dir.empty())
+      throw core::InvalidArgument("dem_bench: --lammps needs --export DIR");
     std::printf("engine,N_bed,threads,rep,steps,dt,loop_s,particle_steps_per_s,bytes_per_particle\n");
+    // Every bed and rested plate first, then the timed runs round-robin (rep by rep, each case, ours then
+    // LAMMPS): this VM's speed drifts over minutes, and interleaving spreads the drift over every figure alike.
+    struct Case {
+      std::int64_t n;
+      int threads;
+      std::unique_ptr<dem::DemPlate> plate;
+    };
+    std::vector<Case> cases;
+    const auto profile = core::PaperProfile(core::DegToRad(90.0));
     for (double n : sizes) {
       for (double t : threads) {
-        dem::DemPlateConfig c = Scenario(static_cast<std::int64_t>(n), static_cast<int>(t), cache);
+        const dem::DemPlateConfig c = Scenario(static_cast<std::int64_t>(n), static_cast<int>(t), cache);
         const auto prep0 = std::chrono::steady_clock::now();
-        dem::DemPlate plate(c, nullptr);
+        auto plate = std::make_unique<dem::DemPlate>(c, nullptr);
+        plate->Reset(profile.angle_rad());  // rests the plate on the bed once
         const double prep_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - prep0).count();
-        if (!plate.bed_from_cache()) std::fprintf(stderr, "  prepared the %g bed in %.0f s\n", n, prep_s);
+        std::fprintf(stderr, "  %g grains, %g threads: bed %s, plate rested (%.0f s)\n", n, t,
+                     plate->bed_from_cache() ? "from the cache" : "prepared", prep_s);
         if (!export_dir.empty() && t == threads.front()) {
           char name[64];
           std::snprintf(name, sizeof(name), "/bed_%g.data", n);
-          ExportLammps(plate, export_dir + name);
+          ExportLammps(*plate, lammps_plate, export_dir + name);
         }
-        const auto profile = core::PaperProfile(core::DegToRad(90.0));
-        for (int r = 1; r <= reps; ++r) {
-          plate.Reset(profile.angle_rad());
-          const auto t0 = std::chrono::steady_clock::now();
-          for (int s = 0; s < steps; ++s) plate.Step(profile.Force(s * c.TimeStep()));
-          const double loop = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-          std::printf("granular_hopper,%g,%g,%d,%d,%.4g,%.4f,%.4g,%.0f\n", n, t, r, steps, c.TimeStep(), loop,
-                      n * steps / loop, plate.world().BytesPerParticle());
+        cases.push_back(Case{static_cast<std::int64_t>(n), static_cast<int>(t), std::move(plate)});
+      }
+    }
+    for (int r = 1; r <= reps; ++r) {
+      for (Case& k : cases) {
+        dem::DemPlate& plate = *k.plate;
+        const double dt = plate.config().TimeStep();
+        plate.Reset(profile.angle_rad());
+        const auto t0 = std::chrono::steady_clock::now();
+        for (int s = 0; s < steps; ++s) plate.Step(profile.Force(s * dt));
+        const double loop = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        std::printf("granular_hopper,%lld,%d,%d,%d,%.4g,%.4f,%.4g,%.0f\n", static_cast<long long>(k.n), k.threads, r,
+                    steps, dt, loop, static_cast<double>(k.n) * steps / loop, plate.world().BytesPerParticle());
+        std::fflush(stdout);
+        if (!lammps_cmd.empty()) {
+          const double lloop = RunLammps(lammps_cmd, export_dir, k.n, k.threads, steps, r);
+          std::printf("lammps,%lld,%d,%d,%d,%.4g,%.4f,%.4g,\n", static_cast<long long>(k.n), k.threads, r, steps, dt,
+                      lloop, static_cast<double>(k.n) * steps / lloop);
           std::fflush(stdout);
         }
-        // The curve reuses this bed and its rested plate (first bed, last thread count).
-        if (!curve_file.empty() && n == sizes.front() && t == threads.back()) WriteDepthCurve(plate, curve_file);
+      }
+    }
+    // The curve reuses a rested plate: the first bed, the last thread count.
+    if (!curve_file.empty()) {
+      for (Case& k : cases) {
+        if (k.n == cases.front().n && k.threads == static_cast<int>(threads.back())) {
+          WriteDepthCurve(*k.plate, curve_file);
+          break;
+        }
       }
     }
     return 0;
