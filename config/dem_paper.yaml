@@ -1,7 +1,7 @@
 # DEM plate intrusion at the paper's scale: Table I grains (r = 1 mm) and plate, in a bed long enough for
-# the 30 deg kick (the plate travels ~120 mm forward). 9e5 grains; expect ~2 h to prepare the bed and ~1.7 h per
-# angle on 2 cores (README: estimated from the measured throughput). Only the packing friction (0.55, see
-# dem_quick.yaml) is not the paper's.
+# the 30 deg kick (the plate travels ~120 mm forward). 9e5 grains; expect ~4 h to prepare the bed and ~2 h per
+# angle on 2 cores (README: estimated from measured throughput; not yet run to the end). Only the packing
+# friction (0.55, see dem_quick.yaml) is not the paper's.
 backend: dem
 
 plate:

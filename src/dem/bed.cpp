@@ -128,7 +128,7 @@ Particles RandomCloud(const BedSpec& spec) {
   if (!(area > 0.0))
     throw InvalidArgument("bed box " + FormatNumber(size.x()) + " x " + FormatNumber(size.y()) +
                           " m is narrower than a grain");
-  const double height = volume / (spec.cloud_solid_fraction * area) + 2.0 * r_max;
+  double height = volume / (spec.cloud_solid_fraction * area) + 2.0 * r_max;  // grows if the tail needs a layer
   // The open top has a ceiling one box height above the rim (DemWorld's escape check).
   if (height > 1.9 * size.z()) {
     throw InvalidArgument("bed: " + std::to_string(spec.count) + " grains at solid fraction " +
@@ -138,21 +138,20 @@ Particles RandomCloud(const BedSpec& spec) {
   // Random sequential addition with a hash grid for the overlap checks.
   const double cell = 2.0 * r_max;
   const int nx = std::max(1, static_cast<int>(size.x() / cell)), ny = std::max(1, static_cast<int>(size.y() / cell));
-  const int nz = std::max(1, static_cast<int>(height / cell) + 1);
+  int nz = std::max(1, static_cast<int>(height / cell) + 1);  // grows with the cloud (z is the slowest index)
   std::vector<std::vector<std::int32_t>> grid(static_cast<std::size_t>(nx) * ny * nz);
   auto cell_of = [&](const Vec3& x, int* c) {
     c[0] = std::min(nx - 1, std::max(0, static_cast<int>(x.x() / cell)));
     c[1] = std::min(ny - 1, std::max(0, static_cast<int>(x.y() / cell)));
     c[2] = std::min(nz - 1, std::max(0, static_cast<int>(x.z() / cell)));
   };
-  std::vector<Vec3> pos;
-  pos.reserve(radii.size());
-  for (std::size_t i = 0; i < radii.size(); ++i) {
+  std::vector<Vec3> pos(radii.size(), Vec3::Zero());
+  // Tries to place grain i with its centre between heights z_lo + r and z_hi - r.
+  auto place = [&](std::size_t i, double z_lo, double z_hi) {
     const double r = radii[i];
-    bool placed = false;
-    for (int attempt = 0; attempt < 10000 && !placed; ++attempt) {
+    for (int attempt = 0; attempt < 10000; ++attempt) {
       const Vec3 x(r + (size.x() - 2 * r) * unit(rng), r + (size.y() - 2 * r) * unit(rng),
-                   r + (height - 2 * r) * unit(rng));
+                   z_lo + r + (z_hi - z_lo - 2 * r) * unit(rng));
       int c[3];
       cell_of(x, c);
       bool free = true;
@@ -171,14 +170,36 @@ Particles RandomCloud(const BedSpec& spec) {
           }
       if (free) {
         grid[(static_cast<std::size_t>(c[2]) * ny + c[1]) * nx + c[0]].push_back(static_cast<std::int32_t>(i));
-        pos.push_back(x);
-        placed = true;
+        pos[i] = x;
+        return true;
       }
     }
-    if (!placed) {
-      throw InvalidArgument("bed: no room for grain " + std::to_string(i) + " of " + std::to_string(spec.count) +
-                            " in the random cloud; lower cloud_solid_fraction");
+    return false;
+  };
+  // Near its jamming limit random addition finds no hole for a few of the last grains of a big cloud: those go
+  // into a layer on top at half the solid fraction, and again until every grain has a place.
+  std::vector<std::size_t> left;
+  for (std::size_t i = 0; i < radii.size(); ++i) {
+    if (!place(i, 0.0, height)) left.push_back(i);
+  }
+  while (!left.empty()) {
+    double left_volume = 0.0;
+    for (std::size_t i : left) left_volume += 4.0 / 3.0 * kPi * std::pow(radii[i], 3);
+    const double lo_z = height;
+    height += left_volume / (0.5 * spec.cloud_solid_fraction * area) + 2.0 * r_max;
+    if (height > 1.9 * size.z()) {
+      throw InvalidArgument("bed: no room for grain " + std::to_string(left.front()) + " of " +
+                            std::to_string(spec.count) + " in the random cloud, even in a cloud " +
+                            FormatNumber(height) + " m high; lower cloud_solid_fraction (" +
+                            FormatNumber(spec.cloud_solid_fraction) + ") or make the box taller");
     }
+    nz = std::max(1, static_cast<int>(height / cell) + 1);
+    grid.resize(static_cast<std::size_t>(nx) * ny * nz);
+    std::vector<std::size_t> still;
+    for (std::size_t i : left) {
+      if (!place(i, lo_z, height)) still.push_back(i);
+    }
+    left.swap(still);
   }
   // Store the grains in cell order (z, then y, then x), so neighbours sit close in memory.
   std::vector<std::size_t> order(pos.size());

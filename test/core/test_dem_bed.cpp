@@ -47,6 +47,35 @@ TEST(DemBed, RandomCloudHasNoOverlapAndStaysInTheBox) {
   EXPECT_THROW(RandomCloud(crowded), core::InvalidArgument);  // cannot fit: the message says how to fix it
 }
 
+// Near the jamming limit random addition finds no hole for some of the last grains (the 9e5-grain paper bed hit
+// this at 0.33): they go into a layer on top instead of failing the preparation.
+TEST(DemBed, RandomCloudPutsGrainsThatFindNoHoleInALayerOnTop) {
+  BedSpec s = SmallBed();
+  s.grain.radius_m = 1e-3;
+  s.box_size_m = Vec3(0.04, 0.04, 0.04);
+  s.count = 5000;
+  s.cloud_solid_fraction = 0.36;  // the most the spec allows
+  const Particles p = RandomCloud(s);
+  ASSERT_EQ(p.size(), 5000u);
+  const double r = s.grain.radius_m;
+  const double area = (s.box_size_m.x() - 2 * r) * (s.box_size_m.y() - 2 * r);
+  const double nominal_top = 5000 * 4.0 / 3.0 * M_PI * r * r * r / (s.cloud_solid_fraction * area) + 2 * r;
+  int above = 0;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    above += p.x[i].z() + p.radius[i] > nominal_top + 1e-12;
+    EXPECT_GE(p.x[i].minCoeff() - p.radius[i], -1e-12);
+    EXPECT_LE(p.x[i].x() + p.radius[i], s.box_size_m.x() + 1e-12);
+    EXPECT_LE(p.x[i].y() + p.radius[i], s.box_size_m.y() + 1e-12);
+    EXPECT_LE(p.x[i].z() + p.radius[i], 1.9 * s.box_size_m.z());
+    for (std::size_t j = i + 1; j < p.size(); ++j) {
+      EXPECT_GE((p.x[i] - p.x[j]).norm(), p.radius[i] + p.radius[j]) << i << " " << j;
+    }
+  }
+  std::printf("[ measure  ] %d of 5000 grains found no hole below %.4f m and went into the top layer\n", above,
+              nominal_top);
+  EXPECT_GT(above, 0);  // the case exercises the layer
+}
+
 TEST(DemBed, PreparedBedIsAtRestAndCachedByItsSpec) {
   const BedSpec s = SmallBed();
   const std::string dir = "/tmp/granular_hopper_bed_cache_" + std::to_string(::getpid());
