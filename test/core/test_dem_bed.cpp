@@ -52,14 +52,14 @@ TEST(DemBed, RandomCloudHasNoOverlapAndStaysInTheBox) {
 TEST(DemBed, RandomCloudPutsGrainsThatFindNoHoleInALayerOnTop) {
   BedSpec s = SmallBed();
   s.grain.radius_m = 1e-3;
-  s.box_size_m = Vec3(0.04, 0.04, 0.04);
-  s.count = 5000;
+  s.box_size_m = Vec3(0.04, 0.04, 0.06);
+  s.count = 10000;
   s.cloud_solid_fraction = 0.36;  // the most the spec allows
   const Particles p = RandomCloud(s);
-  ASSERT_EQ(p.size(), 5000u);
+  ASSERT_EQ(p.size(), 10000u);
   const double r = s.grain.radius_m;
   const double area = (s.box_size_m.x() - 2 * r) * (s.box_size_m.y() - 2 * r);
-  const double nominal_top = 5000 * 4.0 / 3.0 * M_PI * r * r * r / (s.cloud_solid_fraction * area) + 2 * r;
+  const double nominal_top = 10000 * 4.0 / 3.0 * M_PI * r * r * r / (s.cloud_solid_fraction * area) + 2 * r;
   int above = 0;
   for (std::size_t i = 0; i < p.size(); ++i) {
     above += p.x[i].z() + p.radius[i] > nominal_top + 1e-12;
@@ -71,7 +71,7 @@ TEST(DemBed, RandomCloudPutsGrainsThatFindNoHoleInALayerOnTop) {
       EXPECT_GE((p.x[i] - p.x[j]).norm(), p.radius[i] + p.radius[j]) << i << " " << j;
     }
   }
-  std::printf("[ measure  ] %d of 5000 grains found no hole below %.4f m and went into the top layer\n", above,
+  std::printf("[ measure  ] %d of 10000 grains found no hole below %.4f m and went into the top layer\n", above,
               nominal_top);
   EXPECT_GT(above, 0);  // the case exercises the layer
 }
