@@ -21,7 +21,6 @@ using core::InvalidArgument;
 using core::RequireIn;
 
 namespace {
-constexpr double kPi = 3.14159265358979323846;
 constexpr const char* kBedFormat = "GHBED1";
 // Bump when the preparation procedure changes, so old cache files are not mistaken for new ones.
 constexpr const char* kPrepVersion = "prep-v1";
@@ -120,7 +119,7 @@ Particles RandomCloud(const BedSpec& spec) {
   double volume = 0.0;
   for (double& r : radii) {
     r = g.radius_m * (1.0 + g.radius_spread * (2.0 * unit(rng) - 1.0));
-    volume += 4.0 / 3.0 * kPi * r * r * r;
+    volume += SphereVolume(r);
   }
   const double r_max = g.radius_m * (1.0 + g.radius_spread);
   const Vec3 size = spec.box_size_m;
@@ -184,7 +183,7 @@ Particles RandomCloud(const BedSpec& spec) {
   }
   while (!left.empty()) {
     double left_volume = 0.0;
-    for (std::size_t i : left) left_volume += 4.0 / 3.0 * kPi * std::pow(radii[i], 3);
+    for (std::size_t i : left) left_volume += SphereVolume(radii[i]);
     const double lo_z = height;
     height += left_volume / (0.5 * spec.cloud_solid_fraction * area) + 2.0 * r_max;
     if (height > 1.9 * size.z()) {
@@ -267,7 +266,7 @@ BedStats MeasureBed(const Particles& p, const Container& box) {
   for (std::size_t i = 0; i < p.size(); ++i) {
     const Vec3& x = p.x[i];
     if ((x.array() > lo.array()).all() && (x.array() < hi.array()).all()) {
-      solid += 4.0 / 3.0 * kPi * std::pow(p.radius[i], 3);
+      solid += SphereVolume(p.radius[i]);
       ++s.core_grains;
     }
   }

@@ -17,7 +17,6 @@ using core::RequireIn;
 using core::SimulationError;
 
 namespace {
-constexpr double kPi = 3.14159265358979323846;
 
 // Runs f(block, bound(block), bound(block + 1)) for each of `blocks` contiguous blocks, in parallel when blocks > 1.
 // Block b always covers the same range and writes its own buffers, so results do not depend on thread scheduling; a
@@ -116,7 +115,7 @@ std::string Vec(const Vec3& v) {
 void Particles::Add(const Vec3& position, double radius_m, double density_kg_m3) {
   RequireIn("particle radius", radius_m, Interval::Positive(), "m");
   RequireIn("particle density", density_kg_m3, Interval::Positive(), "kg/m^3");
-  const double m = density_kg_m3 * 4.0 / 3.0 * kPi * radius_m * radius_m * radius_m;
+  const double m = density_kg_m3 * SphereVolume(radius_m);
   x.push_back(position);
   v.push_back(Vec3::Zero());
   w.push_back(Vec3::Zero());

@@ -1,13 +1,15 @@
 // dem_bench: DEM throughput on the plate-intrusion workload (90 deg kick, first --steps steps of the drive) for
 // several bed sizes and thread counts, plus memory per grain. With --export DIR it also writes each prepared
 // bed, with the plate, as a LAMMPS data file so scripts/bench_dem can run the same scenario in LAMMPS.
-// With --curve FILE it then runs the whole kick (to t_end) on the first bed with the last thread count and writes
+// With --curve FILE it then runs the whole kick (to t_end) on the first bed (or --curve-bed N) with the last thread
+// count and writes
 // the plate's travel along the axis every 100 steps (t_s,depth_m), to compare with LAMMPS' on the same deck.
 // --lammps-plate picks how the exported deck represents the plate (flat, the default, or spheres; see LammpsPlate).
 //   dem_bench [--sizes 10000,40000,160000] [--threads 1,2] [--steps 2000] [--reps 3] [--export DIR] [--curve FILE]
-//             [--cache DIR] [--lammps-plate flat|spheres] [--lammps CMD]
+//             [--curve-bed N] [--cache DIR] [--lammps-plate flat|spheres] [--lammps CMD]
 // --lammps CMD runs LAMMPS on the exported deck right after each of our timed runs, with the same thread count as
 // MPI ranks (CMD is run in the export directory with {deck} {ranks} {steps} {log} filled in), and prints its rows.
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -29,7 +31,7 @@ using namespace granular_hopper;
 
 constexpr const char* kUsage =
     "dem_bench [--sizes 10000,40000,160000] [--threads 1,2] [--steps 2000] [--reps 3] [--export DIR] "
-    "[--curve FILE] [--cache DIR] [--lammps-plate flat|spheres] [--lammps CMD]";
+    "[--curve FILE] [--curve-bed N] [--cache DIR] [--lammps-plate flat|spheres] [--lammps CMD]";
 
 std::vector<double> List(const std::string& text) {
   std::vector<double> out;
@@ -169,6 +171,7 @@ void ExportLammps(const dem::DemPlate& plate, LammpsPlate kind, const std::strin
   ex.kind = kind;
   ex.lo = pl.center - pl.half_extents;
   ex.hi = pl.center + pl.half_extents;
+  // Radius of the type-2 atoms [m]: the proxy is small and interacts with nothing; the anchor's plate spheres.
   const double rp = kind == LammpsPlate::kFlat ? 0.0005 : 0.0015;
   std::vector<dem::Vec3> plate_atoms;
   if (kind == LammpsPlate::kFlat) {
@@ -194,8 +197,7 @@ void ExportLammps(const dem::DemPlate& plate, LammpsPlate kind, const std::strin
       << "\n";
   }
   // The type-2 atoms together carry the plate's mass.
-  const double sphere_volume = 4.0 / 3.0 * 3.14159265358979323846 * rp * rp * rp;
-  const double plate_rho = pl.mass_kg / (static_cast<double>(plate_atoms.size()) * sphere_volume);
+  const double plate_rho = pl.mass_kg / (static_cast<double>(plate_atoms.size()) * dem::SphereVolume(rp));
   for (const auto& x : plate_atoms)
     f << id++ << " 2 " << 2 * rp << " " << plate_rho << " " << x.x() << " " << x.y() << " " << x.z() << "\n";
   std::fprintf(stderr, "  exported %s: %zu grains, plate as %s\n", path.c_str(), p.size(),
@@ -212,7 +214,7 @@ void WriteDepthCurve(dem::DemPlate& plate, const std::string& path) {
   const double dt = plate.config().TimeStep();
   plate.Reset(profile.angle_rad());
   std::ofstream out(path);
-  if (!out) throw core::InvalidArgument("dem_bench: cannot write --curve " + path);
+  if (!out) throw core::InvalidArgument("cannot write --curve " + path);
   out << "t_s,depth_m\n";
   out.precision(9);
   const std::int64_t steps_to_end = std::llround(profile.t_end_s() / dt);
@@ -241,13 +243,13 @@ double RunLammps(const std::string& tmpl, const std::string& dir, std::int64_t n
   put("{steps}", std::to_string(steps));
   put("{log}", log);
   const std::string full = "cd '" + dir + "' && " + cmd;
-  if (std::system(full.c_str()) != 0) throw core::SimulationError("dem_bench: LAMMPS failed: " + full);
+  if (std::system(full.c_str()) != 0) throw core::SimulationError("LAMMPS failed: " + full);
   std::ifstream in(dir + "/" + log);
   double loop = -1.0;
   for (std::string line; std::getline(in, line);) {
     if (line.rfind("Loop time of ", 0) == 0) loop = std::atof(line.c_str() + 13);
   }
-  if (!(loop > 0.0)) throw core::SimulationError("dem_bench: no 'Loop time of' in " + dir + "/" + log);
+  if (!(loop > 0.0)) throw core::SimulationError("no 'Loop time of' in " + dir + "/" + log);
   return loop;
 }
 
@@ -257,6 +259,7 @@ int main(int argc, char** argv) {
   std::vector<double> sizes{10000, 40000, 160000}, threads{1, 2};
   int steps = 2000, reps = 3;
   std::string export_dir, curve_file, lammps_cmd;
+  std::int64_t curve_bed = 0;  // grains of the bed the curve runs on; 0: the first of --sizes
   LammpsPlate lammps_plate = LammpsPlate::kFlat;
   std::string cache = std::string(std::getenv("HOME") ? std::getenv("HOME") : "/tmp") + "/.cache/granular_hopper/beds";
   for (int i = 1; i < argc; i += 2) {
@@ -282,6 +285,8 @@ int main(int argc, char** argv) {
       curve_file = v;
     else if (a == "--lammps")
       lammps_cmd = v;
+    else if (a == "--curve-bed")
+      curve_bed = std::atoll(v.c_str());
     else if (a == "--lammps-plate") {
       if (v != "flat" && v != "spheres") {
         std::fprintf(stderr, "dem_bench: --lammps-plate %s: expected flat or spheres\nusage: %s\n", v.c_str(), kUsage);
@@ -294,8 +299,9 @@ int main(int argc, char** argv) {
     }
   }
   try {
-    if (!lammps_cmd.empty() && export_dir.empty())
-      throw core::InvalidArgument("dem_bench: --lammps needs --export DIR");
+    if (!lammps_cmd.empty() && export_dir.empty()) throw core::InvalidArgument("--lammps needs --export DIR");
+    if (curve_bed > 0 && std::find(sizes.begin(), sizes.end(), static_cast<double>(curve_bed)) == sizes.end())
+      throw core::InvalidArgument("--curve-bed " + std::to_string(curve_bed) + " is not in --sizes");
     std::printf("engine,N_bed,threads,rep,steps,dt,loop_s,particle_steps_per_s,bytes_per_particle\n");
     // Every bed and rested plate first, then the timed runs round-robin (rep by rep, each case, ours then
     // LAMMPS): this VM's speed drifts over minutes, and interleaving spreads the drift over every figure alike.
@@ -315,7 +321,7 @@ int main(int argc, char** argv) {
         const double prep_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - prep0).count();
         std::fprintf(stderr, "  %g grains, %g threads: bed %s, plate rested (%.0f s)\n", n, t,
                      plate->bed_from_cache() ? "from the cache" : "prepared", prep_s);
-        if (!export_dir.empty() && t == threads.front()) {
+        if (!export_dir.empty() && t == threads.back()) {  // the case the curve runs on: the same start
           char name[64];
           std::snprintf(name, sizeof(name), "/bed_%g.data", n);
           ExportLammps(*plate, lammps_plate, export_dir + name);
@@ -342,14 +348,14 @@ int main(int argc, char** argv) {
         }
       }
     }
-    // The curve reuses a rested plate: the first bed, the last thread count.
+    // The curve reuses a rested plate: the --curve-bed bed (default the first), the last thread count.
     if (!curve_file.empty()) {
+      const std::int64_t bed = curve_bed > 0 ? curve_bed : cases.front().n;
+      Case* pick = nullptr;
       for (Case& k : cases) {
-        if (k.n == cases.front().n && k.threads == static_cast<int>(threads.back())) {
-          WriteDepthCurve(*k.plate, curve_file);
-          break;
-        }
+        if (k.n == bed && k.threads == static_cast<int>(threads.back())) pick = &k;
       }
+      WriteDepthCurve(*pick->plate, curve_file);  // found: --curve-bed was checked against --sizes
     }
     return 0;
   } catch (const std::exception& e) {

@@ -17,6 +17,9 @@
 
 namespace granular_hopper::dem {
 
+/// Volume of a sphere of radius r [m^3].
+inline double SphereVolume(double r_m) { return 4.0 / 3.0 * 3.14159265358979323846 * r_m * r_m * r_m; }
+
 struct Particles {
   std::vector<Vec3> x, v, w;  // position, velocity, angular velocity (world)
   std::vector<double> radius, mass, inv_mass, inv_inertia;
