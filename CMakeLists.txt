@@ -52,7 +52,9 @@ add_library(granular_hopper_core
   src/core/plate_state.cpp
   src/core/hop_metrics.cpp
   src/core/plate_trial.cpp
+  src/rom/extra_term.cpp
   src/rom/terrain_law.cpp
+  src/rom/terrain_config.cpp
   src/rom/rom_plate.cpp
   src/dem/contact_laws.cpp
   src/dem/dem_world.cpp
@@ -150,6 +152,7 @@ if(CATKIN_ENABLE_TESTING)
     test/core/test_kickoff_profile.cpp
     test/core/test_yaml_reader.cpp
     test/core/test_terrain_law.cpp
+    test/core/test_rom_laws.cpp
     test/core/test_rom_plate.cpp
     test/core/test_plate_scenario.cpp
     test/core/test_plate_trial.cpp

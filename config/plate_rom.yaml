@@ -11,6 +11,14 @@
 #   added_mass  co-moving grains m_a = mass_per_depth * z: the bed's reaction is d(m_a v)/dt, m_a a plus
 #               v^2 dm_a/dz while moving in (off by default: the anchor fit did not need it)
 #   friction    |F_t| <= mu N on the bottom face, mu fixed or mu(theta) from a table in the intrusion angle
+#   extra_terms generic terms for physics the laws above have no switch for (hop_diagnose writes them into its
+#               augmented.yaml): F = coefficient * product of features, normal (upward) or tangential (along -x),
+#               in the phases listed (moving_in: v > 0; moving_out: v <= 0). Features: depth, max_depth, v_in,
+#               abs_v_in, sign_v_in, v_slip, abs_v_slip, sign_v_slip, sin_angle, cos_angle, accel_in (a term with
+#               accel_in is a mass moving with the body). Example:
+#                 extra_terms:
+#                   - {name: rate_hardening, direction: normal, features: [v_in, abs_v_in, depth],
+#                      coefficient: 1500.0, phases: [moving_in]}
 #
 # Coefficients: least-squares fit of this model to the LAMMPS anchor runs (40k-grain bed, R = 3 mm,
 # E = 1 GPa, 500 N / 0.1 s at 90 and 60 deg; ../shared/anchors/REPORT.md). The fit gives 90.4 mm (LAMMPS 91.1)

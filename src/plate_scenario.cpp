@@ -11,6 +11,7 @@ namespace granular_hopper {
 using core::ConfigError;
 using core::FormatNumber;
 using core::Interval;
+using core::UnderKey;
 using core::YamlReader;
 
 namespace {
@@ -24,77 +25,6 @@ YAML::Node NumList(const std::vector<double>& values) {
   n.SetStyle(YAML::EmitterStyle::Flow);
   return n;
 }
-
-// Runs a law's own validation and reports its failure under the config key it came from.
-template <typename F>
-auto UnderKey(const std::string& key, F&& make) -> decltype(make()) {
-  try {
-    return make();
-  } catch (const ConfigError&) {
-    throw;  // already names its key
-  } catch (const core::InvalidArgument& e) {
-    throw ConfigError("config '" + key + "': " + e.what());
-  }
-}
-
-}  // namespace
-
-RomTerrainConfig ReadRomTerrainConfig(YamlReader r) {
-  RomTerrainConfig c;
-  const Interval any = Interval::Any();
-  {
-    YamlReader s = r.Child("spring");
-    c.spring.enabled = s.Bool("enabled", c.spring.enabled);
-    c.spring.stiffness_N_per_m = s.Number("stiffness", c.spring.stiffness_N_per_m, any, "N/m");
-    s.RejectUnknownKeys();
-  }
-  {
-    YamlReader s = r.Child("plasticity");
-    c.plasticity.enabled = s.Bool("enabled", c.plasticity.enabled);
-    c.plasticity.unloading_stiffness_N_per_m =
-        s.Number("unloading_stiffness", c.plasticity.unloading_stiffness_N_per_m, any, "N/m");
-    s.RejectUnknownKeys();
-  }
-  {
-    YamlReader s = r.Child("damper");
-    c.damper.enabled = s.Bool("enabled", c.damper.enabled);
-    c.damper.damping_Ns_per_m = s.Number("damping", c.damper.damping_Ns_per_m, any, "N s/m");
-    s.RejectUnknownKeys();
-  }
-  {
-    YamlReader s = r.Child("inertial");
-    c.inertial.enabled = s.Bool("enabled", c.inertial.enabled);
-    c.inertial.drag_Ns2_per_m2 = s.Number("drag", c.inertial.drag_Ns2_per_m2, any, "N s^2/m^2");
-    c.inertial.depth_gain_Ns2_per_m3 = s.Number("depth_gain", c.inertial.depth_gain_Ns2_per_m3, any, "N s^2/m^3");
-    s.RejectUnknownKeys();
-  }
-  if (r.Has("added_mass")) {
-    YamlReader s = r.Child("added_mass");
-    c.added_mass.enabled = s.Bool("enabled", c.added_mass.enabled);
-    c.added_mass.mass_per_depth_kg_per_m =
-        s.Number("mass_per_depth", c.added_mass.mass_per_depth_kg_per_m, any, "kg/m");
-    s.RejectUnknownKeys();
-  }
-  {
-    YamlReader s = r.Child("friction");
-    c.friction.enabled = s.Bool("enabled", c.friction.enabled);
-    c.friction.mode = s.String("mode", c.friction.mode, {"fixed", "table"});
-    c.friction.mu = s.Number("mu", c.friction.mu, any, "");
-    if (s.Has("table")) {
-      YamlReader t = s.Child("table");
-      c.friction.table_angle_deg = t.NumberList("angle_deg", any, "deg");
-      c.friction.table_mu = t.NumberList("mu", any, "");
-      t.RejectUnknownKeys();
-    } else {
-      s.Child("table");  // an absent table keeps the paper's values
-    }
-    s.RejectUnknownKeys();
-  }
-  r.RejectUnknownKeys();
-  return c;
-}
-
-namespace {
 
 DemConfig ReadDem(YamlReader r) {
   DemConfig c;
@@ -188,34 +118,6 @@ dem::DemPlateConfig MakeDemPlateConfig(const PlateScenario& sc) {
   return c;
 }
 
-rom::RomTerrainLaws MakeRomTerrainLaws(const RomTerrainConfig& c) {
-  // Every coefficient is validated, enabled or not: a disabled law keeps values a later fit may start from.
-  const auto spring = UnderKey("terrain.spring", [&] { return rom::DepthSpring(c.spring.stiffness_N_per_m); });
-  const auto plastic =
-      UnderKey("terrain.plasticity", [&] { return rom::PlasticUnloading(c.plasticity.unloading_stiffness_N_per_m); });
-  const auto damper = UnderKey("terrain.damper", [&] { return rom::ViscousDamper(c.damper.damping_Ns_per_m); });
-  const auto inertial = UnderKey("terrain.inertial", [&] {
-    return rom::InertialDrag(c.inertial.drag_Ns2_per_m2, c.inertial.depth_gain_Ns2_per_m3);
-  });
-  const auto added =
-      UnderKey("terrain.added_mass", [&] { return rom::AddedMass(c.added_mass.mass_per_depth_kg_per_m); });
-  const auto fixed = UnderKey("terrain.friction.mu", [&] { return rom::CoulombFriction::Fixed(c.friction.mu); });
-  const auto table = UnderKey("terrain.friction.table", [&] {
-    std::vector<double> rad;
-    for (double deg : c.friction.table_angle_deg) rad.push_back(core::DegToRad(deg));
-    return rom::CoulombFriction::Table(rom::FrictionTable(rad, c.friction.table_mu));
-  });
-
-  rom::RomTerrainLaws laws;
-  if (c.spring.enabled) laws.spring = spring;
-  if (c.plasticity.enabled) laws.plasticity = plastic;
-  if (c.damper.enabled) laws.damper = damper;
-  if (c.inertial.enabled) laws.inertial = inertial;
-  if (c.added_mass.enabled) laws.added_mass = added;
-  if (c.friction.enabled) laws.friction = c.friction.mode == "table" ? table : fixed;
-  return laws;
-}
-
 PlateScenario LoadPlateScenario(const YAML::Node& root, const std::string& source) {
   try {
     PlateScenario sc;
@@ -256,27 +158,6 @@ PlateScenario LoadPlateScenario(const YAML::Node& root, const std::string& sourc
 
 PlateScenario LoadPlateScenarioFile(const std::string& path) {
   return LoadPlateScenario(core::LoadYamlFile(path), "'" + path + "'");
-}
-
-YAML::Node ToYaml(const RomTerrainConfig& t) {
-  YAML::Node terrain;
-  terrain["spring"]["enabled"] = t.spring.enabled;
-  terrain["spring"]["stiffness"] = Num(t.spring.stiffness_N_per_m);
-  terrain["plasticity"]["enabled"] = t.plasticity.enabled;
-  terrain["plasticity"]["unloading_stiffness"] = Num(t.plasticity.unloading_stiffness_N_per_m);
-  terrain["damper"]["enabled"] = t.damper.enabled;
-  terrain["damper"]["damping"] = Num(t.damper.damping_Ns_per_m);
-  terrain["inertial"]["enabled"] = t.inertial.enabled;
-  terrain["inertial"]["drag"] = Num(t.inertial.drag_Ns2_per_m2);
-  terrain["inertial"]["depth_gain"] = Num(t.inertial.depth_gain_Ns2_per_m3);
-  terrain["added_mass"]["enabled"] = t.added_mass.enabled;
-  terrain["added_mass"]["mass_per_depth"] = Num(t.added_mass.mass_per_depth_kg_per_m);
-  terrain["friction"]["enabled"] = t.friction.enabled;
-  terrain["friction"]["mode"] = t.friction.mode;
-  terrain["friction"]["mu"] = Num(t.friction.mu);
-  terrain["friction"]["table"]["angle_deg"] = NumList(t.friction.table_angle_deg);
-  terrain["friction"]["table"]["mu"] = NumList(t.friction.table_mu);
-  return terrain;
 }
 
 YAML::Node ToYaml(const PlateScenario& sc) {

@@ -13,6 +13,7 @@ using core::DegToRad;
 using core::FormatNumber;
 using core::Interval;
 using core::RadToDeg;
+using core::UnderKey;
 using core::YamlReader;
 
 namespace {
@@ -38,17 +39,6 @@ YAML::Node Point(const robot::Vec2& p) {
   n.push_back(Num(p.y()));
   n.SetStyle(YAML::EmitterStyle::Flow);
   return n;
-}
-
-template <typename F>
-void UnderKey(const std::string& key, F&& check) {
-  try {
-    check();
-  } catch (const ConfigError&) {
-    throw;
-  } catch (const core::InvalidArgument& e) {
-    throw ConfigError("config '" + key + "': " + e.what());
-  }
 }
 
 }  // namespace
@@ -123,10 +113,21 @@ RobotScenario LoadRobotScenario(const YAML::Node& root, const std::string& sourc
     }
     r.RejectUnknownKeys();
     UnderKey("terrain", [&] { MakeRomTerrainLaws(sc.terrain); });
-    if (sc.terrain.added_mass.enabled) {
-      throw ConfigError(
-          "terrain.added_mass.enabled = true: the robot's foot contact has no added-mass law (it is a "
-          "plate-intrusion law); expected false");
+    for (const rom::RomLawSpec& law : rom::RomLawTable()) {
+      if (!law.robot && rom::IsEnabled(law, sc.terrain)) {
+        throw ConfigError("config 'terrain." + std::string(law.key) +
+                          ".enabled' = true: the robot's foot contact has no " + law.key +
+                          " law (it is a plate-intrusion law); expected false");
+      }
+    }
+    for (std::size_t i = 0; i < sc.terrain.extra_terms.size(); ++i) {
+      if (sc.terrain.extra_terms[i].inertial()) {
+        throw ConfigError("config 'terrain.extra_terms[" + std::to_string(i) + "]' ('" +
+                          sc.terrain.extra_terms[i].name() +
+                          "') has the feature accel_in: the robot's foot contact takes no inertial terms (they act "
+                          "through a body's inertia, which the robot's explicit contact step does not solve for); "
+                          "expected a term without accel_in");
+      }
     }
     return sc;
   } catch (const ConfigError& e) {
@@ -176,7 +177,7 @@ robot::HopperParams MakeHopperParams(const RobotScenario& sc) {
   p.spring = sc.spring;
   p.stops = sc.stops;
   p.foot = sc.foot;
-  p.terrain_per_foot = MakeRomTerrainLaws(sc.terrain);
+  p.terrain = sc.terrain;
   p.gravity_mps2 = sc.gravity_mps2;
   p.dt_s = sc.dt_s;
   return p;

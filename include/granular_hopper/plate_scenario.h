@@ -15,44 +15,12 @@
 #include "granular_hopper/core/yaml_reader.h"
 #include "granular_hopper/dem/dem_plate.h"
 #include "granular_hopper/rom/rom_plate.h"
+#include "granular_hopper/rom/terrain_config.h"
 #include "granular_hopper/rom/terrain_law.h"
 
 namespace granular_hopper {
 
-/// Every reduced-order law with an on/off switch; values of disabled laws are kept (a later fit may enable them).
-/// Defaults: fitted to the LAMMPS anchor (40k bed, theta = 90 and 60 deg, ../shared/anchors), see
-/// config/plate_rom.yaml.
-struct RomTerrainConfig {
-  struct Spring {
-    bool enabled = true;
-    double stiffness_N_per_m = 350.0;
-  } spring;
-  struct Plasticity {
-    bool enabled = true;
-    double unloading_stiffness_N_per_m = 2.0e6;
-  } plasticity;
-  struct Damper {
-    bool enabled = true;
-    double damping_Ns_per_m = 2.0;
-  } damper;
-  struct Inertial {
-    bool enabled = true;
-    double drag_Ns2_per_m2 = 300.0;
-    double depth_gain_Ns2_per_m3 = 800.0;
-  } inertial;
-  struct AddedMass {
-    bool enabled = false;
-    double mass_per_depth_kg_per_m = 10.0;  // bulk density 1350 kg/m^3 x the 150 x 50 mm plate's area
-  } added_mass;
-  struct Friction {
-    bool enabled = true;
-    std::string mode = "fixed";  // "fixed" or "table"
-    double mu = 0.5;             // grain-plate material friction (Table I)
-    // The paper's steady values (§III): 0.37 at 30 deg, 0.15 at 60 deg.
-    std::vector<double> table_angle_deg{30.0, 60.0};
-    std::vector<double> table_mu{0.37, 0.15};
-  } friction;
-};
+using rom::RomTerrainConfig;
 
 struct SimulationConfig {
   double dt_s = 1.0e-5;  // ROM step; for the DEM only when dt_given (else from dem.time_step_fraction)
@@ -92,12 +60,11 @@ PlateScenario LoadPlateScenario(const YAML::Node& root, const std::string& sourc
 PlateScenario LoadPlateScenarioFile(const std::string& path);
 YAML::Node ToYaml(const PlateScenario& scenario);
 
-/// The terrain section alone (also used by the robot scenario); reads every key, rejects unknown ones.
-RomTerrainConfig ReadRomTerrainConfig(core::YamlReader reader);
-YAML::Node ToYaml(const RomTerrainConfig& terrain);
+// The terrain section alone (also used by the robot scenario): rom/terrain_config.h.
+using rom::MakeRomTerrainLaws;
+using rom::ReadRomTerrainConfig;
+using rom::ToYaml;
 
-/// Builds the laws of the enabled terms; a bad coefficient throws ConfigError naming its key.
-rom::RomTerrainLaws MakeRomTerrainLaws(const RomTerrainConfig& config);
 /// Builds the backend; for the DEM that prepares (or loads) the bed, which can take minutes: progress reports it.
 std::unique_ptr<core::PlateBackend> MakePlateBackend(const PlateScenario& scenario,
                                                      const dem::DemProgress& progress = nullptr);

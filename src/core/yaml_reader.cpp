@@ -157,6 +157,40 @@ std::vector<double> YamlReader::NumberList(const std::string& key, const Interva
 
 YamlReader YamlReader::Child(const std::string& key) { return YamlReader(Get(key), KeyPath(key)); }
 
+std::vector<YamlReader> YamlReader::ChildList(const std::string& key) {
+  const YAML::Node n = Get(key);
+  std::vector<YamlReader> out;
+  if (!n.IsDefined() || n.IsNull()) return out;
+  if (!n.IsSequence()) {
+    throw ConfigError("config '" + KeyPath(key) + "' is " + Describe(n) + "; expected a list of mappings");
+  }
+  for (std::size_t i = 0; i < n.size(); ++i) out.emplace_back(n[i], KeyPath(key) + "[" + std::to_string(i) + "]");
+  return out;
+}
+
+std::vector<std::string> YamlReader::StringList(const std::string& key, const std::vector<std::string>& fallback,
+                                                const std::vector<std::string>& allowed) {
+  const YAML::Node n = Get(key);
+  if (!n.IsDefined() || n.IsNull()) return fallback;
+  std::string choices;
+  for (const auto& a : allowed) choices += (choices.empty() ? "" : ", ") + a;
+  if (!n.IsSequence()) {
+    throw ConfigError("config '" + KeyPath(key) + "' is " + Describe(n) + "; expected a list of strings" +
+                      (choices.empty() ? "" : " from: " + choices));
+  }
+  std::vector<std::string> out;
+  for (std::size_t i = 0; i < n.size(); ++i) {
+    const std::string p = KeyPath(key) + "[" + std::to_string(i) + "]";
+    if (!n[i].IsScalar()) throw ConfigError("config '" + p + "' is " + Describe(n[i]) + "; expected a string");
+    const std::string v = n[i].Scalar();
+    if (!allowed.empty() && std::find(allowed.begin(), allowed.end(), v) == allowed.end()) {
+      throw ConfigError("config '" + p + "' is '" + v + "'; expected one of: " + choices);
+    }
+    out.push_back(v);
+  }
+  return out;
+}
+
 void YamlReader::RejectUnknownKeys() const {
   if (!node_.IsMap()) return;
   for (const auto& kv : node_) {

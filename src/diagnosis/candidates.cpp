@@ -12,10 +12,6 @@ namespace granular_hopper::diagnosis {
 
 namespace {
 
-void EnsurePositive(PlateScenario& sc, const std::string& name, double fallback) {
-  if (!(GetRomParameter(sc, name) > 0.0)) SetRomParameter(sc, name, fallback);
-}
-
 // Inclined drive angles closer than this are one node of a friction table [deg].
 constexpr double kAngleResolutionDeg = 0.5;
 constexpr std::size_t kMaxTableNodes = 4;
@@ -84,13 +80,6 @@ PlateScenario ScannedStart(const std::vector<AlignedTrial>& trials, const PlateS
   return best;
 }
 
-CandidateTerm Term(const std::string& name, const std::string& param) {
-  CandidateTerm c;
-  c.term = name;
-  c.params = {param};
-  return c;
-}
-
 std::string NodeName(double deg) { return "friction.mu@" + core::FormatShort(deg); }
 
 }  // namespace
@@ -126,13 +115,18 @@ std::vector<std::string> FittedWith(const std::vector<std::string>& existing, co
 std::vector<CandidateTerm> MissingTerms(const PlateScenario& model, const std::vector<AlignedTrial>& trials) {
   const RomTerrainConfig& t = model.terrain;
   std::vector<CandidateTerm> out;
-  if (!t.damper.enabled) out.push_back(Term("viscous_damping", "damper.damping"));
-  if (!t.inertial.enabled) out.push_back(Term("velocity_squared_drag", "inertial.drag"));
-  if (!t.added_mass.enabled) out.push_back(Term("added_mass", "added_mass.mass_per_depth"));
-  // The plastic branch unloads the spring's load: no spring, nothing to unload.
-  if (!t.plasticity.enabled && t.spring.enabled)
-    out.push_back(Term("plastic_deformation", "plasticity.unloading_stiffness"));
-  if (!t.spring.enabled) out.push_back(Term("depth_dependent_resistance", "spring.stiffness"));
+  for (const rom::RomLawSpec& law : rom::RomLawTable()) {
+    if (*law.term == '\0' || rom::IsEnabled(law, t)) continue;
+    // A law that shapes another (the plastic branch unloads the spring's load) needs that one on.
+    const rom::RomLawSpec* needed = *law.requires ? rom::FindLaw(law.requires) : nullptr;
+    if (needed && !rom::IsEnabled(*needed, t)) continue;
+    CandidateTerm c;
+    c.term = law.term;
+    for (const rom::RomParameterSpec& p : law.parameters) {
+      if (p.candidate) c.params.push_back(rom::ParameterName(law, p));
+    }
+    out.push_back(c);
+  }
   if (t.friction.enabled && t.friction.mode == "fixed") {
     const std::vector<double> nodes = InclinedAngles(trials);
     if (nodes.size() >= 2) {
@@ -150,32 +144,26 @@ std::vector<CandidateTerm> MissingTerms(const PlateScenario& model, const std::v
 PlateScenario WithTerm(const PlateScenario& model, const CandidateTerm& term) {
   PlateScenario sc = model;
   RomTerrainConfig& t = sc.terrain;
-  if (term.term == "viscous_damping") {
-    t.damper.enabled = true;
-    EnsurePositive(sc, "damper.damping", 1.0);
-  } else if (term.term == "velocity_squared_drag") {
-    t.inertial.enabled = true;
-    EnsurePositive(sc, "inertial.drag", 100.0);
-    // The rate-dependent drag alone: a coefficient growing with depth is the depth gain, not this term.
-    t.inertial.depth_gain_Ns2_per_m3 = 0.0;
-  } else if (term.term == "added_mass") {
-    t.added_mass.enabled = true;
-    EnsurePositive(sc, "added_mass.mass_per_depth", 1.0);
-  } else if (term.term == "plastic_deformation") {
-    t.plasticity.enabled = true;
-    EnsurePositive(sc, "plasticity.unloading_stiffness", 1e6);
-  } else if (term.term == "depth_dependent_resistance") {
-    t.spring.enabled = true;
-    EnsurePositive(sc, "spring.stiffness", 100.0);
-  } else if (term.term == "angle_dependent_friction") {
+  if (term.term == "angle_dependent_friction") {
     if (term.angles_deg.empty()) throw core::InvalidArgument("angle_dependent_friction needs the table's angles");
     t.friction.enabled = true;
     t.friction.mode = "table";
     t.friction.table_angle_deg = term.angles_deg;
     // Every node starts at the fixed coefficient: the fit starts from the model it extends.
     t.friction.table_mu.assign(term.angles_deg.size(), std::max(t.friction.mu, 0.05));
-  } else {
-    throw core::InvalidArgument("unknown candidate term '" + term.term + "'");
+    return sc;
+  }
+  const rom::RomLawSpec* law = rom::LawOfTerm(term.term);
+  if (!law) throw core::InvalidArgument("unknown candidate term '" + term.term + "'");
+  law->enabled(t) = true;
+  for (const rom::RomParameterSpec& p : law->parameters) {
+    // The parameters the term fits start from the config's value, or from the table's start if that is unusable;
+    // the others are refinements of the law the term leaves out.
+    if (!p.candidate) {
+      p.slot(t) = 0.0;
+    } else if (!(p.slot(t) > 0.0)) {
+      p.slot(t) = p.start;
+    }
   }
   return sc;
 }

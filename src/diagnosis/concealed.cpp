@@ -79,11 +79,7 @@ void Miscalibrate(ConcealedCase& c, const std::string& name, double factor) {
 PlateScenario WithoutHidden(const ConcealedCase& c) {
   PlateScenario sc = c.truth;
   RomTerrainConfig& t = sc.terrain;
-  if (c.hidden_term == "viscous_damping") t.damper.enabled = false;
-  if (c.hidden_term == "velocity_squared_drag") t.inertial.enabled = false;
-  if (c.hidden_term == "added_mass") t.added_mass.enabled = false;
-  if (c.hidden_term == "plastic_deformation") t.plasticity.enabled = false;
-  if (c.hidden_term == "depth_dependent_resistance") t.spring.enabled = false;
+  if (const rom::RomLawSpec* law = rom::LawOfTerm(c.hidden_term)) law->enabled(t) = false;
   if (c.hidden_term == "angle_dependent_friction") {
     t.friction.mode = "fixed";
     t.friction.mu = c.model.terrain.friction.mu;

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
+#include <cstring>
 #include <exception>
 
 #include "granular_hopper/core/errors.h"
@@ -21,34 +22,51 @@ std::string FormatList(const std::vector<double>& v) {
   return s + "]";
 }
 
-// The field a parameter name stands for; const or not with the scenario.
-template <typename Scenario>
-auto Slot(Scenario& sc, const std::string& name) -> decltype(&sc.terrain.spring.stiffness_N_per_m) {
-  auto& t = sc.terrain;
-  const std::string table = "friction.mu@";
-  if (name.rfind(table, 0) == 0) {
-    // An entry of the friction table, named by its angle in degrees (friction.mu@30).
-    char* end = nullptr;
-    const double deg = std::strtod(name.c_str() + table.size(), &end);
-    for (std::size_t i = 0; end != nullptr && *end == '\0' && i < t.friction.table_angle_deg.size(); ++i) {
-      if (std::abs(t.friction.table_angle_deg[i] - deg) < 1e-6) return &t.friction.table_mu[i];
-    }
-    throw InvalidArgument("ROM parameter '" + name + "' names no entry of the friction table (angles " +
-                          FormatList(t.friction.table_angle_deg) + " deg)");
+constexpr const char* kTableNode = "friction.mu@";
+constexpr const char* kExtraTerm = "extra_terms.";
+
+// The entry of the friction table a name such as friction.mu@30 stands for (its angle in degrees).
+std::size_t TableNode(const RomTerrainConfig& t, const std::string& name) {
+  char* end = nullptr;
+  const double deg = std::strtod(name.c_str() + std::strlen(kTableNode), &end);
+  for (std::size_t i = 0; end != nullptr && *end == '\0' && i < t.friction.table_angle_deg.size(); ++i) {
+    if (std::abs(t.friction.table_angle_deg[i] - deg) < 1e-6) return i;
   }
-  if (name == "spring.stiffness") return &t.spring.stiffness_N_per_m;
-  if (name == "damper.damping") return &t.damper.damping_Ns_per_m;
-  if (name == "inertial.drag") return &t.inertial.drag_Ns2_per_m2;
-  if (name == "inertial.depth_gain") return &t.inertial.depth_gain_Ns2_per_m3;
-  if (name == "plasticity.unloading_stiffness") return &t.plasticity.unloading_stiffness_N_per_m;
-  if (name == "added_mass.mass_per_depth") return &t.added_mass.mass_per_depth_kg_per_m;
-  if (name == "friction.mu") return &t.friction.mu;
-  throw InvalidArgument(
-      "ROM parameter '" + name +
-      "' is not one a recalibration can fit: expected spring.stiffness, damper.damping, "
-      "inertial.drag, inertial.depth_gain, plasticity.unloading_stiffness, added_mass.mass_per_depth, "
-      "friction.mu or "
-      "friction.mu@ANGLE_DEG (a friction-table entry)");
+  throw InvalidArgument("ROM parameter '" + name + "' names no entry of the friction table (angles " +
+                        FormatList(t.friction.table_angle_deg) + " deg)");
+}
+
+int ExtraTermIndex(const RomTerrainConfig& t, const std::string& name) {
+  const int i = rom::FindExtraTerm(t, name.substr(std::strlen(kExtraTerm)));
+  if (i < 0) {
+    std::string known;
+    for (const rom::ExtraTerm& e : t.extra_terms) known += (known.empty() ? "" : ", ") + e.name();
+    throw InvalidArgument("ROM parameter '" + name + "' names no extra term of the model (it has " +
+                          (known.empty() ? std::string("none") : known) + ")");
+  }
+  return i;
+}
+
+bool StartsWith(const std::string& s, const char* prefix) { return s.rfind(prefix, 0) == 0; }
+
+[[noreturn]] void UnknownParameter(const std::string& name) {
+  std::string known;
+  for (const rom::RomLawSpec& law : rom::RomLawTable()) {
+    for (const rom::RomParameterSpec& p : law.parameters) known += rom::ParameterName(law, p) + ", ";
+  }
+  throw InvalidArgument("ROM parameter '" + name + "' is not one a recalibration can fit: expected " + known +
+                        "friction.mu@ANGLE_DEG (a friction-table entry) or extra_terms.NAME (an extra term's "
+                        "coefficient)");
+}
+
+// The range a parameter's value must lie in.
+core::Interval RangeOf(const std::string& name) {
+  if (StartsWith(name, kTableNode)) return core::Interval::Closed(0.0, 2.0);
+  if (StartsWith(name, kExtraTerm)) return core::Interval::NonNegative();
+  const rom::RomLawSpec* law = nullptr;
+  const rom::RomParameterSpec* p = nullptr;
+  if (!rom::FindParameter(name, &law, &p)) UnknownParameter(name);
+  return p->range;
 }
 
 // What the model is fitted to: each trial's recorded channels and each channel's scale (ChannelScales). Fixed for a
@@ -173,8 +191,11 @@ void ChannelSums(const Targets& t, const std::vector<double>& r, std::vector<dou
 // A fitted parameter stays within this factor of the model's value, either way [-].
 constexpr double kMaxFactor = 1e3;
 
-// The largest value a parameter may take (0: none): a friction coefficient is at most 2, as the friction law checks.
-double UpperBound(const std::string& name) { return name.rfind("friction.mu", 0) == 0 ? 2.0 : 0.0; }
+// The largest value a parameter may take (0: none).
+double UpperBound(const std::string& name) {
+  const double hi = RangeOf(name).hi;
+  return std::isfinite(hi) ? hi : 0.0;
+}
 
 }  // namespace
 
@@ -200,31 +221,47 @@ double ScaledNrmse(const std::vector<AlignedTrial>& trials, const PlateScenario&
   return r.empty() ? 0.0 : std::sqrt(sum / static_cast<double>(r.size()));
 }
 
-double GetRomParameter(const PlateScenario& sc, const std::string& name) { return *Slot(sc, name); }
+double GetRomParameter(const PlateScenario& sc, const std::string& name) {
+  const RomTerrainConfig& t = sc.terrain;
+  if (StartsWith(name, kTableNode)) return t.friction.table_mu[TableNode(t, name)];
+  if (StartsWith(name, kExtraTerm)) return std::abs(t.extra_terms[ExtraTermIndex(t, name)].coefficient());
+  const rom::RomLawSpec* law = nullptr;
+  const rom::RomParameterSpec* p = nullptr;
+  if (!rom::FindParameter(name, &law, &p)) UnknownParameter(name);
+  return rom::ValueOf(*p, t);
+}
 
 void SetRomParameter(PlateScenario& sc, const std::string& name, double value) {
-  const double cap = UpperBound(name);
-  core::RequireIn("ROM parameter " + name, value,
-                  cap > 0.0 ? core::Interval{0.0, cap, true, false} : core::Interval::Positive(), "");
-  *Slot(sc, name) = value;
+  core::RequireIn("ROM parameter " + name, value, RangeOf(name), "");
+  RomTerrainConfig& t = sc.terrain;
+  if (StartsWith(name, kTableNode)) {
+    t.friction.table_mu[TableNode(t, name)] = value;
+  } else if (StartsWith(name, kExtraTerm)) {
+    // The magnitude is fitted; the sign is the term's (a discovered term keeps the sign its regression found).
+    rom::ExtraTerm& e = t.extra_terms[ExtraTermIndex(t, name)];
+    e = e.WithCoefficient(e.coefficient() < 0.0 ? -value : value);
+  } else {
+    const rom::RomLawSpec* law = nullptr;
+    const rom::RomParameterSpec* p = nullptr;
+    rom::FindParameter(name, &law, &p);
+    p->slot(t) = value;
+  }
 }
 
 std::vector<std::string> FittableRomParameters(const PlateScenario& sc) {
   const RomTerrainConfig& t = sc.terrain;
   std::vector<std::string> names;
-  if (t.spring.enabled) names.push_back("spring.stiffness");
-  if (t.damper.enabled) names.push_back("damper.damping");
-  if (t.inertial.enabled) {
-    names.push_back("inertial.drag");
-    names.push_back("inertial.depth_gain");
-  }
-  if (t.plasticity.enabled) names.push_back("plasticity.unloading_stiffness");
-  if (t.added_mass.enabled) names.push_back("added_mass.mass_per_depth");
-  if (t.friction.enabled && t.friction.mode == "fixed") names.push_back("friction.mu");
   // A coefficient set to zero is a piece the config leaves out (the depth gain of a constant drag); a fit relative
   // to its starting value could not move it anyway.
-  names.erase(std::remove_if(names.begin(), names.end(), [&](const std::string& n) { return !(*Slot(sc, n) > 0.0); }),
-              names.end());
+  for (const rom::RomLawSpec& law : rom::RomLawTable()) {
+    if (!rom::IsEnabled(law, t)) continue;
+    for (const rom::RomParameterSpec& p : law.parameters) {
+      if ((p.in_use == nullptr || p.in_use(t)) && rom::ValueOf(p, t) > 0.0) names.push_back(rom::ParameterName(law, p));
+    }
+  }
+  for (const rom::ExtraTerm& e : t.extra_terms) {
+    if (e.coefficient() != 0.0) names.push_back(kExtraTerm + e.name());
+  }
   return names;
 }
 

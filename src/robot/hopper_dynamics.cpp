@@ -49,20 +49,6 @@ void FootContactSpec::Validate() const {
   RequireIn("foot tangential damping", tangential_damping_Ns_per_m, Interval::NonNegative(), "N s/m");
 }
 
-namespace {
-// Each sole segment carries 1/n of every coefficient; the friction law is the foot's.
-rom::RomTerrainLaws ShareOf(const rom::RomTerrainLaws& laws, int n) {
-  rom::RomTerrainLaws s;
-  const double f = 1.0 / n;
-  if (laws.spring) s.spring = rom::DepthSpring(laws.spring->stiffness_N_per_m() * f);
-  if (laws.plasticity) s.plasticity = rom::PlasticUnloading(laws.plasticity->unloading_stiffness_N_per_m() * f);
-  if (laws.damper) s.damper = rom::ViscousDamper(laws.damper->damping_Ns_per_m() * f);
-  if (laws.inertial)
-    s.inertial = rom::InertialDrag(laws.inertial->drag_Ns2_per_m2() * f, laws.inertial->depth_gain_Ns2_per_m3() * f);
-  return s;
-}
-}  // namespace
-
 HopperDynamics::HopperDynamics(HopperParams params)
     : p_(std::move(params)),
       linkage_(p_.model.geometry, 0.0, 0.5 * (p_.stops.extension_angle_rad + p_.stops.compression_angle_rad)) {
@@ -79,12 +65,12 @@ HopperDynamics::HopperDynamics(HopperParams params)
                           " deg: expected stored energy <= " +
                           FormatShort(p_.spring.Energy(p_.stops.compression_angle_rad)) + " J at this stiffness");
   }
-  const rom::RomTerrainLaws share = ShareOf(p_.terrain_per_foot, p_.foot.segments);
-  segment_terrain_.assign(p_.foot.segments, rom::RomTerrain(share));
-  if (p_.terrain_per_foot.friction) friction_ = p_.terrain_per_foot.friction;
+  foot_laws_ = rom::MakeRomTerrainLaws(p_.terrain);
+  segment_terrain_.assign(p_.foot.segments,
+                          rom::RomTerrain(rom::MakeRomTerrainLaws(rom::ShareAmong(p_.terrain, p_.foot.segments))));
   // Stability: the stiffest law of the whole foot acting on the foot's own mass (the lightest body it moves).
   const double m_foot = p_.model.leg[Idx(LegLink::kFoot)].mass_kg;
-  const double critical = std::min(rom::RomTerrain(p_.terrain_per_foot).CriticalTimeStep(m_foot),
+  const double critical = std::min(rom::RomTerrain(foot_laws_).CriticalTimeStep(m_foot),
                                    2.0 / std::sqrt(p_.foot.tangential_stiffness_N_per_m / m_foot));
   if (p_.dt_s > 0.5 * critical) {
     throw InvalidArgument("robot time step dt = " + FormatNumber(p_.dt_s) + " s is out of range: expected (0, " +
@@ -239,8 +225,8 @@ void HopperDynamics::Stand(double psi_rad) {
   s_.q[1] = -lowest;
   // Static sinkage under the robot's weight on virgin loading: the spring law alone carries it.
   const double weight = TotalMass() * p_.gravity_mps2;
-  if (p_.terrain_per_foot.spring && p_.terrain_per_foot.spring->stiffness_N_per_m() > 0.0) {
-    const double sink = weight / p_.terrain_per_foot.spring->stiffness_N_per_m();
+  if (foot_laws_.spring && foot_laws_.spring->stiffness_N_per_m() > 0.0) {
+    const double sink = weight / foot_laws_.spring->stiffness_N_per_m();
     s_.q[1] -= sink;
     for (int k = 0; k < p_.foot.segments; ++k) segment_terrain_[k].Update(-(s_.q[1] + j.sole[k].r.y()));
   }
@@ -270,7 +256,9 @@ void HopperDynamics::ComputeAndApplyContact(const Jets& j, Vec4& Q) {
   FootContact c;
   double n_sum = 0.0;
   Vec2 r_weighted = Vec2::Zero(), dr_weighted = Vec2::Zero();
-  double deepest = -std::numeric_limits<double>::infinity();
+  double deepest = -std::numeric_limits<double>::infinity(), deepest_ever = 0.0;
+  const double thrust = M_PI / 2 + psi_;  // thrust direction from the horizontal, for a foot at rest
+  const double rest_angle = std::min(thrust, M_PI - thrust);
   for (int k = 0; k < p_.foot.segments; ++k) {
     const PointJet& pj = j.sole[k];
     const Vec2 p_W = p_WBo + RotPhi(pj.r);
@@ -279,7 +267,9 @@ void HopperDynamics::ComputeAndApplyContact(const Jets& j, Vec4& Q) {
     deepest = std::max(deepest, depth);
     rom::RomTerrain& terrain = segment_terrain_[k];
     terrain.Update(depth);
-    const rom::NormalForce nf = terrain.Normal(depth, -v_W.y());
+    deepest_ever = std::max(deepest_ever, terrain.max_depth_m());
+    const double angle = core::IntrusionAngle(Eigen::Vector3d(v_W.x(), 0.0, v_W.y()), rest_angle);
+    const rom::NormalForce nf = terrain.Normal(terrain.StateAt(depth, -v_W.y(), v_W.x(), angle));
     if (!nf.in_contact || nf.total_N <= 0.0) continue;
     ++c.segments_in_contact;
     const double n = nf.total_N;
@@ -296,10 +286,8 @@ void HopperDynamics::ComputeAndApplyContact(const Jets& j, Vec4& Q) {
     const PointJet cop{r_weighted / n_sum, dr_weighted / n_sum, Vec2::Zero()};
     c.p_W_pressure = p_WBo + RotPhi(cop.r);
     const Vec2 v_cop = PointVelocity(cop);
-    const double thrust = M_PI / 2 + psi_;  // thrust direction from the horizontal, for a foot at rest
-    c.intrusion_angle_rad =
-        core::IntrusionAngle(Eigen::Vector3d(v_cop.x(), 0.0, v_cop.y()), std::min(thrust, M_PI - thrust));
-    c.mu = friction_ ? friction_->Mu(c.intrusion_angle_rad) : 0.0;
+    c.intrusion_angle_rad = core::IntrusionAngle(Eigen::Vector3d(v_cop.x(), 0.0, v_cop.y()), rest_angle);
+    c.mu = foot_laws_.friction ? foot_laws_.friction->Mu(c.intrusion_angle_rad) : 0.0;
     if (!anchor_valid_) {
       anchor_valid_ = true;
       anchor_x_m_ = c.p_W_pressure.x();
@@ -311,6 +299,14 @@ void HopperDynamics::ComputeAndApplyContact(const Jets& j, Vec4& Q) {
       f_t = std::copysign(cap, f_t);
       anchor_x_m_ = c.p_W_pressure.x() + f_t / k_t;  // slipping: the spring is held at the Coulomb cap
     }
+    // The tangential extra terms act once, on the whole foot at its centre of pressure, beside the Coulomb spring.
+    rom::ContactState cs;
+    cs.depth_m = deepest;
+    cs.max_depth_m = deepest_ever;
+    cs.v_in_mps = -v_cop.y();
+    cs.v_slip_mps = v_cop.x();
+    cs.angle_rad = c.intrusion_angle_rad;
+    f_t += rom::SumExtraTerms(foot_laws_.extra, cs).tangential_N;
     c.f_friction_N = f_t;
     c.friction_power_W = f_t * v_cop.x();
     Q += PointJacobian(cop).transpose() * Vec2(f_t, 0.0);

@@ -10,6 +10,12 @@ using core::FormatNumber;
 using core::Interval;
 using core::RequireIn;
 
+namespace {
+// The body's effective mass along its axis must stay above this share of its own: below it, inertial extra terms
+// with negative coefficients would make the step blow up.
+constexpr double kMinInertiaFraction = 0.05;
+}  // namespace
+
 void PlateGeometry::Validate() const {
   RequireIn("plate mass", mass_kg, Interval::Positive(), "kg");
   RequireIn("plate length", length_m, Interval::Positive(), "m");
@@ -62,7 +68,9 @@ void RomPlate::Step(double drive_force_N) {
   const double v = state_.v_axis_mps;
 
   const double z = s * sin_a;
-  const NormalForce normal = terrain_.Normal(z, v * sin_a);
+  const ContactState contact = terrain_.StateAt(z, v * sin_a, v * cos_a, angle_rad_);
+  const NormalForce normal = terrain_.Normal(contact);
+  const ExtraForces extra = terrain_.Extra(contact);
   const double n = normal.total_N;
   const double mu = mu_;
 
@@ -72,10 +80,20 @@ void RomPlate::Step(double drive_force_N) {
   const double m_a = added && normal.in_contact ? added->Mass(z) : 0.0;
   const double k_a = added && normal.in_contact ? added->mass_per_depth_kg_per_m() : 0.0;
   const double flux_axis = v > 0.0 ? k_a * sin_a * v * v : 0.0;
-  const double m_eff = m + m_a;
+  // Inertial generic terms: an upward force M_n a_in and a horizontal -M_t a_in, with a_in = a sin a, are masses
+  // M_n sin^2 a and M_t sin a cos a on the axis.
+  const double m_terms = (extra.normal_mass_kg * sin_a + extra.tangential_mass_kg * cos_a) * sin_a;
+  const double m_eff = m + m_a + m_terms;
+  if (!(m_eff > kMinInertiaFraction * m)) {
+    throw core::SimulationError("ROM plate: the inertial extra terms give the plate an effective mass of " +
+                                FormatNumber(m_eff) + " kg at step " + std::to_string(step_) + " (depth " +
+                                FormatNumber(z) + " m): expected above " + FormatNumber(kMinInertiaFraction * m) +
+                                " kg; a negative added mass cannot be integrated");
+  }
 
-  // Axis components: the drive, gravity (g sin a) and the normal force (-N sin a); friction acts along x.
-  const double f_free = drive_force_N + m * gravity_mps2_ * sin_a - n * sin_a - flux_axis;
+  // Axis components: the drive, gravity (g sin a), the normal force (-N sin a) and the generic terms' horizontal
+  // force; friction acts along x.
+  const double f_free = drive_force_N + m * gravity_mps2_ * sin_a - n * sin_a - flux_axis + extra.tangential_N * cos_a;
   const double v_free = v + dt_s_ * f_free / m_eff;
   double f_friction_x = 0.0;  // horizontal friction force on the plate
   double v_next = v_free;
@@ -105,9 +123,12 @@ void RomPlate::Step(double drive_force_N) {
   st.drive_force_N = drive_force_N;
   core::FaceForce& bottom = st.face(core::PlateFace::kBottom);
   // The co-moving grains' reaction, -m_a dv/dt - flux, along the axis: part of the bed's force on the bottom face.
-  const double f_added_axis = -m_a * (v_next - v) / dt_s_ - flux_axis;
-  bottom.normal_W = Eigen::Vector3d(0.0, 0.0, n - f_added_axis * sin_a);
-  bottom.tangential_W = Eigen::Vector3d(f_friction_x + f_added_axis * cos_a, 0.0, 0.0);
+  const double a_axis = (v_next - v) / dt_s_;
+  const double f_added_axis = -m_a * a_axis - flux_axis;
+  const double a_in = a_axis * sin_a;
+  bottom.normal_W = Eigen::Vector3d(0.0, 0.0, n - f_added_axis * sin_a + extra.normal_mass_kg * a_in);
+  bottom.tangential_W = Eigen::Vector3d(
+      f_friction_x + f_added_axis * cos_a + extra.tangential_N - extra.tangential_mass_kg * a_in, 0.0, 0.0);
   st.F_Po_W_N = bottom.normal_W + bottom.tangential_W;
   st.n_bottom_N = n;
   st.f_friction_N = std::abs(f_friction_x);

@@ -127,7 +127,20 @@ double RomTerrain::SurfaceDepth() const {
   return laws_.plasticity->PermanentDepth(max_depth_m_, peak_spring_N_);
 }
 
-NormalForce RomTerrain::Normal(double z, double v_in) const {
+ContactState RomTerrain::StateAt(double depth_m, double v_in_mps, double v_slip_mps, double angle_rad) const {
+  ContactState s;
+  s.depth_m = depth_m;
+  s.max_depth_m = max_depth_m_;
+  s.v_in_mps = v_in_mps;
+  s.v_slip_mps = v_slip_mps;
+  s.angle_rad = angle_rad;
+  return s;
+}
+
+NormalForce RomTerrain::Normal(double z, double v_in) const { return Normal(StateAt(z, v_in, 0.0, kHalfPi)); }
+
+NormalForce RomTerrain::Normal(const ContactState& s) const {
+  const double z = s.depth_m, v_in = s.v_in_mps;
   NormalForce f;
   if (laws_.spring) {
     if (laws_.plasticity && z < max_depth_m_) {
@@ -140,8 +153,14 @@ NormalForce RomTerrain::Normal(double z, double v_in) const {
   if (!f.in_contact) return f;
   if (laws_.damper) f.damper_N = laws_.damper->Force(v_in);
   if (laws_.inertial) f.inertial_N = laws_.inertial->Force(v_in, max_depth_m_);
-  f.total_N = std::max(0.0, f.spring_N + f.damper_N + f.inertial_N);
+  if (!laws_.extra.empty()) f.extra_N = SumExtraTerms(laws_.extra, s).normal_N;
+  f.total_N = std::max(0.0, f.spring_N + f.damper_N + f.inertial_N + f.extra_N);
   return f;
+}
+
+ExtraForces RomTerrain::Extra(const ContactState& s) const {
+  if (laws_.extra.empty() || !(s.depth_m > SurfaceDepth())) return {};
+  return SumExtraTerms(laws_.extra, s);
 }
 
 void RomTerrain::Update(double z) {
@@ -159,7 +178,24 @@ double RomTerrain::CriticalTimeStep(double m) const {
   double k = 0.0;
   if (laws_.spring) k = laws_.spring->stiffness_N_per_m();
   if (laws_.plasticity) k = std::max(k, laws_.plasticity->unloading_stiffness_N_per_m());
-  const double c = laws_.damper ? laws_.damper->damping_Ns_per_m() : 0.0;
+  double c = laws_.damper ? laws_.damper->damping_Ns_per_m() : 0.0;
+  // An extra normal term linear in depth is a spring, one linear in the speed a damper (dimensionless factors are at
+  // most 1); terms of higher degree stiffen only with the state, as the inertial drag does.
+  for (const ExtraTerm& t : laws_.extra) {
+    if (t.direction() != TermDirection::kNormal || t.inertial()) continue;
+    int depth = 0, speed = 0, other = 0;
+    for (Feature f : t.features()) {
+      if (f == Feature::kDepth) {
+        ++depth;
+      } else if (f == Feature::kVIn || f == Feature::kAbsVIn) {
+        ++speed;
+      } else if (*SpecOf(f).unit != '\0') {
+        ++other;
+      }
+    }
+    if (other == 0 && depth == 1 && speed == 0) k += std::abs(t.coefficient());
+    if (other == 0 && depth == 0 && speed == 1) c += std::abs(t.coefficient());
+  }
   if (k > 0.0) {
     // Semi-implicit Euler on m x'' + c x' + k x = 0 is stable for dt < (2/w)(sqrt(1 + zeta^2) - zeta).
     const double w = std::sqrt(k / m);
@@ -182,6 +218,7 @@ std::string RomTerrain::Describe() const {
   }
   if (laws_.added_mass) add("added mass " + FormatNumber(laws_.added_mass->mass_per_depth_kg_per_m()) + " kg/m");
   if (laws_.friction) add(laws_.friction->Describe());
+  for (const ExtraTerm& t : laws_.extra) add(t.name() + ": " + t.Formula());
   return s.empty() ? "no terrain terms (free fall)" : s;
 }
 

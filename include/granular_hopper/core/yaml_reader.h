@@ -36,6 +36,11 @@ class YamlReader {
   std::vector<double> NumberList(const std::string& key, const Interval& range, const std::string& unit);
   /// Sub-mapping; absent keys give an empty mapping, so all of its reads fall back to their defaults.
   YamlReader Child(const std::string& key);
+  /// Optional sequence of mappings (absent: none), one reader each, named key[i] in messages.
+  std::vector<YamlReader> ChildList(const std::string& key);
+  /// Optional sequence of strings (absent: fallback), each one of allowed when allowed is non-empty.
+  std::vector<std::string> StringList(const std::string& key, const std::vector<std::string>& fallback,
+                                      const std::vector<std::string>& allowed);
 
   /// Throws ConfigError naming the first key not read, with the accepted keys and the closest one.
   void RejectUnknownKeys() const;
@@ -51,6 +56,19 @@ class YamlReader {
   std::string path_;
   std::set<std::string> known_;
 };
+
+/// Runs a check (or a constructor that validates) and reports an InvalidArgument it throws under the config key the
+/// checked values came from; a ConfigError already names its key and passes through.
+template <typename F>
+auto UnderKey(const std::string& key, F&& make) -> decltype(make()) {
+  try {
+    return make();
+  } catch (const ConfigError&) {
+    throw;
+  } catch (const InvalidArgument& e) {
+    throw ConfigError("config '" + key + "': " + e.what());
+  }
+}
 
 /// Parses YAML text; a syntax error becomes ConfigError naming source and line.
 YAML::Node ParseYaml(const std::string& text, const std::string& source_name);

@@ -22,6 +22,7 @@
 #include "granular_hopper/core/kickoff_profile.h"
 #include "granular_hopper/robot/leg_linkage.h"
 #include "granular_hopper/robot/robot_model.h"
+#include "granular_hopper/rom/terrain_config.h"
 #include "granular_hopper/rom/terrain_law.h"
 
 namespace granular_hopper::robot {
@@ -72,7 +73,7 @@ struct FootContact {
   bool in_contact = false;
   int segments_in_contact = 0;
   double n_N = 0.0;           // total normal (vertical) force of the bed
-  double f_friction_N = 0.0;  // horizontal friction force (signed, + forward)
+  double f_friction_N = 0.0;  // horizontal force of the bed: friction and tangential extra terms (+ forward)
   double mu = 0.0;            // coefficient used
   double intrusion_angle_rad = 0.0;
   Vec2 p_W_pressure = Vec2::Zero();  // centre of pressure
@@ -97,7 +98,7 @@ struct HopperParams {
   LegSpring spring;
   LegStops stops;
   FootContactSpec foot;
-  rom::RomTerrainLaws terrain_per_foot;  // laws at the scale of the whole foot; split over the segments here
+  rom::RomTerrainConfig terrain;  // at the scale of the whole foot; rom::ShareAmong splits it over the segments
   double gravity_mps2 = 9.81;
   double dt_s = 2.0e-5;
 };
@@ -174,8 +175,8 @@ class HopperDynamics {
   double table_psi_ = std::numeric_limits<double>::quiet_NaN();
   mutable Jets jets_;                     // scratch of Step()
   double cos_phi_ = 1.0, sin_phi_ = 0.0;  // of the step's pitch, for the Jacobians
+  rom::RomTerrainLaws foot_laws_;  // the whole foot's: friction and the tangential extra terms act once, at the CoP
   std::vector<rom::RomTerrain> segment_terrain_;
-  std::optional<rom::CoulombFriction> friction_;
   HopperState s_;
   FootContact contact_;
   double psi_ = 0.0;

@@ -9,6 +9,8 @@
 #include <string>
 #include <vector>
 
+#include "granular_hopper/rom/extra_term.h"
+
 namespace granular_hopper::rom {
 
 /// Quasi-static bearing resistance growing with depth (hydrostatic-like): F = k z while loading virgin bed.
@@ -114,6 +116,7 @@ struct RomTerrainLaws {
   std::optional<InertialDrag> inertial;
   std::optional<AddedMass> added_mass;  // acts through the body's inertia: RomPlate applies it, not Normal()
   std::optional<CoulombFriction> friction;
+  std::vector<ExtraTerm> extra;  // generic terms; inertial ones act through the body's inertia, as added_mass
 };
 
 /// The normal (vertical, upward) force of the bed on the plate and what each law contributed [N].
@@ -121,6 +124,7 @@ struct NormalForce {
   double spring_N = 0.0;
   double damper_N = 0.0;
   double inertial_N = 0.0;
+  double extra_N = 0.0;  // the generic normal terms that are not inertial
   double total_N = 0.0;  // sum clamped at zero: the bed pushes, it never pulls
   bool in_contact = false;
 };
@@ -130,8 +134,14 @@ class RomTerrain {
  public:
   explicit RomTerrain(RomTerrainLaws laws);
   void Reset();
-  /// Normal force at depth z and velocity v_in; does not change the history.
+  /// The contact state at depth z with this terrain's deepest point so far.
+  ContactState StateAt(double depth_m, double v_in_mps, double v_slip_mps, double angle_rad) const;
+  /// Normal force at a contact state; does not change the history.
+  NormalForce Normal(const ContactState& s) const;
+  /// Normal force of a vertical intrusion at depth z and velocity v_in (no slip).
   NormalForce Normal(double depth_m, double v_in_mps) const;
+  /// The generic terms at a contact state: nothing unless the body is below the bed's surface.
+  ExtraForces Extra(const ContactState& s) const;
   /// Records the new depth after a step (moves the deepest point when the plate goes deeper).
   void Update(double depth_m);
   /// Friction coefficient at the given intrusion angle; 0 when friction is off.
