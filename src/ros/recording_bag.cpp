@@ -83,9 +83,11 @@ diagnosis::PlateRecording ReadPlateRecording(const std::string& bag_path) {
 namespace {
 
 ros::Time StampOf(double t_s, const diagnosis::Stream& s) {
-  if (!std::isfinite(t_s) || t_s < 0.0) {
+  // rosbag refuses a record time below ros::TIME_MIN (1 ns): checked here, before the bag is opened.
+  if (!std::isfinite(t_s) || t_s < ros::TIME_MIN.toSec()) {
     throw core::InvalidArgument("recording stream " + s.topic + ": stamp " + core::FormatNumber(t_s) +
-                                " s cannot be written to a bag (expected a finite time >= 0)");
+                                " s cannot be written to a bag (expected a finite time >= " +
+                                core::FormatNumber(ros::TIME_MIN.toSec()) + " s: a bag holds no record at time 0)");
   }
   return ros::Time(t_s);
 }

@@ -85,6 +85,17 @@ TEST(RecordingBag, ANegativeStampIsRefusedAndLeavesNoBag) {
   }
   EXPECT_NE(::access(path.c_str(), F_OK), 0);
   EXPECT_NE(::access((path + ".active").c_str(), F_OK), 0);
+  // A stamp of exactly 0 is refused up front too: rosbag would throw half way through writing it.
+  r.command_N.t_s = {0.0, 1.0};
+  r.position_m.t_s = {0.5, 1.0};
+  try {
+    WritePlateRecording(path, r);
+    FAIL() << "accepted a stamp of 0";
+  } catch (const core::InvalidArgument& e) {
+    EXPECT_NE(std::string(e.what()).find("a bag holds no record at time 0"), std::string::npos) << e.what();
+  }
+  EXPECT_NE(::access(path.c_str(), F_OK), 0);
+  EXPECT_NE(::access((path + ".active").c_str(), F_OK), 0);
 }
 
 TEST(RecordingBag, TheSimulatorsTrialBagReadsBackAndAlignsAtItsStart) {
