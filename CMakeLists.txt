@@ -68,7 +68,12 @@ add_library(granular_hopper_core
   src/robot/hop.cpp
   src/robot/hopper_frames.cpp
   src/diagnosis/recording.cpp
+  src/diagnosis/lammps_csv.cpp
+  src/diagnosis/dataset.cpp
   src/diagnosis/compare.cpp
+  src/diagnosis/residual_test.cpp
+  src/diagnosis/discovery.cpp
+  src/diagnosis/measurement.cpp
   src/diagnosis/recalibrate.cpp
   src/diagnosis/candidates.cpp
   src/diagnosis/diagnose.cpp
@@ -108,7 +113,7 @@ target_link_libraries(granular_hopper_ros PUBLIC granular_hopper_core ${catkin_L
 add_dependencies(granular_hopper_ros ${PROJECT_NAME}_generate_messages_cpp)
 
 set(GH_NODES terrain_sim_node kickoff_controller_node)
-set(GH_TOOLS dem_sweep dem_bench hop_diagnose hop_conceal)
+set(GH_TOOLS dem_sweep dem_bench hop_diagnose hop_conceal lammps_to_bag)
 set(GH_CORE_TOOLS robot_table3 robot_bench diagnosis_bench)  # ROS-free: link the core only
 set(GH_EXECUTABLES ${GH_NODES} ${GH_TOOLS} ${GH_CORE_TOOLS})
 foreach(node ${GH_NODES})
@@ -161,10 +166,12 @@ if(CATKIN_ENABLE_TESTING)
     test/core/test_dem_sweep.cpp
     test/core/test_robot.cpp
     test/core/test_recording.cpp
+    test/core/test_lammps_csv.cpp
     test/core/test_compare.cpp
     test/core/test_recalibrate.cpp
     test/core/test_candidates.cpp
-    test/core/test_diagnose.cpp)
+    test/core/test_diagnose.cpp
+    test/core/test_open_world.cpp)
   target_link_libraries(test_core granular_hopper_core gtest_main)
   target_compile_definitions(test_core PRIVATE GRANULAR_HOPPER_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 

@@ -16,10 +16,10 @@ namespace {
 constexpr double kAngleResolutionDeg = 0.5;
 constexpr std::size_t kMaxTableNodes = 4;
 
-std::vector<double> InclinedAngles(const std::vector<AlignedTrial>& trials) {
+std::vector<double> InclinedAngles(const Dataset& data) {
   std::vector<double> deg;
-  for (const AlignedTrial& a : trials) {
-    const double d = DriveAngle(a) * 180.0 / M_PI;
+  for (const TrialData& t : data.trials) {
+    const double d = t.angle_rad * 180.0 / M_PI;
     if (d > 90.0 - kAngleResolutionDeg) continue;
     if (std::none_of(deg.begin(), deg.end(), [&](double e) { return std::abs(e - d) < kAngleResolutionDeg; }))
       deg.push_back(std::round(d * 10.0) / 10.0);
@@ -34,15 +34,27 @@ std::vector<double> InclinedAngles(const std::vector<AlignedTrial>& trials) {
   return deg;
 }
 
+// The fewest trials any of the nodes' angles has.
+std::size_t MinTrialsPerAngle(const Dataset& data, const std::vector<double>& nodes) {
+  std::size_t fewest = data.trials.size();
+  for (double node : nodes) {
+    std::size_t n = 0;
+    for (const TrialData& t : data.trials) {
+      if (std::abs(t.angle_rad * 180.0 / M_PI - node) < kAngleResolutionDeg) ++n;
+    }
+    fewest = std::min(fewest, n);
+  }
+  return fewest;
+}
+
 // A term with one coefficient is also fitted from where a global derivative-free search (NLopt's DIRECT-L, the
 // others held) over four decades around its default fits best: from the default alone, a fit can stall in a
 // minimum the existing parameters make for it.
 struct ScanData {
-  const std::vector<AlignedTrial>* trials;
+  const Dataset* data;
   const PlateScenario* start;
   const std::string* param;
   double v0;
-  const std::vector<double>* scale;
   int* simulations;
 };
 
@@ -52,17 +64,17 @@ double ScanCost(const std::vector<double>& e, std::vector<double>& /*grad*/, voi
   try {
     SetRomParameter(sc, *d->param, d->v0 * std::pow(10.0, e[0]));
     if (d->simulations) ++*d->simulations;
-    return ScaledNrmse(*d->trials, sc, *d->scale);
+    return ScaledNrmse(*d->data, sc);
   } catch (const std::exception&) {
     return HUGE_VAL;  // a value the model refuses or cannot integrate is no start
   }
 }
 
-PlateScenario ScannedStart(const std::vector<AlignedTrial>& trials, const PlateScenario& start,
-                           const CandidateTerm& term, const std::vector<double>& scale, int* simulations) {
+PlateScenario ScannedStart(const Dataset& dataset, const PlateScenario& start, const CandidateTerm& term,
+                           int* simulations, double* best_nrmse) {
+  *best_nrmse = HUGE_VAL;
   if (term.params.size() != 1) return start;
-  ScanData data{&trials, &start,     &term.params.front(), GetRomParameter(start, term.params.front()),
-                &scale,  simulations};
+  ScanData data{&dataset, &start, &term.params.front(), GetRomParameter(start, term.params.front()), simulations};
   nlopt::opt opt(nlopt::GN_DIRECT_L, 1);
   opt.set_lower_bounds(std::vector<double>{-2.0});
   opt.set_upper_bounds(std::vector<double>{2.0});
@@ -76,19 +88,16 @@ PlateScenario ScannedStart(const std::vector<AlignedTrial>& trials, const PlateS
     // NLopt signals its own limits by throwing; e holds its best point.
   }
   PlateScenario best = start;
-  if (std::isfinite(cost)) SetRomParameter(best, term.params.front(), data.v0 * std::pow(10.0, e[0]));
+  if (std::isfinite(cost)) {
+    SetRomParameter(best, term.params.front(), data.v0 * std::pow(10.0, e[0]));
+    *best_nrmse = cost;
+  }
   return best;
 }
 
 std::string NodeName(double deg) { return "friction.mu@" + core::FormatShort(deg); }
 
 }  // namespace
-
-std::size_t ResidualCount(const std::vector<AlignedTrial>& trials) {
-  std::size_t n = 0;
-  for (const AlignedTrial& a : trials) n += a.t_s.size() * ChannelNames(a.terrain_N.has_value()).size();
-  return n;
-}
 
 double Bic(const std::vector<double>& channel_rss, const std::vector<std::size_t>& channel_count, std::size_t k) {
   double bic = 0.0, n = 0.0;
@@ -112,7 +121,7 @@ std::vector<std::string> FittedWith(const std::vector<std::string>& existing, co
   return names;
 }
 
-std::vector<CandidateTerm> MissingTerms(const PlateScenario& model, const std::vector<AlignedTrial>& trials) {
+std::vector<CandidateTerm> MissingTerms(const PlateScenario& model, const Dataset& data) {
   const RomTerrainConfig& t = model.terrain;
   std::vector<CandidateTerm> out;
   for (const rom::RomLawSpec& law : rom::RomLawTable()) {
@@ -128,22 +137,55 @@ std::vector<CandidateTerm> MissingTerms(const PlateScenario& model, const std::v
     out.push_back(c);
   }
   if (t.friction.enabled && t.friction.mode == "fixed") {
-    const std::vector<double> nodes = InclinedAngles(trials);
+    const std::vector<double> nodes = InclinedAngles(data);
     if (nodes.size() >= 2) {
       CandidateTerm c;
       c.term = "angle_dependent_friction";
       c.replaces = {"friction.mu"};
       c.angles_deg = nodes;
-      for (double d : nodes) c.params.push_back(NodeName(d));
+      // A table has a free node per angle: a fold that drops an angle's only trial cannot predict it. With one trial
+      // at some inclined angle, the smooth two-coefficient law is the candidate; it predicts angles it has not seen.
+      if (MinTrialsPerAngle(data, nodes) >= 2) {
+        c.form = "table";
+        for (double d : nodes) c.params.push_back(NodeName(d));
+      } else {
+        c.form = "power";
+        c.params = {"friction.mu_max", "friction.exponent"};
+      }
       out.push_back(c);
     }
   }
   return out;
 }
 
+CandidateTerm DiscoveredTerm(const std::string& name, const std::vector<rom::ExtraTerm>& terms) {
+  CandidateTerm c;
+  c.term = name;
+  c.source = "discovered";
+  c.extra = terms;
+  for (const rom::ExtraTerm& e : terms) c.params.push_back("extra_terms." + e.name());
+  return c;
+}
+
 PlateScenario WithTerm(const PlateScenario& model, const CandidateTerm& term) {
   PlateScenario sc = model;
   RomTerrainConfig& t = sc.terrain;
+  if (term.source == "discovered") {
+    for (const rom::ExtraTerm& e : term.extra) {
+      if (rom::FindExtraTerm(t, e.name()) >= 0)
+        throw core::InvalidArgument("the model already has an extra term named '" + e.name() + "'");
+      t.extra_terms.push_back(e);
+    }
+    return sc;
+  }
+  if (term.term == "angle_dependent_friction" && term.form == "power") {
+    t.friction.enabled = true;
+    t.friction.mode = "power";
+    // mu_max cos(theta): the fixed coefficient at 0 deg, falling to none at 90 deg.
+    t.friction.mu_max = std::max(t.friction.mu, 0.05);
+    t.friction.exponent = 1.0;
+    return sc;
+  }
   if (term.term == "angle_dependent_friction") {
     if (term.angles_deg.empty()) throw core::InvalidArgument("angle_dependent_friction needs the table's angles");
     t.friction.enabled = true;
@@ -168,11 +210,12 @@ PlateScenario WithTerm(const PlateScenario& model, const CandidateTerm& term) {
   return sc;
 }
 
-std::vector<TermFit> SearchTerms(const std::vector<AlignedTrial>& trials, const PlateScenario& base,
+std::vector<TermFit> SearchTerms(const Dataset& data, const PlateScenario& base,
                                  const std::vector<std::string>& existing, double base_bic,
-                                 const std::vector<double>& scale, const Progress& progress, int* simulations) {
+                                 const std::vector<CandidateTerm>& extra, const Progress& progress, int* simulations) {
   std::vector<TermFit> out;
-  const std::vector<CandidateTerm> terms = MissingTerms(base, trials);
+  std::vector<CandidateTerm> terms = MissingTerms(base, data);
+  terms.insert(terms.end(), extra.begin(), extra.end());
   for (std::size_t i = 0; i < terms.size(); ++i) {
     if (progress)
       progress("fitting " + terms[i].term + " (" + std::to_string(i + 1) + " of " + std::to_string(terms.size()) + ")");
@@ -180,15 +223,17 @@ std::vector<TermFit> SearchTerms(const std::vector<AlignedTrial>& trials, const 
     TermFit f;
     f.term = terms[i].term;
     f.candidate = terms[i];
-    const std::vector<double> s = scale.empty() ? ChannelScales(trials) : scale;
     try {
       const PlateScenario start = WithTerm(base, terms[i]);
-      f.full = Recalibrate(trials, start, names, s);
+      f.full = Recalibrate(data, start, names);
       if (simulations) *simulations += f.full.evaluations;
-      const PlateScenario scanned = ScannedStart(trials, start, terms[i], s, simulations);
-      if (terms[i].params.size() == 1 &&
+      double scanned_nrmse = HUGE_VAL;
+      const PlateScenario scanned = ScannedStart(data, start, terms[i], simulations, &scanned_nrmse);
+      // A second fit from the scan's best point only if that point, with the others held, is already better than
+      // where the first fit ended: otherwise it cannot end lower than the first.
+      if (terms[i].params.size() == 1 && scanned_nrmse < f.full.nrmse_after &&
           GetRomParameter(scanned, terms[i].params[0]) != GetRomParameter(start, terms[i].params[0])) {
-        Recalibration other = Recalibrate(trials, scanned, names, s);
+        Recalibration other = Recalibrate(data, scanned, names);
         if (simulations) *simulations += other.evaluations;
         if (other.nrmse_after < f.full.nrmse_after) f.full = std::move(other);
       }

@@ -91,26 +91,6 @@ Resimulation Resimulate(const AlignedTrial& trial, const PlateScenario& scenario
   return out;
 }
 
-std::vector<std::string> ChannelNames(bool with_terrain) {
-  std::vector<std::string> names{"depth", "slip"};
-  if (with_terrain) names.insert(names.end(), {"terrain_normal", "terrain_tangential"});
-  return names;
-}
-
-std::vector<std::vector<double>> Channels(const std::vector<Eigen::Vector3d>& position_m,
-                                          const std::vector<Eigen::Vector3d>* terrain_N) {
-  std::vector<std::vector<double>> c(terrain_N ? 4 : 2);
-  for (std::size_t i = 0; i < position_m.size(); ++i) {
-    c[0].push_back(-position_m[i].z());
-    c[1].push_back(position_m[i].x());
-    if (terrain_N) {
-      c[2].push_back((*terrain_N)[i].z());
-      c[3].push_back((*terrain_N)[i].x());
-    }
-  }
-  return c;
-}
-
 std::vector<Residual> ResidualsByPhase(const AlignedTrial& trial, const Resimulation& sim) {
   const bool terrain = trial.terrain_N.has_value();
   const auto names = ChannelNames(terrain);

@@ -2,6 +2,7 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <random>
@@ -40,7 +41,11 @@ PlateRecording SimulateRecording(const PlateScenario& scenario, const TrialDesig
     r.position_m.v.push_back(Eigen::Vector3d::Zero());
     if (r.terrain_N) r.terrain_N->v.push_back(Eigen::Vector3d::Zero());
   }
+  core::RequireIn("pose delay", o.pose_delay_s, core::Interval::Closed(0.0, 1.0), "s");
+  core::RequireIn("depth gain", o.depth_gain, core::Interval::OpenClosed(0.0, 10.0));
   const auto every = std::max<std::int64_t>(1, std::llround(o.period_s / trial.TimeStep()));
+  const auto delay = static_cast<std::size_t>(std::llround(o.pose_delay_s / o.period_s));
+  std::vector<Eigen::Vector3d> true_pose;  // in recording order, for the delayed pose stream
   while (true) {
     const core::PlateState& s = trial.State();
     stamp(o.offset_s + s.t_s);
@@ -48,7 +53,10 @@ PlateRecording SimulateRecording(const PlateScenario& scenario, const TrialDesig
     // Drawn in this order on every sample, whether or not a sigma is zero, so a recording's noise does not depend
     // on which other noise is switched on.
     const double px = unit(rng), pz = unit(rng), fx = unit(rng), fz = unit(rng);
-    r.position_m.v.push_back(s.p_WPo_m + o.pose_sigma_m * Eigen::Vector3d(px, 0.0, pz));
+    true_pose.push_back(s.p_WPo_m);
+    Eigen::Vector3d p = true_pose[true_pose.size() > delay ? true_pose.size() - 1 - delay : 0];
+    p.z() *= o.depth_gain;
+    r.position_m.v.push_back(p + o.pose_sigma_m * Eigen::Vector3d(px, 0.0, pz));
     if (r.terrain_N) r.terrain_N->v.push_back(s.F_Po_W_N + o.terrain_sigma_N * Eigen::Vector3d(fx, 0.0, fz));
     if (trial.Done()) break;
     trial.StepUntil(trial.StepIndex() + every);
@@ -66,6 +74,9 @@ std::vector<TrialDesign> StandardDesign() {
           {60.0, 350.0, 0.1}, {30.0, 500.0, 0.1}, {30.0, 350.0, 0.1}};
 }
 
+// The paper's own design: one trial at each angle.
+std::vector<TrialDesign> OnePerAngle() { return {{90.0, 500.0, 0.1}, {60.0, 500.0, 0.1}, {30.0, 500.0, 0.1}}; }
+
 void Miscalibrate(ConcealedCase& c, const std::string& name, double factor) {
   const double v = GetRomParameter(c.truth, name);
   SetRomParameter(c.model, name, v * factor);
@@ -75,42 +86,339 @@ void Miscalibrate(ConcealedCase& c, const std::string& name, double factor) {
                           " where the truth has " + core::FormatShort(v));
 }
 
-// The truth with the hidden term taken out (what the model would be if only that were missing).
-PlateScenario WithoutHidden(const ConcealedCase& c) {
-  PlateScenario sc = c.truth;
-  RomTerrainConfig& t = sc.terrain;
-  if (const rom::RomLawSpec* law = rom::LawOfTerm(c.hidden_term)) law->enabled(t) = false;
-  if (c.hidden_term == "angle_dependent_friction") {
-    t.friction.mode = "fixed";
-    t.friction.mu = c.model.terrain.friction.mu;
-  }
-  return sc;
+// The hidden effect is one of the ROM's laws: the truth has it, the model has it switched off.
+void HideLaw(ConcealedCase& c, const std::string& term) {
+  c.hidden_term = term;
+  c.expected_family = term;
+  c.model = c.truth;
+  rom::LawOfTerm(term)->enabled(c.model.terrain) = false;
+  c.without = c.model;
+}
+
+// The hidden effect is a term the truth has beyond the model: an extra term of a form the ROM may have no law for.
+void HideExtra(ConcealedCase& c, const std::string& family, rom::ExtraTerm term, const std::string& words) {
+  c.hidden_term = family;
+  c.expected_family = family;
+  c.without = c.truth;
+  c.model = c.truth;
+  c.hidden_formula = words + ": " + term.Formula();
+  c.truth_values["extra " + term.name()] = term.coefficient();
+  c.truth.terrain.extra_terms.push_back(std::move(term));
+}
+
+// The bed's force recorded too (a force sensor under the plate, 2 N noise): the effect's signature is in the force.
+void WithForceSensor(ConcealedCase& c) {
+  c.record.with_terrain = true;
+  c.record.terrain_sigma_N = 2.0;
+  c.concealment[0] = "/plate/terrain_wrench recorded with 2 N noise: the effect is below the pose noise in the motion";
+}
+
+using rom::ExtraTerm;
+using rom::Feature;
+using rom::TermDirection;
+
+struct CaseSpec {
+  const char* name;
+  const char* group;
+  void (*build)(ConcealedCase& c);
+};
+
+const std::vector<CaseSpec>& CaseTable() {
+  static const std::vector<CaseSpec> table{
+      {"viscous_damping", "named",
+       [](ConcealedCase& c) {
+         c.truth.terrain.damper.enabled = true;
+         c.truth.terrain.damper.damping_Ns_per_m = 25.0;
+         c.truth_values["damper.damping"] = 25.0;
+         HideLaw(c, "viscous_damping");
+         Miscalibrate(c, "spring.stiffness", 1.5);
+       }},
+      {"velocity_squared_drag", "named",
+       [](ConcealedCase& c) {
+         // The model's rate dependence is a linear damper, which absorbs much of the truth's quadratic drag.
+         c.truth.terrain.inertial.enabled = true;
+         c.truth.terrain.inertial.drag_Ns2_per_m2 = 300.0;
+         c.truth_values["inertial.drag"] = 300.0;
+         HideLaw(c, "velocity_squared_drag");
+         c.model.terrain.damper.enabled = true;
+         c.model.terrain.damper.damping_Ns_per_m = 150.0;
+         c.concealment.push_back(
+             "the model has a linear damper (150 N s/m) in place of the drag: recalibrated, it takes up most of the "
+             "rate dependence");
+         Miscalibrate(c, "spring.stiffness", 0.7);
+       }},
+      {"added_mass", "named",
+       [](ConcealedCase& c) {
+         c.truth.terrain.added_mass.enabled = true;
+         c.truth.terrain.added_mass.mass_per_depth_kg_per_m = 8.0;
+         c.truth_values["added_mass.mass_per_depth"] = 8.0;
+         HideLaw(c, "added_mass");
+         // Noise above the effect: the co-moving mass moves depth and slip by 1.2 and 1.7 mm RMS, the noise is 2 mm.
+         c.record.pose_sigma_m = 2e-3;
+         c.concealment[1] = "pose noise sigma 2 mm on x and z: more than the effect's RMS in either channel";
+         Miscalibrate(c, "inertial.drag", 0.7);
+       }},
+      {"plastic_deformation", "named",
+       [](ConcealedCase& c) {
+         // Unloading 10x stiffer than loading would rebound the plate; 500x gives 1 to 2 mm, about the noise.
+         c.truth.terrain.plasticity.enabled = true;
+         c.truth.terrain.plasticity.unloading_stiffness_N_per_m = 2.0e5;
+         c.truth_values["plasticity.unloading_stiffness"] = 2.0e5;
+         HideLaw(c, "plastic_deformation");
+         Miscalibrate(c, "inertial.drag", 1.4);
+       }},
+      {"depth_dependent_resistance", "named",
+       [](ConcealedCase& c) {
+         // The plastic branch needs the spring, so this truth has the spring alone, without plasticity.
+         c.truth.terrain.plasticity.enabled = false;
+         c.truth.terrain.spring.stiffness_N_per_m = 1500.0;
+         c.truth_values["spring.stiffness"] = 1500.0;
+         HideLaw(c, "depth_dependent_resistance");
+         Miscalibrate(c, "inertial.drag", 0.7);
+       }},
+      {"angle_dependent_friction", "named",
+       [](ConcealedCase& c) {
+         // mu above the model's fixed value at 30 deg and below it at 60 deg: their mean is the model's 0.5.
+         RomTerrainConfig& t = c.truth.terrain;
+         t.friction.mode = "table";
+         t.friction.table_angle_deg = {30.0, 60.0};
+         t.friction.table_mu = {0.62, 0.38};
+         c.hidden_term = c.expected_family = "angle_dependent_friction";
+         c.model = c.truth;
+         c.model.terrain.friction.mode = "fixed";
+         c.model.terrain.friction.mu = 0.5;
+         c.without = c.model;
+         c.truth_values["friction.mu@30"] = 0.62;
+         c.truth_values["friction.mu@60"] = 0.38;
+         c.model_values["friction.mu"] = 0.5;
+         c.concealment.push_back(
+             "the effect's sign varies across trials: mu is 0.12 above the model's fixed 0.5 at 30 deg and 0.12 "
+             "below it at 60 deg, so a fixed mu fits their mean");
+         Miscalibrate(c, "spring.stiffness", 1.3);
+       }},
+      {"parameters_only", "null",
+       [](ConcealedCase& c) {
+         c.expected_verdict = "parameters_only";
+         Miscalibrate(c, "spring.stiffness", 1.6);
+         Miscalibrate(c, "inertial.drag", 0.6);
+       }},
+      {"consistent", "null", [](ConcealedCase& c) { c.expected_verdict = "consistent"; }},
+      {"confounded", "confounded",
+       [](ConcealedCase& c) {
+         // A quadratic drag, seen in one short, moderate drive: the co-moving grains of an added mass hand over
+         // momentum at the same rate, k v^2, and their inertia shows only under accelerations this trial does not
+         // reach. The model has neither law.
+         c.truth.terrain.inertial.enabled = true;
+         c.truth.terrain.inertial.drag_Ns2_per_m2 = 300.0;
+         c.truth_values["inertial.drag"] = 300.0;
+         HideLaw(c, "velocity_squared_drag");
+         c.expected_verdict = "confounded";
+         c.confounded_terms = {"velocity_squared_drag", "added_mass"};
+         c.trials = {{90.0, 500.0, 0.05}};
+         c.concealment.push_back("a single trial: one 0.05 s drive of 500 N at 90 deg");
+       }},
+      // The ROM's named effects in functional forms other than its own laws.
+      {"damping_growing_with_depth", "other_form",
+       [](ConcealedCase& c) {
+         HideExtra(c, "viscous_damping",
+                   ExtraTerm("damping_z", TermDirection::kNormal, {Feature::kDepth, Feature::kVIn}, 2500.0),
+                   "viscous damping that grows with depth, c z v");
+         Miscalibrate(c, "spring.stiffness", 1.3);
+       }},
+      {"damping_moving_in_only", "other_form",
+       [](ConcealedCase& c) {
+         HideExtra(c, "viscous_damping",
+                   ExtraTerm("damping_in", TermDirection::kNormal, {Feature::kVIn}, 40.0, true, false),
+                   "viscous damping only while moving in, c v (v > 0)");
+         Miscalibrate(c, "inertial.drag", 0.8);
+       }},
+      {"drag_growing_with_depth", "other_form",
+       [](ConcealedCase& c) {
+         c.truth.terrain.inertial.enabled = false;
+         HideExtra(c, "velocity_squared_drag",
+                   ExtraTerm("drag_z", TermDirection::kNormal, {Feature::kDepth, Feature::kVIn, Feature::kAbsVIn},
+                             4000.0, true, false),
+                   "inertial drag proportional to depth, b z v^2 while moving in");
+         Miscalibrate(c, "spring.stiffness", 0.8);
+       }},
+      {"drag_both_ways", "other_form",
+       [](ConcealedCase& c) {
+         c.truth.terrain.inertial.enabled = false;
+         HideExtra(c, "velocity_squared_drag",
+                   ExtraTerm("drag_sym", TermDirection::kNormal, {Feature::kVIn, Feature::kAbsVIn}, 250.0),
+                   "a quadratic drag that also resists withdrawal, b v |v|");
+         Miscalibrate(c, "spring.stiffness", 1.2);
+       }},
+      {"constant_added_mass", "other_form",
+       [](ConcealedCase& c) {
+         HideExtra(c, "added_mass", ExtraTerm("m_const", TermDirection::kNormal, {Feature::kAccelIn}, 0.4),
+                   "a co-moving grain mass independent of depth, m a");
+         // Its 0.7 mm in depth is below the pose noise: a force sensor is what shows it.
+         WithForceSensor(c);
+         Miscalibrate(c, "inertial.drag", 0.85);
+       }},
+      {"added_mass_of_the_crater", "other_form",
+       [](ConcealedCase& c) {
+         HideExtra(c, "added_mass",
+                   ExtraTerm("m_crater", TermDirection::kNormal, {Feature::kAccelIn, Feature::kMaxDepth}, 12.0),
+                   "co-moving grains set by the crater's depth, k z_max a");
+         WithForceSensor(c);
+         Miscalibrate(c, "spring.stiffness", 1.2);
+       }},
+      {"stiffening_quadratic", "other_form",
+       [](ConcealedCase& c) {
+         HideExtra(c, "depth_dependent_resistance",
+                   ExtraTerm("k_z2", TermDirection::kNormal, {Feature::kDepth, Feature::kDepth}, 2.0e4),
+                   "bearing resistance growing with the square of depth, k z^2");
+         Miscalibrate(c, "inertial.drag", 0.8);
+       }},
+      {"stiffening_cubic", "other_form",
+       [](ConcealedCase& c) {
+         HideExtra(
+             c, "depth_dependent_resistance",
+             ExtraTerm("k_z3", TermDirection::kNormal, {Feature::kDepth, Feature::kDepth, Feature::kDepth}, 2.5e5),
+             "bearing resistance growing with the cube of depth, k z^3 (a form outside the discovery's library)");
+         Miscalibrate(c, "inertial.drag", 1.2);
+       }},
+      {"friction_power_law", "other_form",
+       [](ConcealedCase& c) {
+         RomTerrainConfig& t = c.truth.terrain;
+         t.friction.mode = "power";
+         t.friction.mu_max = 0.9;
+         t.friction.exponent = 1.5;
+         c.hidden_term = c.expected_family = "angle_dependent_friction";
+         c.hidden_formula = "mu(theta) = 0.9 cos(theta)^1.5 (0.73 at 30 deg, 0.32 at 60 deg)";
+         c.model = c.truth;
+         c.model.terrain.friction.mode = "fixed";
+         c.model.terrain.friction.mu = 0.5;
+         c.without = c.model;
+         c.truth_values["friction.mu_max"] = 0.9;
+         c.truth_values["friction.exponent"] = 1.5;
+         Miscalibrate(c, "spring.stiffness", 0.8);
+       }},
+      // Physics the ROM has no law for: three families, two forms each.
+      {"bulldozing_linear", "open_world",
+       [](ConcealedCase& c) {
+         HideExtra(c, "bulldozing",
+                   ExtraTerm("pile", TermDirection::kTangential, {Feature::kDepth, Feature::kSignVSlip}, 1500.0),
+                   "the grains piled ahead of the plate resist its slip in proportion to depth, k z sgn(u)");
+         Miscalibrate(c, "spring.stiffness", 1.3);
+       }},
+      {"bulldozing_quadratic", "open_world",
+       [](ConcealedCase& c) {
+         HideExtra(c, "bulldozing",
+                   ExtraTerm("pile2", TermDirection::kTangential,
+                             {Feature::kDepth, Feature::kDepth, Feature::kSignVSlip}, 2.0e4),
+                   "a pile ahead of the plate whose resistance grows with the square of depth, k z^2 sgn(u)");
+         Miscalibrate(c, "inertial.drag", 0.8);
+       }},
+      {"slip_viscous", "open_world",
+       [](ConcealedCase& c) {
+         HideExtra(c, "rate_dependent_friction",
+                   ExtraTerm("slip_c", TermDirection::kTangential, {Feature::kVSlip}, 60.0),
+                   "a sliding resistance growing with the slip speed, c u");
+         Miscalibrate(c, "spring.stiffness", 0.8);
+       }},
+      {"slip_quadratic", "open_world",
+       [](ConcealedCase& c) {
+         HideExtra(c, "rate_dependent_friction",
+                   ExtraTerm("slip_b", TermDirection::kTangential, {Feature::kVSlip, Feature::kAbsVSlip}, 60.0),
+                   "a sliding resistance growing with the square of the slip speed, b u |u|");
+         Miscalibrate(c, "inertial.drag", 1.2);
+       }},
+      {"yield_threshold", "open_world",
+       [](ConcealedCase& c) {
+         HideExtra(c, "yield_threshold", ExtraTerm("yield", TermDirection::kNormal, {Feature::kSignVIn}, 40.0),
+                   "a rate-independent bearing resistance once in the bed (a yield stress), F0 sgn(v)");
+         Miscalibrate(c, "spring.stiffness", 1.2);
+       }},
+      {"yield_while_moving_in", "open_world",
+       [](ConcealedCase& c) {
+         HideExtra(c, "yield_threshold", ExtraTerm("yield_in", TermDirection::kNormal, {}, 50.0, true, false),
+                   "a constant bearing resistance while the plate moves in, none while it withdraws, F0 (v > 0)");
+         Miscalibrate(c, "inertial.drag", 0.8);
+       }},
+      // Recording faults.
+      {"pose_delay", "measurement",
+       [](ConcealedCase& c) {
+         c.expected_verdict = "measurement";
+         c.fault_kind = "pose_delay";
+         c.fault_value = 0.006;
+         c.record.pose_delay_s = 0.006;
+         c.concealment.push_back("the pose stream lags the command by 6 ms (a motion-capture latency)");
+         Miscalibrate(c, "spring.stiffness", 1.2);
+       }},
+      {"depth_gain", "measurement",
+       [](ConcealedCase& c) {
+         c.expected_verdict = "measurement";
+         c.fault_kind = "channel_scale";
+         c.fault_value = 1.06;
+         c.record.depth_gain = 1.06;
+         c.concealment.push_back("the recorded depth reads 6 % high (a miscalibrated gain)");
+         Miscalibrate(c, "inertial.drag", 0.8);
+       }},
+      // The paper's design, one trial per angle.
+      {"friction_one_trial_per_angle", "design",
+       [](ConcealedCase& c) {
+         RomTerrainConfig& t = c.truth.terrain;
+         t.friction.mode = "table";
+         t.friction.table_angle_deg = {30.0, 60.0};
+         t.friction.table_mu = {0.62, 0.38};
+         c.hidden_term = c.expected_family = "angle_dependent_friction";
+         c.model = c.truth;
+         c.model.terrain.friction.mode = "fixed";
+         c.model.terrain.friction.mu = 0.5;
+         c.without = c.model;
+         c.truth_values["friction.mu@30"] = 0.62;
+         c.truth_values["friction.mu@60"] = 0.38;
+         c.trials = OnePerAngle();
+         c.concealment.push_back("one trial per angle (90/60/30 deg at 500 N): no fold sees an angle it drops");
+         Miscalibrate(c, "spring.stiffness", 1.3);
+       }},
+      {"consistent_one_trial_per_angle", "design",
+       [](ConcealedCase& c) {
+         c.expected_verdict = "consistent";
+         c.trials = OnePerAngle();
+       }},
+  };
+  return table;
 }
 
 }  // namespace
 
 std::vector<std::string> ConcealedCaseNames() {
-  return {"viscous_damping",
-          "velocity_squared_drag",
-          "added_mass",
-          "plastic_deformation",
-          "depth_dependent_resistance",
-          "angle_dependent_friction",
-          "parameters_only",
-          "consistent",
-          "confounded"};
+  std::vector<std::string> names;
+  for (const CaseSpec& s : CaseTable()) names.push_back(s.name);
+  return names;
+}
+
+std::vector<std::string> ConcealedCaseNames(const std::string& group) {
+  std::vector<std::string> names;
+  for (const CaseSpec& s : CaseTable()) {
+    if (group == s.group) names.push_back(s.name);
+  }
+  return names;
 }
 
 ConcealedCase MakeConcealedCase(const std::string& name, const PlateScenario& base) {
   if (base.backend != "rom")
     throw core::InvalidArgument("concealed cases are built on a ROM scenario, not '" + base.backend + "'");
+  const auto& table = CaseTable();
+  const auto spec = std::find_if(table.begin(), table.end(), [&](const CaseSpec& s) { return name == s.name; });
+  if (spec == table.end()) {
+    std::string known;
+    for (const std::string& n : ConcealedCaseNames()) known += (known.empty() ? "" : ", ") + n;
+    throw core::InvalidArgument("unknown concealed case '" + name + "': expected one of " + known);
+  }
   ConcealedCase c;
   c.name = name;
+  c.group = spec->group;
   c.trials = StandardDesign();
   c.record.pose_sigma_m = 1e-3;  // 1 mm, a motion-capture rig's noise on a plate moving ~0.1 m
   c.record.seed = 11;
   c.truth = base;
-  // The truth has no laws beyond what each case says: damper, inertial and added mass off unless it is the term.
+  // The truth has no laws beyond what each case says: damper, inertial depth gain and added mass off unless it is
+  // the term.
   RomTerrainConfig& t = c.truth.terrain;
   t.damper.enabled = false;
   t.added_mass.enabled = false;
@@ -118,100 +426,9 @@ ConcealedCase MakeConcealedCase(const std::string& name, const PlateScenario& ba
   c.concealment.push_back("no /plate/terrain_wrench: the bed's force shows only through the plate's motion");
   c.concealment.push_back("pose noise sigma 1 mm on x and z");
   c.expected_verdict = "missing_physics";
-  c.hidden_term = name;
-  auto hide = [&](auto disable) {
-    c.model = c.truth;
-    disable(c.model.terrain);
-  };
-  if (name == "viscous_damping") {
-    t.damper.enabled = true;
-    t.damper.damping_Ns_per_m = 25.0;
-    hide([](RomTerrainConfig& m) { m.damper.enabled = false; });
-    c.truth_values["damper.damping"] = 25.0;
-    Miscalibrate(c, "spring.stiffness", 1.5);
-  } else if (name == "velocity_squared_drag") {
-    // The model's rate dependence is a linear damper, which absorbs much of the truth's quadratic drag.
-    t.inertial.enabled = true;
-    t.inertial.drag_Ns2_per_m2 = 300.0;
-    hide([](RomTerrainConfig& m) {
-      m.inertial.enabled = false;
-      m.damper.enabled = true;
-      m.damper.damping_Ns_per_m = 150.0;
-    });
-    c.truth_values["inertial.drag"] = 300.0;
-    c.concealment.push_back(
-        "the model has a linear damper (150 N s/m) in place of the drag: recalibrated, it "
-        "takes up most of the rate dependence");
-    Miscalibrate(c, "spring.stiffness", 0.7);
-  } else if (name == "added_mass") {
-    t.added_mass.enabled = true;
-    t.added_mass.mass_per_depth_kg_per_m = 8.0;
-    hide([](RomTerrainConfig& m) { m.added_mass.enabled = false; });
-    c.truth_values["added_mass.mass_per_depth"] = 8.0;
-    // Noise above the effect: the co-moving mass moves depth and slip by 1.2 and 1.7 mm RMS, the noise is 2 mm.
-    c.record.pose_sigma_m = 2e-3;
-    c.concealment[1] = "pose noise sigma 2 mm on x and z: more than the effect's RMS in either channel";
-    Miscalibrate(c, "inertial.drag", 0.7);
-  } else if (name == "plastic_deformation") {
-    // Unloading 500x stiffer than loading: 1 to 2 mm of elastic rebound at these loads, about the noise.
-    t.plasticity.enabled = true;
-    t.plasticity.unloading_stiffness_N_per_m = 2.0e5;
-    hide([](RomTerrainConfig& m) { m.plasticity.enabled = false; });
-    c.truth_values["plasticity.unloading_stiffness"] = t.plasticity.unloading_stiffness_N_per_m;
-    Miscalibrate(c, "inertial.drag", 1.4);
-  } else if (name == "depth_dependent_resistance") {
-    // The plastic branch needs the spring, so this truth has the spring alone, without plasticity.
-    t.plasticity.enabled = false;
-    t.spring.stiffness_N_per_m = 1500.0;
-    hide([](RomTerrainConfig& m) { m.spring.enabled = false; });
-    c.truth_values["spring.stiffness"] = 1500.0;
-    Miscalibrate(c, "inertial.drag", 0.7);
-  } else if (name == "angle_dependent_friction") {
-    // mu above the model's fixed value at 30 deg and below it at 60 deg: their mean is the model's 0.5.
-    t.friction.enabled = true;
-    t.friction.mode = "table";
-    t.friction.table_angle_deg = {30.0, 60.0};
-    t.friction.table_mu = {0.62, 0.38};
-    hide([&](RomTerrainConfig& m) {
-      m.friction.mode = "fixed";
-      m.friction.mu = 0.5;
-    });
-    c.truth_values["friction.mu@30"] = 0.62;
-    c.truth_values["friction.mu@60"] = 0.38;
-    c.model_values["friction.mu"] = 0.5;
-    c.concealment.push_back(
-        "the effect's sign varies across trials: mu is 0.12 above the model's fixed 0.5 at 30 deg "
-        "and 0.12 below it at 60 deg, so a fixed mu fits their mean");
-    Miscalibrate(c, "spring.stiffness", 1.3);
-  } else if (name == "parameters_only") {
-    c.hidden_term.clear();
-    c.expected_verdict = "parameters_only";
-    c.model = c.truth;
-    Miscalibrate(c, "spring.stiffness", 1.6);
-    Miscalibrate(c, "inertial.drag", 0.6);
-  } else if (name == "consistent") {
-    c.hidden_term.clear();
-    c.expected_verdict = "consistent";
-    c.model = c.truth;
-  } else if (name == "confounded") {
-    // A quadratic drag, seen in one short, moderate drive: the co-moving grains of an added mass hand over momentum
-    // at the same rate, k v^2, and their inertia shows only under accelerations this trial does not reach. The model
-    // has neither law.
-    t.inertial.enabled = true;
-    t.inertial.drag_Ns2_per_m2 = 300.0;
-    c.truth_values["inertial.drag"] = 300.0;
-    c.model = c.truth;
-    c.model.terrain.inertial.enabled = false;
-    c.hidden_term = "velocity_squared_drag";
-    c.expected_verdict = "confounded";
-    c.confounded_terms = {"velocity_squared_drag", "added_mass"};
-    c.trials = {{90.0, 500.0, 0.05}};
-    c.concealment.push_back("a single trial: one 0.05 s drive of 500 N at 90 deg");
-  } else {
-    std::string known;
-    for (const std::string& n : ConcealedCaseNames()) known += (known.empty() ? "" : ", ") + n;
-    throw core::InvalidArgument("unknown concealed case '" + name + "': expected one of " + known);
-  }
+  c.model = c.truth;
+  c.without = c.truth;
+  spec->build(c);
   return c;
 }
 
@@ -231,16 +448,18 @@ std::vector<PlateRecording> RecordCase(const ConcealedCase& c) {
 
 std::map<std::string, double> EffectSize(const ConcealedCase& c) {
   std::map<std::string, double> size{{"depth_m", 0.0}, {"slip_m", 0.0}};
-  if (c.hidden_term.empty()) return size;
-  const PlateScenario without = WithoutHidden(c);
-  RecordOptions clean = c.record;
-  clean.pose_sigma_m = 0.0;
-  clean.terrain_sigma_N = 0.0;
+  // What the effect (or the recording fault) changes in the noise-free recordings.
+  RecordOptions with = c.record;
+  with.pose_sigma_m = 0.0;
+  with.terrain_sigma_N = 0.0;
+  RecordOptions clean = with;
+  clean.pose_delay_s = 0.0;
+  clean.depth_gain = 1.0;
   double sd = 0.0, ss = 0.0;
   std::size_t n = 0;
   for (const TrialDesign& d : c.trials) {
-    const PlateRecording a = SimulateRecording(c.truth, d, clean, "with");
-    const PlateRecording b = SimulateRecording(without, d, clean, "without");
+    const PlateRecording a = SimulateRecording(c.truth, d, with, "with");
+    const PlateRecording b = SimulateRecording(c.without, d, clean, "without");
     const std::size_t m = std::min(a.position_m.size(), b.position_m.size());
     for (std::size_t i = 0; i < m; ++i) {
       const Eigen::Vector3d e = a.position_m.v[i] - b.position_m.v[i];
@@ -260,7 +479,14 @@ std::string TruthSidecarYaml(const ConcealedCase& c) {
   e << YAML::BeginMap;
   e << YAML::Key << "case" << YAML::Value << c.name;
   e << YAML::Key << "expected_verdict" << YAML::Value << c.expected_verdict;
+  e << YAML::Key << "group" << YAML::Value << c.group;
   e << YAML::Key << "hidden_term" << YAML::Value << c.hidden_term;
+  e << YAML::Key << "expected_family" << YAML::Value << c.expected_family;
+  e << YAML::Key << "hidden_formula" << YAML::Value << c.hidden_formula;
+  if (!c.fault_kind.empty()) {
+    e << YAML::Key << "fault" << YAML::Value << YAML::Flow << YAML::BeginMap << YAML::Key << "kind" << YAML::Value
+      << c.fault_kind << YAML::Key << "value" << YAML::Value << c.fault_value << YAML::EndMap;
+  }
   e << YAML::Key << "confounded_terms" << YAML::Value << YAML::Flow << c.confounded_terms;
   e << YAML::Key << "truth_values" << YAML::Value << YAML::BeginMap;
   for (const auto& [k, v] : c.truth_values) e << YAML::Key << k << YAML::Value << v;

@@ -18,62 +18,34 @@ void DiagnosisOptions::Validate() const {
   core::RequireIn("diagnosis bootstrap", bootstrap, core::Interval{0.0, 10000.0, true, true});
   core::RequireIn("diagnosis window_fraction", window_fraction, core::Interval::OpenClosed(0.0, 1.0));
   if (max_terms < 1) throw InvalidArgument("diagnosis max_terms = 0: expected at least 1");
-}
-
-double EstimateNoise(const std::vector<double>& x) {
-  if (x.size() < 8) return 0.0;
-  std::vector<double> d;
-  for (std::size_t i = 3; i < x.size(); ++i) d.push_back(std::abs(x[i] - 3.0 * x[i - 1] + 3.0 * x[i - 2] - x[i - 3]));
-  std::nth_element(d.begin(), d.begin() + static_cast<std::ptrdiff_t>(d.size() / 2), d.end());
-  // White noise of sigma: the third difference has sigma sqrt(20), and the median of |N(0, s)| is 0.6745 s.
-  return d[d.size() / 2] / (0.6745 * std::sqrt(20.0));
+  core::RequireIn("diagnosis min_explained_excess", min_explained_excess, core::Interval::Closed(0.0, 1.0));
+  core::RequireIn("diagnosis suspect_factor", suspect_factor, core::Interval{1.0, 1e6, true, false});
+  core::RequireIn("residual test size_tolerance", residual_test.size_tolerance, core::Interval::Positive());
+  core::RequireIn("residual test alpha", residual_test.alpha, core::Interval::OpenClosed(0.0, 0.5));
+  core::RequireIn("discovery inclusion", discovery.inclusion, core::Interval::OpenClosed(0.0, 1.0));
 }
 
 namespace {
 
-std::vector<Resimulation> SimulateAll(const std::vector<AlignedTrial>& trials, const PlateScenario& model) {
-  std::vector<Resimulation> out;
-  for (const AlignedTrial& a : trials) out.push_back(Resimulate(a, model));
-  return out;
-}
-
-std::vector<std::vector<double>> RecordedChannels(const AlignedTrial& a) {
-  return Channels(a.position_m, a.terrain_N ? &*a.terrain_N : nullptr);
-}
-
-std::vector<std::vector<double>> SimulatedChannels(const AlignedTrial& a, const Resimulation& s) {
-  return Channels(s.position_m, a.terrain_N ? &s.terrain_N : nullptr);
-}
-
-// Per channel: the recordings' noise level, scaled as the fits scale residuals.
-std::vector<double> NoiseNrmse(const std::vector<AlignedTrial>& trials, const std::vector<double>& scale) {
-  std::vector<double> sum(4, 0.0), count(4, 0.0);
-  for (const AlignedTrial& a : trials) {
-    const auto rec = RecordedChannels(a);
-    for (std::size_t c = 0; c < rec.size(); ++c) {
-      const double s = EstimateNoise(rec[c]) * scale[c];
-      sum[c] += s * s * static_cast<double>(rec[c].size());
-      count[c] += static_cast<double>(rec[c].size());
+std::vector<Resimulation> SimulateAll(const Dataset& data, const PlateScenario& model) {
+  std::vector<Resimulation> out(data.trials.size());
+  std::vector<std::exception_ptr> failure(data.trials.size());
+#pragma omp parallel for schedule(dynamic)
+  for (std::size_t k = 0; k < data.trials.size(); ++k) {
+    try {
+      out[k] = Resimulate(data.trials[k].aligned, model);
+    } catch (...) {
+      failure[k] = std::current_exception();
     }
   }
-  std::vector<double> out;
-  for (std::size_t c = 0; c < 4; ++c) {
-    if (count[c] > 0.0) out.push_back(std::sqrt(sum[c] / count[c]));
+  for (const auto& f : failure) {
+    if (f) std::rethrow_exception(f);
   }
   return out;
 }
 
-// The noise level over every residual the fits see (channels weighted by their samples).
-double TotalNoise(const std::vector<AlignedTrial>& trials, const std::vector<double>& noise) {
-  double sum = 0.0, count = 0.0;
-  for (const AlignedTrial& a : trials) {
-    const std::size_t channels = ChannelNames(a.terrain_N.has_value()).size();
-    for (std::size_t c = 0; c < channels; ++c) {
-      sum += noise[c] * noise[c] * static_cast<double>(a.t_s.size());
-      count += static_cast<double>(a.t_s.size());
-    }
-  }
-  return count > 0.0 ? std::sqrt(sum / count) : 0.0;
+std::vector<std::vector<double>> SimulatedChannels(const TrialData& t, const Resimulation& s) {
+  return Channels(s.position_m, t.has_terrain() ? &s.terrain_N : nullptr);
 }
 
 // A trial carries the mismatch when its residual in the located channel is at least this share of the largest
@@ -83,46 +55,83 @@ constexpr double kWindowHalfWidth = 0.025;
 
 // Held-out predictions and bootstrap refits: their scores are not compared by BIC, and they are most of the work.
 const FitSettings kQuick{1e-6, 100, 1};
+// A fold's further starts only need to show whether they lead to a lower minimum than the full fit's start.
+const FitSettings kOtherStart{1e-5, 30, 0};
 // A bootstrap refit starts at the full fit, a small step from its resample's optimum; the spread of the draws, not
 // their last digits, makes the interval.
 const FitSettings kBootstrap{1e-5, 20, 0};
 
-std::vector<AlignedTrial> Without(const std::vector<AlignedTrial>& trials, std::size_t k) {
-  std::vector<AlignedTrial> out;
-  for (std::size_t i = 0; i < trials.size(); ++i) {
-    if (i != k) out.push_back(trials[i]);
-  }
-  return out;
-}
-
-// Leave one trial out: each trial predicted by the family's fit to the others, starting from `start(fold)`; the
-// held-out NRMSE pools the squared residuals of every prediction.
+// Leave one trial out: each trial predicted by the family's fit to the others. Each fold is fitted from every start
+// the caller gives (the full fit first: a fold's optimum lies near it, and a fold started far away can stall short
+// of it) and keeps the fit with the lowest cost on its training trials.
 struct Heldout {
   double nrmse = std::numeric_limits<double>::quiet_NaN();
   std::vector<PlateScenario> models;
+  std::vector<double> trial_ss;      // per held-out trial: its sum of squared scaled residuals
+  std::vector<std::size_t> trial_n;  // and their count
   int simulations = 0;
 };
 
-template <typename Start>
-Heldout LeaveOneOut(const std::vector<AlignedTrial>& trials, const std::vector<std::string>& names,
-                    const std::vector<double>& scale, const Start& start) {
+template <typename Starts>
+Heldout LeaveOneOut(const Dataset& data, const std::vector<std::string>& names, const Starts& starts) {
   Heldout h;
-  if (trials.size() < 2) return h;
+  if (data.size() < 2) return h;
   double ss = 0.0;
   std::size_t n = 0;
-  for (std::size_t k = 0; k < trials.size(); ++k) {
-    const std::vector<AlignedTrial> train = Without(trials, k);
-    const Recalibration fit = Recalibrate(train, start(k), names, scale, kQuick);
-    h.simulations += fit.evaluations;
-    h.models.push_back(fit.scenario);
-    const std::vector<AlignedTrial> test{trials[k]};
-    const double e = ScaledNrmse(test, fit.scenario, scale);
-    const std::size_t m = ResidualCount(test);
-    ss += e * e * static_cast<double>(m);
+  for (std::size_t k = 0; k < data.size(); ++k) {
+    const Dataset train = data.Without(k);
+    Recalibration best;
+    bool have = false;
+    const std::vector<PlateScenario> from = starts(k);
+    for (std::size_t i = 0; i < from.size(); ++i) {
+      const PlateScenario& start = from[i];
+      try {
+        Recalibration fit = Recalibrate(train, start, names, i == 0 ? kQuick : kOtherStart);
+        h.simulations += fit.evaluations;
+        if (!have || fit.cost_after < best.cost_after) {
+          best = std::move(fit);
+          have = true;
+        }
+      } catch (const std::exception&) {
+        // A start the fold's model refuses is no start; the others still are.
+      }
+    }
+    if (!have)
+      throw core::SimulationError("leave-one-out: no start could be fitted without trial " + data.trials[k].source());
+    h.models.push_back(best.scenario);
+    const Dataset test = data.Subset({k});
+    const double e = ScaledNrmse(test, best.scenario);
+    const std::size_t m = test.ResidualCount();
+    h.trial_ss.push_back(e * e * static_cast<double>(m));
+    h.trial_n.push_back(m);
+    ss += h.trial_ss.back();
     n += m;
   }
   h.nrmse = std::sqrt(ss / static_cast<double>(n));
   return h;
+}
+
+// The bootstrap spread (sd over resamples of the trials) of the pooled held-out NRMSE gain from `before` to `after`.
+double GainSpread(const Heldout& before, const Heldout& after, unsigned seed) {
+  const std::size_t K = before.trial_ss.size();
+  if (K < 3 || after.trial_ss.size() != K) return 0.0;
+  std::mt19937 rng(seed);
+  std::uniform_int_distribution<std::size_t> pick(0, K - 1);
+  std::vector<double> gains;
+  for (int b = 0; b < 200; ++b) {
+    double sb = 0.0, sa = 0.0, n = 0.0;
+    for (std::size_t i = 0; i < K; ++i) {
+      const std::size_t k = pick(rng);
+      sb += before.trial_ss[k];
+      sa += after.trial_ss[k];
+      n += static_cast<double>(before.trial_n[k]);
+    }
+    gains.push_back(std::sqrt(sb / n) - std::sqrt(sa / n));
+  }
+  double mean = 0.0, var = 0.0;
+  for (double g : gains) mean += g / static_cast<double>(gains.size());
+  for (double g : gains) var += (g - mean) * (g - mean) / static_cast<double>(gains.size() - 1);
+  return std::sqrt(var);
 }
 
 double Percentile(std::vector<double> v, double p) {
@@ -134,37 +143,30 @@ double Percentile(std::vector<double> v, double p) {
 }
 
 // Bootstrap over trials: the term's parameters refitted to resamples (with replacement) of the trials.
-std::map<std::string, std::pair<double, double>> BootstrapCi(const std::vector<AlignedTrial>& trials,
-                                                             const PlateScenario& fitted,
+std::map<std::string, std::pair<double, double>> BootstrapCi(const Dataset& data, const PlateScenario& fitted,
                                                              const std::vector<std::string>& names,
-                                                             const std::vector<std::string>& report,
-                                                             const std::vector<double>& scale, int resamples,
+                                                             const std::vector<std::string>& report, int resamples,
                                                              unsigned seed, int* simulations) {
   std::map<std::string, std::pair<double, double>> ci;
   if (resamples <= 0) return ci;
   std::mt19937 rng(seed);
-  std::uniform_int_distribution<std::size_t> pick(0, trials.size() - 1);
+  std::uniform_int_distribution<std::size_t> pick(0, data.size() - 1);
   std::map<std::string, std::vector<double>> draws;
   for (int b = 0; b < resamples; ++b) {
-    std::vector<AlignedTrial> sample;
-    for (std::size_t i = 0; i < trials.size(); ++i) sample.push_back(trials[pick(rng)]);
-    const Recalibration fit = Recalibrate(sample, fitted, names, scale, kBootstrap);
-    *simulations += fit.evaluations;
-    for (const std::string& p : report) draws[p].push_back(fit.values.at(p));
+    std::vector<std::size_t> sample;
+    for (std::size_t i = 0; i < data.size(); ++i) sample.push_back(pick(rng));
+    try {
+      const Recalibration fit = Recalibrate(data.Subset(sample), fitted, names, kBootstrap);
+      *simulations += fit.evaluations;
+      for (const std::string& p : report) draws[p].push_back(fit.values.at(p));
+    } catch (const std::exception&) {
+      // A resample the model cannot be fitted to adds no draw.
+    }
   }
-  for (const auto& [p, v] : draws) ci[p] = {Percentile(v, 0.025), Percentile(v, 0.975)};
+  for (const auto& [p, v] : draws) {
+    if (!v.empty()) ci[p] = {Percentile(v, 0.025), Percentile(v, 0.975)};
+  }
   return ci;
-}
-
-// The drive's peak force and duration of a recorded trial (for proposing a trial of the same kind).
-std::pair<double, double> DriveOf(const AlignedTrial& a) {
-  double peak = 0.0, end = 0.0;
-  for (std::size_t i = 0; i < a.t_s.size(); ++i) {
-    const double f = a.command_N[i].norm();
-    peak = std::max(peak, f);
-    if (f > 0.0) end = a.t_s[i];
-  }
-  return {peak, end};
 }
 
 // Depth and slip of a model under a half-sine drive, every millisecond (a noise-free recording of it).
@@ -186,17 +188,17 @@ double RmsDifference(const std::vector<double>& a, const std::vector<double>& b)
 
 // Over angles and scaled drives like the recorded ones: the design on which two fitted models differ most,
 // measured against the recorded noise (or the channel's range when the recordings carry no measurable noise).
-SeparatingTrial Separate(const std::vector<AlignedTrial>& trials, const PlateScenario& a, const PlateScenario& b,
-                         const std::vector<double>& noise_nrmse, const std::vector<double>& scale) {
+SeparatingTrial Separate(const Dataset& data, const PlateScenario& a, const PlateScenario& b) {
   double f0 = 0.0, t0 = 0.0;
-  for (const AlignedTrial& t : trials) {
-    const auto [f, e] = DriveOf(t);
-    f0 = std::max(f0, f);
-    t0 = std::max(t0, e);
+  for (const TrialData& t : data.trials) {
+    f0 = std::max(f0, t.peak_force_N);
+    t0 = std::max(t0, t.drive_end_s);
   }
+  const std::vector<double>& noise = data.noise_nrmse;
+  const std::vector<double>& scale = data.scale;
   // Differences in noise units when the recordings are noisy, else in units of the channel's range [m].
-  const double sd = noise_nrmse[0] > 0.0 ? noise_nrmse[0] / scale[0] : 1.0 / scale[0];
-  const double ss = noise_nrmse[1] > 0.0 ? noise_nrmse[1] / scale[1] : 1.0 / scale[1];
+  const double sd = noise[0] > 0.0 ? noise[0] / scale[0] : 1.0 / scale[0];
+  const double ss = noise[1] > 0.0 ? noise[1] / scale[1] : 1.0 / scale[1];
   SeparatingTrial best;
   double best_score = -1.0;
   for (double angle : {90.0, 75.0, 60.0, 45.0, 30.0, 15.0}) {
@@ -210,7 +212,7 @@ SeparatingTrial Separate(const std::vector<AlignedTrial>& trials, const PlateSce
           const double score = std::max(dd / sd, ds / ss);
           if (score > best_score) {
             best_score = score;
-            best = {angle, ff * f0, tf * t0, dd, ds, noise_nrmse[0] > 0.0 ? score : 0.0};
+            best = {angle, ff * f0, tf * t0, dd, ds, noise[0] > 0.0 ? score : 0.0};
           }
         } catch (const std::exception&) {
           // A design the models refuse (too deep, unstable) is no proposal.
@@ -221,11 +223,74 @@ SeparatingTrial Separate(const std::vector<AlignedTrial>& trials, const PlateSce
   return best;
 }
 
+// The fitted parameters at an end of their fit range, or moved far from the config's value: a fit compensating for
+// physics it does not have.
+std::vector<Suspect> Suspects(const Dataset& data, const Recalibration& fit, const PlateScenario& config, double factor,
+                              double support_bic, int* simulations, const MeasurementFit* fault = nullptr) {
+  std::vector<Suspect> out;
+  const double bic_fit = Bic(fit.channel_rss_after, fit.channel_count, fit.values.size());
+  for (const auto& [name, value] : fit.values) {
+    if (name.rfind("measurement.", 0) == 0) continue;  // the fault itself, reported as such
+    const auto bounds = fit.bounds.at(name);
+    double start = 0.0;
+    try {
+      start = GetRomParameter(config, name);
+    } catch (const std::exception&) {
+      start = 0.0;  // a parameter the config does not have (a discovered term's): no config value to compare
+    }
+    // Within 2 % (in log) of an end of the range the fit was allowed.
+    const double span = std::log(bounds.second / bounds.first);
+    const bool low = std::log(value / bounds.first) < 0.02 * span, high = std::log(bounds.second / value) < 0.02 * span;
+    if (low || high) {
+      out.push_back({name, value, start,
+                     std::string("at the ") + (low ? "lower" : "upper") + " end of its range [" +
+                         FormatShort(bounds.first) + ", " + FormatShort(bounds.second) + "]"});
+    } else if (start > 0.0 && (value > factor * start || value < start / factor)) {
+      out.push_back({name, value, start, "moved x" + FormatShort(value / start, 3) + " from the config's value"});
+    } else {
+      continue;
+    }
+    if (start > 0.0) {
+      PlateScenario reset = fit.scenario;
+      try {
+        SetRomParameter(reset, name, start);
+        std::vector<double> rss;
+        std::vector<std::size_t> n;
+        ChannelRss(data, reset, &rss, &n, fault ? &fault->model : nullptr, fault ? fault->estimate : 0.0);
+        ++*simulations;
+        out.back().delta_bic_reset = Bic(rss, n, fit.values.size()) - bic_fit;
+        out.back().constrained = out.back().delta_bic_reset > support_bic;
+      } catch (const std::exception&) {
+        // The config's value cannot be simulated with the others as fitted: it stays suspect.
+      }
+    }
+  }
+  return out;
+}
+
+std::vector<Unexplained> UnexplainedOf(const ResidualTest& t) {
+  std::vector<Unexplained> out;
+  for (const CellTest& c : t.cells) {
+    if (c.passes) continue;
+    out.push_back({c.channel, c.phase, c.t_start_s, c.t_end_s, c.trials, c.size});
+  }
+  std::sort(out.begin(), out.end(), [](const Unexplained& a, const Unexplained& b) { return a.size > b.size; });
+  return out;
+}
+
+std::string TestLine(const std::string& what, const ResidualTest& t) {
+  if (t.passes)
+    return what + ": the residual passes the noise test (" + FormatShort(t.size_overall, 3) + " x noise RMS)";
+  const CellTest& w = t.cells[static_cast<std::size_t>(t.worst)];
+  return what + ": the residual is not noise: " + w.channel + " during " + core::PhaseName(w.phase) + " carries " +
+         FormatShort(w.size, 3) + " noise units beyond the noise (Ljung-Box p " + FormatShort(w.p_value, 2) + ")";
+}
+
 }  // namespace
 
-Mismatch Locate(const std::vector<AlignedTrial>& trials, const std::vector<Resimulation>& sims,
-                double window_fraction) {
-  const std::vector<double> scale = ChannelScales(trials);
+Mismatch Locate(const Dataset& data, const std::vector<Resimulation>& sims, double window_fraction) {
+  const std::vector<double>& scale = data.scale;
+  const std::vector<TrialData>& trials = data.trials;
   const std::vector<std::string> names = ChannelNames(true);
   auto index = [&](const std::string& channel) {
     return static_cast<std::size_t>(std::find(names.begin(), names.end(), channel) - names.begin());
@@ -236,7 +301,7 @@ Mismatch Locate(const std::vector<AlignedTrial>& trials, const std::vector<Resim
   std::vector<std::vector<double>> per_trial(trials.size(), std::vector<double>(names.size(), 0.0));
   double total = 0.0;
   for (std::size_t k = 0; k < trials.size(); ++k) {
-    m.residuals.push_back(ResidualsByPhase(trials[k], sims[k]));
+    m.residuals.push_back(ResidualsByPhase(trials[k].aligned, sims[k]));
     for (const Residual& r : m.residuals.back()) {
       const std::size_t c = index(r.channel);
       const double ss = std::pow(scale[c] * r.rms, 2) * static_cast<double>(r.samples);
@@ -256,10 +321,10 @@ Mismatch Locate(const std::vector<AlignedTrial>& trials, const std::vector<Resim
   for (const auto& t : per_trial) largest = std::max(largest, t[c]);
   std::vector<std::size_t> carrying;
   for (std::size_t k = 0; k < trials.size(); ++k) {
-    m.by_trial.push_back({trials[k].source, DriveAngle(trials[k]) * 180.0 / M_PI,
-                          std::sqrt(per_trial[k][c] / static_cast<double>(trials[k].t_s.size()))});
+    m.by_trial.push_back({trials[k].source(), trials[k].angle_rad * 180.0 / M_PI,
+                          std::sqrt(per_trial[k][c] / static_cast<double>(trials[k].samples()))});
     if (per_trial[k][c] >= kCarryingFraction * largest && largest > 0.0) {
-      m.trials.push_back(trials[k].source);
+      m.trials.push_back(trials[k].source());
       carrying.push_back(k);
     }
   }
@@ -269,7 +334,7 @@ Mismatch Locate(const std::vector<AlignedTrial>& trials, const std::vector<Resim
   std::vector<double> ms, t;
   std::vector<bool> in_phase;
   for (std::size_t k : carrying) {
-    const auto rec = RecordedChannels(trials[k]);
+    const auto& rec = trials[k].channels;
     const auto sim = SimulatedChannels(trials[k], sims[k]);
     const std::size_t n = rec[c].size();
     std::vector<double> prefix(n + 1, 0.0);
@@ -283,7 +348,7 @@ Mismatch Locate(const std::vector<AlignedTrial>& trials, const std::vector<Resim
     for (std::size_t i = 0; i < n; ++i) {
       const std::size_t lo = i > half ? i - half : 0, hi = std::min(n - 1, i + half);
       ms[i] += (prefix[hi + 1] - prefix[lo]) / static_cast<double>(hi - lo + 1);
-      t[i] = trials[k].t_s[i];
+      t[i] = trials[k].aligned.t_s[i];
       if (sims[k].phase[i] == m.phase) in_phase[i] = true;
     }
   }
@@ -306,88 +371,153 @@ Mismatch Locate(const std::vector<AlignedTrial>& trials, const std::vector<Resim
 
 Diagnosis Diagnose(const std::vector<AlignedTrial>& trials, const PlateScenario& model, const DiagnosisOptions& options,
                    const Progress& progress) {
+  return Diagnose(MakeDataset(trials), model, options, progress);
+}
+
+Diagnosis Diagnose(const Dataset& data, const PlateScenario& model, const DiagnosisOptions& options,
+                   const Progress& progress) {
   options.Validate();
-  if (trials.empty()) throw InvalidArgument("diagnosis needs at least one recorded trial");
+  if (data.trials.empty()) throw InvalidArgument("diagnosis needs at least one recorded trial");
   Diagnosis d;
   d.baseline_model = model;
-  d.channels = ChannelNames(true);
   const std::vector<std::string> existing = options.existing.empty() ? FittableRomParameters(model) : options.existing;
   if (existing.empty()) throw InvalidArgument("the model enables no law with a parameter to recalibrate");
-  const std::vector<double> scale = ChannelScales(trials);
-  d.noise_nrmse = NoiseNrmse(trials, scale);
-  d.channels.resize(d.noise_nrmse.size());
-  const double noise = TotalNoise(trials, d.noise_nrmse);
+  d.noise_nrmse = data.noise_nrmse;
+  d.channels = data.channels;
+  const double noise = data.noise_total;
   auto say = [&](const std::string& line) {
     d.reasoning.push_back(line);
     if (progress) progress(line);
   };
+  auto note = [&](const std::string& line) {
+    if (progress) progress(line);
+  };
 
   // Baseline, then the existing parameters re-fitted.
-  if (progress)
-    progress("recalibrating " + std::to_string(existing.size()) + " parameters on " + std::to_string(trials.size()) +
-             " trials");
-  const Recalibration recal = Recalibrate(trials, model, existing, scale);
+  note("recalibrating " + std::to_string(existing.size()) + " parameters on " + std::to_string(data.size()) +
+       " trials");
+  const Recalibration recal = Recalibrate(data, model, existing);
   d.simulations += recal.evaluations;
   d.recalibrated = recal.values;
   d.recalibrated_model = recal.scenario;
   d.baseline.train_nrmse = recal.nrmse_before;
-  d.baseline.heldout_nrmse = trials.size() > 1 ? recal.nrmse_before : d.baseline.heldout_nrmse;  // nothing fitted
+  d.baseline.heldout_nrmse = data.size() > 1 ? recal.nrmse_before : d.baseline.heldout_nrmse;  // nothing fitted
   d.recalibrated_fit.train_nrmse = recal.nrmse_after;
   const double bic_baseline = Bic(recal.channel_rss_before, recal.channel_count, 0);
   const double bic_recal = Bic(recal.channel_rss_after, recal.channel_count, existing.size());
   d.delta_bic_recalibrated = bic_recal - bic_baseline;
+  d.baseline_test = TestResiduals(data, SimulateAll(data, model), options.residual_test);
+  d.recalibrated_test = TestResiduals(data, SimulateAll(data, recal.scenario), options.residual_test);
   say("baseline NRMSE " + FormatShort(recal.nrmse_before) + " (noise level " + FormatShort(noise) +
       "); recalibrating " + std::to_string(existing.size()) + " parameters gives " + FormatShort(recal.nrmse_after) +
       ", delta BIC " + FormatShort(d.delta_bic_recalibrated));
-  if (progress) progress("leave-one-trial-out: recalibrated model");
+  say(TestLine("recalibrated", d.recalibrated_test));
+  note("leave-one-trial-out: recalibrated model");
+  // Each fold starts from the full fit: the fold's optimum lies near it.
   const Heldout recal_out =
-      LeaveOneOut(trials, existing, scale, [&](std::size_t) -> const PlateScenario& { return model; });
+      LeaveOneOut(data, existing, [&](std::size_t) { return std::vector<PlateScenario>{recal.scenario}; });
   d.simulations += recal_out.simulations;
   d.recalibrated_fit.heldout_nrmse = recal_out.nrmse;
   d.heldout_recalibrated = recal_out.models;
 
-  // Terms added one after another while each is supported by BIC and does not predict held-out trials worse. The
-  // first round's fits start from the model as given, not from its recalibration: without the missing term, a
+  // Measurement faults, fitted on top of the recalibrated model.
+  const MeasurementFit* fault = nullptr;
+  if (options.measurement) {
+    note("trying measurement faults: a pose delay, a channel's scale");
+    d.measurement_candidates = SearchMeasurement(data, recal.scenario, model, existing, &d.simulations);
+    // A fault is an explanation only if what it leaves is noise: a delay that takes the edge off a missing law and
+    // leaves a structured residual is not a recording fault.
+    for (const MeasurementFit& m : d.measurement_candidates) {
+      if (!(m.delta_bic < -options.support_bic)) break;
+      const ResidualTest t =
+          TestResiduals(data, SimulateAll(data, m.fit.scenario), options.residual_test, &m.model, m.estimate);
+      if (t.passes) {
+        fault = &m;
+        break;
+      }
+      say(m.kind + (m.channel.empty() ? "" : " of " + m.channel) + " " + FormatShort(m.estimate, 4) +
+          " is supported by BIC (" + FormatShort(m.delta_bic) + ") but leaves a residual that is not noise: no fault");
+    }
+  }
+
+  // Terms added one after another while each is supported by BIC, predicts held-out trials better by more than the
+  // spread of that prediction over the trials, and explains a real share of what is above the noise. The first
+  // round's fits start from the model as given, not from its recalibration: without the missing term, a
   // recalibration can drive parameters to the ends of their range to mimic it, and a fit from there stalls. Later
   // rounds start from the model with the terms found so far.
-  PlateScenario current = model;
+  PlateScenario current = model, current_fitted = recal.scenario;
   std::vector<std::string> names = existing;
   double current_bic = bic_recal;
   FitScore current_score = d.recalibrated_fit;
-  std::vector<PlateScenario> current_heldout(trials.size(), model);
+  Heldout current_out = recal_out;
+  ResidualTest current_test = d.recalibrated_test;
+  Recalibration current_fit = recal;
+  std::vector<PlateScenario> current_heldout(data.size(), model);
+  double best_term_delta_bic = std::numeric_limits<double>::infinity();
   for (std::size_t round = 0; round < options.max_terms; ++round) {
-    // Once a term has taken the residual down to the recordings' own noise there is nothing left to explain (the
-    // first round always runs: an effect can hide below the noise of single samples and still be found).
-    if (round > 0 && noise > 0.0 && current_score.train_nrmse < 1.02 * noise) {
-      say("the remaining residual (" + FormatShort(current_score.train_nrmse) + ") is at the noise level (" +
-          FormatShort(noise) + "): no further term tried");
+    // Once the residual is noise there is nothing left to explain (the first round always runs: an effect can hide
+    // below the noise of single samples and still be found).
+    if (round > 0 && current_test.passes) {
+      say("the remaining residual passes the noise test: no further term tried");
       break;
     }
+    std::vector<CandidateTerm> discovered;
+    if (options.discover) {
+      note("discovery: regressing the force residual on the feature library");
+      const Discovery found = Discover(data, current_fitted, names, options.discovery,
+                                       "discovered" + std::to_string(round + 1), &d.simulations);
+      if (round == 0) d.discovery = found;
+      if (!found.terms.empty()) {
+        say("discovery: the residual beyond the existing parameters (NRMSE " + FormatShort(found.residual_nrmse, 3) +
+            "; the bed's force residual " + FormatShort(found.residual_rms_N, 3) + " N RMS, noise " +
+            FormatShort(found.sigma_N, 3) + " N) is explained by " + found.formula + " (" + found.name + ")");
+        discovered.push_back(DiscoveredTerm(found.name, found.terms));
+      } else {
+        say("discovery: " + found.why_not);
+      }
+    }
     const std::vector<TermFit> round_fits =
-        SearchTerms(trials, current, names, current_bic, scale, progress, &d.simulations);
+        SearchTerms(data, current, names, current_bic, discovered, progress, &d.simulations);
     if (round == 0) d.candidates = round_fits;
     if (round_fits.empty()) {
       say("no candidate term is left to try");
       break;
     }
-    const TermFit& best = round_fits.front();
+    // A discovered term and one of the ROM's own laws of the same physics that fit alike: the law is kept (its
+    // coefficients mean what the README says).
+    std::size_t pick = 0;
+    for (std::size_t i = 1; i < round_fits.size(); ++i) {
+      if (round_fits[0].candidate.source == "discovered" && round_fits[i].candidate.source == "named" &&
+          FamilyOf(round_fits[i].term) == FamilyOf(round_fits[0].term) &&
+          round_fits[i].delta_bic - round_fits[0].delta_bic < options.confound_bic) {
+        pick = i;
+        break;
+      }
+    }
+    const TermFit& best = round_fits[pick];
+    if (round == 0) best_term_delta_bic = round_fits.front().delta_bic;
     if (!(best.delta_bic < -options.support_bic)) {
       say("best candidate " + best.term + ": delta BIC " + FormatShort(best.delta_bic) + ", not below -" +
           FormatShort(options.support_bic) + ": no term supported");
       break;
     }
-    // Another supported term that fits as well: these trials cannot tell them apart.
+    // A measurement fault that explains the recordings better than any physics term: it is the verdict.
+    if (round == 0 && fault && fault->delta_bic < best.delta_bic - options.confound_bic) break;
+    // Another supported term of other physics that fits as well: these trials cannot tell them apart. (Two forms
+    // of one physics, a named law and a discovered term of its family, are not confounded: the better one is kept.)
     std::vector<const TermFit*> rivals;
-    for (std::size_t i = 1; i < round_fits.size(); ++i) {
+    for (std::size_t i = 0; i < round_fits.size(); ++i) {
       const TermFit& c = round_fits[i];
-      if (c.delta_bic < -options.support_bic && c.delta_bic - best.delta_bic < options.confound_bic)
+      if (i == pick) continue;
+      if (c.delta_bic < -options.support_bic && c.delta_bic - best.delta_bic < options.confound_bic &&
+          FamilyOf(c.term) != FamilyOf(best.term))
         rivals.push_back(&c);
     }
     if (!rivals.empty()) {
       d.verdict = "confounded";
       d.confounded_with.push_back(best.term);
       for (const TermFit* r : rivals) d.confounded_with.push_back(r->term);
-      d.separating_trial = Separate(trials, best.full.scenario, rivals.front()->full.scenario, d.noise_nrmse, scale);
+      d.separating_trial = Separate(data, best.full.scenario, rivals.front()->full.scenario);
       say(best.term + " (delta BIC " + FormatShort(best.delta_bic) + ") and " + rivals.front()->term + " (" +
           FormatShort(rivals.front()->delta_bic) + ") fit these trials equally well (within " +
           FormatShort(options.confound_bic) + "); a trial at " + FormatShort(d.separating_trial.angle_deg) + " deg, " +
@@ -396,47 +526,117 @@ Diagnosis Diagnose(const std::vector<AlignedTrial>& trials, const PlateScenario&
       break;
     }
     const std::vector<std::string> with = FittedWith(names, best.candidate);
-    if (progress) progress("leave-one-trial-out: with " + best.term);
-    const Heldout out =
-        LeaveOneOut(trials, with, scale, [&](std::size_t k) { return WithTerm(current_heldout[k], best.candidate); });
+    note("leave-one-trial-out: with " + best.term);
+    const Heldout out = LeaveOneOut(data, with, [&](std::size_t k) {
+      return std::vector<PlateScenario>{best.full.scenario, WithTerm(current_heldout[k], best.candidate)};
+    });
     d.simulations += out.simulations;
-    // Held out, the term must predict better. (With one trial per drive angle, a friction-table node is unseen in
-    // the fold that drops its trial, and the check cannot confirm angle dependence: record two trials per angle.)
-    if (!std::isnan(out.nrmse) && !(out.nrmse < current_score.heldout_nrmse)) {
-      say(best.term + " is supported by BIC (" + FormatShort(best.delta_bic) +
-          ") but does not predict held-out trials better (" + FormatShort(out.nrmse) + " against " +
-          FormatShort(current_score.heldout_nrmse) + "): not added");
-      break;
-    }
     MissingTerm mt;
     mt.term = best.term;
+    mt.source = best.candidate.source;
+    for (const rom::ExtraTerm& e : best.candidate.extra) {
+      const int i = rom::FindExtraTerm(best.full.scenario.terrain, e.name());
+      mt.formula += (mt.formula.empty() ? "" : " + ") + best.full.scenario.terrain.extra_terms[i].Formula();
+    }
     mt.parameters = best.parameters;
     mt.delta_bic = best.delta_bic;
-    if (progress && options.bootstrap > 0)
-      progress("bootstrap: " + std::to_string(options.bootstrap) + " resamples for " + best.term);
+    if (!std::isnan(out.nrmse)) {
+      mt.heldout_gain = current_score.heldout_nrmse - out.nrmse;
+      mt.heldout_gain_spread = GainSpread(current_out, out, options.seed + 101 * static_cast<unsigned>(round));
+      // Held out, the term must predict better by more than the prediction's own spread over the trials, and take
+      // a real share of the held-out power above the noise.
+      const double before2 = current_score.heldout_nrmse * current_score.heldout_nrmse;
+      const double excess = before2 - noise * noise;
+      const double explained = before2 - out.nrmse * out.nrmse;
+      const bool better = mt.heldout_gain > std::max(0.0, mt.heldout_gain_spread);
+      const bool substantial = !(excess > 0.0) || explained >= options.min_explained_excess * excess;
+      if (!better || !substantial) {
+        say(best.term + " is supported by BIC (" + FormatShort(best.delta_bic) + ") but held out it predicts " +
+            FormatShort(out.nrmse) + " against " + FormatShort(current_score.heldout_nrmse) + " (gain " +
+            FormatShort(mt.heldout_gain, 3) + ", spread " + FormatShort(mt.heldout_gain_spread, 3) + ", " +
+            FormatShort(excess > 0.0 ? 100.0 * explained / excess : 100.0, 3) +
+            " % of the power above the noise): not added");
+        break;
+      }
+    }
+    note("bootstrap: " + std::to_string(options.bootstrap) + " resamples for " + best.term);
     // Resamples of one or two trials are one or two distinct sets: no interval worth the name.
-    if (trials.size() < 3 && options.bootstrap > 0)
+    if (data.size() < 3 && options.bootstrap > 0)
       say("no bootstrap interval for " + best.term + ": it needs at least 3 trials");
-    if (trials.size() >= 3)
-      mt.ci95 = BootstrapCi(trials, best.full.scenario, with, best.candidate.params, scale, options.bootstrap,
+    if (data.size() >= 3)
+      mt.ci95 = BootstrapCi(data, best.full.scenario, with, best.candidate.params, options.bootstrap,
                             options.seed + static_cast<unsigned>(round), &d.simulations);
-    say("added " + mt.term + ": delta BIC " + FormatShort(mt.delta_bic) + ", NRMSE " +
-        FormatShort(current_score.train_nrmse) + " -> " + FormatShort(best.nrmse) + ", held out " +
-        FormatShort(current_score.heldout_nrmse) + " -> " + FormatShort(out.nrmse));
+    say("added " + mt.term + (mt.source == "discovered" ? " (discovered: " + mt.formula + ")" : "") + ": delta BIC " +
+        FormatShort(mt.delta_bic) + ", NRMSE " + FormatShort(current_score.train_nrmse) + " -> " +
+        FormatShort(best.nrmse) + ", held out " + FormatShort(current_score.heldout_nrmse) + " -> " +
+        FormatShort(out.nrmse));
     d.missing_physics.push_back(mt);
     current = best.full.scenario;
+    current_fitted = best.full.scenario;
+    current_fit = best.full;
     names = with;
     current_bic = best.bic;
     current_score = {best.nrmse, out.nrmse};
+    current_out = out;
     current_heldout = out.models;
+    current_test = TestResiduals(data, SimulateAll(data, current), options.residual_test);
+    say(TestLine("with " + mt.term, current_test));
+  }
+
+  if (d.verdict.empty() && fault && d.missing_physics.empty() &&
+      fault->delta_bic < best_term_delta_bic - options.confound_bic) {
+    d.verdict = "measurement";
+    d.measurement.push_back({fault->kind, fault->channel, fault->estimate, fault->delta_bic});
+    // Another fault that explains the recordings as well (a depth gain and a slip gain both fix the ratio of depth
+    // to slip): both are reported, the recordings cannot tell them apart.
+    for (const MeasurementFit& other : d.measurement_candidates) {
+      if (&other != fault && other.delta_bic - fault->delta_bic < options.confound_bic) {
+        d.measurement.push_back({other.kind, other.channel, other.estimate, other.delta_bic});
+        say("the recordings cannot tell " + fault->kind + (fault->channel.empty() ? "" : " of " + fault->channel) +
+            " from " + other.kind + (other.channel.empty() ? "" : " of " + other.channel) + " " +
+            FormatShort(other.estimate, 4) + " (delta BIC " + FormatShort(other.delta_bic) + ")");
+      }
+    }
+    d.final_model = fault->fit.scenario;
+    d.augmented = {fault->fit.nrmse_after, std::numeric_limits<double>::quiet_NaN()};
+    d.heldout_final = recal_out.models;
+    d.final_test =
+        TestResiduals(data, SimulateAll(data, d.final_model), options.residual_test, &fault->model, fault->estimate);
+    d.suspect = Suspects(data, fault->fit, model, options.suspect_factor, options.support_bic, &d.simulations, fault);
+    say("a measurement fault explains the recordings better than any physics term: " + fault->kind +
+        (fault->channel.empty() ? "" : " of " + fault->channel) + " " + FormatShort(fault->estimate, 4) +
+        (fault->kind == "pose_delay" ? " s" : "") + " (delta BIC " + FormatShort(fault->delta_bic) + ")");
+    say(TestLine("with the fault corrected", d.final_test));
+    d.unexplained = UnexplainedOf(d.final_test);
+    d.mismatch = Locate(data, SimulateAll(data, d.recalibrated_model), options.window_fraction);
+    say("verdict: " + d.verdict);
+    return d;
   }
 
   d.final_model = d.missing_physics.empty() ? d.recalibrated_model : current;
   d.augmented = current_score;
   d.heldout_final = d.missing_physics.empty() ? recal_out.models : current_heldout;
+  d.final_test = d.missing_physics.empty() ? d.recalibrated_test : current_test;
+  d.suspect = Suspects(data, d.missing_physics.empty() ? recal : current_fit, model, options.suspect_factor,
+                       options.support_bic, &d.simulations);
+  for (const Suspect& s : d.suspect) {
+    if (s.constrained) {
+      say("suspect: " + s.parameter + " = " + FormatShort(s.value) + " " + s.reason +
+          " (the fit may be making up for physics the model does not have)");
+    } else {
+      say("unconstrained: " + s.parameter + " = " + FormatShort(s.value) + " " + s.reason +
+          ", but setting it back changes BIC by only " + FormatShort(s.delta_bic_reset, 3) +
+          ": the recordings barely constrain it");
+    }
+  }
+  d.unexplained = UnexplainedOf(d.final_test);
   if (d.verdict.empty()) {
     if (!d.missing_physics.empty()) {
       d.verdict = "missing_physics";
+    } else if (!d.final_test.passes) {
+      // Nothing the model can switch on or discover explains it, and it is not noise: physics is missing.
+      d.verdict = "missing_physics";
+      say("no term explains the residual, but it is not noise: missing physics, unexplained");
     } else if (d.delta_bic_recalibrated < -options.support_bic) {
       d.verdict = "parameters_only";
     } else {
@@ -445,7 +645,7 @@ Diagnosis Diagnose(const std::vector<AlignedTrial>& trials, const PlateScenario&
   }
   // The mismatch the verdict is about: what recalibration leaves when physics is missing, else the model as given.
   const bool after_recal = d.verdict == "missing_physics" || d.verdict == "confounded";
-  d.mismatch = Locate(trials, SimulateAll(trials, after_recal ? d.recalibrated_model : model), options.window_fraction);
+  d.mismatch = Locate(data, SimulateAll(data, after_recal ? d.recalibrated_model : model), options.window_fraction);
   say("verdict: " + d.verdict);
   return d;
 }

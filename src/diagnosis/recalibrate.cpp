@@ -69,46 +69,32 @@ core::Interval RangeOf(const std::string& name) {
   return p->range;
 }
 
-// What the model is fitted to: each trial's recorded channels and each channel's scale (ChannelScales). Fixed for a
-// fit, so built once, not on every evaluation of the cost.
-struct Targets {
-  const std::vector<AlignedTrial>* trials = nullptr;
-  std::vector<std::vector<std::vector<double>>> recorded;  // [trial][channel][sample]
-  std::vector<double> scale;                               // per channel
-  std::vector<std::size_t> offset;                         // of trial k's residuals; offset.back() = count
-};
-
-Targets MakeTargets(const std::vector<AlignedTrial>& trials, const std::vector<double>& scale) {
-  Targets t;
-  t.trials = &trials;
-  t.offset.push_back(0);
-  for (const AlignedTrial& a : trials) {
-    t.recorded.push_back(Channels(a.position_m, a.terrain_N ? &*a.terrain_N : nullptr));
-    std::size_t n = 0;
-    for (const auto& c : t.recorded.back()) n += c.size();
-    t.offset.push_back(t.offset.back() + n);
-  }
-  t.scale = scale.empty() ? ChannelScales(trials) : scale;
-  return t;
+// Where each trial's residuals start in the stacked vector; offset.back() = count.
+std::vector<std::size_t> Offsets(const Dataset& d) {
+  std::vector<std::size_t> offset{0};
+  for (const TrialData& t : d.trials) offset.push_back(offset.back() + t.samples() * t.channels.size());
+  return offset;
 }
 
-// Residuals of one model against every trial, scaled as the targets say. Trials are simulated in parallel (each
+// Residuals of one model against every trial, scaled as the dataset says. Trials are simulated in parallel (each
 // writes its own slice, so the result does not depend on the thread count); the first failure is rethrown.
-std::vector<double> ScaledResiduals(const Targets& t, const PlateScenario& model) {
-  const std::size_t n_trials = t.trials->size();
-  std::vector<double> out(t.offset.back());
+std::vector<double> ScaledResiduals(const Dataset& d, const std::vector<std::size_t>& offset,
+                                    const PlateScenario& model, const MeasurementModel* measurement = nullptr,
+                                    double value = 0.0) {
+  const std::size_t n_trials = d.trials.size();
+  std::vector<double> out(offset.back());
   std::vector<std::exception_ptr> failure(n_trials);
 #pragma omp parallel for schedule(dynamic)
   for (std::size_t k = 0; k < n_trials; ++k) {
     try {
-      const AlignedTrial& a = (*t.trials)[k];
-      const Resimulation sim = Resimulate(a, model);
-      const auto simulated = Channels(sim.position_m, a.terrain_N ? &sim.terrain_N : nullptr);
-      std::size_t j = t.offset[k];
+      const TrialData& t = d.trials[k];
+      const Resimulation sim = Resimulate(t.aligned, model);
+      auto simulated = Channels(sim.position_m, t.has_terrain() ? &sim.terrain_N : nullptr);
+      if (measurement) measurement->apply(value, t, simulated);
+      std::size_t j = offset[k];
       for (std::size_t c = 0; c < simulated.size(); ++c) {
-        for (std::size_t i = 0; i < simulated[c].size(); ++i) {
-          out[j++] = t.scale[c] * (t.recorded[k][c][i] - simulated[c][i]);
-        }
+        for (std::size_t i = 0; i < simulated[c].size(); ++i)
+          out[j++] = d.scale[c] * (t.channels[c][i] - simulated[c][i]);
       }
     } catch (...) {
       failure[k] = std::current_exception();
@@ -145,7 +131,9 @@ struct Coordinates {
 };
 
 struct ModelResiduals {
-  const Targets* targets;
+  const Dataset* data;
+  const MeasurementModel* measurement;  // or null
+  const std::vector<std::size_t>* offset;
   const PlateScenario* model;
   const std::vector<std::string>* names;
   const Coordinates* coordinates;
@@ -155,7 +143,10 @@ struct ModelResiduals {
     // exceptions must not unwind through the solver.
     ++*evaluations;
     try {
-      const std::vector<double> r = ScaledResiduals(*targets, coordinates->Apply(*model, *names, x[0]));
+      const PlateScenario sc = coordinates->Apply(*model, *names, x[0]);
+      const double value =
+          measurement ? coordinates->Value(names->size(), x[0][names->size()]) - measurement->offset : 0.0;
+      const std::vector<double> r = ScaledResiduals(*data, *offset, sc, measurement, value);
       std::copy(r.begin(), r.end(), residuals);
       return true;
     } catch (const std::exception&) {
@@ -175,15 +166,15 @@ ceres::NumericDiffOptions DiffOptions() {
 
 // Sum of squares and count per channel index (ChannelNames(true) order) of residuals laid out as ScaledResiduals
 // writes them: trial by trial, channel by channel.
-void ChannelSums(const Targets& t, const std::vector<double>& r, std::vector<double>* rss,
+void ChannelSums(const Dataset& d, const std::vector<double>& r, std::vector<double>* rss,
                  std::vector<std::size_t>* n) {
-  rss->assign(4, 0.0);
-  n->assign(4, 0);
+  rss->assign(kMaxChannels, 0.0);
+  n->assign(kMaxChannels, 0);
   std::size_t j = 0;
-  for (const auto& trial : t.recorded) {
-    for (std::size_t c = 0; c < trial.size(); ++c) {
-      for (std::size_t i = 0; i < trial[c].size(); ++i, ++j) (*rss)[c] += r[j] * r[j];
-      (*n)[c] += trial[c].size();
+  for (const TrialData& t : d.trials) {
+    for (std::size_t c = 0; c < t.channels.size(); ++c) {
+      for (std::size_t i = 0; i < t.channels[c].size(); ++i, ++j) (*rss)[c] += r[j] * r[j];
+      (*n)[c] += t.channels[c].size();
     }
   }
 }
@@ -199,26 +190,16 @@ double UpperBound(const std::string& name) {
 
 }  // namespace
 
-std::vector<double> ChannelScales(const std::vector<AlignedTrial>& trials) {
-  std::vector<double> range(4, 0.0);
-  for (const AlignedTrial& a : trials) {
-    const auto channels = Channels(a.position_m, a.terrain_N ? &*a.terrain_N : nullptr);
-    for (std::size_t c = 0; c < channels.size(); ++c) {
-      const auto [lo, hi] = std::minmax_element(channels[c].begin(), channels[c].end());
-      range[c] = std::max(range[c], *hi - *lo);
-    }
-  }
-  std::vector<double> scale;
-  for (double r : range) scale.push_back(r > 0.0 ? 1.0 / r : 1.0);
-  return scale;
-}
-
-double ScaledNrmse(const std::vector<AlignedTrial>& trials, const PlateScenario& model,
-                   const std::vector<double>& scale) {
-  const std::vector<double> r = ScaledResiduals(MakeTargets(trials, scale), model);
+double ScaledNrmse(const Dataset& data, const PlateScenario& model) {
+  const std::vector<double> r = ScaledResiduals(data, Offsets(data), model);
   double sum = 0.0;
   for (double x : r) sum += x * x;
   return r.empty() ? 0.0 : std::sqrt(sum / static_cast<double>(r.size()));
+}
+
+void ChannelRss(const Dataset& data, const PlateScenario& model, std::vector<double>* rss,
+                std::vector<std::size_t>* count, const MeasurementModel* measurement, double value) {
+  ChannelSums(data, ScaledResiduals(data, Offsets(data), model, measurement, value), rss, count);
 }
 
 double GetRomParameter(const PlateScenario& sc, const std::string& name) {
@@ -265,10 +246,9 @@ std::vector<std::string> FittableRomParameters(const PlateScenario& sc) {
   return names;
 }
 
-Recalibration Recalibrate(const std::vector<AlignedTrial>& trials, const PlateScenario& model,
-                          const std::vector<std::string>& names, const std::vector<double>& scale,
-                          const FitSettings& settings) {
-  if (trials.empty()) throw InvalidArgument("recalibration needs at least one trial");
+Recalibration Recalibrate(const Dataset& data, const PlateScenario& model, const std::vector<std::string>& names,
+                          const FitSettings& settings, const MeasurementModel* measurement) {
+  if (data.trials.empty()) throw InvalidArgument("recalibration needs at least one trial");
   if (names.empty()) throw InvalidArgument("recalibration needs at least one parameter to fit");
   Coordinates coordinates;
   std::vector<double> x;
@@ -284,17 +264,27 @@ Recalibration Recalibrate(const std::vector<AlignedTrial>& trials, const PlateSc
     coordinates.Add(v / kMaxFactor, hi);
     x.push_back(coordinates.Of(x.size(), v));
   }
-  const Targets targets = MakeTargets(trials, scale);
-
-  const std::size_t m = targets.offset.back();
+  if (measurement) {
+    core::RequireIn(measurement->name + " start", measurement->start + measurement->offset,
+                    core::Interval{measurement->lo, measurement->hi, true, true});
+    coordinates.Add(measurement->lo, measurement->hi);
+    x.push_back(coordinates.Of(x.size(), measurement->start + measurement->offset));
+  }
+  const std::vector<std::size_t> offset = Offsets(data);
+  const std::size_t m = offset.back();
   Recalibration out;
+  for (std::size_t k = 0; k < names.size(); ++k) {
+    out.bounds[names[k]] = {std::exp(coordinates.c[k] - coordinates.h[k]),
+                            std::exp(coordinates.c[k] + coordinates.h[k])};
+  }
 
   auto* cost = new ceres::DynamicNumericDiffCostFunction<ModelResiduals, ceres::CENTRAL>(
-      new ModelResiduals{&targets, &model, &names, &coordinates, &out.evaluations}, ceres::TAKE_OWNERSHIP,
-      DiffOptions());
-  cost->AddParameterBlock(static_cast<int>(names.size()));
+      new ModelResiduals{&data, measurement, &offset, &model, &names, &coordinates, &out.evaluations},
+      ceres::TAKE_OWNERSHIP, DiffOptions());
+  cost->AddParameterBlock(static_cast<int>(x.size()));
   cost->SetNumResiduals(static_cast<int>(m));
-  ChannelSums(targets, ScaledResiduals(targets, model), &out.channel_rss_before, &out.channel_count);
+  ChannelSums(data, ScaledResiduals(data, offset, model, measurement, measurement ? measurement->start : 0.0),
+              &out.channel_rss_before, &out.channel_count);
   ceres::Problem problem;
   problem.AddResidualBlock(cost, nullptr, x.data());
   ceres::Solver::Options options;
@@ -316,13 +306,20 @@ Recalibration Recalibrate(const std::vector<AlignedTrial>& trials, const PlateSc
 
   out.scenario = coordinates.Apply(model, names, x.data());
   for (std::size_t k = 0; k < names.size(); ++k) out.values[names[k]] = coordinates.Value(k, x[k]);
-  ChannelSums(targets, ScaledResiduals(targets, out.scenario), &out.channel_rss_after, &out.channel_count);
+  const double value = measurement ? coordinates.Value(names.size(), x[names.size()]) - measurement->offset : 0.0;
+  if (measurement) {
+    out.values[measurement->name] = value;
+    out.bounds[measurement->name] = {measurement->lo - measurement->offset, measurement->hi - measurement->offset};
+  }
+  ChannelSums(data, ScaledResiduals(data, offset, out.scenario, measurement, value), &out.channel_rss_after,
+              &out.channel_count);
   out.iterations = iterations;
   auto nrmse = [m](const std::vector<double>& rss) {
     double sum = 0.0;
     for (double r : rss) sum += r;
     return std::sqrt(sum / static_cast<double>(m));
   };
+  for (double r : out.channel_rss_after) out.cost_after += r;
   out.nrmse_before = nrmse(out.channel_rss_before);
   out.nrmse_after = nrmse(out.channel_rss_after);
   return out;

@@ -1,5 +1,6 @@
 #include "granular_hopper/diagnosis/report.h"
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -8,6 +9,7 @@
 #include <stdexcept>
 
 #include "granular_hopper/core/errors.h"
+#include "granular_hopper/core/yaml_reader.h"
 
 namespace granular_hopper::diagnosis {
 
@@ -69,9 +71,25 @@ std::string Sci(double v) {
   return buf;
 }
 
+std::string TestJson(const ResidualTest& t) {
+  return "{\"passes\": " + std::string(t.passes ? "true" : "false") + ", \"size_overall\": " + Num(t.size_overall) +
+         ", \"cells\": [" +
+         Join(t.cells,
+              [](const CellTest& c) {
+                return "{\"channel\": " + Quote(c.channel) + ", \"phase\": " + Quote(core::PhaseName(c.phase)) +
+                       ", \"samples\": " + std::to_string(c.samples) + ", \"rms\": " + Num(c.rms) +
+                       ", \"noise\": " + Num(c.noise) + ", \"size\": " + Num(c.size) +
+                       ", \"ljung_box_q\": " + Num(c.ljung_box_q) + ", \"dof\": " + Num(c.ljung_box_dof) +
+                       ", \"p_value\": " + Num(c.p_value) + ", \"passes\": " + (c.passes ? "true" : "false") + "}";
+              }) +
+         "]}";
+}
+
 }  // namespace
 
-std::string DiagnosisJson(const Diagnosis& d, const std::vector<AlignedTrial>& trials) {
+std::string DiagnosisJson(const Diagnosis& d, const Dataset& data) {
+  std::vector<AlignedTrial> trials;
+  for (const TrialData& t : data.trials) trials.push_back(t.aligned);
   std::ostringstream j;
   j << "{\n  \"verdict\": " << Quote(d.verdict) << ",\n";
   const Mismatch& m = d.mismatch;
@@ -104,8 +122,41 @@ std::string DiagnosisJson(const Diagnosis& d, const std::vector<AlignedTrial>& t
                 [](const auto& kv) {
                   return Quote(kv.first) + ": [" + Num(kv.second.first) + ", " + Num(kv.second.second) + "]";
                 }) +
-           "}, \"delta_bic\": " + Num(t.delta_bic) + "}";
+           "}, \"delta_bic\": " + Num(t.delta_bic) + ", \"source\": " + Quote(t.source) +
+           ", \"formula\": " + Quote(t.formula) + ", \"heldout_gain\": " + Num(t.heldout_gain) +
+           ", \"heldout_gain_spread\": " + Num(t.heldout_gain_spread) + "}";
   }) << "],\n";
+  j << "  \"unexplained\": [" << Join(d.unexplained, [](const Unexplained& u) {
+    return "{\"channel\": " + Quote(u.channel) + ", \"phase\": " + Quote(core::PhaseName(u.phase)) + ", \"window\": [" +
+           Num(u.t_start_s) + ", " + Num(u.t_end_s) + "], \"trials\": [" + Join(u.trials, Quote) +
+           "], \"size_noise_units\": " + Num(u.size) + "}";
+  }) << "],\n";
+  j << "  \"residual_test\": {\"baseline\": " << TestJson(d.baseline_test)
+    << ",\n    \"recalibrated\": " << TestJson(d.recalibrated_test) << ",\n    \"final\": " << TestJson(d.final_test)
+    << "},\n";
+  j << "  \"suspect\": [" << Join(d.suspect, [](const Suspect& s) {
+    return "{\"parameter\": " + Quote(s.parameter) + ", \"value\": " + Num(s.value) +
+           ", \"config_value\": " + Num(s.config_value) + ", \"reason\": " + Quote(s.reason) +
+           ", \"delta_bic_reset\": " + Num(s.delta_bic_reset) +
+           ", \"constrained\": " + (s.constrained ? "true" : "false") + "}";
+  }) << "],\n";
+  auto fault = [](const std::string& kind, const std::string& channel, double estimate, double delta_bic) {
+    return "{\"kind\": " + Quote(kind) + ", \"channel\": " + Quote(channel) + ", \"estimate\": " + Num(estimate) +
+           ", \"unit\": " + Quote(kind == "pose_delay" ? "s" : "") + ", \"delta_bic\": " + Num(delta_bic) + "}";
+  };
+  j << "  \"measurement\": ["
+    << Join(d.measurement, [&](const MeasurementFault& m) { return fault(m.kind, m.channel, m.estimate, m.delta_bic); })
+    << "],\n";
+  j << "  \"measurement_candidates\": [" << Join(d.measurement_candidates, [&](const MeasurementFit& m) {
+    return fault(m.kind, m.channel, m.estimate, m.delta_bic);
+  }) << "],\n";
+  const Discovery& disc = d.discovery;
+  j << "  \"discovery\": {\"name\": " << Quote(disc.name) << ", \"formula\": " << Quote(disc.formula)
+    << ", \"inclusion\": " << ValueMap(disc.inclusion) << ", \"residual_rms_N\": " << Num(disc.residual_rms_N)
+    << ", \"noise_N\": " << Num(disc.sigma_N) << ", \"residual_nrmse\": " << Num(disc.residual_nrmse)
+    << ", \"explained_nrmse\": " << Num(disc.explained_nrmse) << ", \"rows\": " << disc.rows
+    << ", \"why_not\": " << Quote(disc.why_not) << "},\n";
+  j << "  \"outputs\": {\"recalibrated\": \"recalibrated.yaml\", \"augmented\": \"augmented.yaml\"},\n";
   j << "  \"recalibrated\": " << ValueMap(d.recalibrated) << ",\n";
   j << "  \"fit\": {\"baseline\": " << Score(d.baseline) << ", \"recalibrated\": " << Score(d.recalibrated_fit)
     << ", \"augmented\": " << Score(d.augmented) << "},\n";
@@ -135,7 +186,9 @@ std::string DiagnosisJson(const Diagnosis& d, const std::vector<AlignedTrial>& t
   return j.str();
 }
 
-std::string DiagnosisReport(const Diagnosis& d, const std::vector<AlignedTrial>& trials) {
+std::string DiagnosisReport(const Diagnosis& d, const Dataset& data) {
+  std::vector<AlignedTrial> trials;
+  for (const TrialData& t : data.trials) trials.push_back(t.aligned);
   std::ostringstream r;
   r << "# Diagnosis: " << d.verdict << "\n\n";
   r << trials.size() << " trial(s), " << d.simulations << " simulations of the trial set.\n\n";
@@ -178,7 +231,67 @@ std::string DiagnosisReport(const Diagnosis& d, const std::vector<AlignedTrial>&
   for (std::size_t c = 0; c < d.channels.size() && c < d.noise_nrmse.size(); ++c)
     r << (c ? ", " : " ") << d.channels[c] << " " << Sci(d.noise_nrmse[c]);
   r << ".\n\n![held-out fit](heldout.png)\n\n";
-  r << "## Recalibrated parameters (existing ones, no new term)\n\n| parameter | value |\n|---|---|\n";
+  r << "## Is what is left noise?\n\nPer channel and phase of the recording: the residual's RMS against the "
+       "recordings' own noise, the unexplained part in noise units (sqrt(mean square / noise^2 - 1)), and its "
+       "whiteness (Ljung-Box over the first lags). A cell fails when it is both larger than the noise by more than "
+       "the tolerance and not white.\n\n| model | passes | RMS in noise units | failing cells |\n|---|---|---|---|\n";
+  for (const auto& [name, t] : {std::pair<const char*, const ResidualTest*>{"as given", &d.baseline_test},
+                                {"recalibrated", &d.recalibrated_test},
+                                {"final", &d.final_test}}) {
+    std::string failing;
+    for (const CellTest& c : t->cells) {
+      if (!c.passes)
+        failing +=
+            (failing.empty() ? "" : "; ") + c.channel + "/" + core::PhaseName(c.phase) + " " + FormatShort(c.size, 3);
+    }
+    r << "| " << name << " | " << (t->passes ? "yes" : "no") << " | " << Fixed(t->size_overall, 2) << " | "
+      << (failing.empty() ? "none" : failing) << " |\n";
+  }
+  if (!d.unexplained.empty()) {
+    r << "\n**Unexplained** by the final model (physics it does not have, found or not):\n\n"
+         "| channel | phase | window [s] | trials | size [noise units] |\n|---|---|---|---|---|\n";
+    for (const Unexplained& u : d.unexplained) {
+      r << "| " << u.channel << " | " << core::PhaseName(u.phase) << " | " << Fixed(u.t_start_s, 3) << " - "
+        << Fixed(u.t_end_s, 3) << " | " << u.trials.size() << " | " << Fixed(u.size, 2) << " |\n";
+    }
+  }
+  if (!d.suspect.empty()) {
+    r << "\n**Suspect parameters** (the fit may be bending them to make up for physics it does not have):\n\n"
+         "| parameter | fitted | config | why | delta BIC when set back |\n|---|---|---|---|---|\n";
+    for (const Suspect& s : d.suspect)
+      r << "| " << s.parameter << " | " << FormatShort(s.value) << " | " << FormatShort(s.config_value) << " | "
+        << s.reason << (s.constrained ? "" : " (barely constrained by the recordings)") << " | "
+        << Fixed(s.delta_bic_reset, 1) << " |\n";
+  }
+  if (!d.measurement.empty()) {
+    r << "\n## Measurement fault\n\n";
+    for (const MeasurementFault& m : d.measurement) {
+      r << "- " << m.kind << (m.channel.empty() ? "" : " of " + m.channel) << ": "
+        << (m.kind == "pose_delay" ? Fixed(m.estimate * 1e3, 2) + " ms (the pose lags the command)"
+                                   : "factor " + Fixed(m.estimate, 4) + " (the channel reads this times the truth)")
+        << ", delta BIC " << Fixed(m.delta_bic, 1) << "\n";
+    }
+  }
+  const Discovery& disc = d.discovery;
+  r << "\n## Discovery in the force residual\n\n";
+  if (disc.terms.empty()) {
+    r << "Nothing found: " << disc.why_not << ".\n";
+  } else {
+    r << "The bed's force residual along the axis, estimated from the recordings against the model: "
+      << FormatShort(disc.residual_rms_N, 3) << " N RMS over " << disc.rows << " test functions (noise "
+      << FormatShort(disc.sigma_N, 3)
+      << " N). Regressed in the recorded channels, beyond what the existing "
+         "parameters can do (NRMSE "
+      << FormatShort(disc.residual_nrmse, 3) << "), the candidate **" << disc.name << "**, `" << disc.formula
+      << "`, explains " << FormatShort(disc.explained_nrmse, 3) << " of it.\n\n"
+      << "| library column | inclusion probability (bagged over trials) |\n|---|---|\n";
+    std::vector<std::pair<double, std::string>> sorted;
+    for (const auto& [label, p] : disc.inclusion) sorted.push_back({-p, label});
+    std::sort(sorted.begin(), sorted.end());
+    for (std::size_t i = 0; i < sorted.size() && i < 10; ++i)
+      r << "| " << sorted[i].second << " | " << Fixed(-sorted[i].first, 2) << " |\n";
+  }
+  r << "\n## Recalibrated parameters (existing ones, no new term)\n\n| parameter | value |\n|---|---|\n";
   for (const auto& [k, v] : d.recalibrated) r << "| " << k << " | " << core::FormatShort(v) << " |\n";
   r << "\n## Candidate terms (first round, fitted with the existing parameters)\n\n"
        "| term | delta BIC | NRMSE | parameters |\n|---|---|---|---|\n";
@@ -198,6 +311,11 @@ std::string DiagnosisReport(const Diagnosis& d, const std::vector<AlignedTrial>&
                                  : "[" + FormatShort(ci->second.first) + ", " + FormatShort(ci->second.second) + "]")
           << " | " << Fixed(t.delta_bic, 1) << " |\n";
       }
+    }
+    for (const MissingTerm& t : d.missing_physics) {
+      if (!t.formula.empty()) r << "\n`" << t.term << "` (discovered): `" << t.formula << "`\n";
+      r << "\nHeld-out NRMSE gain of `" << t.term << "`: " << Sci(t.heldout_gain) << " (bootstrap spread "
+        << Sci(t.heldout_gain_spread) << ").\n";
     }
     r << "\n![the term against the data](term.png)\n";
   }
@@ -223,12 +341,21 @@ void WriteTextFile(const std::string& path, const std::string& text) {
   if (!f) throw std::runtime_error("cannot write '" + path + "'");
 }
 
-void WriteDiagnosis(const std::string& dir, const Diagnosis& d, const std::vector<AlignedTrial>& trials) {
+void WriteDiagnosis(const std::string& dir, const Diagnosis& d, const Dataset& data) {
+  std::vector<AlignedTrial> trials;
+  for (const TrialData& t : data.trials) trials.push_back(t.aligned);
   std::error_code ec;
   std::filesystem::create_directories(dir, ec);
   if (ec) throw std::runtime_error("cannot create output directory '" + dir + "': " + ec.message());
-  WriteTextFile(dir + "/diagnosis.json", DiagnosisJson(d, trials));
-  WriteTextFile(dir + "/report.md", DiagnosisReport(d, trials));
+  WriteTextFile(dir + "/diagnosis.json", DiagnosisJson(d, data));
+  WriteTextFile(dir + "/report.md", DiagnosisReport(d, data));
+  // The models as configs the simulator runs (hop.launch config:=DIR/augmented.yaml).
+  WriteTextFile(dir + "/recalibrated.yaml", "# hop_diagnose: the model's existing parameters re-fitted to " +
+                                                std::to_string(data.size()) + " recorded trial(s)\n" +
+                                                core::EmitYaml(ToYaml(d.recalibrated_model)) + "\n");
+  WriteTextFile(dir + "/augmented.yaml", "# hop_diagnose: the final model (verdict " + d.verdict +
+                                             "), with the terms found\n" + core::EmitYaml(ToYaml(d.final_model)) +
+                                             "\n");
   for (std::size_t k = 0; k < trials.size(); ++k) {
     const AlignedTrial& a = trials[k];
     std::vector<Resimulation> sims{Resimulate(a, d.baseline_model), Resimulate(a, d.recalibrated_model),

@@ -306,6 +306,8 @@ void HopperDynamics::ComputeAndApplyContact(const Jets& j, Vec4& Q) {
     cs.v_in_mps = -v_cop.y();
     cs.v_slip_mps = v_cop.x();
     cs.angle_rad = c.intrusion_angle_rad;
+    cs.sin_angle = std::sin(cs.angle_rad);
+    cs.cos_angle = std::cos(cs.angle_rad);
     f_t += rom::SumExtraTerms(foot_laws_.extra, cs).tangential_N;
     c.f_friction_N = f_t;
     c.friction_power_W = f_t * v_cop.x();

@@ -68,9 +68,9 @@ double FeatureValue(Feature f, const ContactState& s) {
     case Feature::kSignVSlip:
       return Sign(s.v_slip_mps);
     case Feature::kSinAngle:
-      return std::sin(s.angle_rad);
+      return s.sin_angle;
     case Feature::kCosAngle:
-      return std::cos(s.angle_rad);
+      return s.cos_angle;
     case Feature::kAccelIn:
       return 0.0;
   }

@@ -60,30 +60,48 @@ void RomPlate::SetAxisVelocity(double v_axis_mps) {
   state_.v_WPo_mps = Eigen::Vector3d(v_axis_mps * cos_a, 0.0, -v_axis_mps * sin_a);
 }
 
+BedLoad BedLoadAt(const RomTerrain& terrain, double angle_rad, double s_axis_m, double v_axis_mps) {
+  return BedLoadAt(terrain, angle_rad, std::sin(angle_rad), std::cos(angle_rad), s_axis_m, v_axis_mps);
+}
+
+BedLoad BedLoadAt(const RomTerrain& terrain, double angle_rad, double sin_a, double cos_a, double s_axis_m,
+                  double v_axis_mps) {
+  const double v = v_axis_mps;
+  const double z = s_axis_m * sin_a;
+  const ContactState contact = terrain.StateAt(z, v * sin_a, v * cos_a, angle_rad, sin_a, cos_a);
+  BedLoad load;
+  load.normal = terrain.Normal(contact);
+  const ExtraForces extra = terrain.Extra(contact);
+  const double n = load.normal.total_N;
+  // Co-moving grains (added mass) move with the plate along its axis: they add their mass to its inertia and take
+  // the momentum of the grains that join them, k v_in^2 per unit depth (axis share: / sin a, times sin a).
+  const auto& added = terrain.laws().added_mass;
+  load.added_mass_kg = added && load.normal.in_contact ? added->Mass(z) : 0.0;
+  const double k_a = added && load.normal.in_contact ? added->mass_per_depth_kg_per_m() : 0.0;
+  const double flux_axis = v > 0.0 ? k_a * sin_a * v * v : 0.0;
+  // An axis force f acts in the world as (f cos a, -f sin a).
+  load.force_xz_N = Eigen::Vector2d(extra.tangential_N - flux_axis * cos_a, n + flux_axis * sin_a);
+  // Accelerations: the co-moving grains' -m_a a along the axis; an inertial normal term's upward M_n a_in and a
+  // tangential one's -M_t a_in along x, with a_in = a sin a.
+  load.mass_xz_kg = Eigen::Vector2d(-load.added_mass_kg * cos_a - extra.tangential_mass_kg * sin_a,
+                                    load.added_mass_kg * sin_a + extra.normal_mass_kg * sin_a);
+  load.axis_mass_kg = -(load.mass_xz_kg.x() * cos_a - load.mass_xz_kg.y() * sin_a);
+  load.axis_force_N = load.force_xz_N.x() * cos_a - load.force_xz_N.y() * sin_a;
+  return load;
+}
+
 void RomPlate::Step(double drive_force_N) {
   const double m = plate_.mass_kg;
   const double sin_a = sin_a_;
   const double cos_a = cos_a_;
   const double s = state_.s_axis_m;
   const double v = state_.v_axis_mps;
-
   const double z = s * sin_a;
-  const ContactState contact = terrain_.StateAt(z, v * sin_a, v * cos_a, angle_rad_);
-  const NormalForce normal = terrain_.Normal(contact);
-  const ExtraForces extra = terrain_.Extra(contact);
-  const double n = normal.total_N;
-  const double mu = mu_;
 
-  // Co-moving grains (added mass) move with the plate along its axis: they add their mass to its inertia and take
-  // the momentum of the grains that join them, k v_in^2 per unit depth (axis share: / sin a, times sin a).
-  const auto& added = terrain_.laws().added_mass;
-  const double m_a = added && normal.in_contact ? added->Mass(z) : 0.0;
-  const double k_a = added && normal.in_contact ? added->mass_per_depth_kg_per_m() : 0.0;
-  const double flux_axis = v > 0.0 ? k_a * sin_a * v * v : 0.0;
-  // Inertial generic terms: an upward force M_n a_in and a horizontal -M_t a_in, with a_in = a sin a, are masses
-  // M_n sin^2 a and M_t sin a cos a on the axis.
-  const double m_terms = (extra.normal_mass_kg * sin_a + extra.tangential_mass_kg * cos_a) * sin_a;
-  const double m_eff = m + m_a + m_terms;
+  const BedLoad load = BedLoadAt(terrain_, angle_rad_, sin_a, cos_a, s, v);
+  const double n = load.normal.total_N;
+  const double mu = mu_;
+  const double m_eff = m + load.axis_mass_kg;
   if (!(m_eff > kMinInertiaFraction * m)) {
     throw core::SimulationError("ROM plate: the inertial extra terms give the plate an effective mass of " +
                                 FormatNumber(m_eff) + " kg at step " + std::to_string(step_) + " (depth " +
@@ -91,9 +109,8 @@ void RomPlate::Step(double drive_force_N) {
                                 " kg; a negative added mass cannot be integrated");
   }
 
-  // Axis components: the drive, gravity (g sin a), the normal force (-N sin a) and the generic terms' horizontal
-  // force; friction acts along x.
-  const double f_free = drive_force_N + m * gravity_mps2_ * sin_a - n * sin_a - flux_axis + extra.tangential_N * cos_a;
+  // Axis components: the drive, gravity (g sin a) and the bed's force but friction; friction acts along x.
+  const double f_free = drive_force_N + m * gravity_mps2_ * sin_a + load.axis_force_N;
   const double v_free = v + dt_s_ * f_free / m_eff;
   double f_friction_x = 0.0;  // horizontal friction force on the plate
   double v_next = v_free;
@@ -112,7 +129,7 @@ void RomPlate::Step(double drive_force_N) {
   }
   ++step_;
   terrain_.Update(s_next * sin_a);
-  last_normal_ = normal;
+  last_normal_ = load.normal;
 
   core::PlateState& st = state_;
   st.t_s = static_cast<double>(step_) * dt_s_;
@@ -122,17 +139,14 @@ void RomPlate::Step(double drive_force_N) {
   st.v_WPo_mps = Eigen::Vector3d(v_next * cos_a, 0.0, -v_next * sin_a);
   st.drive_force_N = drive_force_N;
   core::FaceForce& bottom = st.face(core::PlateFace::kBottom);
-  // The co-moving grains' reaction, -m_a dv/dt - flux, along the axis: part of the bed's force on the bottom face.
-  const double a_axis = (v_next - v) / dt_s_;
-  const double f_added_axis = -m_a * a_axis - flux_axis;
-  const double a_in = a_axis * sin_a;
-  bottom.normal_W = Eigen::Vector3d(0.0, 0.0, n - f_added_axis * sin_a + extra.normal_mass_kg * a_in);
-  bottom.tangential_W = Eigen::Vector3d(
-      f_friction_x + f_added_axis * cos_a + extra.tangential_N - extra.tangential_mass_kg * a_in, 0.0, 0.0);
+  // Everything the bed does, the co-moving grains' reaction included, acts on the bottom face.
+  const Eigen::Vector2d f_xz = load.force_xz_N + load.mass_xz_kg * ((v_next - v) / dt_s_);
+  bottom.normal_W = Eigen::Vector3d(0.0, 0.0, f_xz.y());
+  bottom.tangential_W = Eigen::Vector3d(f_friction_x + f_xz.x(), 0.0, 0.0);
   st.F_Po_W_N = bottom.normal_W + bottom.tangential_W;
   st.n_bottom_N = n;
   st.f_friction_N = std::abs(f_friction_x);
-  if (added) st.added_mass_kg = m_a;
+  if (terrain_.laws().added_mass) st.added_mass_kg = load.added_mass_kg;
 }
 
 std::string RomPlate::Describe() const {

@@ -34,9 +34,10 @@ constexpr double kMaxDrag = 1e7;                 // N s^2/m^2
 constexpr double kMaxDepthGain = 1e9;            // N s^2/m^3
 constexpr double kMaxMassPerDepth = 1e5;         // kg/m
 constexpr double kMaxMu = 2.0;
+constexpr double kMaxExponent = 10.0;  // of the power-law friction: cos(theta)^10 is already a spike at 0 deg
 
 void ReadFriction(YamlReader& s, RomTerrainConfig& c) {
-  c.friction.mode = s.String("mode", c.friction.mode, {"fixed", "table"});
+  c.friction.mode = s.String("mode", c.friction.mode, {"fixed", "table", "power"});
   if (s.Has("table")) {
     YamlReader t = s.Child("table");
     c.friction.table_angle_deg = t.NumberList("angle_deg", Interval::Any(), "deg");
@@ -124,28 +125,37 @@ std::vector<RomLawSpec> BuildTable() {
                  AddedMass law(c.added_mass.mass_per_depth_kg_per_m);
                  if (add) laws.added_mass = law;
                }});
-  t.push_back({"friction",
-               "",
-               "Coulomb friction on the bottom face, fixed or a table in the intrusion angle",
-               "|F_t| <= mu N",
-               "",
-               true,
-               [](RomTerrainConfig& c) -> bool& { return c.friction.enabled; },
-               {{"mu", "", Interval::Closed(0.0, kMaxMu), 0.5, true, S::kWhole,
-                 [](RomTerrainConfig& c) -> double& { return c.friction.mu; },
-                 [](const RomTerrainConfig& c) { return c.friction.mode == "fixed"; }}},
-               [](const RomTerrainConfig& c, bool add, RomTerrainLaws& laws) {
-                 const CoulombFriction fixed =
-                     UnderKey("terrain.friction.mu", [&] { return CoulombFriction::Fixed(c.friction.mu); });
-                 const CoulombFriction table = UnderKey("terrain.friction.table", [&] {
-                   std::vector<double> rad;
-                   for (double deg : c.friction.table_angle_deg) rad.push_back(core::DegToRad(deg));
-                   return CoulombFriction::Table(FrictionTable(rad, c.friction.table_mu));
-                 });
-                 if (add) laws.friction = c.friction.mode == "table" ? table : fixed;
-               },
-               ReadFriction,
-               WriteFriction});
+  t.push_back(
+      {"friction",
+       "",
+       "Coulomb friction on the bottom face: fixed, a table in the intrusion angle, or mu_max cos(theta)^exponent",
+       "|F_t| <= mu N",
+       "",
+       true,
+       [](RomTerrainConfig& c) -> bool& { return c.friction.enabled; },
+       {{"mu", "", Interval::Closed(0.0, kMaxMu), 0.5, true, S::kWhole,
+         [](RomTerrainConfig& c) -> double& { return c.friction.mu; },
+         [](const RomTerrainConfig& c) { return c.friction.mode == "fixed"; }},
+        {"mu_max", "", Interval::Closed(0.0, kMaxMu), 0.5, true, S::kWhole,
+         [](RomTerrainConfig& c) -> double& { return c.friction.mu_max; },
+         [](const RomTerrainConfig& c) { return c.friction.mode == "power"; }},
+        {"exponent", "", Interval::OpenClosed(0.0, kMaxExponent), 1.0, true, S::kWhole,
+         [](RomTerrainConfig& c) -> double& { return c.friction.exponent; },
+         [](const RomTerrainConfig& c) { return c.friction.mode == "power"; }}},
+       [](const RomTerrainConfig& c, bool add, RomTerrainLaws& laws) {
+         const CoulombFriction fixed =
+             UnderKey("terrain.friction.mu", [&] { return CoulombFriction::Fixed(c.friction.mu); });
+         const CoulombFriction table = UnderKey("terrain.friction.table", [&] {
+           std::vector<double> rad;
+           for (double deg : c.friction.table_angle_deg) rad.push_back(core::DegToRad(deg));
+           return CoulombFriction::Table(FrictionTable(rad, c.friction.table_mu));
+         });
+         const CoulombFriction power = UnderKey(
+             "terrain.friction", [&] { return CoulombFriction::Power(c.friction.mu_max, c.friction.exponent); });
+         if (add) laws.friction = c.friction.mode == "table" ? table : c.friction.mode == "power" ? power : fixed;
+       },
+       ReadFriction,
+       WriteFriction});
   return t;
 }
 

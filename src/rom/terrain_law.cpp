@@ -17,6 +17,7 @@ using core::RequireIn;
 namespace {
 constexpr double kHalfPi = 1.57079632679489661923;
 constexpr double kMaxMu = 2.0;
+constexpr double kMaxExponent = 10.0;
 }  // namespace
 
 DepthSpring::DepthSpring(double k) : k_(k) { RequireIn("DepthSpring stiffness", k, Interval::Positive(), "N/m"); }
@@ -91,9 +92,23 @@ CoulombFriction CoulombFriction::Table(FrictionTable table) {
   return f;
 }
 
-double CoulombFriction::Mu(double intrusion_angle_rad) const { return table_ ? table_->Mu(intrusion_angle_rad) : mu_; }
+CoulombFriction CoulombFriction::Power(double mu_max, double exponent) {
+  RequireIn("CoulombFriction mu_max", mu_max, Interval::Closed(0.0, kMaxMu));
+  RequireIn("CoulombFriction exponent", exponent, Interval::OpenClosed(0.0, kMaxExponent));
+  CoulombFriction f;
+  f.mu_ = mu_max;
+  f.exponent_ = exponent;
+  return f;
+}
+
+double CoulombFriction::Mu(double intrusion_angle_rad) const {
+  if (table_) return table_->Mu(intrusion_angle_rad);
+  if (exponent_ > 0.0) return mu_ * std::pow(std::max(0.0, std::cos(intrusion_angle_rad)), exponent_);
+  return mu_;
+}
 
 std::string CoulombFriction::Describe() const {
+  if (exponent_ > 0.0) return "friction mu(theta)=" + FormatNumber(mu_) + " cos(theta)^" + FormatNumber(exponent_);
   if (!table_) return "friction fixed mu=" + FormatNumber(mu_);
   std::string s = "friction table mu(theta)=";
   for (std::size_t i = 0; i < table_->mu().size(); ++i) {
@@ -128,7 +143,14 @@ double RomTerrain::SurfaceDepth() const {
 }
 
 ContactState RomTerrain::StateAt(double depth_m, double v_in_mps, double v_slip_mps, double angle_rad) const {
+  return StateAt(depth_m, v_in_mps, v_slip_mps, angle_rad, std::sin(angle_rad), std::cos(angle_rad));
+}
+
+ContactState RomTerrain::StateAt(double depth_m, double v_in_mps, double v_slip_mps, double angle_rad, double sin_angle,
+                                 double cos_angle) const {
   ContactState s;
+  s.sin_angle = sin_angle;
+  s.cos_angle = cos_angle;
   s.depth_m = depth_m;
   s.max_depth_m = max_depth_m_;
   s.v_in_mps = v_in_mps;

@@ -29,6 +29,8 @@ int Usage(const char* why) {
                "  --bootstrap N        resamples of the trials for the 95 %% intervals (default 20; 0: none)\n"
                "  --max-terms N        terms added one after another at most (default 2)\n"
                "  --seed N             of the bootstrap (default 1)\n"
+               "  --no-discover        only the ROM's own laws as candidate terms (no search of the residual)\n"
+               "  --no-measurement     no pose delay or channel gain as an explanation\n"
                "  --no-plots           tables and report only\n"
                "  --quiet              no progress lines\n"
                "exit status: 0 diagnosed, 1 bad arguments or input (the message names it), 2 failed while running\n");
@@ -81,6 +83,10 @@ int main(int argc, char** argv) {
         options.max_terms = static_cast<std::size_t>(n);
       } else if (a == "--seed") {
         options.seed = static_cast<unsigned>(tools::ParseNumber(a, value()));
+      } else if (a == "--no-discover") {
+        options.discover = false;
+      } else if (a == "--no-measurement") {
+        options.measurement = false;
       } else if (a == "--no-plots") {
         plots = false;
       } else if (a == "--quiet") {
@@ -126,8 +132,9 @@ int main(int argc, char** argv) {
     const auto progress = [&](const std::string& line) {
       if (!quiet) std::fprintf(stderr, "[%6.1f s] %s\n", elapsed(), line.c_str());
     };
-    const diagnosis::Diagnosis d = diagnosis::Diagnose(trials, model, options, progress);
-    diagnosis::WriteDiagnosis(out_dir, d, trials);
+    const diagnosis::Dataset data = diagnosis::MakeDataset(trials);
+    const diagnosis::Diagnosis d = diagnosis::Diagnose(data, model, options, progress);
+    diagnosis::WriteDiagnosis(out_dir, d, data);
     if (plots) {
       const std::string root = tools::PackageRoot("scripts/plot_diagnosis.py");
       const std::string cmd = "/usr/bin/python3 '" + root + "/scripts/plot_diagnosis.py' '" + out_dir + "'";
@@ -136,10 +143,20 @@ int main(int argc, char** argv) {
     }
     std::printf("verdict: %s\n", d.verdict.c_str());
     for (const auto& t : d.missing_physics) {
-      std::printf("missing physics: %s (delta BIC %.1f)", t.term.c_str(), t.delta_bic);
+      std::printf("missing physics: %s%s (delta BIC %.1f)", t.term.c_str(),
+                  t.formula.empty() ? "" : (", discovered: " + t.formula).c_str(), t.delta_bic);
       for (const auto& [k, v] : t.parameters) std::printf("  %s = %s", k.c_str(), core::FormatShort(v).c_str());
       std::printf("\n");
     }
+    for (const auto& m : d.measurement)
+      std::printf("measurement fault: %s%s = %s%s (delta BIC %.1f)\n", m.kind.c_str(),
+                  m.channel.empty() ? "" : (" of " + m.channel).c_str(), core::FormatShort(m.estimate).c_str(),
+                  m.kind == "pose_delay" ? " s" : "", m.delta_bic);
+    for (const auto& u : d.unexplained)
+      std::printf("unexplained: %s in %s, %.3f-%.3f s, %zu trial(s), %.2f noise units\n", u.channel.c_str(),
+                  core::PhaseName(u.phase), u.t_start_s, u.t_end_s, u.trials.size(), u.size);
+    for (const auto& x : d.suspect)
+      std::printf("suspect: %s = %s, %s\n", x.parameter.c_str(), core::FormatShort(x.value).c_str(), x.reason.c_str());
     if (!d.confounded_with.empty()) {
       std::printf("cannot tell apart:");
       for (const auto& t : d.confounded_with) std::printf(" %s", t.c_str());
@@ -149,7 +166,8 @@ int main(int argc, char** argv) {
                 d.mismatch.t_start_s, d.mismatch.t_end_s);
     std::printf("held-out NRMSE: baseline %.4g, recalibrated %.4g, augmented %.4g\n", d.baseline.heldout_nrmse,
                 d.recalibrated_fit.heldout_nrmse, d.augmented.heldout_nrmse);
-    std::printf("wrote %s/diagnosis.json and %s/report.md in %.1f s\n", out_dir.c_str(), out_dir.c_str(), elapsed());
+    std::printf("wrote %s/diagnosis.json, report.md, recalibrated.yaml and augmented.yaml in %.1f s\n", out_dir.c_str(),
+                elapsed());
   } catch (const std::exception& e) {
     std::fprintf(stderr, "hop_diagnose: %s\n", e.what());
     return 2;

@@ -34,9 +34,10 @@ struct Search {
 Search RecalibrateThenSearch(const std::vector<AlignedTrial>& trials, const PlateScenario& model,
                              const std::vector<std::string>& existing) {
   Search s;
-  s.recalibrated = Recalibrate(trials, model, existing);
+  const Dataset data = MakeDataset(trials);
+  s.recalibrated = Recalibrate(data, model, existing);
   const double bic = Bic(s.recalibrated.channel_rss_after, s.recalibrated.channel_count, existing.size());
-  s.fits = SearchTerms(trials, s.recalibrated.scenario, existing, bic);
+  s.fits = SearchTerms(data, s.recalibrated.scenario, existing, bic);
   return s;
 }
 

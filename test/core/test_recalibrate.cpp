@@ -24,7 +24,7 @@ TEST(Recalibrate, AMiscalibratedModelIsFittedBackToTheTruthFromMotionAlone) {
   truth.terrain.spring.stiffness_N_per_m *= 2.5;
   truth.terrain.inertial.drag_Ns2_per_m2 *= 0.6;
   const std::vector<AlignedTrial> trials{Recorded(truth, 90.0), Recorded(truth, 60.0), Recorded(truth, 30.0)};
-  const Recalibration fit = Recalibrate(trials, model, {"spring.stiffness", "inertial.drag"});
+  const Recalibration fit = Recalibrate(MakeDataset(trials), model, {"spring.stiffness", "inertial.drag"});
   std::printf(
       "[ measure  ] recalibration: stiffness %.2f (truth %.2f), drag %.2f (truth %.2f), NRMSE %.2e -> %.2e "
       "in %d iterations\n",
@@ -47,7 +47,8 @@ TEST(Recalibrate, UnknownParametersAndEmptyInputsAreRefused) {
   } catch (const core::InvalidArgument& e) {
     EXPECT_NE(std::string(e.what()).find("'spring.stifness' is not one a recalibration can fit"), std::string::npos);
   }
-  EXPECT_THROW(Recalibrate({}, sc, {"spring.stiffness"}), core::InvalidArgument);
+  EXPECT_THROW(Recalibrate(Dataset{}, sc, {"spring.stiffness"}), core::InvalidArgument);
+  EXPECT_THROW(MakeDataset({}), core::InvalidArgument);
   EXPECT_THROW(SetRomParameter(sc, "friction.mu", -0.1), core::InvalidArgument);
   EXPECT_THROW(SetRomParameter(sc, "friction.mu", 2.5), core::InvalidArgument);  // the friction law's own limit
   const auto names = FittableRomParameters(sc);

@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "granular_hopper/core/hop_metrics.h"
+#include "granular_hopper/diagnosis/dataset.h"
 #include "granular_hopper/diagnosis/recording.h"
 #include "granular_hopper/plate_scenario.h"
 
@@ -40,12 +41,6 @@ struct Residual {
   double rms = 0.0, nrmse = 0.0;
   double t_start_s = 0.0, t_end_s = 0.0;
 };
-
-/// The channels residuals are taken on: depth (-z of the pose) and slip (x), plus the bed's normal (z) and
-/// tangential (x) force when `terrain_N` is given. Names as in Residual::channel.
-std::vector<std::string> ChannelNames(bool with_terrain);
-std::vector<std::vector<double>> Channels(const std::vector<Eigen::Vector3d>& position_m,
-                                          const std::vector<Eigen::Vector3d>* terrain_N);
 
 /// Every channel the recording has, per phase with samples, in channel then phase order.
 std::vector<Residual> ResidualsByPhase(const AlignedTrial& trial, const Resimulation& sim);

@@ -31,6 +31,10 @@ struct RecordOptions {
   double terrain_sigma_N = 0.0;  // Gaussian noise on x and z of the terrain wrench
   bool with_terrain = false;     // record /plate/terrain_wrench too
   unsigned seed = 1;
+  // Recording faults (measurement, not physics): the pose stamped this much late (a multiple of period_s: the pose
+  // recorded at t is the plate's at t - delay), and the recorded depth this many times the true one.
+  double pose_delay_s = 0.0;
+  double depth_gain = 1.0;
 };
 
 /// A scenario's trial (the "rig" of a concealed case, or a fitted model's prediction) as a recording, simulated at
@@ -41,20 +45,30 @@ PlateRecording SimulateRecording(const PlateScenario& scenario, const TrialDesig
 
 struct ConcealedCase {
   std::string name;
-  std::string expected_verdict;                // missing_physics, parameters_only, consistent, confounded
+  std::string group;                           // named, other_form, open_world, null, measurement, design
+  std::string expected_verdict;                // missing_physics, parameters_only, consistent, confounded, measurement
   std::string hidden_term;                     // the term the model lacks ("" for the null cases)
+  std::string expected_family;                 // missing_physics: the family the term found must be of
+  std::string hidden_formula;                  // the truth's form of the effect, in words and symbols
   std::vector<std::string> confounded_terms;   // the terms a confounded design cannot tell apart
   std::map<std::string, double> truth_values;  // the truth's values of the hidden term and miscalibrated ones
   std::map<std::string, double> model_values;  // the model's values of those
   std::vector<std::string> concealment;        // how the effect is hidden, one line each
+  std::string fault_kind;                      // measurement: pose_delay or channel_scale
+  double fault_value = 0.0;                    // its size (s, or the gain)
   PlateScenario truth, model;
+  PlateScenario without;  // the truth without the hidden effect (for its size)
   std::vector<TrialDesign> trials;
   RecordOptions record;
 };
 
-/// viscous_damping, velocity_squared_drag, added_mass, plastic_deformation, depth_dependent_resistance,
-/// angle_dependent_friction, parameters_only, consistent, confounded.
+/// Every case of the generator's table, in order: the ROM's own laws hidden (viscous_damping, ...,
+/// angle_dependent_friction), the null cases (parameters_only, consistent), confounded, the named effects in other
+/// functional forms than the ROM's laws, effects the ROM has no law for (open world), recording faults, and
+/// designs of one trial per angle.
 std::vector<std::string> ConcealedCaseNames();
+/// The names of one group (named, other_form, open_world, null, measurement, design, confounded).
+std::vector<std::string> ConcealedCaseNames(const std::string& group);
 /// The named case built on `base` (a ROM scenario, e.g. config/plate_rom.yaml). Throws InvalidArgument naming the
 /// known cases for an unknown name.
 ConcealedCase MakeConcealedCase(const std::string& name, const PlateScenario& base);

@@ -2,11 +2,13 @@
 // A mismatch that this explains is miscalibration; only what survives it can be missing physics.
 #pragma once
 
+#include <functional>
 #include <map>
 #include <string>
 #include <vector>
 
 #include "granular_hopper/diagnosis/compare.h"
+#include "granular_hopper/diagnosis/dataset.h"
 
 namespace granular_hopper::diagnosis {
 
@@ -21,23 +23,20 @@ void SetRomParameter(PlateScenario& sc, const std::string& name, double value);
 std::vector<std::string> FittableRomParameters(const PlateScenario& sc);
 
 struct Recalibration {
-  std::map<std::string, double> values;          // fitted
-  double nrmse_before = 0.0, nrmse_after = 0.0;  // root mean square over trials and channels of the NRMSE
-  int iterations = 0;                            // over every solve
-  int evaluations = 0;                           // simulations of the whole trial set
+  std::map<std::string, double> values;                     // fitted
+  std::map<std::string, std::pair<double, double>> bounds;  // the range each was fitted in
+  double nrmse_before = 0.0, nrmse_after = 0.0;             // root mean square over trials and channels of the NRMSE
+  double cost_after = 0.0;                                  // sum of squared scaled residuals, after
+  int iterations = 0;                                       // over every solve
+  int evaluations = 0;                                      // simulations of the whole trial set
   // Sum of squared scaled residuals per channel (ChannelNames(true) order; 0 and count 0 for an absent channel).
   std::vector<double> channel_rss_before, channel_rss_after;
   std::vector<std::size_t> channel_count;
   PlateScenario scenario;  // the model with the fitted values
 };
 
-/// Each channel's scale (ChannelNames order, all four): 1 / its largest recorded range over the trials, not per
-/// trial: a channel that barely moves in one trial (slip at 90 deg) would otherwise be noise magnified to order one.
-std::vector<double> ChannelScales(const std::vector<AlignedTrial>& trials);
-/// RMS over every trial, channel and sample of scale x (recorded - simulated).
-double ScaledNrmse(const std::vector<AlignedTrial>& trials, const PlateScenario& model,
-                   const std::vector<double>& scale);
-
+/// RMS over every trial, channel and sample of the dataset's scale x (recorded - simulated).
+double ScaledNrmse(const Dataset& data, const PlateScenario& model);
 /// How far a fit goes. Fits whose BIC are compared need the tight default: over n ~ 1e3 residuals a fit stopped 1 %
 /// short of its optimum shifts a BIC by ~10. Held-out predictions and bootstrap refits can stop earlier.
 struct FitSettings {
@@ -46,11 +45,26 @@ struct FitSettings {
   int restarts = 3;                   // further solves from the result while they still lower the cost
 };
 
+/// A recording fault fitted along with the model's parameters: it maps what the model says onto what the faulty
+/// recording would read (a delayed pose, a channel's gain), so that the recordings and their noise are left as they
+/// are. Its coordinate is positive within [lo, hi]; its value is the coordinate less `offset` (a delay of either sign
+/// is fitted as delay + offset).
+struct MeasurementModel {
+  std::string name;  // measurement.pose_delay, measurement.gain@depth, ...
+  double start = 0.0, lo = 0.0, hi = 0.0, offset = 0.0;
+  /// Transforms a trial's simulated channels (ChannelNames order) in place, at the fault's value.
+  std::function<void(double value, const TrialData& trial, std::vector<std::vector<double>>& simulated)> apply;
+};
+
+/// Sum of squared scaled residuals and their count per channel (ChannelNames(true) order) of a model (seen through
+/// a recording fault at `value`, when given).
+void ChannelRss(const Dataset& data, const PlateScenario& model, std::vector<double>* rss,
+                std::vector<std::size_t>* count, const MeasurementModel* measurement = nullptr, double value = 0.0);
+
 /// Fits the named parameters (positive, in smooth bounded log coordinates that keep them within 1e-3x to 1e3x of
-/// the model's value, friction coefficients at most 2) to every trial's channels at once with Ceres, each channel
-/// scaled by `scale` (empty: ChannelScales of these trials).
-Recalibration Recalibrate(const std::vector<AlignedTrial>& trials, const PlateScenario& model,
-                          const std::vector<std::string>& names, const std::vector<double>& scale = {},
-                          const FitSettings& settings = {});
+/// the model's value and inside their law's range) to every trial's channels at once with Ceres, each channel scaled
+/// by the dataset's scale; with `measurement`, its value too (values[measurement->name] is the fitted value).
+Recalibration Recalibrate(const Dataset& data, const PlateScenario& model, const std::vector<std::string>& names,
+                          const FitSettings& settings = {}, const MeasurementModel* measurement = nullptr);
 
 }  // namespace granular_hopper::diagnosis

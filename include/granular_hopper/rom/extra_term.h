@@ -17,6 +17,7 @@ struct ContactState {
   double v_in_mps = 0.0;
   double v_slip_mps = 0.0;
   double angle_rad = 1.57079632679489661923;
+  double sin_angle = 1.0, cos_angle = 0.0;  // of angle_rad (kept with it: a step evaluates them often)
 };
 
 /// The quantities a term may multiply. One table (FeatureTable) gives each its name, meaning and unit; parsing,

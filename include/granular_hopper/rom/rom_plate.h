@@ -18,6 +18,23 @@ struct PlateGeometry {
   void Validate() const;
 };
 
+/// The bed's force on a plate moving along its drive axis at displacement s and velocity v, from the terrain's laws at
+/// its current history, friction aside: F_W(x, z) = force_xz + mass_xz * a for an axis acceleration a (the co-moving
+/// grains and inertial extra terms). The plate's step and the diagnosis (which evaluates the model at recorded
+/// states) both go through it.
+struct BedLoad {
+  NormalForce normal;                                    // N caps Coulomb friction
+  Eigen::Vector2d force_xz_N = Eigen::Vector2d::Zero();  // x, z
+  Eigen::Vector2d mass_xz_kg = Eigen::Vector2d::Zero();  // x, z per unit axis acceleration [N s^2/m]
+  double axis_force_N = 0.0;                             // force_xz along the axis (cos a, -sin a)
+  double axis_mass_kg = 0.0;                             // -(mass_xz along the axis): the inertia the bed adds
+  double added_mass_kg = 0.0;                            // of the added-mass law
+};
+BedLoad BedLoadAt(const RomTerrain& terrain, double angle_rad, double s_axis_m, double v_axis_mps);
+/// The same with the angle's sine and cosine given (the plate's step has them).
+BedLoad BedLoadAt(const RomTerrain& terrain, double angle_rad, double sin_a, double cos_a, double s_axis_m,
+                  double v_axis_mps);
+
 /// Semi-implicit Euler with exact Coulomb stick/slip: the normal force uses the state at the start of the
 /// step, and the friction force is the one that stops the tangential motion within the step, capped at mu N.
 class RomPlate final : public core::PlateBackend {

@@ -46,8 +46,10 @@ struct RomTerrainConfig {
   } added_mass;
   struct Friction {
     bool enabled = true;
-    std::string mode = "fixed";  // "fixed" or "table"
+    std::string mode = "fixed";  // "fixed", "table" or "power"
     double mu = 0.5;             // grain-plate material friction (Table I)
+    double mu_max = 0.5;         // power: mu(theta) = mu_max cos(theta)^exponent
+    double exponent = 1.0;
     // The paper's steady values (§III): 0.37 at 30 deg, 0.15 at 60 deg.
     std::vector<double> table_angle_deg{30.0, 60.0};
     std::vector<double> table_mu{0.37, 0.15};

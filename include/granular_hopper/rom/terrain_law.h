@@ -93,11 +93,14 @@ class FrictionTable {
   std::vector<double> mu_;
 };
 
-/// Coulomb friction at the plate's bottom face: a fixed coefficient or a table in the intrusion angle.
+/// Coulomb friction at the plate's bottom face: a fixed coefficient, a table in the intrusion angle, or the smooth
+/// power law mu(theta) = mu_max cos(theta)^exponent (two coefficients that predict an angle no trial was run at).
 class CoulombFriction {
  public:
   static CoulombFriction Fixed(double mu);
   static CoulombFriction Table(FrictionTable table);
+  /// mu_max within [0, 2], exponent within (0, 10].
+  static CoulombFriction Power(double mu_max, double exponent);
   double Mu(double intrusion_angle_rad) const;
   bool is_table() const { return table_.has_value(); }
   std::string Describe() const;
@@ -105,6 +108,7 @@ class CoulombFriction {
  private:
   CoulombFriction() = default;
   double mu_ = 0.0;
+  double exponent_ = 0.0;  // > 0: the power law, with mu_ its mu_max
   std::optional<FrictionTable> table_;
 };
 
@@ -134,8 +138,10 @@ class RomTerrain {
  public:
   explicit RomTerrain(RomTerrainLaws laws);
   void Reset();
-  /// The contact state at depth z with this terrain's deepest point so far.
+  /// The contact state at depth z with this terrain's deepest point so far (sin and cos of the angle given, or not).
   ContactState StateAt(double depth_m, double v_in_mps, double v_slip_mps, double angle_rad) const;
+  ContactState StateAt(double depth_m, double v_in_mps, double v_slip_mps, double angle_rad, double sin_angle,
+                       double cos_angle) const;
   /// Normal force at a contact state; does not change the history.
   NormalForce Normal(const ContactState& s) const;
   /// Normal force of a vertical intrusion at depth z and velocity v_in (no slip).
