@@ -54,9 +54,9 @@ constexpr double kCarryingFraction = 0.5;
 constexpr double kWindowHalfWidth = 0.025;
 
 // Held-out predictions and bootstrap refits: their scores are not compared by BIC, and they are most of the work.
-const FitSettings kQuick{1e-6, 100, 1};
+const FitSettings kQuick{1e-6, 100, 0};
 // A fold's further starts only need to show whether they lead to a lower minimum than the full fit's start.
-const FitSettings kOtherStart{1e-5, 30, 0};
+const FitSettings kOtherStart{1e-5, 12, 0};
 // A bootstrap refit starts at the full fit, a small step from its resample's optimum; the spread of the draws, not
 // their last digits, makes the interval.
 const FitSettings kBootstrap{1e-5, 20, 0};

@@ -143,8 +143,10 @@ std::string ExtraTerm::CoefficientUnit() const {
 }
 
 std::string ExtraTerm::Formula() const {
-  std::string s = std::string(direction_ == TermDirection::kNormal ? "F_n = " : "F_t = -") +
-                  core::FormatShort(coefficient_) + " " + CoefficientUnit();
+  // Tangential terms act along -x: the formula shows the force along +x, its sign folded into the number.
+  const double shown = direction_ == TermDirection::kNormal ? coefficient_ : -coefficient_;
+  std::string s = std::string(direction_ == TermDirection::kNormal ? "F_n = " : "F_t = ") + core::FormatShort(shown) +
+                  " " + CoefficientUnit();
   for (Feature f : features_) s += " * " + std::string(SpecOf(f).symbol);
   if (!(moving_in_ && moving_out_)) s += moving_in_ ? " (moving in)" : " (moving out or at rest)";
   return s;
