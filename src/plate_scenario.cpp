@@ -9,22 +9,11 @@
 namespace granular_hopper {
 
 using core::ConfigError;
-using core::FormatNumber;
 using core::Interval;
 using core::UnderKey;
 using core::YamlReader;
 
 namespace {
-
-// Numbers as the shortest text that reads back exactly, so the emitted YAML is both clean and lossless.
-YAML::Node Num(double v) { return YAML::Node(FormatNumber(v)); }
-
-YAML::Node NumList(const std::vector<double>& values) {
-  YAML::Node n(YAML::NodeType::Sequence);
-  for (double v : values) n.push_back(Num(v));
-  n.SetStyle(YAML::EmitterStyle::Flow);
-  return n;
-}
 
 DemConfig ReadDem(YamlReader r) {
   DemConfig c;
@@ -163,54 +152,54 @@ PlateScenario LoadPlateScenarioFile(const std::string& path) {
 YAML::Node ToYaml(const PlateScenario& sc) {
   YAML::Node root;
   root["backend"] = sc.backend;
-  root["plate"]["mass"] = Num(sc.plate.mass_kg);
-  root["plate"]["length"] = Num(sc.plate.length_m);
-  root["plate"]["width"] = Num(sc.plate.width_m);
-  root["plate"]["thickness"] = Num(sc.plate.thickness_m);
+  root["plate"]["mass"] = core::YamlNumber(sc.plate.mass_kg);
+  root["plate"]["length"] = core::YamlNumber(sc.plate.length_m);
+  root["plate"]["width"] = core::YamlNumber(sc.plate.width_m);
+  root["plate"]["thickness"] = core::YamlNumber(sc.plate.thickness_m);
   root["terrain"] = ToYaml(sc.terrain);
   if (sc.backend == "dem") {
     const DemConfig& d = sc.dem;
     YAML::Node dem = root["dem"];
     const dem::GrainSpec& g = d.grain;
-    dem["grain"]["radius"] = Num(g.radius_m);
-    dem["grain"]["radius_spread"] = Num(g.radius_spread);
-    dem["grain"]["density"] = Num(g.density_kg_m3);
-    dem["grain"]["youngs_modulus"] = Num(g.youngs_modulus_Pa);
-    dem["grain"]["poisson_ratio"] = Num(g.poisson_ratio);
-    dem["grain"]["restitution"] = Num(g.restitution);
-    dem["grain"]["friction"] = Num(g.friction);
-    dem["grain"]["wall_friction"] = Num(g.wall_friction);
-    dem["grain"]["plate_friction"] = Num(d.plate_friction);
-    dem["grain"]["rolling_friction"] = Num(g.rolling_friction);
-    dem["grain"]["rolling_stiffness"] = Num(g.rolling_stiffness_N_per_m);
-    dem["grain"]["rolling_damping"] = Num(g.rolling_damping_Ns_per_m);
+    dem["grain"]["radius"] = core::YamlNumber(g.radius_m);
+    dem["grain"]["radius_spread"] = core::YamlNumber(g.radius_spread);
+    dem["grain"]["density"] = core::YamlNumber(g.density_kg_m3);
+    dem["grain"]["youngs_modulus"] = core::YamlNumber(g.youngs_modulus_Pa);
+    dem["grain"]["poisson_ratio"] = core::YamlNumber(g.poisson_ratio);
+    dem["grain"]["restitution"] = core::YamlNumber(g.restitution);
+    dem["grain"]["friction"] = core::YamlNumber(g.friction);
+    dem["grain"]["wall_friction"] = core::YamlNumber(g.wall_friction);
+    dem["grain"]["plate_friction"] = core::YamlNumber(d.plate_friction);
+    dem["grain"]["rolling_friction"] = core::YamlNumber(g.rolling_friction);
+    dem["grain"]["rolling_stiffness"] = core::YamlNumber(g.rolling_stiffness_N_per_m);
+    dem["grain"]["rolling_damping"] = core::YamlNumber(g.rolling_damping_Ns_per_m);
     const dem::BedSpec& b = d.bed;
-    dem["bed"]["box"] = NumList({b.box_size_m.x(), b.box_size_m.y(), b.box_size_m.z()});
-    dem["bed"]["count"] = Num(static_cast<double>(b.count));
-    dem["bed"]["seed"] = Num(b.seed);
-    dem["bed"]["cloud_solid_fraction"] = Num(b.cloud_solid_fraction);
-    dem["bed"]["packing_youngs_modulus"] = Num(b.packing_youngs_modulus_Pa);
-    dem["bed"]["packing_rolling_friction"] = Num(b.packing_rolling_friction);
-    dem["bed"]["packing_friction"] = Num(b.packing_friction);
-    dem["bed"]["packing_drag"] = Num(b.packing_drag_per_s);
-    dem["bed"]["stiffening_stages"] = Num(b.stiffening_stages);
-    dem["bed"]["time_step_fraction"] = Num(b.time_step_fraction);
-    dem["bed"]["settle_time"] = Num(b.settle_time_s);
-    dem["bed"]["stage_time"] = Num(b.stage_time_s);
-    dem["bed"]["final_relax_time"] = Num(b.final_relax_time_s);
-    dem["bed"]["rest_kinetic_energy"] = Num(b.rest_kinetic_energy_J);
-    dem["plate_start_back"] = Num(d.plate_start_back_m);
-    dem["time_step_fraction"] = Num(d.time_step_fraction);
-    dem["rest_time_max"] = Num(d.rest_time_max_s);
-    dem["added_mass"]["threshold"] = Num(d.added_mass_threshold);
-    dem["added_mass"]["reach"] = Num(d.added_mass_reach_m);
-    dem["threads"] = Num(d.threads);
+    dem["bed"]["box"] = core::YamlNumberList({b.box_size_m.x(), b.box_size_m.y(), b.box_size_m.z()});
+    dem["bed"]["count"] = core::YamlNumber(static_cast<double>(b.count));
+    dem["bed"]["seed"] = core::YamlNumber(b.seed);
+    dem["bed"]["cloud_solid_fraction"] = core::YamlNumber(b.cloud_solid_fraction);
+    dem["bed"]["packing_youngs_modulus"] = core::YamlNumber(b.packing_youngs_modulus_Pa);
+    dem["bed"]["packing_rolling_friction"] = core::YamlNumber(b.packing_rolling_friction);
+    dem["bed"]["packing_friction"] = core::YamlNumber(b.packing_friction);
+    dem["bed"]["packing_drag"] = core::YamlNumber(b.packing_drag_per_s);
+    dem["bed"]["stiffening_stages"] = core::YamlNumber(b.stiffening_stages);
+    dem["bed"]["time_step_fraction"] = core::YamlNumber(b.time_step_fraction);
+    dem["bed"]["settle_time"] = core::YamlNumber(b.settle_time_s);
+    dem["bed"]["stage_time"] = core::YamlNumber(b.stage_time_s);
+    dem["bed"]["final_relax_time"] = core::YamlNumber(b.final_relax_time_s);
+    dem["bed"]["rest_kinetic_energy"] = core::YamlNumber(b.rest_kinetic_energy_J);
+    dem["plate_start_back"] = core::YamlNumber(d.plate_start_back_m);
+    dem["time_step_fraction"] = core::YamlNumber(d.time_step_fraction);
+    dem["rest_time_max"] = core::YamlNumber(d.rest_time_max_s);
+    dem["added_mass"]["threshold"] = core::YamlNumber(d.added_mass_threshold);
+    dem["added_mass"]["reach"] = core::YamlNumber(d.added_mass_reach_m);
+    dem["threads"] = core::YamlNumber(d.threads);
     dem["cache_dir"] = d.cache_dir;
   }
-  if (sc.backend == "rom" || sc.simulation.dt_given) root["simulation"]["dt"] = Num(sc.simulation.dt_s);
-  root["simulation"]["post_drive_duration"] = Num(sc.simulation.post_drive_s);
-  root["simulation"]["gravity"] = Num(sc.simulation.gravity_mps2);
-  root["simulation"]["publish_rate"] = Num(sc.simulation.publish_rate_hz);
+  if (sc.backend == "rom" || sc.simulation.dt_given) root["simulation"]["dt"] = core::YamlNumber(sc.simulation.dt_s);
+  root["simulation"]["post_drive_duration"] = core::YamlNumber(sc.simulation.post_drive_s);
+  root["simulation"]["gravity"] = core::YamlNumber(sc.simulation.gravity_mps2);
+  root["simulation"]["publish_rate"] = core::YamlNumber(sc.simulation.publish_rate_hz);
   return root;
 }
 

@@ -10,15 +10,12 @@ namespace granular_hopper {
 
 using core::ConfigError;
 using core::DegToRad;
-using core::FormatNumber;
 using core::Interval;
 using core::RadToDeg;
 using core::UnderKey;
 using core::YamlReader;
 
 namespace {
-
-YAML::Node Num(double v) { return YAML::Node(FormatNumber(v)); }
 
 robot::Vec2 ReadPoint(YamlReader& r, const std::string& key, const robot::Vec2& fallback) {
   if (!r.Has(key)) {
@@ -35,8 +32,8 @@ robot::Vec2 ReadPoint(YamlReader& r, const std::string& key, const robot::Vec2& 
 
 YAML::Node Point(const robot::Vec2& p) {
   YAML::Node n(YAML::NodeType::Sequence);
-  n.push_back(Num(p.x()));
-  n.push_back(Num(p.y()));
+  n.push_back(core::YamlNumber(p.x()));
+  n.push_back(core::YamlNumber(p.y()));
   n.SetStyle(YAML::EmitterStyle::Flow);
   return n;
 }
@@ -149,25 +146,25 @@ YAML::Node ToYaml(const RobotScenario& sc) {
   rb["leg"]["knee_upper_attach"] = Point(sc.closures.p_knee_upper_attach);
   rb["leg"]["lower_rocker_tip"] = Point(sc.closures.p_lower_rocker_tip);
   rb["leg"]["foot_lower_attach"] = Point(sc.closures.p_foot_lower_attach);
-  rb["leg"]["knee_ratio"] = Num(sc.closures.knee_ratio);
-  rb["spring"]["stiffness"] = Num(sc.spring.stiffness_Nm_per_rad);
-  rb["spring"]["rest_angle_deg"] = Num(RadToDeg(sc.spring.rest_angle_rad));
-  rb["spring"]["stored_energy"] = Num(sc.spring.stored_energy_J);
-  rb["stops"]["extension_deg"] = Num(RadToDeg(sc.stops.extension_angle_rad));
-  rb["stops"]["compression_deg"] = Num(RadToDeg(sc.stops.compression_angle_rad));
-  rb["stops"]["stiffness"] = Num(sc.stops.stiffness_Nm_per_rad);
-  rb["stops"]["damping"] = Num(sc.stops.damping_Nms_per_rad);
+  rb["leg"]["knee_ratio"] = core::YamlNumber(sc.closures.knee_ratio);
+  rb["spring"]["stiffness"] = core::YamlNumber(sc.spring.stiffness_Nm_per_rad);
+  rb["spring"]["rest_angle_deg"] = core::YamlNumber(RadToDeg(sc.spring.rest_angle_rad));
+  rb["spring"]["stored_energy"] = core::YamlNumber(sc.spring.stored_energy_J);
+  rb["stops"]["extension_deg"] = core::YamlNumber(RadToDeg(sc.stops.extension_angle_rad));
+  rb["stops"]["compression_deg"] = core::YamlNumber(RadToDeg(sc.stops.compression_angle_rad));
+  rb["stops"]["stiffness"] = core::YamlNumber(sc.stops.stiffness_Nm_per_rad);
+  rb["stops"]["damping"] = core::YamlNumber(sc.stops.damping_Nms_per_rad);
   rb["foot"]["segments"] = sc.foot.segments;
-  rb["foot"]["tangential_stiffness"] = Num(sc.foot.tangential_stiffness_N_per_m);
-  rb["foot"]["tangential_damping"] = Num(sc.foot.tangential_damping_Ns_per_m);
-  rb["kick_angle_deg"] = Num(RadToDeg(sc.kick_angle_rad));
+  rb["foot"]["tangential_stiffness"] = core::YamlNumber(sc.foot.tangential_stiffness_N_per_m);
+  rb["foot"]["tangential_damping"] = core::YamlNumber(sc.foot.tangential_damping_Ns_per_m);
+  rb["kick_angle_deg"] = core::YamlNumber(RadToDeg(sc.kick_angle_rad));
   rb["drive"] = sc.drive;
   root["terrain"] = ToYaml(sc.terrain);
-  root["simulation"]["dt"] = Num(sc.dt_s);
-  root["simulation"]["gravity"] = Num(sc.gravity_mps2);
-  root["simulation"]["publish_rate"] = Num(sc.publish_rate_hz);
-  root["simulation"]["max_stance_time"] = Num(sc.hop.max_stance_s);
-  root["simulation"]["flight_settle_time"] = Num(sc.hop.flight_settle_s);
+  root["simulation"]["dt"] = core::YamlNumber(sc.dt_s);
+  root["simulation"]["gravity"] = core::YamlNumber(sc.gravity_mps2);
+  root["simulation"]["publish_rate"] = core::YamlNumber(sc.publish_rate_hz);
+  root["simulation"]["max_stance_time"] = core::YamlNumber(sc.hop.max_stance_s);
+  root["simulation"]["flight_settle_time"] = core::YamlNumber(sc.hop.flight_settle_s);
   return root;
 }
 

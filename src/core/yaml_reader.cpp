@@ -226,6 +226,15 @@ YAML::Node LoadYamlFile(const std::string& path) {
   return ParseYaml(ss.str(), "'" + path + "'");
 }
 
+YAML::Node YamlNumber(double value) { return YAML::Node(FormatNumber(value)); }
+
+YAML::Node YamlNumberList(const std::vector<double>& values) {
+  YAML::Node n(YAML::NodeType::Sequence);
+  for (double v : values) n.push_back(YamlNumber(v));
+  n.SetStyle(YAML::EmitterStyle::Flow);
+  return n;
+}
+
 std::string EmitYaml(const YAML::Node& node) {
   YAML::Emitter out;
   out.SetDoublePrecision(17);

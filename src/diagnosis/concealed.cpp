@@ -113,6 +113,27 @@ void WithForceSensor(ConcealedCase& c) {
   c.concealment[0] = "/plate/terrain_wrench recorded with 2 N noise: the effect is below the pose noise in the motion";
 }
 
+// The hidden effect is the truth's friction law: the model has a fixed mu of 0.5 in its place.
+void HideFriction(ConcealedCase& c) {
+  c.hidden_term = c.expected_family = "angle_dependent_friction";
+  c.model = c.truth;
+  c.model.terrain.friction.mode = "fixed";
+  c.model.terrain.friction.mu = 0.5;
+  c.without = c.model;
+  c.model_values["friction.mu"] = 0.5;
+}
+
+// mu above the model's fixed value at 30 deg and below it at 60 deg: their mean is the model's 0.5.
+void HideFrictionTable(ConcealedCase& c) {
+  RomTerrainConfig& t = c.truth.terrain;
+  t.friction.mode = "table";
+  t.friction.table_angle_deg = {30.0, 60.0};
+  t.friction.table_mu = {0.62, 0.38};
+  c.truth_values["friction.mu@30"] = 0.62;
+  c.truth_values["friction.mu@60"] = 0.38;
+  HideFriction(c);
+}
+
 using rom::ExtraTerm;
 using rom::Feature;
 using rom::TermDirection;
@@ -178,19 +199,7 @@ const std::vector<CaseSpec>& CaseTable() {
        }},
       {"angle_dependent_friction", "named",
        [](ConcealedCase& c) {
-         // mu above the model's fixed value at 30 deg and below it at 60 deg: their mean is the model's 0.5.
-         RomTerrainConfig& t = c.truth.terrain;
-         t.friction.mode = "table";
-         t.friction.table_angle_deg = {30.0, 60.0};
-         t.friction.table_mu = {0.62, 0.38};
-         c.hidden_term = c.expected_family = "angle_dependent_friction";
-         c.model = c.truth;
-         c.model.terrain.friction.mode = "fixed";
-         c.model.terrain.friction.mu = 0.5;
-         c.without = c.model;
-         c.truth_values["friction.mu@30"] = 0.62;
-         c.truth_values["friction.mu@60"] = 0.38;
-         c.model_values["friction.mu"] = 0.5;
+         HideFrictionTable(c);
          c.concealment.push_back(
              "the effect's sign varies across trials: mu is 0.12 above the model's fixed 0.5 at 30 deg and 0.12 "
              "below it at 60 deg, so a fixed mu fits their mean");
@@ -286,12 +295,8 @@ const std::vector<CaseSpec>& CaseTable() {
          t.friction.mode = "power";
          t.friction.mu_max = 0.9;
          t.friction.exponent = 1.5;
-         c.hidden_term = c.expected_family = "angle_dependent_friction";
+         HideFriction(c);
          c.hidden_formula = "mu(theta) = 0.9 cos(theta)^1.5 (0.73 at 30 deg, 0.32 at 60 deg)";
-         c.model = c.truth;
-         c.model.terrain.friction.mode = "fixed";
-         c.model.terrain.friction.mu = 0.5;
-         c.without = c.model;
          c.truth_values["friction.mu_max"] = 0.9;
          c.truth_values["friction.exponent"] = 1.5;
          Miscalibrate(c, "spring.stiffness", 0.8);
@@ -360,17 +365,7 @@ const std::vector<CaseSpec>& CaseTable() {
       // The paper's design, one trial per angle.
       {"friction_one_trial_per_angle", "design",
        [](ConcealedCase& c) {
-         RomTerrainConfig& t = c.truth.terrain;
-         t.friction.mode = "table";
-         t.friction.table_angle_deg = {30.0, 60.0};
-         t.friction.table_mu = {0.62, 0.38};
-         c.hidden_term = c.expected_family = "angle_dependent_friction";
-         c.model = c.truth;
-         c.model.terrain.friction.mode = "fixed";
-         c.model.terrain.friction.mu = 0.5;
-         c.without = c.model;
-         c.truth_values["friction.mu@30"] = 0.62;
-         c.truth_values["friction.mu@60"] = 0.38;
+         HideFrictionTable(c);
          c.trials = OnePerAngle();
          c.concealment.push_back("one trial per angle (90/60/30 deg at 500 N): no fold sees an angle it drops");
          Miscalibrate(c, "spring.stiffness", 1.3);

@@ -8,22 +8,11 @@
 namespace granular_hopper::rom {
 
 using core::ConfigError;
-using core::FormatNumber;
 using core::Interval;
 using core::UnderKey;
 using core::YamlReader;
 
 namespace {
-
-// Numbers as the shortest text that reads back exactly, so the emitted YAML is both clean and lossless.
-YAML::Node Num(double v) { return YAML::Node(FormatNumber(v)); }
-
-YAML::Node NumList(const std::vector<double>& values) {
-  YAML::Node n(YAML::NodeType::Sequence);
-  for (double v : values) n.push_back(Num(v));
-  n.SetStyle(YAML::EmitterStyle::Flow);
-  return n;
-}
 
 // Upper ends of the ranges: far beyond any regolith a plate or a foot meets, yet finite, so that a typo of a few
 // orders of magnitude is refused rather than simulated.
@@ -50,8 +39,8 @@ void ReadFriction(YamlReader& s, RomTerrainConfig& c) {
 
 void WriteFriction(const RomTerrainConfig& c, YAML::Node& s) {
   s["mode"] = c.friction.mode;
-  s["table"]["angle_deg"] = NumList(c.friction.table_angle_deg);
-  s["table"]["mu"] = NumList(c.friction.table_mu);
+  s["table"]["angle_deg"] = core::YamlNumberList(c.friction.table_angle_deg);
+  s["table"]["mu"] = core::YamlNumberList(c.friction.table_mu);
 }
 
 std::vector<RomLawSpec> BuildTable() {
@@ -192,7 +181,7 @@ YAML::Node ExtraTermYaml(const ExtraTerm& t) {
   for (Feature x : t.features()) f.push_back(std::string(SpecOf(x).name));
   f.SetStyle(YAML::EmitterStyle::Flow);
   n["features"] = f;
-  n["coefficient"] = Num(t.coefficient());
+  n["coefficient"] = core::YamlNumber(t.coefficient());
   YAML::Node p(YAML::NodeType::Sequence);
   if (t.acts_moving_in()) p.push_back(std::string("moving_in"));
   if (t.acts_moving_out()) p.push_back(std::string("moving_out"));
@@ -272,7 +261,7 @@ YAML::Node ToYaml(const RomTerrainConfig& c) {
   for (const RomLawSpec& law : RomLawTable()) {
     YAML::Node s = terrain[law.key];
     s["enabled"] = IsEnabled(law, c);
-    for (const RomParameterSpec& p : law.parameters) s[p.key] = Num(ValueOf(p, c));
+    for (const RomParameterSpec& p : law.parameters) s[p.key] = core::YamlNumber(ValueOf(p, c));
     if (law.write_more) law.write_more(c, s);
   }
   if (!c.extra_terms.empty()) {

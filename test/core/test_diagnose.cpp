@@ -97,7 +97,9 @@ TEST_P(ConcealedCaseTest, IsDiagnosedRight) {
         EXPECT_NEAR(v, c.truth_values.at(p), 0.25 * c.truth_values.at(p)) << p;
       }
     }
-    if (!std::isnan(d.augmented.heldout_nrmse)) EXPECT_LT(d.augmented.heldout_nrmse, d.recalibrated_fit.heldout_nrmse);
+    if (!std::isnan(d.augmented.heldout_nrmse)) {
+      EXPECT_LT(d.augmented.heldout_nrmse, d.recalibrated_fit.heldout_nrmse);
+    }
   } else {
     EXPECT_TRUE(d.missing_physics.empty());
   }

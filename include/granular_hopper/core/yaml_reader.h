@@ -74,6 +74,11 @@ auto UnderKey(const std::string& key, F&& make) -> decltype(make()) {
 YAML::Node ParseYaml(const std::string& text, const std::string& source_name);
 /// Loads a YAML file; an unreadable file or a syntax error becomes ConfigError naming the file (and line).
 YAML::Node LoadYamlFile(const std::string& path);
+/// A number as the shortest text that reads back exactly, so that emitted YAML is both clean and lossless.
+YAML::Node YamlNumber(double value);
+/// A flow-style list of such numbers.
+YAML::Node YamlNumberList(const std::vector<double>& values);
+
 /// Emits YAML with doubles written to full precision, so that parsing the text gives back the same values.
 std::string EmitYaml(const YAML::Node& node);
 
