@@ -1,5 +1,5 @@
 // hop_conceal: "real" recordings from a truth model with one effect more than the model the diagnosis is given,
-// the effect concealed, and the ground truth in a sidecar the diagnosis never reads (issue 5).
+// the effect concealed, and the ground truth in a sidecar the diagnosis never reads.
 //   rosrun granular_hopper hop_conceal --case NAME|all --out DIR [--base CONFIG.yaml]
 // Writes DIR/<case>/trial_<k>.bag, DIR/<case>/model.yaml (what to diagnose against) and DIR/<case>/truth.yaml.
 #include <cstdio>

@@ -1,5 +1,5 @@
 // hop_diagnose: where a simulation and real recordings differ, which physics the model left out, and the fit with
-// it added (issue 5).
+// it added.
 //   rosrun granular_hopper hop_diagnose --model CONFIG.yaml --out DIR [options] REAL.bag...
 // Writes DIR/diagnosis.json, DIR/report.md, DIR/series_<k>.csv and, unless --no-plots, the report's PNGs.
 #include <chrono>

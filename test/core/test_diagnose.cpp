@@ -1,4 +1,4 @@
-// The diagnosis proven on concealed effects (issue 5): every case of the generator diagnosed right, with the term
+// The diagnosis proven on concealed effects: every case of the generator diagnosed right, with the term
 // named, its value recovered, the held-out error lowered; no discovery on the null cases.
 #include <gtest/gtest.h>
 

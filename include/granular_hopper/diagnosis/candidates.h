@@ -1,4 +1,4 @@
-// Issue 5, step 5: named physics terms the model's config leaves out, each added through the ROM law
+// Candidate physics terms the model's config leaves out, each added through the ROM law
 // that carries it and fitted together with the existing parameters; compared by the Bayesian information criterion.
 #pragma once
 

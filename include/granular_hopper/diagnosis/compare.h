@@ -1,4 +1,4 @@
-// Issue 5, steps 2 and 3 (first part): re-simulate a recorded trial with its recorded command through a model, and
+// Re-simulate a recorded trial with its recorded command through a model, and
 // locate where the two differ: residual per channel and phase.
 #pragma once
 

@@ -1,4 +1,4 @@
-// Issue 5, proof on concealed effects: "real" recordings written by a truth model that has one effect more than the
+// Proof on concealed effects: "real" recordings written by a truth model that has one effect more than the
 // model the diagnosis is given (or, for the null cases, none), with that effect concealed: no terrain-wrench topic,
 // so friction shows only through motion; an effect whose sign varies across trials, so that one fixed parameter fits
 // their mean; noise larger than the effect in the raw channel; another parameter miscalibrated at the same time.

@@ -1,4 +1,4 @@
-// Issue 5, step 4 (first part): re-fit the model's existing parameters to recorded trials, by least squares (Ceres).
+// Re-fit the model's existing parameters to recorded trials, by least squares (Ceres).
 // A mismatch that this explains is miscalibration; only what survives it can be missing physics.
 #pragma once
 

@@ -1,4 +1,4 @@
-// Recorded trials as the diagnosis reads them (issue 5, step 1: input and alignment), independent of ROS.
+// Recorded trials as the diagnosis reads them (input and alignment), independent of ROS.
 //
 // A plate trial is the schema of standard topics a real rig can write: the drive's force on the plate, the pose of
 // its bottom-face centre and, optionally, the force the bed exerts on it; world frame, z up, SI units, the bed

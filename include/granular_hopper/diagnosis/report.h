@@ -1,4 +1,4 @@
-// Issue 5, output: diagnosis.json (the schema of README "Diagnosis"), report.md, and the per-trial series the
+// The diagnosis's output: diagnosis.json (the schema of README "Diagnosis"), report.md, and the per-trial series the
 // figures are drawn from (scripts/plot_diagnosis.py turns them into PNGs).
 #pragma once
 
