@@ -1,4 +1,5 @@
-// diagnosis_bench: wall time of a 10-trial diagnosis with the discovery and the fault search on (the target: under 30 s on 2 cores).
+// diagnosis_bench: wall time of a 10-trial diagnosis with the discovery and the fault search on (the target: under 30 s
+// on 2 cores).
 //   rosrun granular_hopper diagnosis_bench [--case NAME] [--trials N] [--bootstrap N]
 // The case's truth recorded at 90/75/60/45/30 deg, each at 500 and 350 N, then the whole diagnosis. Last line:
 // diagnosis_<N>_trials_s=<seconds>.
