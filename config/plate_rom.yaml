@@ -51,8 +51,10 @@ terrain:
     mass_per_depth: 10.0        # kg/m: bulk density 1350 kg/m^3 x the plate's 150 x 50 mm
   friction:
     enabled: true
-    mode: fixed                 # fixed | table
+    mode: fixed                 # fixed | table | power
     mu: 0.5                     # grain-plate material friction (Table I)
+    mu_max: 0.5                 # used when mode is power: mu(theta) = mu_max cos(theta)^exponent, within [0, 2]
+    exponent: 1.0               # within (0, 10]
     table:                      # used when mode is table; the paper's steady values (§III)
       angle_deg: [30.0, 60.0]   # strictly increasing, within [0, 90]; held constant beyond the ends
       mu: [0.37, 0.15]          # each within [0, 2]

@@ -111,6 +111,9 @@ Heldout LeaveOneOut(const Dataset& data, const std::vector<std::string>& names, 
   return h;
 }
 
+// Resamples for the spread of a held-out gain: re-scoring only, no fits.
+constexpr int kGainResamples = 200;
+
 // The bootstrap spread (sd over resamples of the trials) of the pooled held-out NRMSE gain from `before` to `after`.
 double GainSpread(const Heldout& before, const Heldout& after, unsigned seed) {
   const std::size_t K = before.trial_ss.size();
@@ -118,7 +121,7 @@ double GainSpread(const Heldout& before, const Heldout& after, unsigned seed) {
   std::mt19937 rng(seed);
   std::uniform_int_distribution<std::size_t> pick(0, K - 1);
   std::vector<double> gains;
-  for (int b = 0; b < 200; ++b) {
+  for (int b = 0; b < kGainResamples; ++b) {
     double sb = 0.0, sa = 0.0, n = 0.0;
     for (std::size_t i = 0; i < K; ++i) {
       const std::size_t k = pick(rng);
@@ -223,6 +226,9 @@ SeparatingTrial Separate(const Dataset& data, const PlateScenario& a, const Plat
   return best;
 }
 
+// A fitted value this share of its log range from an end is "at the bound" [-].
+constexpr double kAtBound = 0.02;
+
 // The fitted parameters at an end of their fit range, or moved far from the config's value: a fit compensating for
 // physics it does not have.
 std::vector<Suspect> Suspects(const Dataset& data, const Recalibration& fit, const PlateScenario& config, double factor,
@@ -238,9 +244,10 @@ std::vector<Suspect> Suspects(const Dataset& data, const Recalibration& fit, con
     } catch (const std::exception&) {
       start = 0.0;  // a parameter the config does not have (a discovered term's): no config value to compare
     }
-    // Within 2 % (in log) of an end of the range the fit was allowed.
+    // Within kAtBound (in log) of an end of the range the fit was allowed.
     const double span = std::log(bounds.second / bounds.first);
-    const bool low = std::log(value / bounds.first) < 0.02 * span, high = std::log(bounds.second / value) < 0.02 * span;
+    const bool low = std::log(value / bounds.first) < kAtBound * span,
+               high = std::log(bounds.second / value) < kAtBound * span;
     if (low || high) {
       out.push_back({name, value, start,
                      std::string("at the ") + (low ? "lower" : "upper") + " end of its range [" +
@@ -406,8 +413,11 @@ Diagnosis Diagnose(const Dataset& data, const PlateScenario& model, const Diagno
   const double bic_baseline = Bic(recal.channel_rss_before, recal.channel_count, 0);
   const double bic_recal = Bic(recal.channel_rss_after, recal.channel_count, existing.size());
   d.delta_bic_recalibrated = bic_recal - bic_baseline;
-  d.baseline_test = TestResiduals(data, SimulateAll(data, model), options.residual_test);
-  d.recalibrated_test = TestResiduals(data, SimulateAll(data, recal.scenario), options.residual_test);
+  // Simulated once each: the noise tests use them, and the located mismatch at the end.
+  const std::vector<Resimulation> baseline_sims = SimulateAll(data, model);
+  const std::vector<Resimulation> recal_sims = SimulateAll(data, recal.scenario);
+  d.baseline_test = TestResiduals(data, baseline_sims, options.residual_test);
+  d.recalibrated_test = TestResiduals(data, recal_sims, options.residual_test);
   say("baseline NRMSE " + FormatShort(recal.nrmse_before) + " (noise level " + FormatShort(noise) +
       "); recalibrating " + std::to_string(existing.size()) + " parameters gives " + FormatShort(recal.nrmse_after) +
       ", delta BIC " + FormatShort(d.delta_bic_recalibrated));
@@ -422,6 +432,7 @@ Diagnosis Diagnose(const Dataset& data, const PlateScenario& model, const Diagno
 
   // Measurement faults, fitted on top of the recalibrated model.
   const MeasurementFit* fault = nullptr;
+  ResidualTest fault_test;  // what the fault leaves
   if (options.measurement) {
     note("trying measurement faults: a pose delay, a channel's scale");
     d.measurement_candidates = SearchMeasurement(data, recal.scenario, model, existing, &d.simulations);
@@ -429,10 +440,11 @@ Diagnosis Diagnose(const Dataset& data, const PlateScenario& model, const Diagno
     // leaves a structured residual is not a recording fault.
     for (const MeasurementFit& m : d.measurement_candidates) {
       if (!(m.delta_bic < -options.support_bic)) break;
-      const ResidualTest t =
+      ResidualTest t =
           TestResiduals(data, SimulateAll(data, m.fit.scenario), options.residual_test, &m.model, m.estimate);
       if (t.passes) {
         fault = &m;
+        fault_test = std::move(t);
         break;
       }
       say(m.kind + (m.channel.empty() ? "" : " of " + m.channel) + " " + FormatShort(m.estimate, 4) +
@@ -600,15 +612,14 @@ Diagnosis Diagnose(const Dataset& data, const PlateScenario& model, const Diagno
     d.final_model = fault->fit.scenario;
     d.augmented = {fault->fit.nrmse_after, std::numeric_limits<double>::quiet_NaN()};
     d.heldout_final = recal_out.models;
-    d.final_test =
-        TestResiduals(data, SimulateAll(data, d.final_model), options.residual_test, &fault->model, fault->estimate);
+    d.final_test = fault_test;
     d.suspect = Suspects(data, fault->fit, model, options.suspect_factor, options.support_bic, &d.simulations, fault);
     say("a measurement fault explains the recordings better than any physics term: " + fault->kind +
         (fault->channel.empty() ? "" : " of " + fault->channel) + " " + FormatShort(fault->estimate, 4) +
         (fault->kind == "pose_delay" ? " s" : "") + " (delta BIC " + FormatShort(fault->delta_bic) + ")");
     say(TestLine("with the fault corrected", d.final_test));
     d.unexplained = UnexplainedOf(d.final_test);
-    d.mismatch = Locate(data, SimulateAll(data, d.recalibrated_model), options.window_fraction);
+    d.mismatch = Locate(data, recal_sims, options.window_fraction);
     say("verdict: " + d.verdict);
     return d;
   }
@@ -645,7 +656,7 @@ Diagnosis Diagnose(const Dataset& data, const PlateScenario& model, const Diagno
   }
   // The mismatch the verdict is about: what recalibration leaves when physics is missing, else the model as given.
   const bool after_recal = d.verdict == "missing_physics" || d.verdict == "confounded";
-  d.mismatch = Locate(data, SimulateAll(data, after_recal ? d.recalibrated_model : model), options.window_fraction);
+  d.mismatch = Locate(data, after_recal ? recal_sims : baseline_sims, options.window_fraction);
   say("verdict: " + d.verdict);
   return d;
 }

@@ -53,7 +53,7 @@ std::string Score(const FitScore& s) {
   return "{\"train_nrmse\": " + Num(s.train_nrmse) + ", \"heldout_nrmse\": " + Num(s.heldout_nrmse) + "}";
 }
 
-double AngleDeg(const AlignedTrial& a) { return DriveAngle(a) * 180.0 / M_PI; }
+double AngleDeg(const TrialData& t) { return t.angle_rad * 180.0 / M_PI; }
 
 std::string Fixed(double v, int digits) {
   if (!std::isfinite(v)) return "n/a";
@@ -88,8 +88,6 @@ std::string TestJson(const ResidualTest& t) {
 }  // namespace
 
 std::string DiagnosisJson(const Diagnosis& d, const Dataset& data) {
-  std::vector<AlignedTrial> trials;
-  for (const TrialData& t : data.trials) trials.push_back(t.aligned);
   std::ostringstream j;
   j << "{\n  \"verdict\": " << Quote(d.verdict) << ",\n";
   const Mismatch& m = d.mismatch;
@@ -176,8 +174,9 @@ std::string DiagnosisJson(const Diagnosis& d, const Dataset& data) {
   for (std::size_t c = 0; c < d.noise_nrmse.size() && c < d.channels.size(); ++c)
     noise[d.channels[c]] = d.noise_nrmse[c];
   j << "  \"noise_nrmse\": " << ValueMap(noise) << ",\n";
-  j << "  \"trials\": [" << Join(trials, [](const AlignedTrial& a) {
-    return "{\"source\": " + Quote(a.source) + ", \"angle_deg\": " + Num(AngleDeg(a)) +
+  j << "  \"trials\": [" << Join(data.trials, [](const TrialData& t) {
+    const AlignedTrial& a = t.aligned;
+    return "{\"source\": " + Quote(a.source) + ", \"angle_deg\": " + Num(AngleDeg(t)) +
            ", \"clock_offset_s\": " + Num(a.clock_offset_s) + ", \"samples\": " + std::to_string(a.t_s.size()) +
            ", \"terrain_wrench\": " + (a.terrain_N ? "true" : "false") + "}";
   }) << "],\n";
@@ -187,14 +186,13 @@ std::string DiagnosisJson(const Diagnosis& d, const Dataset& data) {
 }
 
 std::string DiagnosisReport(const Diagnosis& d, const Dataset& data) {
-  std::vector<AlignedTrial> trials;
-  for (const TrialData& t : data.trials) trials.push_back(t.aligned);
   std::ostringstream r;
   r << "# Diagnosis: " << d.verdict << "\n\n";
-  r << trials.size() << " trial(s), " << d.simulations << " simulations of the trial set.\n\n";
+  r << data.size() << " trial(s), " << d.simulations << " simulations of the trial set.\n\n";
   r << "| trial | angle [deg] | samples | terrain wrench | clock offset [s] |\n|---|---|---|---|---|\n";
-  for (const AlignedTrial& a : trials) {
-    r << "| " << a.source << " | " << Fixed(AngleDeg(a), 1) << " | " << a.t_s.size() << " | "
+  for (const TrialData& t : data.trials) {
+    const AlignedTrial& a = t.aligned;
+    r << "| " << a.source << " | " << Fixed(AngleDeg(t), 1) << " | " << a.t_s.size() << " | "
       << (a.terrain_N ? "yes" : "no") << " | " << Fixed(a.clock_offset_s, 6) << " |\n";
   }
   const Mismatch& m = d.mismatch;
@@ -202,7 +200,7 @@ std::string DiagnosisReport(const Diagnosis& d, const Dataset& data) {
   r << "Model " << (d.verdict == "missing_physics" || d.verdict == "confounded" ? "recalibrated" : "as given")
     << ": the largest share of the squared residual (" << Fixed(100.0 * m.share, 0) << " %) is in **" << m.channel
     << "** during **" << core::PhaseName(m.phase) << "**, " << Fixed(m.t_start_s, 3) << " to " << Fixed(m.t_end_s, 3)
-    << " s after the drive's onset, carried by " << m.trials.size() << " of " << trials.size() << " trials.\n\n";
+    << " s after the drive's onset, carried by " << m.trials.size() << " of " << data.size() << " trials.\n\n";
   r << "| trial | angle [deg] | NRMSE of " << m.channel << " |\n|---|---|---|\n";
   for (const Mismatch::PerTrial& t : m.by_trial)
     r << "| " << t.source << " | " << Fixed(t.angle_deg, 1) << " | " << Sci(t.nrmse) << " |\n";
@@ -342,8 +340,6 @@ void WriteTextFile(const std::string& path, const std::string& text) {
 }
 
 void WriteDiagnosis(const std::string& dir, const Diagnosis& d, const Dataset& data) {
-  std::vector<AlignedTrial> trials;
-  for (const TrialData& t : data.trials) trials.push_back(t.aligned);
   std::error_code ec;
   std::filesystem::create_directories(dir, ec);
   if (ec) throw std::runtime_error("cannot create output directory '" + dir + "': " + ec.message());
@@ -356,17 +352,18 @@ void WriteDiagnosis(const std::string& dir, const Diagnosis& d, const Dataset& d
   WriteTextFile(dir + "/augmented.yaml", "# hop_diagnose: the final model (verdict " + d.verdict +
                                              "), with the terms found\n" + core::EmitYaml(ToYaml(d.final_model)) +
                                              "\n");
-  for (std::size_t k = 0; k < trials.size(); ++k) {
-    const AlignedTrial& a = trials[k];
+  for (std::size_t k = 0; k < data.size(); ++k) {
+    const TrialData& t = data.trials[k];
+    const AlignedTrial& a = t.aligned;
     std::vector<Resimulation> sims{Resimulate(a, d.baseline_model), Resimulate(a, d.recalibrated_model),
                                    Resimulate(a, d.final_model)};
     sims.push_back(k < d.heldout_recalibrated.size() ? Resimulate(a, d.heldout_recalibrated[k]) : sims[1]);
     sims.push_back(k < d.heldout_final.size() ? Resimulate(a, d.heldout_final[k]) : sims[2]);
-    const auto rec = Channels(a.position_m, a.terrain_N ? &*a.terrain_N : nullptr);
+    const auto& rec = t.channels;
     std::vector<std::vector<std::vector<double>>> sim;
     for (const Resimulation& s : sims) sim.push_back(Channels(s.position_m, a.terrain_N ? &s.terrain_N : nullptr));
     std::ostringstream csv;
-    csv << "# " << a.source << ", angle_deg " << Fixed(AngleDeg(a), 2) << "\nt,phase";
+    csv << "# " << a.source << ", angle_deg " << Fixed(AngleDeg(t), 2) << "\nt,phase";
     const auto names = ChannelNames(a.terrain_N.has_value());
     for (const std::string& n : names) {
       for (const char* what :

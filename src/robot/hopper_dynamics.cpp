@@ -259,6 +259,7 @@ void HopperDynamics::ComputeAndApplyContact(const Jets& j, Vec4& Q) {
   double deepest = -std::numeric_limits<double>::infinity(), deepest_ever = 0.0;
   const double thrust = M_PI / 2 + psi_;  // thrust direction from the horizontal, for a foot at rest
   const double rest_angle = std::min(thrust, M_PI - thrust);
+  const bool extras = !foot_laws_.extra.empty();
   for (int k = 0; k < p_.foot.segments; ++k) {
     const PointJet& pj = j.sole[k];
     const Vec2 p_W = p_WBo + RotPhi(pj.r);
@@ -268,8 +269,11 @@ void HopperDynamics::ComputeAndApplyContact(const Jets& j, Vec4& Q) {
     rom::RomTerrain& terrain = segment_terrain_[k];
     terrain.Update(depth);
     deepest_ever = std::max(deepest_ever, terrain.max_depth_m());
-    const double angle = core::IntrusionAngle(Eigen::Vector3d(v_W.x(), 0.0, v_W.y()), rest_angle);
-    const rom::NormalForce nf = terrain.Normal(terrain.StateAt(depth, -v_W.y(), v_W.x(), angle));
+    // Only extra terms read the segment's intrusion angle; without them the step need not find it.
+    const rom::NormalForce nf = terrain.Normal(
+        extras ? terrain.StateAt(depth, -v_W.y(), v_W.x(),
+                                 core::IntrusionAngle(Eigen::Vector3d(v_W.x(), 0.0, v_W.y()), rest_angle))
+               : terrain.StateAt(depth, -v_W.y(), v_W.x(), rest_angle, 1.0, 0.0));
     if (!nf.in_contact || nf.total_N <= 0.0) continue;
     ++c.segments_in_contact;
     const double n = nf.total_N;
@@ -300,15 +304,17 @@ void HopperDynamics::ComputeAndApplyContact(const Jets& j, Vec4& Q) {
       anchor_x_m_ = c.p_W_pressure.x() + f_t / k_t;  // slipping: the spring is held at the Coulomb cap
     }
     // The tangential extra terms act once, on the whole foot at its centre of pressure, beside the Coulomb spring.
-    rom::ContactState cs;
-    cs.depth_m = deepest;
-    cs.max_depth_m = deepest_ever;
-    cs.v_in_mps = -v_cop.y();
-    cs.v_slip_mps = v_cop.x();
-    cs.angle_rad = c.intrusion_angle_rad;
-    cs.sin_angle = std::sin(cs.angle_rad);
-    cs.cos_angle = std::cos(cs.angle_rad);
-    f_t += rom::SumExtraTerms(foot_laws_.extra, cs).tangential_N;
+    if (extras) {
+      rom::ContactState cs;
+      cs.depth_m = deepest;
+      cs.max_depth_m = deepest_ever;
+      cs.v_in_mps = -v_cop.y();
+      cs.v_slip_mps = v_cop.x();
+      cs.angle_rad = c.intrusion_angle_rad;
+      cs.sin_angle = std::sin(cs.angle_rad);
+      cs.cos_angle = std::cos(cs.angle_rad);
+      f_t += rom::SumExtraTerms(foot_laws_.extra, cs).tangential_N;
+    }
     c.f_friction_N = f_t;
     c.friction_power_W = f_t * v_cop.x();
     Q += PointJacobian(cop).transpose() * Vec2(f_t, 0.0);

@@ -71,7 +71,7 @@ BedLoad BedLoadAt(const RomTerrain& terrain, double angle_rad, double sin_a, dou
   const ContactState contact = terrain.StateAt(z, v * sin_a, v * cos_a, angle_rad, sin_a, cos_a);
   BedLoad load;
   load.normal = terrain.Normal(contact);
-  const ExtraForces extra = terrain.Extra(contact);
+  const ExtraForces& extra = load.normal.extra;
   const double n = load.normal.total_N;
   // Co-moving grains (added mass) move with the plate along its axis: they add their mass to its inertia and take
   // the momentum of the grains that join them, k v_in^2 per unit depth (axis share: / sin a, times sin a).

@@ -175,14 +175,12 @@ NormalForce RomTerrain::Normal(const ContactState& s) const {
   if (!f.in_contact) return f;
   if (laws_.damper) f.damper_N = laws_.damper->Force(v_in);
   if (laws_.inertial) f.inertial_N = laws_.inertial->Force(v_in, max_depth_m_);
-  if (!laws_.extra.empty()) f.extra_N = SumExtraTerms(laws_.extra, s).normal_N;
+  if (!laws_.extra.empty()) {
+    f.extra = SumExtraTerms(laws_.extra, s);
+    f.extra_N = f.extra.normal_N;
+  }
   f.total_N = std::max(0.0, f.spring_N + f.damper_N + f.inertial_N + f.extra_N);
   return f;
-}
-
-ExtraForces RomTerrain::Extra(const ContactState& s) const {
-  if (laws_.extra.empty() || !(s.depth_m > SurfaceDepth())) return {};
-  return SumExtraTerms(laws_.extra, s);
 }
 
 void RomTerrain::Update(double z) {

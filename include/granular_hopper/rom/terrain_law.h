@@ -129,6 +129,7 @@ struct NormalForce {
   double damper_N = 0.0;
   double inertial_N = 0.0;
   double extra_N = 0.0;  // the generic normal terms that are not inertial
+  ExtraForces extra;     // every generic term at this state (zero out of contact), for the body's other axes
   double total_N = 0.0;  // sum clamped at zero: the bed pushes, it never pulls
   bool in_contact = false;
 };
@@ -142,12 +143,10 @@ class RomTerrain {
   ContactState StateAt(double depth_m, double v_in_mps, double v_slip_mps, double angle_rad) const;
   ContactState StateAt(double depth_m, double v_in_mps, double v_slip_mps, double angle_rad, double sin_angle,
                        double cos_angle) const;
-  /// Normal force at a contact state; does not change the history.
+  /// Normal force at a contact state (with the generic terms' other parts); does not change the history.
   NormalForce Normal(const ContactState& s) const;
   /// Normal force of a vertical intrusion at depth z and velocity v_in (no slip).
   NormalForce Normal(double depth_m, double v_in_mps) const;
-  /// The generic terms at a contact state: nothing unless the body is below the bed's surface.
-  ExtraForces Extra(const ContactState& s) const;
   /// Records the new depth after a step (moves the deepest point when the plate goes deeper).
   void Update(double depth_m);
   /// Friction coefficient at the given intrusion angle; 0 when friction is off.
