@@ -118,12 +118,12 @@ RobotScenario LoadRobotScenario(const YAML::Node& root, const std::string& sourc
       }
     }
     for (std::size_t i = 0; i < sc.terrain.extra_terms.size(); ++i) {
-      if (sc.terrain.extra_terms[i].inertial()) {
-        throw ConfigError("config 'terrain.extra_terms[" + std::to_string(i) + "]' ('" +
-                          sc.terrain.extra_terms[i].name() +
-                          "') has the feature accel_in: the robot's foot contact takes no inertial terms (they act "
-                          "through a body's inertia, which the robot's explicit contact step does not solve for); "
-                          "expected a term without accel_in");
+      const rom::ExtraTerm& t = sc.terrain.extra_terms[i];
+      if (t.inertial() && t.direction() == rom::TermDirection::kTangential) {
+        throw ConfigError("config 'terrain.extra_terms[" + std::to_string(i) + "]' ('" + t.name() +
+                          "') is tangential with the feature accel_in: the robot's foot takes inertial terms only "
+                          "in the normal direction (a horizontal force from the vertical acceleration would make its "
+                          "mass matrix unsymmetric); expected direction normal, or a term without accel_in");
       }
     }
     return sc;

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <functional>
 #include <random>
 #include <stdexcept>
 
@@ -132,6 +133,23 @@ void HideFrictionTable(ConcealedCase& c) {
   c.truth_values["friction.mu@30"] = 0.62;
   c.truth_values["friction.mu@60"] = 0.38;
   HideFriction(c);
+}
+
+// The truth's friction is a smooth curve in the angle that is neither the model's table nor its power law,
+// tabulated every 10 deg so that it is the curve, not a table of the design's angles.
+void HideFrictionCurve(ConcealedCase& c, const std::function<double(double)>& mu_of_deg, const std::string& words) {
+  RomTerrainConfig& t = c.truth.terrain;
+  t.friction.mode = "table";
+  t.friction.table_angle_deg.clear();
+  t.friction.table_mu.clear();
+  for (int deg = 0; deg <= 90; deg += 10) {
+    t.friction.table_angle_deg.push_back(deg);
+    t.friction.table_mu.push_back(mu_of_deg(deg));
+  }
+  HideFriction(c);
+  c.hidden_formula = words + " (" + core::FormatShort(mu_of_deg(30.0)) + " at 30 deg, " +
+                     core::FormatShort(mu_of_deg(60.0)) + " at 60 deg)";
+  for (double deg : {30.0, 60.0}) c.truth_values["friction.mu@" + core::FormatShort(deg)] = mu_of_deg(deg);
 }
 
 using rom::ExtraTerm;
@@ -300,6 +318,42 @@ const std::vector<CaseSpec>& CaseTable() {
          c.truth_values["friction.mu_max"] = 0.9;
          c.truth_values["friction.exponent"] = 1.5;
          Miscalibrate(c, "spring.stiffness", 0.8);
+       }},
+      {"friction_linear_in_angle", "other_form",
+       [](ConcealedCase& c) {
+         HideFrictionCurve(
+             c, [](double deg) { return 0.2 + 0.6 * (1.0 - deg / 90.0); },
+             "mu(theta) = 0.2 + 0.6 (1 - theta / 90 deg), linear in the angle");
+         Miscalibrate(c, "inertial.drag", 1.2);
+       }},
+      {"friction_step_in_angle", "other_form",
+       [](ConcealedCase& c) {
+         HideFrictionCurve(
+             c, [](double deg) { return 0.35 + 0.3 / (1.0 + std::exp((deg - 45.0) / 5.0)); },
+             "mu(theta) = 0.35 + 0.3 / (1 + exp((theta - 45 deg) / 5 deg)), a step between the "
+             "shallow and the steep angles");
+         Miscalibrate(c, "spring.stiffness", 0.8);
+       }},
+      // Permanent deformation in forms other than the model's stiff unloading branch. The truth's spring alone would
+      // rebound the plate elastically after the drive.
+      {"plastic_no_rebound", "other_form",
+       [](ConcealedCase& c) {
+         c.truth.terrain.plasticity.enabled = false;
+         const double k = c.truth.terrain.spring.stiffness_N_per_m;
+         HideExtra(c, "plastic_deformation",
+                   ExtraTerm("no_rebound", TermDirection::kNormal, {Feature::kDepth}, -k, false, true),
+                   "a fully plastic bed: the spring's support is lost while the plate withdraws, -k z (v <= 0)");
+         Miscalibrate(c, "inertial.drag", 1.2);
+       }},
+      {"plastic_crater_offset", "other_form",
+       [](ConcealedCase& c) {
+         c.truth.terrain.plasticity.enabled = false;
+         const double k = c.truth.terrain.spring.stiffness_N_per_m;
+         HideExtra(c, "plastic_deformation",
+                   ExtraTerm("crater_offset", TermDirection::kNormal, {Feature::kMaxDepth}, -0.7 * k, false, true),
+                   "unloading along the loading slope from a crater 70 % as deep as the deepest point, "
+                   "k (z - 0.7 z_max) (v <= 0)");
+         Miscalibrate(c, "spring.stiffness", 1.2);
        }},
       // Physics the ROM has no law for: three families, two forms each.
       {"bulldozing_linear", "open_world",

@@ -19,6 +19,13 @@ using rom::TermDirection;
 const std::vector<KnownEffect>& KnownEffects() {
   using F = Feature;
   static const std::vector<KnownEffect> effects{
+      {"unloading_loss",
+       "plastic_deformation",
+       "a depth-set resistance in one direction of motion only: the bed does not give back on withdrawal what it "
+       "resisted on loading (permanent deformation)",
+       TermDirection::kNormal,
+       {{F::kDepth}, {F::kMaxDepth}},
+       true},
       {"viscous_damping",
        "viscous_damping",
        "resistance proportional to the intrusion speed",
@@ -118,6 +125,7 @@ std::string NameOf(const rom::ExtraTerm& term) {
   const auto shape = Shape(term.features());
   for (const KnownEffect& e : KnownEffects()) {
     if (e.direction != term.direction()) continue;
+    if (e.one_phase_only && term.acts_moving_in() == term.acts_moving_out()) continue;
     for (const auto& s : e.shapes) {
       if (Shape(s) == shape) return e.name;
     }

@@ -251,7 +251,13 @@ void HopperDynamics::Release(LegDrive drive, const std::optional<core::KickoffPr
   spring_energy_at_release_J_ = drive == LegDrive::kSpring ? p_.spring.Energy(s_.q[3]) : 0.0;
 }
 
-void HopperDynamics::ComputeAndApplyContact(const Jets& j, Vec4& Q) {
+Vec2 HopperDynamics::BiasAcceleration(const PointJet& pj) const {
+  const double phid = s_.qd[2], betad = s_.qd[3];
+  return RotPhi(-phid * phid * pj.r + 2.0 * phid * betad * Perp(pj.dr) + betad * betad * pj.ddr);
+}
+
+void HopperDynamics::ComputeAndApplyContact(const Jets& j, Eigen::Matrix4d& M, Vec4& Q) {
+  co_moving_.clear();
   const Vec2 p_WBo = s_.p_WBo();
   FootContact c;
   double n_sum = 0.0;
@@ -274,6 +280,14 @@ void HopperDynamics::ComputeAndApplyContact(const Jets& j, Vec4& Q) {
         extras ? terrain.StateAt(depth, -v_W.y(), v_W.x(),
                                  core::IntrusionAngle(Eigen::Vector3d(v_W.x(), 0.0, v_W.y()), rest_angle))
                : terrain.StateAt(depth, -v_W.y(), v_W.x(), rest_angle, 1.0, 0.0));
+    if (nf.in_contact && nf.extra.normal_mass_kg != 0.0) {
+      // The grains' force is -m a_z: with a_z = J_z qdd + bias_z, m J_z^T J_z joins the mass matrix.
+      const Eigen::Matrix<double, 1, 4> jz = PointJacobian(pj).row(1);
+      const double m = nf.extra.normal_mass_kg, bias_z = BiasAcceleration(pj).y();
+      M += m * jz.transpose() * jz;
+      Q -= jz.transpose() * (m * bias_z);
+      co_moving_.push_back({m, jz, bias_z, v_W.y()});
+    }
     if (!nf.in_contact || nf.total_N <= 0.0) continue;
     ++c.segments_in_contact;
     const double n = nf.total_N;
@@ -327,7 +341,7 @@ void HopperDynamics::ComputeAndApplyContact(const Jets& j, Vec4& Q) {
 void HopperDynamics::Step() {
   Jets& j = jets_;
   ComputeJets(s_.q[3], j);
-  const double phid = s_.qd[2], betad = s_.qd[3];
+  const double betad = s_.qd[3];
 
   Eigen::Matrix4d M = Eigen::Matrix4d::Zero();
   Vec4 Q = Vec4::Zero();
@@ -338,8 +352,7 @@ void HopperDynamics::Step() {
     M += mass * A.transpose() * A + inertia * b * b.transpose();
     // Velocity-product accelerations: with qdd = 0 the centre of mass still accelerates by R(-phid^2 r +
     // 2 phid betad J r' + betad^2 r''), and the link turns faster by angle'' betad^2.
-    const Vec2 a_bias =
-        RotPhi(-phid * phid * lj.com.r + 2.0 * phid * betad * Perp(lj.com.dr) + betad * betad * lj.com.ddr);
+    const Vec2 a_bias = BiasAcceleration(lj.com);
     const double w_bias = lj.ddangle * betad * betad;
     Q += A.transpose() * (mass * (g - a_bias)) - b * (inertia * w_bias);
   };
@@ -372,14 +385,33 @@ void HopperDynamics::Step() {
     q_beta += st.stiffness_Nm_per_rad * (st.compression_angle_rad - beta) - st.damping_Nms_per_rad * betad;
   }
   Q[3] += q_beta;
-  ComputeAndApplyContact(j, Q);
+  ComputeAndApplyContact(j, M, Q);
 
   Vec4 qdd = Vec4::Zero();
+  bool positive = true;
+  auto solve = [&](const auto& ldlt, auto&& qdd_part, const auto& q_part) {
+    positive = ldlt.info() == Eigen::Success && ldlt.isPositive();
+    qdd_part = ldlt.solve(q_part);
+  };
   if (released_) {
-    qdd = M.ldlt().solve(Q);
+    solve(M.ldlt(), qdd, Q);
   } else {
     // Latched: the leg is rigid, beta stays where it was wound.
-    qdd.head<3>() = M.topLeftCorner<3, 3>().ldlt().solve(Q.head<3>());
+    solve(Eigen::Matrix3d(M.topLeftCorner<3, 3>()).ldlt(), qdd.head<3>(), Q.head<3>());
+  }
+  if (!co_moving_.empty() && !positive) {
+    double m = 0.0;
+    for (const CoMovingMass& cm : co_moving_) m += cm.mass_kg;
+    throw core::SimulationError("hopper: the inertial extra terms give the foot a co-moving mass of " +
+                                FormatNumber(m) + " kg at t = " + FormatNumber(s_.t_s) +
+                                " s, which leaves the robot no positive mass: a negative added mass cannot be "
+                                "integrated; expected terms whose mass keeps the robot's positive");
+  }
+  // The co-moving grains' force, now that the acceleration is known, for the foot force and the work metrics.
+  for (const CoMovingMass& cm : co_moving_) {
+    const double f_z = -cm.mass_kg * (cm.jacobian_z.dot(qdd) + cm.bias_z_mps2);
+    contact_.n_N += f_z;
+    contact_.normal_power_W += f_z * cm.v_z_mps;
   }
   s_.qd += p_.dt_s * qdd;
   if (!released_) s_.qd[3] = 0.0;

@@ -241,7 +241,7 @@ TEST(ExtraTerms, ANegativeInertialMassIsRefusedWithTheStepNamed) {
   EXPECT_NE(e.find("a negative added mass cannot be integrated"), std::string::npos) << e;
 }
 
-TEST(ExtraTerms, TheRobotsFootFeelsThemAndRefusesInertialOnes) {
+TEST(ExtraTerms, TheRobotsFootFeelsThem) {
   RobotScenario sc = LoadRobotScenarioFile(kSource + "/config/robot_rom.yaml");
   auto hop = [](const RobotScenario& s) {
     robot::HopperDynamics d(MakeHopperParams(s));
@@ -263,12 +263,56 @@ TEST(ExtraTerms, TheRobotsFootFeelsThemAndRefusesInertialOnes) {
   EXPECT_LT(f.sinkage_m, base.sinkage_m);
   EXPECT_LT(std::abs(h.slip_m), std::abs(base.slip_m));
 
-  const std::string yaml = "terrain: {extra_terms: [{name: co_moving, features: [accel_in], coefficient: 1}]}";
+  const std::string yaml =
+      "terrain: {extra_terms: [{name: co_moving, direction: tangential, features: [accel_in], coefficient: 1}]}";
   YAML::Node root = core::LoadYamlFile(kSource + "/config/robot_rom.yaml");
   root["terrain"]["extra_terms"] = ParseYaml(yaml, "t")["terrain"]["extra_terms"];
   const std::string e = ErrorOf([&] { LoadRobotScenario(root, "'robot.yaml'", kSource + "/config"); });
   EXPECT_NE(e.find("terrain.extra_terms[0]"), std::string::npos) << e;
-  EXPECT_NE(e.find("takes no inertial terms"), std::string::npos) << e;
+  EXPECT_NE(e.find("inertial terms only in the normal direction"), std::string::npos) << e;
+}
+
+// Grains moving with the sole (a normal term in accel_in) enter the robot's mass matrix. The vertical momentum
+// balance over the stance, sum (N - M g) dt = M dv_com, holds only if the foot force reported includes their
+// force, -m a_z, solved with the acceleration.
+TEST(ExtraTerms, CoMovingGrainsUnderTheFootKeepTheMomentumBalance) {
+  RobotScenario sc = LoadRobotScenarioFile(kSource + "/config/robot_rom.yaml");
+  auto stance = [&](const RobotScenario& s, double* impulse_error, double* sinkage) {
+    robot::HopperDynamics d(MakeHopperParams(s));
+    d.Stand(s.kick_angle_rad - M_PI / 2);
+    d.Release(robot::LegDrive::kSpring);
+    const double m = d.TotalMass(), v0 = d.Kinematics().v_W_com.y();
+    double impulse = 0.0, deepest = 0.0, worst = 0.0, scale = 0.0;
+    for (int i = 0; i < static_cast<int>(0.05 / d.dt_s()); ++i) {
+      d.Step();
+      impulse += (d.contact().n_N - m * s.gravity_mps2) * d.dt_s();
+      deepest = std::max(deepest, d.contact().max_depth_m);
+      const double p = m * (d.Kinematics().v_W_com.y() - v0);
+      worst = std::max(worst, std::abs(impulse - p));
+      scale = std::max(scale, std::abs(p));
+    }
+    *impulse_error = worst / scale;
+    *sinkage = deepest;
+  };
+  double e0 = 0.0, e1 = 0.0, z0 = 0.0, z1 = 0.0;
+  stance(sc, &e0, &z0);
+  RobotScenario heavy = sc;
+  heavy.terrain.extra_terms.push_back(
+      rom::ExtraTerm("co_moving", rom::TermDirection::kNormal, {rom::Feature::kAccelIn, rom::Feature::kDepth}, 20.0));
+  stance(heavy, &e1, &z1);
+  std::printf(
+      "[ measure  ] robot stance, 50 ms: impulse balance error %.2e (no term), %.2e (co-moving mass 20 kg/m x "
+      "depth); sinkage %.2f -> %.2f mm\n",
+      e0, e1, z0 * 1e3, z1 * 1e3);
+  EXPECT_LT(e0, 0.01);
+  EXPECT_LT(e1, 0.01);
+  EXPECT_NE(z1, z0);
+
+  RobotScenario anti = sc;
+  anti.terrain.extra_terms.push_back(
+      rom::ExtraTerm("anti_mass", rom::TermDirection::kNormal, {rom::Feature::kAccelIn}, -1e3));
+  const std::string e = ErrorOf([&] { stance(anti, &e1, &z1); });
+  EXPECT_NE(e.find("a negative added mass cannot be integrated"), std::string::npos) << e;
 }
 
 }  // namespace

@@ -30,6 +30,7 @@ struct KnownEffect {
   const char* meaning;
   rom::TermDirection direction;
   std::vector<std::vector<rom::Feature>> shapes;  // feature products that are this effect (dimensionless factors aside)
+  bool one_phase_only = false;                    // the effect is these shapes acting only moving in or only out
 };
 const std::vector<KnownEffect>& KnownEffects();
 /// The effect a term's shape is, or "unnamed".

@@ -5,7 +5,8 @@
 // about +y) and the leg's half-opening beta. The leg axis psi is held during a kick. Equations of motion by
 // projecting each link's Newton-Euler equations onto q (Kane's method): M(q) qdd = Q - bias(q, qd), with the
 // link kinematics and their beta-derivatives from the linkage solver by central differences. Semi-implicit Euler,
-// contact forces from the state at the start of the step.
+// contact forces from the state at the start of the step, except inertial extra terms (a mass of grains moving with
+// a sole segment), which enter the mass matrix.
 //
 // The foot touches the bed through the ROM laws of the plate model, split over sole segments (each carries its
 // share of every coefficient and its own plastic history: the crater moves with the foot, a simplification that
@@ -160,7 +161,11 @@ class HopperDynamics {
   /// From the table built by Stand() (cubic Hermite between nodes), or SolveJets outside it.
   void ComputeJets(double beta, Jets& out) const;
   void BuildJetTable();
-  void ComputeAndApplyContact(const Jets& j, Vec4& Q);
+  /// The bed's forces on the foot into Q; its inertial extra terms (grains moving with the sole) into M, since their
+  /// force depends on the acceleration being solved for.
+  void ComputeAndApplyContact(const Jets& j, Eigen::Matrix4d& M, Vec4& Q);
+  /// With qdd = 0 a point still accelerates by this (velocity products), in W.
+  Vec2 BiasAcceleration(const PointJet& pj) const;
   Vec2 PointVelocity(const PointJet& pj) const;
   Vec2 RotPhi(const Vec2& v) const;  // rotation by the current pitch
   Eigen::Matrix<double, 2, 4> PointJacobian(const PointJet& pj) const;
@@ -173,7 +178,13 @@ class HopperDynamics {
   std::vector<Jets> table_;
   double table_beta0_ = 0.0, table_h_ = 0.0;
   double table_psi_ = std::numeric_limits<double>::quiet_NaN();
-  mutable Jets jets_;                     // scratch of Step()
+  mutable Jets jets_;    // scratch of Step()
+  struct CoMovingMass {  // an inertial extra term's mass at a sole segment, for the step's metrics
+    double mass_kg;
+    Eigen::Matrix<double, 1, 4> jacobian_z;
+    double bias_z_mps2, v_z_mps;
+  };
+  std::vector<CoMovingMass> co_moving_;   // scratch of Step()
   double cos_phi_ = 1.0, sin_phi_ = 0.0;  // of the step's pitch, for the Jacobians
   rom::RomTerrainLaws foot_laws_;  // the whole foot's: friction and the tangential extra terms act once, at the CoP
   std::vector<rom::RomTerrain> segment_terrain_;
