@@ -25,7 +25,8 @@ find_package(urdfdom REQUIRED)
 find_package(Ceres REQUIRED)
 find_package(NLopt REQUIRED PATHS /usr/lib/${CMAKE_LIBRARY_ARCHITECTURE}/cmake/nlopt_cxx NO_DEFAULT_PATH)
 
-add_message_files(FILES KickoffProfile.msg FaceForce.msg PlateContact.msg HopMetrics.msg HopperState.msg LegCommand.msg)
+add_message_files(FILES KickoffProfile.msg KickoffResult.msg FaceForce.msg PlateContact.msg HopMetrics.msg HopperState.msg
+  LegCommand.msg)
 generate_messages(DEPENDENCIES std_msgs geometry_msgs)
 
 catkin_package(
@@ -107,7 +108,8 @@ add_library(granular_hopper_ros
   src/ros/robot_conversions.cpp
   src/ros/robot_topics.cpp
   src/ros/hopper_sim.cpp
-  src/ros/kickoff_controller.cpp)
+  src/ros/kickoff_controller.cpp
+  src/ros/kickoff_results.cpp)
 target_include_directories(granular_hopper_ros PUBLIC include ${catkin_INCLUDE_DIRS})
 target_link_libraries(granular_hopper_ros PUBLIC granular_hopper_core ${catkin_LIBRARIES})
 add_dependencies(granular_hopper_ros ${PROJECT_NAME}_generate_messages_cpp)

@@ -37,6 +37,8 @@
   <exec_depend>rosbash</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
+  <!-- Optional, not installed by default (a GUI stack): rviz for `hop.launch rviz:=true`, xvfb for headless
+       screenshots; the setup script's rviz option installs both (scripts/setup, see its header). -->
 
   <test_depend>rostest</test_depend>
   <test_depend>rosunit</test_depend>

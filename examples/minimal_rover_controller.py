@@ -1,7 +1,8 @@
 #!/usr/bin/python3
 """A minimal rover controller for the granular_hopper simulator, written only against its documented interface
 (README, "Robot topics"): it asks for a spring-released kick-off on /kickoff, then answers every /hopper/state
-with a /hopper/leg_command stamped with that state's stamp. Its policy is a ramped extra push along the leg while
+with a /hopper/leg_command stamped with that state's stamp, and follows its kick-off's fate on /kickoff_result
+(exiting with status 1 if the simulator refuses it). Its policy is a ramped extra push along the leg while
 the foot is on the ground:
 
     leg_force = push_force * min(1, time / ramp_time)   in stance with the foot in contact, else 0
@@ -14,7 +15,7 @@ import time
 
 import rospy
 
-from granular_hopper.msg import HopMetrics, HopperState, KickoffProfile, LegCommand
+from granular_hopper.msg import HopMetrics, HopperState, KickoffProfile, KickoffResult, LegCommand
 
 
 def policy(state, push_force, ramp_time):
@@ -36,6 +37,22 @@ class MinimalRoverController(object):
         self.command_pub = rospy.Publisher("/hopper/leg_command", LegCommand, queue_size=100)
         self.kickoff_pub = rospy.Publisher("/kickoff", KickoffProfile, queue_size=1, latch=True)
         rospy.Subscriber("/hopper/state", HopperState, self.on_state, queue_size=100)
+        self.result_sub = rospy.Subscriber("/kickoff_result", KickoffResult, self.on_result, queue_size=100)
+        self.kick_stamp = None
+        self.refused = False
+
+    def on_result(self, r):
+        if self.kick_stamp is None or r.command.header.stamp != self.kick_stamp:
+            return  # another controller's command
+        if r.status == KickoffResult.REFUSED:
+            rospy.logerr("minimal_rover_controller: kick-off refused (field '%s'): %s", r.field, r.reason)
+            self.refused = True
+            rospy.signal_shutdown("kick-off refused")
+        elif r.status == KickoffResult.STARTED:
+            rospy.loginfo("minimal_rover_controller: hop %d started", r.trial)
+        elif r.status in (KickoffResult.FINISHED, KickoffResult.FAILED):
+            rospy.loginfo("minimal_rover_controller: hop %d %s: %s", r.trial,
+                          "finished" if r.status == KickoffResult.FINISHED else "failed", r.reason)
 
     def on_state(self, state):
         if self.answer_delay > 0.0:
@@ -46,10 +63,15 @@ class MinimalRoverController(object):
         self.command_pub.publish(cmd)
 
     def kick(self):
-        while not rospy.is_shutdown() and self.kickoff_pub.get_num_connections() == 0:
+        # Kick only once the simulator listens to our leg commands and we hear its answers: a kick-off sent earlier
+        # would run the hop free of this controller.
+        while not rospy.is_shutdown() and (self.kickoff_pub.get_num_connections() == 0
+                                           or self.command_pub.get_num_connections() == 0
+                                           or self.result_sub.get_num_connections() == 0):
             time.sleep(0.01)
         m = KickoffProfile()
-        m.f_max, m.t_end = 0.0, 0.1  # checked but unused by a spring release
+        m.header.stamp = rospy.Time.now()  # how /kickoff_result names the command it answers
+        self.kick_stamp = m.header.stamp
         m.angle = math.radians(self.angle_deg)
         m.drive = KickoffProfile.DRIVE_SPRING
         self.kickoff_pub.publish(m)
@@ -61,3 +83,4 @@ if __name__ == "__main__":
     controller = MinimalRoverController()
     controller.kick()
     rospy.spin()
+    raise SystemExit(1 if controller.refused else 0)

@@ -4,8 +4,8 @@
   <arg name="out" default="$(optenv PWD /tmp)/table3" doc="output directory"/>
   <arg name="angle_deg" default="60" doc="kick-off angle of the Table III rows, (0, 90] deg"/>
   <arg name="config" default="$(find granular_hopper)/config/robot_rom.yaml" doc="robot scenario"/>
-  <arg name="dem_sweep" default="" doc="a dem_sweep's sweep.csv: take the variable-friction table from it"/>
+  <arg name="dem_sweep" default="none" doc="none, or a dem_sweep's sweep.csv: take the variable-friction table from it"/>
   <arg name="plots" default="true" doc="false: CSV only"/>
   <node pkg="granular_hopper" type="robot_table3" name="robot_table3" output="screen" required="true"
-        args="$(eval '--out ' + arg('out') + ' --angle ' + str(arg('angle_deg')) + ' --config ' + arg('config') + ((' --dem-sweep ' + arg('dem_sweep')) if arg('dem_sweep') else '') + ('' if str(arg('plots')).lower() == 'true' else ' --no-plots'))"/>
+        args="$(eval '--out ' + arg('out') + ' --angle ' + str(arg('angle_deg')) + ' --config ' + arg('config') + ((' --dem-sweep ' + arg('dem_sweep')) if arg('dem_sweep') not in ('', 'none') else '') + ('' if str(arg('plots')).lower() == 'true' else ' --no-plots'))"/>
 </launch>

@@ -41,3 +41,9 @@ float64 jump_height       # [m] ballistic apex of the centre of mass above its t
 float64 jump_distance     # [m] centre of mass, ballistic, back to its take-off height
 float64 landing_x         # [m] sole centre at touch-down, from its position at release
 float64 flight_time       # [s] take-off to touch-down
+float64 takeoff_pitch_rate  # [rad/s] body pitch rate at take-off (+ nose up); the flight turns at this rate
+float64 touchdown_pitch   # [rad] body pitch when the sole reaches the surface, wrapped to (-pi, pi]
+uint8 LANDING_UNKNOWN=0   # not landed yet, or a plate trial
+uint8 LANDING_ON_FOOT=1   # touchdown_pitch within 45 deg of level: the robot lands on its foot
+uint8 LANDING_NOT_ON_FOOT=2  # pitched further: its body meets the ground (landing_x is where the sole would have)
+uint8 landing

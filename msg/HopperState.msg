@@ -4,7 +4,7 @@
 std_msgs/Header header
 
 uint32 trial              # 1-based hop counter of this simulator run
-uint8 phase               # HopMetrics.PHASE_STANCE, _FLIGHT, _LANDED or _STUCK
+uint8 phase               # HopMetrics codes: PHASE_STANCE 5 (from the release), _FLIGHT 6, _LANDED 7, _STUCK 8
 float64 time              # [s] since the trial started (release)
 
 geometry_msgs/Pose body_pose        # base_link in the world (planar: y = 0, rotation about y only)

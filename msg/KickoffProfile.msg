@@ -11,7 +11,7 @@ float64 angle    # [rad] force axis from the horizontal, in (0, pi/2]; the axis 
 
 uint8 DRIVE_DEFAULT=0        # plate: the force profile; robot: the config's robot.drive
 uint8 DRIVE_FORCE_PROFILE=1  # the profile below pushes the plate, or the robot's leg actuator
-uint8 DRIVE_SPRING=2         # robot only: release the wound spring (the profile's fields are checked, not used)
+uint8 DRIVE_SPRING=2         # robot only: release the wound spring (only angle is read; the profile fields are ignored)
 uint8 drive
 
 # Optional sampled profile for shapes other than the half sine: force [N] at times [s], linearly

@@ -1,6 +1,7 @@
 <?xml version="1.0"?>
 <!-- The paper's intruder: a 150 x 50 mm plate (10 mm thick, steel). Its frame "plate" is the centre of the
-     bottom face, as published on /tf by terrain_sim; load as robot_description to see it in rviz. -->
+     bottom face, as published on /tf by terrain_sim; hop.launch loads it as robot_description for plate runs, so rviz
+     draws the plate (with plate_frame:=NAME, rename the link to match). -->
 <robot name="plate">
   <link name="plate">
     <inertial>
@@ -11,6 +12,7 @@
     <visual>
       <origin xyz="0 0 0.005"/>
       <geometry><box size="0.150 0.050 0.010"/></geometry>
+      <material name="steel"><color rgba="0.55 0.58 0.62 1"/></material>
     </visual>
     <collision>
       <origin xyz="0 0 0.005"/>

@@ -12,11 +12,11 @@ namespace {
 constexpr double kPi = 3.14159265358979323846;
 constexpr std::size_t kMaxSamples = 1000000;
 
-void RequireAngle(double angle_rad) {
+}  // namespace
+
+void RequireKickoffAngle(double angle_rad) {
   RequireIn("kick-off angle", angle_rad, Interval::OpenClosed(0.0, kPi / 2), "rad");
 }
-
-}  // namespace
 
 double DegToRad(double deg) { return deg * kPi / 180.0; }
 double RadToDeg(double rad) { return rad * 180.0 / kPi; }
@@ -24,7 +24,7 @@ double RadToDeg(double rad) { return rad * 180.0 / kPi; }
 KickoffProfile KickoffProfile::HalfSine(double f_max_N, double t_end_s, double angle_rad) {
   RequireIn("kick-off f_max", f_max_N, Interval::NonNegative(), "N");
   RequireIn("kick-off t_end", t_end_s, Interval::Positive(), "s");
-  RequireAngle(angle_rad);
+  RequireKickoffAngle(angle_rad);
   KickoffProfile p;
   p.f_max_N_ = f_max_N;
   p.t_end_s_ = t_end_s;
@@ -33,7 +33,7 @@ KickoffProfile KickoffProfile::HalfSine(double f_max_N, double t_end_s, double a
 }
 
 KickoffProfile KickoffProfile::Sampled(std::vector<double> times_s, std::vector<double> forces_N, double angle_rad) {
-  RequireAngle(angle_rad);
+  RequireKickoffAngle(angle_rad);
   if (times_s.size() != forces_N.size()) {
     throw InvalidArgument("kick-off sampled profile: times has " + std::to_string(times_s.size()) +
                           " entries but forces has " + std::to_string(forces_N.size()) + "; they must match");

@@ -68,6 +68,7 @@ void DemPlate::Reset(double angle_rad) {
   pl.axis = axis_;
   origin_ = pl.BottomCenter();
   step_ = 0;
+  peak_speed_mps_ = 0.0;
   state_ = core::PlateState{};
   UpdateState();
 }
@@ -142,7 +143,9 @@ void DemPlate::UpdateState() {
   st.F_Po_W_N = loads.total;
   st.n_bottom_N = std::max(0.0, loads.normal[0].z());
   st.f_friction_N = loads.tangential[0].norm();
-  added_mass_ = MeasureAddedMass(world_->particles(), pl, config_.added_mass_threshold, config_.added_mass_reach_m);
+  peak_speed_mps_ = std::max(peak_speed_mps_, pl.velocity.norm());
+  added_mass_ = MeasureAddedMass(world_->particles(), pl, config_.added_mass_threshold, config_.added_mass_reach_m,
+                                 VNormFloor(peak_speed_mps_));
   st.added_mass_kg = added_mass_.mass_kg;
 }
 
@@ -162,6 +165,7 @@ core::ParticleView DemPlate::Grains() const {
   v.radius = &p.radius;
   v.origin = origin_;
   v.added_mass_threshold = config_.added_mass_threshold;
+  v.v_norm_floor_mps = VNormFloor(peak_speed_mps_);
   return v;
 }
 

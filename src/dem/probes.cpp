@@ -9,18 +9,31 @@ namespace granular_hopper::dem {
 namespace {
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr double kStillPlateMps = 1e-6;
+constexpr double kFloorShareOfPeak = 0.25;
+constexpr double kMinFloorMps = 1e-3;
+
+// The divisor of eq. 2: the plate's speed squared, or the floor's when the plate is slower.
+double VNormDivisor(const Vec3& vplate, double floor_mps) {
+  return std::max(vplate.squaredNorm(), floor_mps * floor_mps);
+}
 }  // namespace
 
-NormalizedVelocity NormalizeVelocity(const Vec3& vp, const Vec3& vplate) {
-  const double s2 = vplate.squaredNorm();
+double VNormFloor(double peak_plate_speed_mps) {
+  return std::max(kMinFloorMps, kFloorShareOfPeak * peak_plate_speed_mps);
+}
+
+NormalizedVelocity NormalizeVelocity(const Vec3& vp, const Vec3& vplate, double floor_mps) {
+  const double s2 = VNormDivisor(vplate, floor_mps);
   if (!(s2 > kStillPlateMps * kStillPlateMps)) return {kNaN, kNaN, kNaN};
   return {vplate.dot(vp) / s2, vplate.x() * vp.x() / s2, vplate.z() * vp.z() / s2};
 }
 
-AddedMassRegion MeasureAddedMass(const Particles& p, const Plate& plate, double threshold, double reach_m) {
+AddedMassRegion MeasureAddedMass(const Particles& p, const Plate& plate, double threshold, double reach_m,
+                                 double floor_mps) {
   AddedMassRegion r;
   const Vec3& vpl = plate.velocity;
-  if (!(vpl.squaredNorm() > kStillPlateMps * kStillPlateMps)) {
+  const double s2 = VNormDivisor(vpl, floor_mps);
+  if (!(s2 > kStillPlateMps * kStillPlateMps)) {
     r.mass_kg = r.thickness_m = r.offset_m = r.mean_v_norm = kNaN;
     return r;
   }
@@ -32,7 +45,7 @@ AddedMassRegion MeasureAddedMass(const Particles& p, const Plate& plate, double 
   for (std::size_t i = 0; i < p.size(); ++i) {
     const Vec3& x = p.x[i];
     if ((x.array() < lo.array()).any() || (x.array() > hi.array()).any()) continue;
-    const double vn = vpl.dot(p.v[i]) / vpl.squaredNorm();
+    const double vn = vpl.dot(p.v[i]) / s2;
     if (!(vn > threshold)) continue;
     r.mass_kg += p.mass[i];
     ++r.grains;

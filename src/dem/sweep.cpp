@@ -25,7 +25,7 @@ FieldSlice TakeSlice(const DemPlate& plate, double t_s) {
   for (std::size_t i = 0; i < p.size(); ++i) {
     // The band of grains across the plate's width, as the paper's cut through the middle.
     if (std::abs(p.x[i].y() - pl.center.y()) > pl.half_extents.y()) continue;
-    const NormalizedVelocity n = NormalizeVelocity(p.v[i], pl.velocity);
+    const NormalizedVelocity n = NormalizeVelocity(p.v[i], pl.velocity, plate.Grains().v_norm_floor_mps);
     const Vec3 x = p.x[i] - plate.origin();
     s.grains.push_back({x.x(), x.z(), p.radius[i], n.v_norm, n.horizontal, n.vertical});
   }

@@ -515,6 +515,18 @@ Diagnosis Diagnose(const Dataset& data, const PlateScenario& model, const Diagno
     }
     // A measurement fault that explains the recordings better than any physics term: it is the verdict.
     if (round == 0 && fault && fault->delta_bic < best.delta_bic - options.confound_bic) break;
+    // After a first term, what is left may be that term's own form error (a truth outside the library). When the
+    // open search finds no stable feature in it, a law of other physics that lowers it would only make up for that
+    // form: it is not a discovery.
+    if (round > 0 && options.discover && discovered.empty() && best.candidate.source == "named" &&
+        std::none_of(d.missing_physics.begin(), d.missing_physics.end(),
+                     [&](const MissingTerm& m) { return FamilyOf(m.term) == FamilyOf(best.term); })) {
+      say(best.term + " lowers the residual left by " + d.missing_physics.back().term + " (delta BIC " +
+          FormatShort(best.delta_bic) +
+          "), but the open search finds no stable feature in that residual: a law of other physics would only make "
+          "up for the form of the term found; not added");
+      break;
+    }
     // Another supported term of other physics that fits as well: these trials cannot tell them apart. (Two forms
     // of one physics, a named law and a discovered term of its family, are not confounded: the better one is kept.)
     std::vector<const TermFit*> rivals;

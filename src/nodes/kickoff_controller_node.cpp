@@ -9,8 +9,7 @@ int main(int argc, char** argv) {
   ros::NodeHandle nh, pnh("~");
   try {
     granular_hopper_ros::KickoffController controller(nh, granular_hopper_ros::ReadKickoffControllerOptions(pnh));
-    controller.Run();
-    return 0;
+    return controller.Run();
   } catch (const std::exception& e) {
     ROS_ERROR("kickoff_controller: %s", e.what());
     return 1;

@@ -5,6 +5,7 @@
 #include <ros/ros.h>
 
 #include "granular_hopper/ros/hopper_sim.h"
+#include "granular_hopper/ros/launch_end.h"
 #include "granular_hopper/ros/terrain_sim.h"
 
 int main(int argc, char** argv) {
@@ -16,12 +17,22 @@ int main(int argc, char** argv) {
   ros::NodeHandle nh, pnh("~");
   try {
     // A config with a robot section runs the hopping robot; otherwise the plate on the DEM or ROM terrain.
+    int code = 0;
+    bool end_launch = false;
     if (granular_hopper_ros::HasRobotConfig(pnh)) {
-      granular_hopper_ros::HopperSim sim(nh, granular_hopper_ros::ReadHopperSimOptions(pnh));
-      return sim.Run();
+      auto options = granular_hopper_ros::ReadHopperSimOptions(pnh);
+      end_launch = options.end_launch;
+      code = granular_hopper_ros::HopperSim(nh, std::move(options)).Run();
+    } else {
+      auto options = granular_hopper_ros::ReadTerrainSimOptions(pnh);
+      end_launch = options.end_launch;
+      code = granular_hopper_ros::TerrainSim(nh, std::move(options)).Run();
     }
-    granular_hopper_ros::TerrainSim sim(nh, granular_hopper_ros::ReadTerrainSimOptions(pnh));
-    return sim.Run();
+    // A normal end closes the launch as Ctrl-C would; a failure keeps roslaunch's alarm.
+    if (code == 0 && end_launch && !granular_hopper_ros::StopRequested()) {
+      granular_hopper_ros::EndParentLaunch(&granular_hopper_ros::StopRequested);
+    }
+    return code;
   } catch (const std::exception& e) {
     ROS_ERROR("terrain_sim: %s", e.what());
     return 1;

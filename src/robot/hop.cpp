@@ -105,6 +105,7 @@ void Hop::Fly() {
   const double g = robot_.params().gravity_mps2;
   const Vec2 c0 = k.p_W_com, v0 = k.v_W_com;
   const double phid = robot_.state().qd[2];
+  result_.takeoff_pitch_rate_radps = phid;
   const HopperModel& m = robot_.params().model;
   const double foot_angle = k.sole_angle_rad;
   const Vec2 sole_c = k.p_W_sole_centre;
@@ -151,7 +152,8 @@ void Hop::Fly() {
   r.flight_time_s = (robot_.state().t_s - r.takeoff_time_s) + t;
   const Vec2 c = c0 + v0 * t + Vec2(0.0, -0.5 * g * t * t);
   r.landing_x_m = (c + Rotate(phid * t, sole_c - c0)).x() - release_sole_x_m_;
-  r.touchdown_pitch_rad = robot_.state().q[2] + phid * t;
+  r.touchdown_pitch_rad = std::remainder(robot_.state().q[2] + phid * t, 2.0 * M_PI);
+  r.lands_upright = std::abs(r.touchdown_pitch_rad) <= kUprightPitchRad;
   phase_ = RobotPhase::kLanded;
   flight_ = Flight{k, robot_.state().t_s, robot_.state().t_s + t, phid};
 }

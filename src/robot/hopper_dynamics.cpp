@@ -230,7 +230,12 @@ void HopperDynamics::Stand(double psi_rad) {
     s_.q[1] -= sink;
     for (int k = 0; k < p_.foot.segments; ++k) segment_terrain_[k].Update(-(s_.q[1] + j.sole[k].r.y()));
   }
+  // The standing robot's contact, so that the state before the first step reports the foot on the bed.
   contact_ = FootContact{};
+  anchor_valid_ = false;
+  Eigen::Matrix4d M = Eigen::Matrix4d::Zero();
+  Vec4 Q = Vec4::Zero();
+  ComputeAndApplyContact(j, M, Q);
 }
 
 void HopperDynamics::SetLegCommand(double force_N) {

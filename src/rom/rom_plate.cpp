@@ -111,14 +111,16 @@ void RomPlate::Step(double drive_force_N) {
 
   // Axis components: the drive, gravity (g sin a) and the bed's force but friction; friction acts along x.
   const double f_free = drive_force_N + m * gravity_mps2_ * sin_a + load.axis_force_N;
-  const double v_free = v + dt_s_ * f_free / m_eff;
+  // One division per step: the step is latency-bound, and the diagnosis runs it ~10^9 times.
+  const double dt_per_m = dt_s_ / m_eff;
+  const double v_free = v + dt_per_m * f_free;
   double f_friction_x = 0.0;  // horizontal friction force on the plate
   double v_next = v_free;
   if (cos_a > 1e-12 && mu > 0.0 && n > 0.0) {
     const double cap_axis = mu * n * cos_a;
-    const double stop_axis = -m_eff * v_free / dt_s_;  // axis force that would stop the plate within this step
+    const double stop_axis = -v_free / dt_per_m;  // axis force that would stop the plate within this step
     const double f_axis = std::abs(stop_axis) <= cap_axis ? stop_axis : std::copysign(cap_axis, stop_axis);
-    v_next = std::abs(stop_axis) <= cap_axis ? 0.0 : v_free + dt_s_ * f_axis / m_eff;
+    v_next = std::abs(stop_axis) <= cap_axis ? 0.0 : v_free + dt_per_m * f_axis;
     f_friction_x = f_axis / cos_a;
   }
   const double s_next = s + dt_s_ * v_next;

@@ -5,6 +5,7 @@
 #include <limits>
 
 #include "granular_hopper/core/errors.h"
+#include "granular_hopper/dem/probes.h"
 
 namespace granular_hopper_ros {
 
@@ -143,6 +144,8 @@ granular_hopper::HopMetrics ToMsg(const core::HopMetrics& h, std::uint32_t trial
   m.added_mass = h.added_mass_kg;
   m.efficiency = m.takeoff_angle = m.takeoff_time = m.energy_used = m.peak_foot_force = kNaN;
   m.jump_height = m.jump_distance = m.landing_x = m.flight_time = kNaN;
+  m.takeoff_pitch_rate = m.touchdown_pitch = kNaN;
+  m.landing = granular_hopper::HopMetrics::LANDING_UNKNOWN;
   m.takeoff_velocity.x = m.takeoff_velocity.y = m.takeoff_velocity.z = kNaN;
   return m;
 }
@@ -170,9 +173,9 @@ core::HopMetrics FromMsg(const granular_hopper::HopMetrics& m) {
 namespace granular_hopper_ros {
 
 namespace {
-double NormalizedSpeed(const Eigen::Vector3d& v_grain, const Eigen::Vector3d& v_plate) {
-  const double s2 = v_plate.squaredNorm();
-  return s2 > 1e-12 ? v_plate.dot(v_grain) / s2 : std::numeric_limits<double>::quiet_NaN();
+// Eq. 2 with the backend's floor speed (dem::VNormFloor): bounded as the plate stops, never NaN once it has one.
+double NormalizedSpeed(const Eigen::Vector3d& v_grain, const Eigen::Vector3d& v_plate, double floor_mps) {
+  return granular_hopper::dem::NormalizeVelocity(v_grain, v_plate, floor_mps).v_norm;
 }
 }  // namespace
 
@@ -206,7 +209,7 @@ sensor_msgs::PointCloud2 ToPointCloud2(const core::ParticleView& g, const Eigen:
                           static_cast<float>(v.x()),
                           static_cast<float>(v.y()),
                           static_cast<float>(v.z()),
-                          static_cast<float>(NormalizedSpeed(v, v_plate)),
+                          static_cast<float>(NormalizedSpeed(v, v_plate, g.v_norm_floor_mps)),
                           static_cast<float>((*g.radius)[i])};
     std::copy(rec, rec + 8, out);
   }
@@ -228,7 +231,7 @@ visualization_msgs::MarkerArray ToAddedMassMarkers(const core::ParticleView& g, 
   region.color.a = 0.8f;
   double r_mean = 0.0;
   for (std::size_t i = 0; i < g.size(); ++i) {
-    if (!(NormalizedSpeed((*g.v)[i], state.v_WPo_mps) > g.added_mass_threshold)) continue;
+    if (!(NormalizedSpeed((*g.v)[i], state.v_WPo_mps, g.v_norm_floor_mps) > g.added_mass_threshold)) continue;
     const Eigen::Vector3d x = (*g.x)[i] - g.origin;
     geometry_msgs::Point p;
     p.x = x.x();

@@ -35,6 +35,19 @@ std::string DescribeKickoff(const granular_hopper::KickoffProfile& msg, robot::L
          " s, at " + angle;
 }
 
+// One line for /kickoff_result.
+std::string HopSummary(const robot::HopResult& r, robot::RobotPhase end) {
+  if (!r.took_off) return "no take-off: sinkage " + core::FormatShort(r.sinkage_m * 1e3) + " mm";
+  std::string s = "efficiency " + core::FormatShort(r.efficiency, 3) + ", take-off " +
+                  core::FormatShort(r.takeoff_velocity_mps.norm(), 3) + " m/s at " +
+                  core::FormatShort(core::RadToDeg(r.takeoff_angle_rad), 3) + " deg";
+  if (end != robot::RobotPhase::kLanded) return s;
+  const std::string pitch = core::FormatShort(core::RadToDeg(r.touchdown_pitch_rad), 3) + " deg";
+  return s + (r.lands_upright
+                  ? ", lands on its foot " + core::FormatShort(r.landing_x_m, 3) + " m ahead (pitch " + pitch + ")"
+                  : ", lands NOT on its foot (pitch " + pitch + " at touch-down)");
+}
+
 }  // namespace
 
 bool HasRobotConfig(const ros::NodeHandle& pnh) {
@@ -57,8 +70,9 @@ HopperSimOptions ReadHopperSimOptions(const ros::NodeHandle& pnh) {
                             ": replaying robot hops is not supported yet (plate trials only); play the bag with "
                             "`rosbag play` to look at a recorded hop");
   }
-  RejectUnknownParams(pnh, {"config", "config_file", "bag", "rate", "start_time", "max_trials", "world_frame",
-                            "tf_prefix", "lockstep", "control_period", "command_timeout", "max_leg_force"});
+  RejectUnknownParams(
+      pnh, {"config", "config_file", "bag", "rate", "start_time", "max_trials", "world_frame", "tf_prefix", "lockstep",
+            "control_period", "command_timeout", "max_leg_force", "end_launch"});
   HopperSimOptions o;
   o.bag_path = GetString(pnh, "bag", "", true);
   o.rate = GetDouble(pnh, "rate", o.rate, Interval::Closed(0.0, 1e6), "");
@@ -70,6 +84,7 @@ HopperSimOptions ReadHopperSimOptions(const ros::NodeHandle& pnh) {
   o.max_leg_force_N = GetDouble(pnh, "max_leg_force", o.max_leg_force_N, Interval::Positive(), "N");
   o.world_frame = GetString(pnh, "world_frame", o.world_frame, false);
   o.tf_prefix = GetString(pnh, "tf_prefix", o.tf_prefix, true);
+  o.end_launch = GetBool(pnh, "end_launch", o.end_launch);
 
   XmlRpc::XmlRpcValue tree;
   if (pnh.getParam("config", tree)) {
@@ -102,6 +117,7 @@ HopperSim::HopperSim(ros::NodeHandle nh, HopperSimOptions options)
   topics_ = std::make_unique<RobotTopics>(
       nh_, MakeRobotFrameIds(robot_->params().model, options_.world_frame, options_.tf_prefix), robot_->params().model,
       bag_.get());
+  results_ = std::make_unique<KickoffResults>(nh_, bag_.get());
   kickoff_sub_ = nh_.subscribe("kickoff", 100, &HopperSim::OnKickoff, this);
   leg_sub_ = nh_.subscribe("hopper/leg_command", 1000, &HopperSim::OnLegCommand, this);
   ROS_INFO("terrain_sim: hopping robot, %.3f kg, %s drive, on the reduced-order terrain (from %s)", robot_->TotalMass(),
@@ -116,12 +132,18 @@ HopperSim::HopperSim(ros::NodeHandle nh, HopperSimOptions options)
 void HopperSim::OnKickoff(const granular_hopper::KickoffProfile::ConstPtr& msg) {
   try {
     PendingHop p{*msg, RobotDriveOf(*msg, ConfiguredDrive(options_.scenario)), std::nullopt};
-    const core::KickoffProfile profile = FromMsg(*msg);  // the fields are checked whatever the drive
-    if (p.drive == robot::LegDrive::kForceProfile) p.profile = profile;
+    // A spring release reads only the angle: the profile's fields are the actuator's.
+    if (p.drive == robot::LegDrive::kForceProfile) {
+      p.profile = FromMsg(*msg);
+    } else {
+      core::RequireKickoffAngle(msg->angle);
+    }
     ROS_INFO("terrain_sim: accepted kick-off: %s", DescribeKickoff(p.msg, p.drive).c_str());
+    results_->Accepted(*msg, static_cast<std::uint32_t>(queue_.size()) + (running_ ? 1 : 0), clock_.Now());
     queue_.push_back(std::move(p));
   } catch (const core::InvalidArgument& e) {
     ROS_ERROR("terrain_sim: refused kick-off command: %s", e.what());
+    results_->Refused(*msg, e.what(), clock_.Now());
   }
 }
 
@@ -163,6 +185,15 @@ void HopperSim::AwaitCommand(const ros::Time& tick) {
   const ros::WallTime deadline = ros::WallTime::now() + ros::WallDuration(options_.command_timeout_s);
   while (!tick_answered_) {
     if (StopRequested() || !ros::ok()) return;
+    if (leg_sub_.getNumPublishers() == 0) {
+      // The controller went away while we waited: nobody will answer, now or later in this hop.
+      gave_up_ = true;
+      ROS_WARN(
+          "terrain_sim: lockstep: the controller's connection on %s is gone; running on with the last command "
+          "(%.1f N)",
+          topics_->LegCommandTopic().c_str(), held_command_N_);
+      return;
+    }
     if (ros::WallTime::now() >= deadline) {
       if (missed_ticks_++ == 0) {
         ROS_WARN(
@@ -203,11 +234,18 @@ void HopperSim::RunHop(const PendingHop& p) {
     hop.emplace(*robot_, p.msg.angle, p.drive, p.profile, options_.scenario.hop);
   } catch (const core::InvalidArgument& e) {
     ROS_ERROR("terrain_sim: refused kick-off command: %s", e.what());
+    results_->Refused(p.msg, e.what(), clock_.Now());
     robot_->Stand(default_psi);  // the refused stand may have moved it
     return;
   }
+  running_ = true;
+  struct NotRunning {
+    bool& running;
+    ~NotRunning() { running = false; }
+  } not_running{running_};
   const std::int64_t start_ns = clock_.now_ns();
   topics_->RecordKickoff(p.msg, clock_.Now());
+  results_->Started(p.msg, index, clock_.Now());
   held_command_N_ = 0.0;
   hop_start_ = clock_.Now();  // commands stamped before this hop are stale
   awaited_tick_ = hop_start_;
@@ -251,6 +289,7 @@ void HopperSim::RunHop(const PendingHop& p) {
     }
   } catch (const core::SimulationError& e) {
     ROS_ERROR("terrain_sim: hop %u stopped: %s", index, e.what());
+    results_->Failed(p.msg, index, e.what(), clock_.Now());
     ++trials_done_;
     failed_ = true;
     robot_->Stand(default_psi);
@@ -258,6 +297,7 @@ void HopperSim::RunHop(const PendingHop& p) {
   }
   if (!hop->Done()) {
     ROS_WARN("terrain_sim: hop %u interrupted at t = %.4f s", index, robot_->state().t_s);
+    results_->Failed(p.msg, index, "interrupted at t = " + core::FormatShort(robot_->state().t_s) + " s", clock_.Now());
     return;
   }
   // The ballistic flight in closed form, published at the publish rate so that rviz and bags show it.
@@ -270,6 +310,8 @@ void HopperSim::RunHop(const PendingHop& p) {
       const robot::HopSample s = hop->FlightSample(t);
       topics_->PublishSample(clock_.Now(), s, hop->result(), release_x, index, false);
       topics_->PublishState(clock_.Now(), s, index);
+      // The flight is closed-form and waits for nobody, but a controller that answers these states answers them.
+      awaited_tick_ = clock_.Now();
       ros::spinOnce();
     }
     last = hop->FlightSample(hop->Touchdown());
@@ -279,6 +321,7 @@ void HopperSim::RunHop(const PendingHop& p) {
   topics_->PublishState(clock_.Now(), last, index);
   ++trials_done_;
   LogSummary(hop->result(), hop->phase(), index);
+  results_->Finished(p.msg, index, HopSummary(hop->result(), hop->phase()), clock_.Now());
   if (options_.lockstep && missed_ticks_ > 0) {
     ROS_WARN(
         "terrain_sim: lockstep: %u of %lld control periods of hop %u had no leg command in time; the last "
@@ -303,7 +346,17 @@ void HopperSim::LogSummary(const robot::HopResult& r, robot::RobotPhase end, std
   ROS_INFO("  sinkage                  %8.2f mm", r.sinkage_m * 1e3);
   ROS_INFO("  peak foot force          %8.1f N", r.peak_foot_force_N);
   ROS_INFO("  jump height / distance   %8.3f m / %.3f m (ballistic)", r.jump_height_m, r.jump_distance_m);
-  if (end == robot::RobotPhase::kLanded) ROS_INFO("  lands                    %8.3f m ahead", r.landing_x_m);
+  ROS_INFO("  take-off pitch rate      %8.2f rad/s", r.takeoff_pitch_rate_radps);
+  if (end != robot::RobotPhase::kLanded) return;
+  if (r.lands_upright) {
+    ROS_INFO("  lands on its foot        %8.3f m ahead, pitched %.0f deg", r.landing_x_m,
+             core::RadToDeg(r.touchdown_pitch_rad));
+  } else {
+    ROS_WARN(
+        "  lands NOT on its foot: pitched %.0f deg when the sole reaches the surface (more than %.0f deg from "
+        "level), so its body meets the ground first",
+        core::RadToDeg(r.touchdown_pitch_rad), core::RadToDeg(robot::kUprightPitchRad));
+  }
 }
 
 int HopperSim::Run() {

@@ -87,6 +87,7 @@ RobotFrameIds MakeRobotFrameIds(const robot::HopperModel& model, const std::stri
   f.world = world_frame;
   f.base = prefix + model.names.base;
   for (int i = 0; i < robot::kNumLegLinks; ++i) f.links[i] = prefix + model.names.links[i];
+  f.sole = prefix + "sole";
   return f;
 }
 
@@ -106,6 +107,12 @@ tf2_msgs::TFMessage ToTfMsg(const robot::HopSample& s, const RobotFrameIds& fram
     t.transform = ToTransform(in_parent[i]);
     tf.transforms.push_back(t);
   }
+  // The sole centre in the foot frame, from where the foot sits in the world.
+  const robot::LinkPose2& foot = s.k.leg[static_cast<int>(LegLink::kFoot)];
+  t.header.frame_id = frames.links[static_cast<int>(LegLink::kFoot)];
+  t.child_frame_id = frames.sole;
+  t.transform = ToTransform(robot::LinkPose2{robot::Rotate(-foot.angle_rad, s.k.p_W_sole_centre - foot.p_m), 0.0});
+  tf.transforms.push_back(t);
   return tf;
 }
 
@@ -131,6 +138,13 @@ geometry_msgs::WrenchStamped ToFootWrenchMsg(const robot::HopSample& s, const st
     m.wrench.torque.y = r.y() * F.x() - r.x() * F.y();  // (r x F)_y in x-z
   }
   return m;
+}
+
+geometry_msgs::WrenchStamped ToSoleWrenchMsg(const robot::HopSample& s, const std_msgs::Header& header) {
+  geometry_msgs::WrenchStamped m = ToFootWrenchMsg(s, header);
+  const double a = s.k.leg[static_cast<int>(LegLink::kFoot)].angle_rad;
+  m.wrench.force = XZ(robot::Rotate(-a, Vec2(m.wrench.force.x, m.wrench.force.z)));
+  return m;  // a rotation about y leaves the moment about y as it is
 }
 
 geometry_msgs::WrenchStamped ToLegWrenchMsg(const robot::HopSample& s, const std_msgs::Header& header) {
@@ -225,9 +239,13 @@ granular_hopper::HopMetrics ToMsg(const robot::HopResult& r, const robot::HopSam
     m.jump_height = r.jump_height_m;
     m.jump_distance = r.jump_distance_m;
   }
+  m.takeoff_pitch_rate = r.takeoff_pitch_rate_radps;
   const bool landed = s.phase == robot::RobotPhase::kLanded;
   m.landing_x = landed ? r.landing_x_m : kNaN;
   m.flight_time = landed ? r.flight_time_s : kNaN;
+  m.touchdown_pitch = landed ? r.touchdown_pitch_rad : kNaN;
+  using M = granular_hopper::HopMetrics;
+  m.landing = !landed ? M::LANDING_UNKNOWN : r.lands_upright ? M::LANDING_ON_FOOT : M::LANDING_NOT_ON_FOOT;
   if (s.phase == robot::RobotPhase::kStuck) m.efficiency = 0.0;
   return m;
 }

@@ -12,6 +12,7 @@ RobotTopics::RobotTopics(ros::NodeHandle& nh, RobotFrameIds frames, const robot:
   tf_pub_ = nh.advertise<tf2_msgs::TFMessage>("/tf", 1000);
   joints_pub_ = nh.advertise<sensor_msgs::JointState>("joint_states", 1000);
   foot_wrench_pub_ = nh.advertise<geometry_msgs::WrenchStamped>("hopper/foot_wrench", 1000);
+  sole_wrench_pub_ = nh.advertise<geometry_msgs::WrenchStamped>("hopper/foot_wrench_sole", 1000);
   leg_wrench_pub_ = nh.advertise<geometry_msgs::WrenchStamped>("hopper/leg_wrench", 1000);
   body_pose_pub_ = nh.advertise<geometry_msgs::PoseStamped>("hopper/body_pose", 1000);
   foot_pose_pub_ = nh.advertise<geometry_msgs::PoseStamped>("hopper/foot_pose", 1000);
@@ -53,6 +54,9 @@ void RobotTopics::PublishSample(const ros::Time& stamp, const robot::HopSample& 
   h.stamp = stamp;
   h.frame_id = frames_.world;
   Send(foot_wrench_pub_, ToFootWrenchMsg(s, h), stamp);
+  std_msgs::Header sole = h;
+  sole.frame_id = frames_.sole;
+  Send(sole_wrench_pub_, ToSoleWrenchMsg(s, sole), stamp);
   Send(leg_wrench_pub_, ToLegWrenchMsg(s, h), stamp);
   Send(body_pose_pub_, ToBodyPoseMsg(s, h), stamp);
   Send(foot_pose_pub_, ToFootPoseMsg(s, h), stamp);

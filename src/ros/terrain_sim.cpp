@@ -35,7 +35,7 @@ std::string DescribeProfile(const core::KickoffProfile& p) {
 
 TerrainSimOptions ReadTerrainSimOptions(const ros::NodeHandle& pnh) {
   RejectUnknownParams(pnh, {"config", "config_file", "bag", "replay_bag", "replay_topic", "rate", "start_time",
-                            "max_trials", "world_frame", "plate_frame", "particles_rate"});
+                            "max_trials", "world_frame", "plate_frame", "particles_rate", "end_launch"});
   TerrainSimOptions o;
   o.bag_path = GetString(pnh, "bag", "", true);
   o.replay_bag = GetString(pnh, "replay_bag", "", true);
@@ -46,6 +46,7 @@ TerrainSimOptions ReadTerrainSimOptions(const ros::NodeHandle& pnh) {
   o.particles_rate_hz = GetDouble(pnh, "particles_rate", o.particles_rate_hz, Interval::Closed(0.0, 1e6), "Hz");
   o.frames.world = GetString(pnh, "world_frame", o.frames.world, false);
   o.frames.plate = GetString(pnh, "plate_frame", o.frames.plate, false);
+  o.end_launch = GetBool(pnh, "end_launch", o.end_launch);
 
   const std::string config_file = GetString(pnh, "config_file", "", true);
   XmlRpc::XmlRpcValue tree;
@@ -77,6 +78,7 @@ TerrainSim::TerrainSim(ros::NodeHandle nh, TerrainSimOptions options)
       });
   if (!options_.bag_path.empty()) bag_ = std::make_unique<BagWriter>(options_.bag_path);
   topics_ = std::make_unique<PlateTopics>(nh_, options_.frames, bag_.get());
+  results_ = std::make_unique<KickoffResults>(nh_, bag_.get());
   if (options_.replay_bag.empty()) {
     command_sub_ = nh_.subscribe("kickoff", 100, &TerrainSim::OnCommand, this);
   }
@@ -116,8 +118,13 @@ void TerrainSim::LoadReplay() {
                                " and no ~config was given: the model to replay with is unknown");
     }
     options_.scenario_source = "the config recorded in '" + options_.replay_bag + "'";
-    options_.scenario = granular_hopper::LoadPlateScenario(core::ParseYaml(recorded_config, options_.scenario_source),
-                                                           options_.scenario_source);
+    const YAML::Node recorded = core::ParseYaml(recorded_config, options_.scenario_source);
+    if (recorded["robot"]) {
+      throw core::ConfigError("replay bag '" + options_.replay_bag +
+                              "' is a robot hop: replaying robot hops is not supported yet (plate trials only); "
+                              "play the bag with `rosbag play` to look at a recorded hop");
+    }
+    options_.scenario = granular_hopper::LoadPlateScenario(recorded, options_.scenario_source);
   }
   ROS_INFO("terrain_sim: replaying %zu command(s) from %s", queue_.size(), options_.replay_bag.c_str());
 }
@@ -126,9 +133,11 @@ void TerrainSim::OnCommand(const granular_hopper::KickoffProfile::ConstPtr& msg)
   try {
     PendingTrial p{*msg, FromPlateMsg(*msg), std::nullopt};
     ROS_INFO("terrain_sim: accepted kick-off: %s", DescribeProfile(p.profile).c_str());
+    results_->Accepted(*msg, static_cast<std::uint32_t>(queue_.size()) + (running_ ? 1 : 0), clock_.Now());
     queue_.push_back(std::move(p));
   } catch (const core::InvalidArgument& e) {
     ROS_ERROR("terrain_sim: refused kick-off command: %s", e.what());
+    results_->Refused(*msg, e.what(), clock_.Now());
   }
 }
 
@@ -145,6 +154,12 @@ void TerrainSim::RunTrial(PendingTrial pending) {
   }
   clock_.Set(start_ns);
   topics_->RecordCommand(pending.msg, ToRosTime(start_ns));
+  results_->Started(pending.msg, index, clock_.Now());
+  running_ = true;
+  struct NotRunning {
+    bool& running;
+    ~NotRunning() { running = false; }
+  } not_running{running_};
 
   const granular_hopper::SimulationConfig& sim = options_.scenario.simulation;
   core::PlateTrial trial(*backend_, pending.profile, sim.post_drive_s);
@@ -190,16 +205,25 @@ void TerrainSim::RunTrial(PendingTrial pending) {
   } catch (const core::SimulationError& e) {
     ROS_ERROR("terrain_sim: trial %u stopped: %s", index, e.what());
     publish(true);
+    results_->Failed(pending.msg, index, e.what(), clock_.Now());
     ++trials_done_;
     failed_ = true;
     return;
   }
   if (!trial.Done()) {
     ROS_WARN("terrain_sim: trial %u interrupted at t = %.4f s", index, trial.State().t_s);
+    results_->Failed(pending.msg, index, "interrupted at t = " + core::FormatShort(trial.State().t_s) + " s",
+                     clock_.Now());
     return;
   }
   ++trials_done_;
   LogSummary(trial, index);
+  const core::HopMetrics& m = trial.Metrics();
+  results_->Finished(pending.msg, index,
+                     "final depth " + core::FormatShort(m.depth_m * 1e3) + " mm, peak intrusion speed " +
+                         core::FormatShort(m.peak_intrusion_speed_mps) + " m/s, mean effective friction " +
+                         core::FormatShort(m.mean_mu_eff),
+                     clock_.Now());
 }
 
 void TerrainSim::LogSummary(const core::PlateTrial& trial, std::uint32_t index) const {

@@ -11,6 +11,7 @@
 #include "granular_hopper/core/errors.h"
 #include "granular_hopper/diagnosis/diagnose.h"
 #include "granular_hopper/diagnosis/report.h"
+#include "granular_hopper/ros/launch_end.h"
 #include "granular_hopper/ros/recording_bag.h"
 #include "tool_args.h"
 
@@ -52,7 +53,7 @@ std::vector<std::string> SplitComma(const std::string& s) {
 
 }  // namespace
 
-int main(int argc, char** argv) {
+int Run(int argc, char** argv) {
   std::string model_path, out_dir;
   std::vector<std::string> bags;
   double dt_s = 1e-3;
@@ -173,4 +174,11 @@ int main(int argc, char** argv) {
     return 2;
   }
   return 0;
+}
+
+int main(int argc, char** argv) {
+  const int code = Run(argc, argv);
+  // From a launch file: end the launch as Ctrl-C would, not by a required node's death (roslaunch's red alarm).
+  if (code == 0 && granular_hopper_ros::StartedByLaunch(argc, argv)) granular_hopper_ros::EndParentLaunch(nullptr);
+  return code;
 }

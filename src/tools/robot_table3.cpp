@@ -14,6 +14,7 @@
 #include "granular_hopper/core/errors.h"
 #include "granular_hopper/core/kickoff_profile.h"
 #include "granular_hopper/robot_scenario.h"
+#include "granular_hopper/ros/launch_end.h"
 #include "tool_args.h"
 
 namespace {
@@ -41,7 +42,7 @@ robot::HopResult Run(const RobotScenario& sc, double angle_deg) {
 
 }  // namespace
 
-int main(int argc, char** argv) {
+int Run(int argc, char** argv) {
   std::string out_dir, config, dem_sweep;
   double angle_deg = std::numeric_limits<double>::quiet_NaN();
   bool plots = true;
@@ -99,17 +100,23 @@ int main(int argc, char** argv) {
                 std::abs(rf.slip_m) * 1e3, rf.sinkage_m * 1e3, sc.terrain.friction.mu);
     std::printf("  %-26s %10.2f %10.3f %12.1f %12.1f   mu(theta): %s\n", "sim. (variable coefficient)", 0.31,
                 rv.efficiency, std::abs(rv.slip_m) * 1e3, rv.sinkage_m * 1e3, table_desc.c_str());
+    for (const auto& [name, r] : {std::pair<const char*, const robot::HopResult&>{"fixed", rf}, {"variable", rv}}) {
+      std::printf("  landing (%s): %s, pitch %.0f deg at touch-down (flight pitch rate %.2f rad/s)\n", name,
+                  r.lands_upright ? "on its foot" : "NOT on its foot", core::RadToDeg(r.touchdown_pitch_rad),
+                  r.takeoff_pitch_rate_radps);
+    }
     const bool ordering = rv.efficiency < rf.efficiency && std::abs(rv.slip_m) > std::abs(rf.slip_m);
     std::printf("  paper's ordering (variable less efficient, more slip): %s\n",
                 ordering ? "reproduced" : "NOT reproduced by this model");
     {
       std::ofstream csv(out_dir + "/table3.csv");
-      csv << "condition,efficiency,slip_m,sinkage_m\n";
-      csv << "experiment,0.35,nan,nan\n";
-      csv << "fixed," << core::FormatNumber(rf.efficiency) << "," << core::FormatNumber(std::abs(rf.slip_m)) << ","
-          << core::FormatNumber(rf.sinkage_m) << "\n";
-      csv << "variable," << core::FormatNumber(rv.efficiency) << "," << core::FormatNumber(std::abs(rv.slip_m)) << ","
-          << core::FormatNumber(rv.sinkage_m) << "\n";
+      csv << "condition,efficiency,slip_m,sinkage_m,touchdown_pitch_deg,lands_upright\n";
+      csv << "experiment,0.35,nan,nan,nan,nan\n";
+      for (const auto& [name, r] : {std::pair<const char*, const robot::HopResult&>{"fixed", rf}, {"variable", rv}}) {
+        csv << name << "," << core::FormatNumber(r.efficiency) << "," << core::FormatNumber(std::abs(r.slip_m)) << ","
+            << core::FormatNumber(r.sinkage_m) << "," << core::FormatNumber(core::RadToDeg(r.touchdown_pitch_rad))
+            << "," << (r.lands_upright ? 1 : 0) << "\n";
+      }
     }
 
     // Search: kick-off angle x spring stiffness (the force profile's shape: at the same stored energy a stiffer
@@ -144,7 +151,8 @@ int main(int argc, char** argv) {
     {
       std::ofstream csv(out_dir + "/search.csv");
       csv << "friction,angle_deg,spring_stiffness_Nm_per_rad,efficiency,jump_distance_m,landing_x_m,jump_height_m,"
-             "slip_m,sinkage_m,mean_mu_eff,normal_work_J,friction_work_J,energy_used_J,took_off\n";
+             "slip_m,sinkage_m,mean_mu_eff,normal_work_J,friction_work_J,energy_used_J,took_off,"
+             "takeoff_pitch_rate_radps,touchdown_pitch_deg,lands_upright\n";
       for (const Row& w : rows) {
         const auto& r = w.r;
         csv << w.friction << "," << w.angle_deg << "," << core::FormatNumber(w.stiffness) << ","
@@ -153,23 +161,45 @@ int main(int argc, char** argv) {
             << core::FormatNumber(std::abs(r.slip_m)) << "," << core::FormatNumber(r.sinkage_m) << ","
             << core::FormatNumber(r.mean_mu_eff) << "," << core::FormatNumber(r.normal_work_J) << ","
             << core::FormatNumber(r.friction_work_J) << "," << core::FormatNumber(r.energy_used_J) << ","
-            << (r.took_off ? 1 : 0) << "\n";
+            << (r.took_off ? 1 : 0) << "," << core::FormatNumber(r.takeoff_pitch_rate_radps) << ","
+            << core::FormatNumber(core::RadToDeg(r.touchdown_pitch_rad)) << "," << (r.lands_upright ? 1 : 0) << "\n";
       }
     }
     for (const char* f : {"fixed", "variable"}) {
       const Row* best_eff = nullptr;
       const Row* best_jump = nullptr;
+      const Row* best_upright = nullptr;  // a jump is only as long as its landing is on the foot
+      std::size_t upright = 0, hops = 0;
       for (const Row& w : rows) {
         if (w.friction != f || !w.r.took_off) continue;
+        ++hops;
         if (!best_eff || w.r.efficiency > best_eff->r.efficiency) best_eff = &w;
         if (!best_jump || w.r.landing_x_m > best_jump->r.landing_x_m) best_jump = &w;
+        if (!w.r.lands_upright) continue;
+        ++upright;
+        if (!best_upright || w.r.landing_x_m > best_upright->r.landing_x_m) best_upright = &w;
       }
       if (!best_eff) continue;
+      auto lands = [](const Row& w) {
+        return std::string(w.r.lands_upright ? "on its foot" : "NOT on its foot") + ", pitch " +
+               core::FormatShort(core::RadToDeg(w.r.touchdown_pitch_rad), 3) + " deg";
+      };
       std::printf(
-          "optimum (%s friction): highest efficiency %.3f at %.0f deg, spring %.1f N m/rad; longest jump "
-          "%.3f m at %.0f deg, spring %.1f N m/rad (efficiency %.3f)\n",
-          f, best_eff->r.efficiency, best_eff->angle_deg, best_eff->stiffness, best_jump->r.landing_x_m,
-          best_jump->angle_deg, best_jump->stiffness, best_jump->r.efficiency);
+          "optimum (%s friction): highest efficiency %.3f at %.0f deg, spring %.1f N m/rad (lands %s); longest "
+          "jump %.3f m at %.0f deg, spring %.1f N m/rad (efficiency %.3f, lands %s)\n",
+          f, best_eff->r.efficiency, best_eff->angle_deg, best_eff->stiffness, lands(*best_eff).c_str(),
+          best_jump->r.landing_x_m, best_jump->angle_deg, best_jump->stiffness, best_jump->r.efficiency,
+          lands(*best_jump).c_str());
+      if (best_upright) {
+        std::printf(
+            "  longest jump landing on its foot (%zu of %zu hops do): %.3f m at %.0f deg, spring %.1f N m/rad "
+            "(efficiency %.3f, pitch %.0f deg at touch-down)\n",
+            upright, hops, best_upright->r.landing_x_m, best_upright->angle_deg, best_upright->stiffness,
+            best_upright->r.efficiency, core::RadToDeg(best_upright->r.touchdown_pitch_rad));
+      } else {
+        std::printf("  none of the %zu hops lands on its foot (pitch within %.0f deg of level at touch-down)\n", hops,
+                    core::RadToDeg(robot::kUprightPitchRad));
+      }
     }
     std::printf("wrote %s/table3.csv and %s/search.csv (%zu hops)\n", out_dir.c_str(), out_dir.c_str(), rows.size());
     if (plots) {
@@ -182,4 +212,11 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "robot_table3: %s\n", e.what());
     return 1;
   }
+}
+
+int main(int argc, char** argv) {
+  const int code = Run(argc, argv);
+  // From a launch file: end the launch as Ctrl-C would, not by a required node's death (roslaunch's red alarm).
+  if (code == 0 && granular_hopper_ros::StartedByLaunch(argc, argv)) granular_hopper_ros::EndParentLaunch(nullptr);
+  return code;
 }

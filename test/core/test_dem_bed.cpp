@@ -15,6 +15,7 @@
 #include "granular_hopper/core/yaml_reader.h"
 #include "granular_hopper/dem/bed.h"
 #include "granular_hopper/dem/dem_plate.h"
+#include "granular_hopper/dem/probes.h"
 #include "granular_hopper/plate_scenario.h"
 
 namespace granular_hopper::dem {
@@ -149,17 +150,25 @@ struct TinyTrial {
   std::vector<double> s_axis;
   core::HopMetrics final;
   core::PlateState mid;
+  double first_added_mass_kg = 0.0, peak_added_mass_in_drive_kg = 0.0, final_added_mass_kg = 0.0;
+  double final_speed_mps = 0.0, peak_speed_mps = 0.0;
 };
 
 TinyTrial RunTiny(DemPlate& plate) {
   core::PlateTrial trial(plate, core::KickoffProfile::HalfSine(60.0, 0.05, core::DegToRad(60.0)), 0.01);
   TinyTrial out;
+  out.first_added_mass_kg = trial.State().added_mass_kg;
   while (!trial.Done()) {
     trial.Step();
-    out.s_axis.push_back(trial.State().s_axis_m);
-    if (out.mid.t_s == 0.0 && trial.State().t_s >= 0.025) out.mid = trial.State();
+    const core::PlateState& st = trial.State();
+    out.s_axis.push_back(st.s_axis_m);
+    if (out.mid.t_s == 0.0 && st.t_s >= 0.025) out.mid = st;
+    if (st.t_s <= 0.05) out.peak_added_mass_in_drive_kg = std::max(out.peak_added_mass_in_drive_kg, st.added_mass_kg);
+    out.peak_speed_mps = std::max(out.peak_speed_mps, st.v_WPo_mps.norm());
   }
   out.final = trial.Metrics();
+  out.final_added_mass_kg = trial.State().added_mass_kg;
+  out.final_speed_mps = trial.State().v_WPo_mps.norm();
   return out;
 }
 
@@ -189,6 +198,29 @@ TEST(DemPlateBackend, KickIntoATinyBedGivesConsistentForcesAndIsDeterministic) {
   EXPECT_GT(s.face(core::PlateFace::kBottom).normal_W.z(), 0.0);
   EXPECT_NEAR(s.face(core::PlateFace::kBottom).tangential_W.z(), 0.0, 1e-12);
   EXPECT_GE(s.added_mass_kg, 0.0);
+  // Eq. 2 with its floor speed: defined before the plate moves (no grain moves with it) and bounded as it stops,
+  // where the bare ratio counts every slow grain.
+  std::printf(
+      "[ measure  ] tiny DEM kick: added mass %.4f kg at the start, peak %.4f kg in the drive, %.4f kg at "
+      "the end (plate at %.3f of its peak speed)\n",
+      a.first_added_mass_kg, a.peak_added_mass_in_drive_kg, a.final_added_mass_kg,
+      a.final_speed_mps / a.peak_speed_mps);
+  EXPECT_EQ(a.first_added_mass_kg, 0.0);
+  EXPECT_TRUE(std::isfinite(a.final_added_mass_kg));
+  EXPECT_LE(a.final_added_mass_kg, a.peak_added_mass_in_drive_kg);
+}
+
+TEST(DemProbes, NormalizedVelocityIsEquationTwoAboveTheFloorAndBoundedBelowIt) {
+  const Vec3 grain(0.3, 0.0, -0.4);
+  EXPECT_NEAR(NormalizeVelocity(grain, Vec3(1.0, 0.0, 0.0), 0.05).v_norm, 0.3, 1e-15);  // eq. 2
+  EXPECT_NEAR(NormalizeVelocity(grain, Vec3(0.0, 0.0, -2.0), 0.05).v_norm, 0.2, 1e-15);
+  const NormalizedVelocity slow = NormalizeVelocity(grain, Vec3(0.0, 0.0, -0.01), 0.05);
+  EXPECT_NEAR(slow.v_norm, 0.01 * 0.4 / (0.05 * 0.05), 1e-12);  // over the floor, not 4e3 / 1e-4
+  EXPECT_NEAR(slow.v_norm, slow.horizontal + slow.vertical, 1e-15);
+  EXPECT_EQ(NormalizeVelocity(grain, Vec3::Zero(), 0.05).v_norm, 0.0);
+  EXPECT_TRUE(std::isnan(NormalizeVelocity(grain, Vec3::Zero(), 0.0).v_norm));
+  EXPECT_EQ(VNormFloor(0.0), 1e-3);
+  EXPECT_NEAR(VNormFloor(2.0), 0.5, 1e-15);
 }
 
 TEST(DemPlateBackend, ResetsAfterTheFirstStartFromTheSameRestedBed) {

@@ -183,6 +183,17 @@ TEST(HopperDynamics, FreeFlightConservesEnergyAndMomentum) {
   EXPECT_NEAR(momentum_error[0] / momentum_error[1], 2.0, 0.2);
 }
 
+TEST(HopperDynamics, AStandingRobotReportsItsFootOnTheBedCarryingItsWeight) {
+  // Before the first step too: a controller's first state after the release must not say the foot is in the air.
+  RobotScenario sc = Scenario();
+  HopperDynamics robot(MakeHopperParams(sc));
+  robot.Stand(-M_PI / 6);
+  EXPECT_TRUE(robot.contact().in_contact);
+  EXPECT_EQ(robot.contact().segments_in_contact, sc.foot.segments);
+  EXPECT_NEAR(robot.contact().n_N, robot.TotalMass() * sc.gravity_mps2, 1e-9 * robot.TotalMass());
+  EXPECT_TRUE(SampleOf(robot, RobotPhase::kStanding).contact.in_contact);
+}
+
 TEST(HopperDynamics, LatchedRobotFallsFreely) {
   RobotScenario sc = Scenario();
   sc.terrain.spring.enabled = sc.terrain.plasticity.enabled = sc.terrain.damper.enabled = false;
@@ -239,6 +250,41 @@ TEST(Hop, TakesOffWithEnergyBalanceAndLandsAhead) {
   // Ballistic figures agree with the take-off velocity.
   const double vz = r.takeoff_velocity_mps.y();
   EXPECT_NEAR(r.jump_height_m, vz * vz / (2 * 9.81), 1e-12);
+}
+
+// The flight turns the rigid robot at its take-off pitch rate: the pitch at touch-down is the take-off pitch plus
+// rate x flight time, and only a pitch within 45 deg of level lands it on its foot.
+TEST(Hop, LandingAttitudeIsTheTakeoffPitchTurnedOverTheFlight) {
+  const RobotScenario sc = Scenario();
+  int upright = 0, not_upright = 0;
+  for (double deg : {50.0, 60.0, 70.0, 80.0, 90.0}) {
+    HopperDynamics robot(MakeHopperParams(sc));
+    Hop hop(robot, deg * M_PI / 180, LegDrive::kSpring, std::nullopt, sc.hop);
+    while (!hop.Done()) {
+      hop.Step();
+      if (hop.phase() == RobotPhase::kLanded) break;
+    }
+    ASSERT_EQ(hop.phase(), RobotPhase::kLanded) << deg;
+    const HopResult& r = hop.result();
+    const HopSample at_flight = hop.FlightSample(hop.FlightStart());
+    const double flight = hop.Touchdown() - hop.FlightStart();
+    const double pitch0 = at_flight.k.body.angle_rad;
+    std::printf(
+        "[ measure  ] %2.0f deg kick: take-off pitch rate %+.2f rad/s, touch-down pitch %+.0f deg, %s, lands %.3f m "
+        "ahead\n",
+        deg, r.takeoff_pitch_rate_radps, r.touchdown_pitch_rad * 180 / M_PI,
+        r.lands_upright ? "on its foot" : "NOT on its foot", r.landing_x_m);
+    EXPECT_NEAR(r.touchdown_pitch_rad, std::remainder(pitch0 + at_flight.w_B_radps * flight, 2 * M_PI), 1e-9);
+    EXPECT_LE(std::abs(r.touchdown_pitch_rad), M_PI);
+    EXPECT_EQ(r.lands_upright, std::abs(r.touchdown_pitch_rad) <= kUprightPitchRad);
+    (r.lands_upright ? upright : not_upright) += 1;
+  }
+  // The default 60 deg kick tumbles: it turns at several rad/s once the leg hits its stop.
+  HopperDynamics robot(MakeHopperParams(sc));
+  const HopResult r = SimulateHop(robot, sc.kick_angle_rad, LegDrive::kSpring, std::nullopt, sc.hop);
+  EXPECT_GT(std::abs(r.takeoff_pitch_rate_radps), 2.0);
+  EXPECT_FALSE(r.lands_upright);
+  EXPECT_GT(not_upright, 0);
 }
 
 TEST(Hop, VariableFrictionAtSteepKicksSlipsMoreAndIsLessEfficient) {

@@ -14,11 +14,7 @@ import gh_test_util as util
 
 class RobotBadCommand(unittest.TestCase):
     def test_bad_commands_are_refused_and_the_node_keeps_serving(self):
-        c = util.robot_config()
-        # A deep body: fine with the leg straight down (90 deg), but at 30 deg its underside is below the sole.
-        c["robot"]["urdf"] = util.edited_urdf(r'<box size="0.160 0.100 0.060"/></geometry></collision>',
-                                         '<box size="0.160 0.100 0.130"/></geometry></collision>')
-        c["robot"]["kick_angle_deg"] = 90.0
+        c = util.deep_body_robot_config()
         bag = util.temp_path("bad_command.bag")
         sim = util.start_sim("bad_command_sim", {"config": c, "bag": bag, "max_trials": 1})
         kick = rospy.Publisher("/kickoff", KickoffProfile, queue_size=10)

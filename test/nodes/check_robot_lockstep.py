@@ -23,11 +23,14 @@ class RobotLockstep(unittest.TestCase):
         code, out = util.finish(util.start_sim("lockstep_sim", params), 100)
         self.assertEqual(code, 0, out)
         self.assertNotIn("no leg command", out)
+        # The controller answers the flight's states too, copying their stamps: nothing is wrong, nothing is warned.
+        self.assertNotIn("answers no state", out)
         self.assertTrue(os.path.exists(bag), out)
         states = [m for _, m in util.read_topic(bag, "/hopper/state")]
         commands = [m for _, m in util.read_topic(bag, "/hopper/leg_command")]
         stance = [s for s in states if s.phase == HopMetrics.PHASE_STANCE]
         self.assertGreater(len(stance), 5, out)
+        self.assertTrue(stance[0].foot_in_contact, "the first state after the release has the foot in the air")
         for a, b in zip(stance, stance[1:]):
             self.assertEqual((b.header.stamp - a.header.stamp).to_nsec(), 2000000)
             # The controller's defaults: 30 N ramped over 20 ms.

@@ -92,6 +92,16 @@ def edited_urdf(pattern, replacement):
     return path
 
 
+def deep_body_robot_config():
+    """config/robot_rom.yaml with a deeper body: fine with the leg straight down (90 deg, the default kick), but at
+    30 deg its underside is below the sole, so a 30 deg kick is refused when its hop would stand the robot."""
+    c = robot_config()
+    c["robot"]["urdf"] = edited_urdf(r'<box size="0.160 0.100 0.060"/></geometry></collision>',
+                                     '<box size="0.160 0.100 0.130"/></geometry></collision>')
+    c["robot"]["kick_angle_deg"] = 90.0
+    return c
+
+
 def spring_command(angle_deg=60.0):
     m = paper_command(angle_deg)
     m.drive = KickoffProfile.DRIVE_SPRING
@@ -121,3 +131,34 @@ class RosoutWatch(object):
     def text(self):
         with self.lock:
             return "\n".join(self.lines)
+
+
+class ResultWatch(object):
+    """Collects /kickoff_result answers, keyed by the stamp of the command they answer."""
+
+    def __init__(self):
+        import threading
+        from granular_hopper.msg import KickoffResult
+        self.lock = threading.Lock()
+        self.results = []
+        self.sub = rospy.Subscriber("/kickoff_result", KickoffResult, self.on_result, queue_size=1000)
+
+    def on_result(self, r):
+        with self.lock:
+            self.results.append(r)
+
+    def of(self, command):
+        with self.lock:
+            return [r for r in self.results if r.command.header.stamp == command.header.stamp]
+
+    def wait_status(self, command, status, timeout=30.0):
+        """The first answer to command with this status (waits for it)."""
+        wait_for(lambda: any(r.status == status for r in self.of(command)), timeout,
+                 "a /kickoff_result with status %d" % status)
+        return [r for r in self.of(command) if r.status == status][0]
+
+
+def stamped(command, seconds):
+    """command with a header stamp of its own, so its answers can be told from another's."""
+    command.header.stamp = rospy.Time(seconds)
+    return command

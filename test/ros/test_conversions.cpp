@@ -9,6 +9,7 @@
 #include "granular_hopper/core/yaml_reader.h"
 #include "granular_hopper/plate_scenario.h"
 #include "granular_hopper/ros/conversions.h"
+#include "granular_hopper/ros/kickoff_results.h"
 #include "granular_hopper/ros/xmlrpc_yaml.h"
 
 namespace granular_hopper_ros {
@@ -51,6 +52,44 @@ TEST(Conversions, KickoffMessageWithNaNOrNegativeValuesIsRefusedNamingTheField) 
   msg.t_end = 0.1;
   msg.forces[1] = -3.0;
   EXPECT_THROW(FromMsg(msg), core::InvalidArgument);
+}
+
+// Every refusal the conversions can raise names the command's field, for /kickoff_result.
+TEST(Conversions, EachKickoffRefusalNamesItsField) {
+  auto refusal = [](const granular_hopper::KickoffProfile& msg) {
+    try {
+      FromPlateMsg(msg);
+    } catch (const core::InvalidArgument& e) {
+      return KickoffFieldOf(e.what());
+    }
+    return std::string("(accepted)");
+  };
+  const auto good = ToMsg(core::PaperProfile(1.0), Header());
+  EXPECT_EQ(refusal(good), "(accepted)");
+  auto m = good;
+  m.f_max = std::nan("");
+  EXPECT_EQ(refusal(m), "f_max");
+  m = good;
+  m.t_end = -1.0;
+  EXPECT_EQ(refusal(m), "t_end");
+  m = good;
+  m.angle = 0.0;
+  EXPECT_EQ(refusal(m), "angle");
+  m = good;
+  m.drive = 9;
+  EXPECT_EQ(refusal(m), "drive");
+  m = ToMsg(core::KickoffProfile::Sampled({0.0, 0.1}, {1.0, 2.0}, 1.0), Header());
+  auto t = m;
+  t.times[1] = 0.0;
+  EXPECT_EQ(refusal(t), "times");
+  t = m;
+  t.times.push_back(0.2);
+  EXPECT_EQ(refusal(t), "times");  // lengths differ: the samples' times are the field at fault
+  t = m;
+  t.forces[0] = -1.0;
+  EXPECT_EQ(refusal(t), "forces");
+  EXPECT_EQ(KickoffFieldOf("something else: 3"), "");
+  EXPECT_EQ(KickoffFieldOf("kick-off f_maxima = 3"), "");
 }
 
 TEST(Conversions, TimeRoundTripsExactly) {

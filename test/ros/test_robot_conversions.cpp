@@ -80,7 +80,7 @@ TEST(RobotConversions, TfTreeFollowsTheUrdfWithPrefixAndWorldFrame) {
   const robot::HopSample s = f.hop.Sample();
   const RobotFrameIds frames = MakeRobotFrameIds(f.dynamics.params().model, "map", "rover1");
   const tf2_msgs::TFMessage tf = ToTfMsg(s, frames, ToRosTime(5));
-  ASSERT_EQ(tf.transforms.size(), 1u + robot::kNumLegLinks);
+  ASSERT_EQ(tf.transforms.size(), 2u + robot::kNumLegLinks);
   EXPECT_EQ(tf.transforms[0].header.frame_id, "map");
   EXPECT_EQ(tf.transforms[0].child_frame_id, "rover1/base_link");
   const auto& foot = tf.transforms[1 + static_cast<int>(LegLink::kFoot)];
@@ -100,6 +100,18 @@ TEST(RobotConversions, TfTreeFollowsTheUrdfWithPrefixAndWorldFrame) {
   const robot::LinkPose2& want = s.k.leg[static_cast<int>(LegLink::kFoot)];
   EXPECT_NEAR((X.p_m - want.p_m).norm(), 0.0, 1e-12);
   EXPECT_NEAR(std::remainder(X.angle_rad - want.angle_rad, 2 * M_PI), 0.0, 1e-12);
+  // foot -> sole lands on the sole centre, axes of the foot.
+  const auto& sole = tf.transforms.back();
+  EXPECT_EQ(sole.header.frame_id, "rover1/foot");
+  EXPECT_EQ(sole.child_frame_id, "rover1/sole");
+  EXPECT_EQ(sole.transform.rotation.w, 1.0);
+  const Vec2 p_sole =
+      X.p_m + robot::Rotate(X.angle_rad, Vec2(sole.transform.translation.x, sole.transform.translation.z));
+  EXPECT_NEAR((p_sole - s.k.p_W_sole_centre).norm(), 0.0, 1e-12);
+  EXPECT_NEAR(
+      (Vec2(sole.transform.translation.x, sole.transform.translation.z) - f.dynamics.params().model.p_F_sole_centre_m)
+          .norm(),
+      0.0, 1e-9);
 
   const sensor_msgs::JointState js = ToJointStateMsg(s, f.dynamics.params().model, ToRosTime(5));
   ASSERT_EQ(js.name.size(), static_cast<std::size_t>(robot::kNumLegLinks));
@@ -120,6 +132,13 @@ TEST(RobotConversions, FootWrenchStateAndMetricsCarryTheSample) {
   EXPECT_EQ(w.wrench.force.x, s.contact.f_friction_N);
   const Vec2 r = s.contact.p_W_pressure - s.k.p_W_sole_centre;
   EXPECT_NEAR(w.wrench.torque.y, r.y() * s.contact.f_friction_N - r.x() * s.contact.n_N, 1e-12);
+  // In the sole frame: the same force in the foot's axes, the same moment.
+  const auto ws = ToSoleWrenchMsg(s, h);
+  const double a = s.k.leg[static_cast<int>(LegLink::kFoot)].angle_rad;
+  const Vec2 back = robot::Rotate(a, Vec2(ws.wrench.force.x, ws.wrench.force.z));
+  EXPECT_NEAR(back.x(), w.wrench.force.x, 1e-9);
+  EXPECT_NEAR(back.y(), w.wrench.force.z, 1e-9);
+  EXPECT_EQ(ws.wrench.torque.y, w.wrench.torque.y);
   const auto leg = ToLegWrenchMsg(s, h);
   EXPECT_NEAR(std::hypot(leg.wrench.force.x, leg.wrench.force.z), std::abs(s.leg_force_N + s.leg_command_N), 1e-9);
 
@@ -147,14 +166,21 @@ TEST(RobotConversions, FootWrenchStateAndMetricsCarryTheSample) {
   EXPECT_EQ(done.landing_x, f.hop.result().landing_x_m);
   EXPECT_EQ(done.takeoff_velocity.z, f.hop.result().takeoff_velocity_mps.y());
   EXPECT_EQ(done.slip, f.hop.result().slip_m);
+  EXPECT_EQ(done.touchdown_pitch, f.hop.result().touchdown_pitch_rad);
+  EXPECT_EQ(done.takeoff_pitch_rate, f.hop.result().takeoff_pitch_rate_radps);
+  EXPECT_EQ(done.landing, f.hop.result().lands_upright ? granular_hopper::HopMetrics::LANDING_ON_FOOT
+                                                       : granular_hopper::HopMetrics::LANDING_NOT_ON_FOOT);
+  EXPECT_EQ(m.landing, granular_hopper::HopMetrics::LANDING_UNKNOWN);
 }
 
 TEST(RobotConversions, PlateMetricsLeaveEveryRobotFieldNaN) {
   const auto m = ToMsg(core::HopMetrics{}, 1, false, std_msgs::Header());
-  for (double v : {m.efficiency, m.takeoff_angle, m.takeoff_time, m.energy_used, m.peak_foot_force, m.jump_height,
-                   m.jump_distance, m.landing_x, m.flight_time, m.takeoff_velocity.x}) {
+  for (double v :
+       {m.efficiency, m.takeoff_angle, m.takeoff_time, m.energy_used, m.peak_foot_force, m.jump_height, m.jump_distance,
+        m.landing_x, m.flight_time, m.takeoff_velocity.x, m.takeoff_pitch_rate, m.touchdown_pitch}) {
     EXPECT_TRUE(std::isnan(v));
   }
+  EXPECT_EQ(m.landing, granular_hopper::HopMetrics::LANDING_UNKNOWN);
 }
 
 }  // namespace

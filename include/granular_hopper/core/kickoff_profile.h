@@ -6,6 +6,9 @@
 
 namespace granular_hopper::core {
 
+/// Throws InvalidArgument unless angle_rad, a kick-off's axis from the horizontal, is in (0, pi/2].
+void RequireKickoffAngle(double angle_rad);
+
 /// A validated drive-force profile along a fixed axis. Construct with HalfSine() or Sampled(); both throw
 /// InvalidArgument naming the bad field. Time t counts from the start of the trial.
 class KickoffProfile {

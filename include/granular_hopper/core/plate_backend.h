@@ -17,6 +17,7 @@ struct ParticleView {
   const std::vector<double>* radius = nullptr;
   Eigen::Vector3d origin = Eigen::Vector3d::Zero();  // subtract from x to get the PlateState frame
   double added_mass_threshold = 0.5;                 // v_norm above which a grain moves with the plate
+  double v_norm_floor_mps = 0.0;  // eq. 2 divides by max(|v_plate|, this)^2, so v_norm stays bounded as it stops
   std::size_t size() const { return x ? x->size() : 0; }
 };
 

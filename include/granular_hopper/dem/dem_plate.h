@@ -75,6 +75,7 @@ class DemPlate final : public core::PlateBackend {
   Vec3 axis_ = Vec3(0.0, 0.0, -1.0);
   core::PlateState state_;
   AddedMassRegion added_mass_;
+  double peak_speed_mps_ = 0.0;  // of the plate in this trial, for eq. 2's floor speed
   std::int64_t step_ = 0;
 };
 

@@ -16,8 +16,14 @@ struct NormalizedVelocity {
   double vertical = 0.0;
 };
 
-/// NaN in every part while the plate is (almost) still: the ratio is undefined.
-NormalizedVelocity NormalizeVelocity(const Vec3& v_particle, const Vec3& v_plate);
+/// Eq. 2 divides by the plate's speed squared, so as the plate stops every slow grain becomes "fast" (v_norm grows
+/// without bound, the added mass with it). Below a floor speed the divisor is the floor's square instead: eq. 2 as
+/// is while the plate moves faster than the floor, and the grains' velocity along the plate's over the floor when it
+/// is slower, which goes to 0 with the plate. The floor: 25 % of the trial's peak plate speed so far, and at least
+/// 1 mm/s (before the plate has moved, every grain reads about 0).
+double VNormFloor(double peak_plate_speed_mps);
+/// With floor_mps = 0 the ratio is undefined (NaN in every part) while the plate is (almost) still.
+NormalizedVelocity NormalizeVelocity(const Vec3& v_particle, const Vec3& v_plate, double floor_mps);
 
 struct AddedMassRegion {
   double mass_kg = 0.0;  // grains with v_norm above the threshold
@@ -28,7 +34,9 @@ struct AddedMassRegion {
 };
 
 /// The region of grains moving with the plate (v_norm > threshold), within `reach` of the plate (so that
-/// far-away grains that happen to move the same way are not counted). NaN fields while the plate is still.
-AddedMassRegion MeasureAddedMass(const Particles& p, const Plate& plate, double threshold, double reach_m);
+/// far-away grains that happen to move the same way are not counted), v_norm taken with the floor speed (see
+/// VNormFloor). With floor_mps = 0, NaN fields while the plate is still.
+AddedMassRegion MeasureAddedMass(const Particles& p, const Plate& plate, double threshold, double reach_m,
+                                 double floor_mps);
 
 }  // namespace granular_hopper::dem

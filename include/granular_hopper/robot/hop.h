@@ -1,6 +1,8 @@
 // One hop of the robot: release, stance, take-off, ballistic flight to touch-down, and its figures.
 #pragma once
 
+#include <cmath>
+#include <limits>
 #include <optional>
 #include <string>
 
@@ -18,6 +20,9 @@ struct HopOptions {
 
 /// Figures of one hop. Efficiency = kinetic energy of the centre of mass after take-off / energy the drive used
 /// up to take-off (the paper's index); 0 when the robot never takes off (took_off false).
+/// A landing pitched further than this from level puts the body, not the foot, on the ground first [rad].
+constexpr double kUprightPitchRad = M_PI / 4;
+
 struct HopResult {
   bool took_off = false;
   double efficiency = 0.0;
@@ -36,7 +41,13 @@ struct HopResult {
   double jump_distance_m = 0.0;              // centre of mass, ballistic, back to its take-off height
   double landing_x_m = 0.0;                  // sole centre at touch-down, from its position at release
   double flight_time_s = 0.0;                // take-off to touch-down
-  double touchdown_pitch_rad = 0.0;
+  // Body pitch rate (+ nose up) the flight turns at: the body's once the leg has settled on its stop after take-off
+  // (the stop's impact turns the body); NaN until then.
+  double takeoff_pitch_rate_radps = std::numeric_limits<double>::quiet_NaN();
+  double touchdown_pitch_rad = 0.0;  // body pitch when the sole reaches the surface, wrapped to (-pi, pi]
+  bool lands_upright = false;        // that pitch within kUprightPitchRad of level: the robot lands on its foot
+                                     // (otherwise its body meets the ground and landing_x is only where the sole
+                                     // would have)
   double normal_work_J = 0.0;    // work of the bed's normal forces on the foot up to take-off (< 0: lost to the bed)
   double friction_work_J = 0.0;  // work of friction up to take-off (< 0: lost sliding)
 };

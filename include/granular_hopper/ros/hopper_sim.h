@@ -16,6 +16,7 @@
 
 #include "granular_hopper/robot_scenario.h"
 #include "granular_hopper/ros/bag_writer.h"
+#include "granular_hopper/ros/kickoff_results.h"
 #include "granular_hopper/ros/robot_topics.h"
 #include "granular_hopper/ros/sim_clock.h"
 
@@ -36,6 +37,7 @@ struct HopperSimOptions {
   double max_leg_force_N = 2000.0;
   std::string world_frame = "world";
   std::string tf_prefix;
+  bool end_launch = false;  // at a normal end, shut the parent roslaunch down (see launch_end.h)
 };
 
 /// True when the node's config (~config or ~config_file) has a `robot` section.
@@ -74,6 +76,7 @@ class HopperSim {
   std::unique_ptr<robot::HopperDynamics> robot_;
   std::unique_ptr<BagWriter> bag_;
   std::unique_ptr<RobotTopics> topics_;
+  std::unique_ptr<KickoffResults> results_;
   ros::Subscriber kickoff_sub_, leg_sub_;
   std::deque<PendingHop> queue_;
   double held_command_N_ = 0.0;
@@ -82,6 +85,7 @@ class HopperSim {
   std::uint32_t trials_done_ = 0;
   std::uint32_t missed_ticks_ = 0, consecutive_misses_ = 0;
   bool failed_ = false;
+  bool running_ = false;  // a hop is under way (commands accepted now wait behind it)
 };
 
 }  // namespace granular_hopper_ros

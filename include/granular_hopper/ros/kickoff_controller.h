@@ -7,6 +7,7 @@
 #include <ros/ros.h>
 
 #include <granular_hopper/KickoffProfile.h>
+#include <granular_hopper/KickoffResult.h>
 
 #include "granular_hopper/core/kickoff_profile.h"
 
@@ -28,13 +29,20 @@ KickoffControllerOptions ReadKickoffControllerOptions(const ros::NodeHandle& pnh
 class KickoffController {
  public:
   KickoffController(ros::NodeHandle nh, KickoffControllerOptions options);
-  /// Waits for sim time and a subscriber, publishes (latched), then spins until shutdown.
-  void Run();
+  /// Waits for sim time and a subscriber, publishes (latched), then spins until shutdown, logging the simulator's
+  /// answers on kickoff_result. Returns the exit code: 1 if the simulator refused the command or its trial failed.
+  int Run();
 
  private:
+  void OnResult(const granular_hopper::KickoffResult::ConstPtr& result);
+
   ros::NodeHandle nh_;
   KickoffControllerOptions options_;
   ros::Publisher pub_;
+  ros::Subscriber result_sub_;
+  ros::Time sent_stamp_;
+  bool sent_ = false, refused_ = false;
+  int exit_code_ = 0;
 };
 
 }  // namespace granular_hopper_ros

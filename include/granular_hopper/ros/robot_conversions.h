@@ -44,17 +44,22 @@ struct RobotFrameIds {
   std::string world = "world";
   std::string base;
   std::array<std::string, robot::kNumLegLinks> links;
+  std::string sole;  // the sole centre, fixed in the foot link (not a URDF link): where the foot wrench acts
 };
 RobotFrameIds MakeRobotFrameIds(const robot::HopperModel& model, const std::string& world_frame,
                                 const std::string& tf_prefix);
 
-/// world -> base_link, then each link in its URDF parent (as robot_state_publisher would give from joint_states).
+/// world -> base_link, then each link in its URDF parent (as robot_state_publisher would give from joint_states),
+/// and foot -> sole (the sole centre, axes of the foot link).
 tf2_msgs::TFMessage ToTfMsg(const robot::HopSample& s, const RobotFrameIds& frames, const ros::Time& stamp);
 /// The URDF joints of the leg's tree (positions only: the loop closures are not joints a tree can hold).
 sensor_msgs::JointState ToJointStateMsg(const robot::HopSample& s, const robot::HopperModel& model,
                                         const ros::Time& stamp);
 /// Force the bed exerts on the foot, world axes, and its moment about the sole centre (header.frame_id: world).
 geometry_msgs::WrenchStamped ToFootWrenchMsg(const robot::HopSample& s, const std_msgs::Header& header);
+/// The same wrench in the sole frame (header.frame_id should be RobotFrameIds::sole): force in the foot's axes, so
+/// that rviz draws it at the foot; the moment about the sole centre as in ToFootWrenchMsg.
+geometry_msgs::WrenchStamped ToSoleWrenchMsg(const robot::HopSample& s, const std_msgs::Header& header);
 /// Force the leg pushes the foot with (drive plus command, along the leg axis), world axes.
 geometry_msgs::WrenchStamped ToLegWrenchMsg(const robot::HopSample& s, const std_msgs::Header& header);
 geometry_msgs::PoseStamped ToBodyPoseMsg(const robot::HopSample& s, const std_msgs::Header& header);

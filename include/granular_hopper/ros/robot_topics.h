@@ -45,8 +45,8 @@ class RobotTopics {
   const robot::HopperModel& model_;
   BagWriter* bag_;
   std::string kickoff_topic_, leg_command_topic_;
-  ros::Publisher config_pub_, tf_pub_, joints_pub_, foot_wrench_pub_, leg_wrench_pub_, body_pose_pub_, foot_pose_pub_,
-      state_pub_, metrics_pub_;
+  ros::Publisher config_pub_, tf_pub_, joints_pub_, foot_wrench_pub_, sole_wrench_pub_, leg_wrench_pub_, body_pose_pub_,
+      foot_pose_pub_, state_pub_, metrics_pub_;
 };
 
 }  // namespace granular_hopper_ros

@@ -15,6 +15,7 @@
 #include "granular_hopper/core/plate_trial.h"
 #include "granular_hopper/plate_scenario.h"
 #include "granular_hopper/ros/bag_writer.h"
+#include "granular_hopper/ros/kickoff_results.h"
 #include "granular_hopper/ros/plate_topics.h"
 #include "granular_hopper/ros/sim_clock.h"
 
@@ -40,6 +41,7 @@ struct TerrainSimOptions {
   double start_time_s = 1.0;        // sim time of the first /clock (never 0: ROS reads 0 as "no time yet")
   int max_trials = 0;               // stop after this many trials; 0 = keep serving commands
   FrameIds frames;
+  bool end_launch = false;  // at a normal end, shut the parent roslaunch down (see launch_end.h)
 };
 
 /// Reads ~config (a scenario, normally rosparam-loaded from config/*.yaml) and the node's other parameters.
@@ -64,11 +66,13 @@ class TerrainSim {
   SimClock clock_;
   std::unique_ptr<BagWriter> bag_;
   std::unique_ptr<PlateTopics> topics_;
+  std::unique_ptr<KickoffResults> results_;
   std::unique_ptr<core::PlateBackend> backend_;
   ros::Subscriber command_sub_;
   std::deque<PendingTrial> queue_;
   std::uint32_t trials_done_ = 0;
   bool failed_ = false;
+  bool running_ = false;  // a trial is under way (commands accepted now wait behind it)
 };
 
 }  // namespace granular_hopper_ros
