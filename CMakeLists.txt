@@ -104,6 +104,7 @@ add_library(granular_hopper_ros
   src/ros/trial_bag.cpp
   src/ros/recording_bag.cpp
   src/ros/sim_clock.cpp
+  src/ros/trial_server.cpp
   src/ros/terrain_sim.cpp
   src/ros/robot_conversions.cpp
   src/ros/robot_topics.cpp

@@ -2,9 +2,12 @@
 
 #include <algorithm>
 #include <cmath>
+#include <set>
 
 #include <ros/callback_queue.h>
 #include <ros/package.h>
+#include <rosbag/bag.h>
+#include <rosbag/view.h>
 #include <xmlrpcpp/XmlRpcValue.h>
 
 #include "granular_hopper/core/errors.h"
@@ -48,6 +51,17 @@ std::string HopSummary(const robot::HopResult& r, robot::RobotPhase end) {
                   : ", lands NOT on its foot (pitch " + pitch + " at touch-down)");
 }
 
+// The model recorded in a replay bag ("" if it cannot be read or holds none).
+std::string RecordedConfig(const ros::NodeHandle& pnh) {
+  std::string bag;
+  if (!pnh.getParam("replay_bag", bag) || bag.empty()) return "";
+  try {
+    return ReadReplayBag(bag, "/kickoff").config_yaml;
+  } catch (const std::exception&) {
+    return "";  // the plate's replay reports what is wrong with the bag
+  }
+}
+
 }  // namespace
 
 bool HasRobotConfig(const ros::NodeHandle& pnh) {
@@ -56,42 +70,51 @@ bool HasRobotConfig(const ros::NodeHandle& pnh) {
     return tree.getType() == XmlRpc::XmlRpcValue::TypeStruct && tree.hasMember("robot");
   }
   std::string file;
-  if (!pnh.getParam("config_file", file) || file.empty()) return false;
   try {
-    return static_cast<bool>(core::LoadYamlFile(file)["robot"]);
+    if (pnh.getParam("config_file", file) && !file.empty()) return static_cast<bool>(core::LoadYamlFile(file)["robot"]);
+    const std::string recorded = RecordedConfig(pnh);
+    return !recorded.empty() && core::ParseYaml(recorded, "the replay bag's config")["robot"];
   } catch (const std::exception&) {
     return false;  // the plate loader reports what is wrong with the file
   }
 }
 
-HopperSimOptions ReadHopperSimOptions(const ros::NodeHandle& pnh) {
-  if (pnh.hasParam("replay_bag")) {
-    throw core::ConfigError("parameter " + pnh.resolveName("replay_bag") +
-                            ": replaying robot hops is not supported yet (plate trials only); play the bag with "
-                            "`rosbag play` to look at a recorded hop");
+std::vector<QueuedCommand> LoadRobotReplay(const HopperSimOptions& o, std::vector<RecordedLegCommand>* legs) {
+  ReplayLog log = ReadReplayBag(o.replay_bag, "/kickoff");
+  if (log.commands.empty()) throw std::runtime_error("replay bag '" + o.replay_bag + "' holds no command on /kickoff");
+  rosbag::Bag in;
+  in.open(o.replay_bag, rosbag::bagmode::Read);  // readable: ReadReplayBag has just read it
+  for (const rosbag::MessageInstance& m : rosbag::View(in, rosbag::TopicQuery(std::string("/hopper/leg_command")))) {
+    if (const auto c = m.instantiate<granular_hopper::LegCommand>()) legs->push_back({ToNanoseconds(m.getTime()), *c});
   }
-  RejectUnknownParams(
-      pnh, {"config", "config_file", "bag", "rate", "start_time", "max_trials", "world_frame", "tf_prefix", "lockstep",
-            "control_period", "command_timeout", "max_leg_force", "end_launch"});
+  return std::move(log.commands);
+}
+
+HopperSimOptions ReadHopperSimOptions(const ros::NodeHandle& pnh) {
+  std::set<std::string> known = TrialServerParams();
+  known.insert({"config", "config_file", "replay_bag", "world_frame", "tf_prefix", "lockstep", "control_period",
+                "command_timeout", "max_leg_force"});
+  RejectUnknownParams(pnh, known);
   HopperSimOptions o;
-  o.bag_path = GetString(pnh, "bag", "", true);
-  o.rate = GetDouble(pnh, "rate", o.rate, Interval::Closed(0.0, 1e6), "");
-  o.start_time_s = GetDouble(pnh, "start_time", o.start_time_s, Interval{0.0, 4.0e9, true, false}, "s");
-  o.max_trials = GetInt(pnh, "max_trials", o.max_trials, 0, 1000000);
+  o.server = ReadTrialServerOptions(pnh);
   o.lockstep = GetBool(pnh, "lockstep", o.lockstep);
   o.control_period_s = GetDouble(pnh, "control_period", o.control_period_s, Interval{0.0, 1.0, true, false}, "s");
   o.command_timeout_s = GetDouble(pnh, "command_timeout", o.command_timeout_s, Interval{0.0, 3600.0, true, false}, "s");
   o.max_leg_force_N = GetDouble(pnh, "max_leg_force", o.max_leg_force_N, Interval::Positive(), "N");
   o.world_frame = GetString(pnh, "world_frame", o.world_frame, false);
   o.tf_prefix = GetString(pnh, "tf_prefix", o.tf_prefix, true);
-  o.end_launch = GetBool(pnh, "end_launch", o.end_launch);
 
+  o.replay_bag = GetString(pnh, "replay_bag", "", true);
   XmlRpc::XmlRpcValue tree;
+  const std::string config_dir = ros::package::getPath("granular_hopper") + "/config";
   if (pnh.getParam("config", tree)) {
     o.scenario_source = "parameter " + pnh.resolveName("config");
     // A config loaded with rosparam has no file: a relative URDF path is taken from the package's config/.
-    o.scenario = granular_hopper::LoadRobotScenario(ToYaml(tree), o.scenario_source,
-                                                    ros::package::getPath("granular_hopper") + "/config");
+    o.scenario = granular_hopper::LoadRobotScenario(ToYaml(tree), o.scenario_source, config_dir);
+  } else if (!pnh.hasParam("config_file") && !o.replay_bag.empty()) {
+    o.scenario_source = "the config recorded in '" + o.replay_bag + "'";
+    o.scenario = granular_hopper::LoadRobotScenario(core::ParseYaml(RecordedConfig(pnh), o.scenario_source),
+                                                    o.scenario_source, config_dir);
   } else {
     const std::string file = GetString(pnh, "config_file", "", false);
     o.scenario_source = "'" + file + "'";
@@ -107,44 +130,61 @@ HopperSimOptions ReadHopperSimOptions(const ros::NodeHandle& pnh) {
   return o;
 }
 
-HopperSim::HopperSim(ros::NodeHandle nh, HopperSimOptions options)
-    : nh_(nh), options_(std::move(options)), clock_(nh_, options_.rate, options_.start_time_s) {
+HopperSim::HopperSim(ros::NodeHandle nh, HopperSimOptions options, SimClock& clock)
+    : nh_(nh), options_(std::move(options)), clock_(clock) {
   params_ = granular_hopper::MakeHopperParams(options_.scenario);
   robot_ = std::make_unique<robot::HopperDynamics>(params_);
   // Stand at the default angle now: a default that puts the foot above the surface stops the node here.
   robot_->Stand(options_.scenario.kick_angle_rad - M_PI / 2);
-  if (!options_.bag_path.empty()) bag_ = std::make_unique<BagWriter>(options_.bag_path);
-  topics_ = std::make_unique<RobotTopics>(
-      nh_, MakeRobotFrameIds(robot_->params().model, options_.world_frame, options_.tf_prefix), robot_->params().model,
-      bag_.get());
-  results_ = std::make_unique<KickoffResults>(nh_, bag_.get());
-  kickoff_sub_ = nh_.subscribe("kickoff", 100, &HopperSim::OnKickoff, this);
-  leg_sub_ = nh_.subscribe("hopper/leg_command", 1000, &HopperSim::OnLegCommand, this);
+  if (!options_.replay_bag.empty() && options_.lockstep) {
+    ROS_WARN("terrain_sim: a replay takes its leg commands from the bag; lockstep is off");
+    options_.lockstep = false;
+  }
   ROS_INFO("terrain_sim: hopping robot, %.3f kg, %s drive, on the reduced-order terrain (from %s)", robot_->TotalMass(),
            options_.scenario.drive.c_str(), options_.scenario_source.c_str());
   if (options_.lockstep) {
     ROS_INFO("terrain_sim: lockstep with the controller every %.4g s (physics dt %.3g s), command timeout %.3g s",
              options_.control_period_s, robot_->dt_s(), options_.command_timeout_s);
   }
-  if (bag_) ROS_INFO("terrain_sim: recording to %s", bag_->path().c_str());
 }
 
-void HopperSim::OnKickoff(const granular_hopper::KickoffProfile::ConstPtr& msg) {
-  try {
-    PendingHop p{*msg, RobotDriveOf(*msg, ConfiguredDrive(options_.scenario)), std::nullopt};
-    // A spring release reads only the angle: the profile's fields are the actuator's.
-    if (p.drive == robot::LegDrive::kForceProfile) {
-      p.profile = FromMsg(*msg);
-    } else {
-      core::RequireKickoffAngle(msg->angle);
-    }
-    ROS_INFO("terrain_sim: accepted kick-off: %s", DescribeKickoff(p.msg, p.drive).c_str());
-    results_->Accepted(*msg, static_cast<std::uint32_t>(queue_.size()) + (running_ ? 1 : 0), clock_.Now());
-    queue_.push_back(std::move(p));
-  } catch (const core::InvalidArgument& e) {
-    ROS_ERROR("terrain_sim: refused kick-off command: %s", e.what());
-    results_->Refused(*msg, e.what(), clock_.Now());
+void HopperSim::Advertise(ros::NodeHandle& nh, BagWriter* bag) {
+  topics_ = std::make_unique<RobotTopics>(
+      nh, MakeRobotFrameIds(robot_->params().model, options_.world_frame, options_.tf_prefix), robot_->params().model,
+      bag);
+  if (options_.replay_bag.empty()) leg_sub_ = nh.subscribe("hopper/leg_command", 1000, &HopperSim::OnLegCommand, this);
+}
+
+void HopperSim::ReplayLegCommands(std::vector<RecordedLegCommand> legs) {
+  replay_legs_.emplace(legs.begin(), legs.end());
+}
+
+void HopperSim::ApplyRecordedLegCommands() {
+  // As live, where a command is recorded at the control tick it arrived at and applies from that tick on.
+  while (!replay_legs_->empty() && replay_legs_->front().applied_ns <= clock_.now_ns()) {
+    const RecordedLegCommand c = replay_legs_->front();
+    replay_legs_->pop_front();
+    if (ToRosTime(c.applied_ns) < hop_start_) continue;  // answered a state after the hop's stance
+    held_command_N_ = c.msg.leg_force;
+    topics_->RecordLegCommand(c.msg, clock_.Now());
   }
+}
+
+std::string HopperSim::Check(const granular_hopper::KickoffProfile& msg) const {
+  const robot::LegDrive drive = RobotDriveOf(msg, ConfiguredDrive(options_.scenario));
+  // A spring release reads only the angle: the profile's fields are the actuator's.
+  if (drive == robot::LegDrive::kForceProfile) {
+    FromMsg(msg);
+  } else {
+    core::RequireKickoffAngle(msg.angle);
+  }
+  return DescribeKickoff(msg, drive);
+}
+
+std::string HopperSim::ConfigYaml() const { return core::EmitYaml(granular_hopper::ToYaml(options_.scenario)); }
+
+void HopperSim::PublishIdle(const ros::Time& stamp) {
+  topics_->PublishPose(stamp, robot::SampleOf(*robot_, robot::RobotPhase::kStanding));
 }
 
 void HopperSim::OnLegCommand(const granular_hopper::LegCommand::ConstPtr& msg) {
@@ -226,26 +266,22 @@ void HopperSim::AwaitController() {
   }
 }
 
-void HopperSim::RunHop(const PendingHop& p) {
-  const std::uint32_t index = trials_done_ + 1;
+TrialEnd HopperSim::Run(const granular_hopper::KickoffProfile& msg, std::uint32_t index,
+                        const std::function<void()>& started) {
+  const robot::LegDrive drive = RobotDriveOf(msg, ConfiguredDrive(options_.scenario));
+  std::optional<core::KickoffProfile> profile;
+  if (drive == robot::LegDrive::kForceProfile) profile = FromMsg(msg);  // checked when it was accepted
   const double default_psi = options_.scenario.kick_angle_rad - M_PI / 2;
   std::optional<robot::Hop> hop;
   try {
-    hop.emplace(*robot_, p.msg.angle, p.drive, p.profile, options_.scenario.hop);
+    hop.emplace(*robot_, msg.angle, drive, profile, options_.scenario.hop);
   } catch (const core::InvalidArgument& e) {
     ROS_ERROR("terrain_sim: refused kick-off command: %s", e.what());
-    results_->Refused(p.msg, e.what(), clock_.Now());
     robot_->Stand(default_psi);  // the refused stand may have moved it
-    return;
+    return {TrialEnd::Kind::kRefused, e.what()};
   }
-  running_ = true;
-  struct NotRunning {
-    bool& running;
-    ~NotRunning() { running = false; }
-  } not_running{running_};
   const std::int64_t start_ns = clock_.now_ns();
-  topics_->RecordKickoff(p.msg, clock_.Now());
-  results_->Started(p.msg, index, clock_.Now());
+  started();
   held_command_N_ = 0.0;
   hop_start_ = clock_.Now();  // commands stamped before this hop are stale
   awaited_tick_ = hop_start_;
@@ -258,7 +294,7 @@ void HopperSim::RunHop(const PendingHop& p) {
   const std::int64_t publish_every =
       std::max<std::int64_t>(1, std::llround(1.0 / (options_.scenario.publish_rate_hz * dt)));
   const double release_x = hop->ReleaseSoleX();
-  ROS_INFO("terrain_sim: hop %u: %s", index, DescribeKickoff(p.msg, p.drive).c_str());
+  ROS_INFO("terrain_sim: hop %u: %s", index, DescribeKickoff(msg, drive).c_str());
   auto stamp_at = [&](double t_s) -> std::int64_t { return start_ns + std::llround(t_s * 1e9); };
 
   clock_.StartPacing();
@@ -281,6 +317,7 @@ void HopperSim::RunHop(const PendingHop& p) {
           } else {
             ros::spinOnce();
           }
+          if (replay_legs_) ApplyRecordedLegCommands();
           robot_->SetLegCommand(held_command_N_);
         }
       }
@@ -289,16 +326,12 @@ void HopperSim::RunHop(const PendingHop& p) {
     }
   } catch (const core::SimulationError& e) {
     ROS_ERROR("terrain_sim: hop %u stopped: %s", index, e.what());
-    results_->Failed(p.msg, index, e.what(), clock_.Now());
-    ++trials_done_;
-    failed_ = true;
     robot_->Stand(default_psi);
-    return;
+    return {TrialEnd::Kind::kFailed, e.what()};
   }
   if (!hop->Done()) {
     ROS_WARN("terrain_sim: hop %u interrupted at t = %.4f s", index, robot_->state().t_s);
-    results_->Failed(p.msg, index, "interrupted at t = " + core::FormatShort(robot_->state().t_s) + " s", clock_.Now());
-    return;
+    return {TrialEnd::Kind::kInterrupted, "interrupted at t = " + core::FormatShort(robot_->state().t_s) + " s"};
   }
   // The ballistic flight in closed form, published at the publish rate so that rviz and bags show it.
   robot::HopSample last = hop->Sample();
@@ -319,16 +352,16 @@ void HopperSim::RunHop(const PendingHop& p) {
   clock_.Set(std::max(clock_.now_ns(), stamp_at(last.t_s)));
   topics_->PublishSample(clock_.Now(), last, hop->result(), release_x, index, true);
   topics_->PublishState(clock_.Now(), last, index);
-  ++trials_done_;
   LogSummary(hop->result(), hop->phase(), index);
-  results_->Finished(p.msg, index, HopSummary(hop->result(), hop->phase()), clock_.Now());
   if (options_.lockstep && missed_ticks_ > 0) {
     ROS_WARN(
         "terrain_sim: lockstep: %u of %lld control periods of hop %u had no leg command in time; the last "
         "command was held for them",
         missed_ticks_, static_cast<long long>(ticks), index);
   }
+  const std::string summary = HopSummary(hop->result(), hop->phase());
   robot_->Stand(default_psi);
+  return {TrialEnd::Kind::kFinished, summary};
 }
 
 void HopperSim::LogSummary(const robot::HopResult& r, robot::RobotPhase end, std::uint32_t index) const {
@@ -357,30 +390,6 @@ void HopperSim::LogSummary(const robot::HopResult& r, robot::RobotPhase end, std
         "level), so its body meets the ground first",
         core::RadToDeg(r.touchdown_pitch_rad), core::RadToDeg(robot::kUprightPitchRad));
   }
-}
-
-int HopperSim::Run() {
-  clock_.Set(clock_.now_ns());
-  topics_->PublishConfig(core::EmitYaml(granular_hopper::ToYaml(options_.scenario)), clock_.Now());
-  while (!StopRequested() && ros::ok()) {
-    ros::spinOnce();
-    if (!queue_.empty()) {
-      const PendingHop next = std::move(queue_.front());
-      queue_.pop_front();
-      RunHop(next);
-      if (options_.max_trials > 0 && static_cast<int>(trials_done_) >= options_.max_trials) {
-        LetPublishersDrain();  // the last trial's final messages, before the node exits
-        break;
-      }
-      continue;
-    }
-    if (clock_.IdleTick()) topics_->PublishPose(clock_.Now(), robot::SampleOf(*robot_, robot::RobotPhase::kStanding));
-  }
-  if (bag_) {
-    bag_->Close();
-    ROS_INFO("terrain_sim: wrote %zu messages to %s", bag_->count(), bag_->path().c_str());
-  }
-  return failed_ ? 1 : 0;
 }
 
 }  // namespace granular_hopper_ros

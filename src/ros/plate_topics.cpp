@@ -5,7 +5,6 @@
 #include <geometry_msgs/WrenchStamped.h>
 #include <granular_hopper/HopMetrics.h>
 #include <granular_hopper/PlateContact.h>
-#include <std_msgs/String.h>
 #include <tf2_msgs/TFMessage.h>
 
 #include "granular_hopper/ros/conversions.h"
@@ -13,7 +12,6 @@
 namespace granular_hopper_ros {
 
 PlateTopics::PlateTopics(ros::NodeHandle& nh, FrameIds frames, BagWriter* bag) : frames_(std::move(frames)), bag_(bag) {
-  config_pub_ = nh.advertise<std_msgs::String>("granular_hopper/config", 1, /*latch=*/true);
   tf_pub_ = nh.advertise<tf2_msgs::TFMessage>("/tf", 1000);
   contact_pub_ = nh.advertise<granular_hopper::PlateContact>("plate/contact", 1000);
   terrain_wrench_pub_ = nh.advertise<geometry_msgs::WrenchStamped>("plate/terrain_wrench", 1000);
@@ -23,23 +21,12 @@ PlateTopics::PlateTopics(ros::NodeHandle& nh, FrameIds frames, BagWriter* bag) :
   metrics_pub_ = nh.advertise<granular_hopper::HopMetrics>("hop/metrics", 1000);
   particles_pub_ = nh.advertise<sensor_msgs::PointCloud2>("terrain/particles", 10);
   markers_pub_ = nh.advertise<visualization_msgs::MarkerArray>("terrain/added_mass", 10);
-  command_topic_ = nh.resolveName("kickoff");
 }
 
 template <typename M>
 void PlateTopics::Send(ros::Publisher& pub, const M& msg, const ros::Time& stamp) {
   pub.publish(msg);
   if (bag_) bag_->Write(pub.getTopic(), stamp, msg);
-}
-
-void PlateTopics::PublishConfig(const std::string& yaml, const ros::Time& stamp) {
-  std_msgs::String m;
-  m.data = yaml;
-  Send(config_pub_, m, stamp);
-}
-
-void PlateTopics::RecordCommand(const granular_hopper::KickoffProfile& msg, const ros::Time& start) {
-  if (bag_) bag_->Write(command_topic_, start, msg);
 }
 
 void PlateTopics::PublishParticles(const ros::Time& stamp, const core::ParticleView& grains,

@@ -2,13 +2,11 @@
 
 #include <granular_hopper/HopMetrics.h>
 #include <granular_hopper/HopperState.h>
-#include <std_msgs/String.h>
 
 namespace granular_hopper_ros {
 
 RobotTopics::RobotTopics(ros::NodeHandle& nh, RobotFrameIds frames, const robot::HopperModel& model, BagWriter* bag)
     : frames_(std::move(frames)), model_(model), bag_(bag) {
-  config_pub_ = nh.advertise<std_msgs::String>("granular_hopper/config", 1, /*latch=*/true);
   tf_pub_ = nh.advertise<tf2_msgs::TFMessage>("/tf", 1000);
   joints_pub_ = nh.advertise<sensor_msgs::JointState>("joint_states", 1000);
   foot_wrench_pub_ = nh.advertise<geometry_msgs::WrenchStamped>("hopper/foot_wrench", 1000);
@@ -18,7 +16,6 @@ RobotTopics::RobotTopics(ros::NodeHandle& nh, RobotFrameIds frames, const robot:
   foot_pose_pub_ = nh.advertise<geometry_msgs::PoseStamped>("hopper/foot_pose", 1000);
   state_pub_ = nh.advertise<granular_hopper::HopperState>("hopper/state", 1000);
   metrics_pub_ = nh.advertise<granular_hopper::HopMetrics>("hop/metrics", 1000);
-  kickoff_topic_ = nh.resolveName("kickoff");
   leg_command_topic_ = nh.resolveName("hopper/leg_command");
 }
 
@@ -26,16 +23,6 @@ template <typename M>
 void RobotTopics::Send(ros::Publisher& pub, const M& msg, const ros::Time& stamp) {
   pub.publish(msg);
   if (bag_) bag_->Write(pub.getTopic(), stamp, msg);
-}
-
-void RobotTopics::PublishConfig(const std::string& yaml, const ros::Time& stamp) {
-  std_msgs::String m;
-  m.data = yaml;
-  Send(config_pub_, m, stamp);
-}
-
-void RobotTopics::RecordKickoff(const granular_hopper::KickoffProfile& msg, const ros::Time& stamp) {
-  if (bag_) bag_->Write(kickoff_topic_, stamp, msg);
 }
 
 void RobotTopics::RecordLegCommand(const granular_hopper::LegCommand& msg, const ros::Time& stamp) {

@@ -1,9 +1,8 @@
 #include "granular_hopper/ros/terrain_sim.h"
 
 #include <cmath>
+#include <set>
 
-#include <rosbag/view.h>
-#include <std_msgs/String.h>
 #include <xmlrpcpp/XmlRpcValue.h>
 
 #include "granular_hopper/core/errors.h"
@@ -20,7 +19,6 @@ using core::Interval;
 namespace {
 
 constexpr double kProgressPeriodS = 2.0;  // wall seconds between progress lines of a long trial
-const char* kConfigTopic = "/granular_hopper/config";
 
 std::string DescribeProfile(const core::KickoffProfile& p) {
   const std::string angle = FormatNumber(std::round(core::RadToDeg(p.angle_rad()) * 1000.0) / 1000.0) + " deg";
@@ -34,19 +32,16 @@ std::string DescribeProfile(const core::KickoffProfile& p) {
 }  // namespace
 
 TerrainSimOptions ReadTerrainSimOptions(const ros::NodeHandle& pnh) {
-  RejectUnknownParams(pnh, {"config", "config_file", "bag", "replay_bag", "replay_topic", "rate", "start_time",
-                            "max_trials", "world_frame", "plate_frame", "particles_rate", "end_launch"});
+  std::set<std::string> known = TrialServerParams();
+  known.insert({"config", "config_file", "replay_bag", "replay_topic", "world_frame", "plate_frame", "particles_rate"});
+  RejectUnknownParams(pnh, known);
   TerrainSimOptions o;
-  o.bag_path = GetString(pnh, "bag", "", true);
+  o.server = ReadTrialServerOptions(pnh);
   o.replay_bag = GetString(pnh, "replay_bag", "", true);
   o.replay_topic = GetString(pnh, "replay_topic", o.replay_topic, false);
-  o.rate = GetDouble(pnh, "rate", o.rate, Interval::Closed(0.0, 1e6), "");
-  o.start_time_s = GetDouble(pnh, "start_time", o.start_time_s, Interval{0.0, 4.0e9, true, false}, "s");
-  o.max_trials = GetInt(pnh, "max_trials", o.max_trials, 0, 1000000);
   o.particles_rate_hz = GetDouble(pnh, "particles_rate", o.particles_rate_hz, Interval::Closed(0.0, 1e6), "Hz");
   o.frames.world = GetString(pnh, "world_frame", o.frames.world, false);
   o.frames.plate = GetString(pnh, "plate_frame", o.frames.plate, false);
-  o.end_launch = GetBool(pnh, "end_launch", o.end_launch);
 
   const std::string config_file = GetString(pnh, "config_file", "", true);
   XmlRpc::XmlRpcValue tree;
@@ -64,9 +59,32 @@ TerrainSimOptions ReadTerrainSimOptions(const ros::NodeHandle& pnh) {
   return o;
 }
 
-TerrainSim::TerrainSim(ros::NodeHandle nh, TerrainSimOptions options)
-    : nh_(nh), options_(std::move(options)), clock_(nh_, options_.rate, options_.start_time_s) {
-  if (!options_.replay_bag.empty()) LoadReplay();
+std::vector<QueuedCommand> LoadPlateReplay(TerrainSimOptions& o) {
+  ReplayLog log = ReadReplayBag(o.replay_bag, o.replay_topic);
+  if (log.commands.empty()) {
+    throw std::runtime_error("replay bag '" + o.replay_bag + "' holds no command on " + o.replay_topic);
+  }
+  if (o.scenario_source.empty()) {
+    if (log.config_yaml.empty()) {
+      throw std::runtime_error("replay bag '" + o.replay_bag +
+                               "' has no /granular_hopper/config and no ~config was given: the model to replay with "
+                               "is unknown");
+    }
+    o.scenario_source = "the config recorded in '" + o.replay_bag + "'";
+    const YAML::Node recorded = core::ParseYaml(log.config_yaml, o.scenario_source);
+    if (recorded["robot"]) {
+      // The node replays a robot bag in robot mode (HasRobotConfig reads the bag); a plate replay cannot run it.
+      throw core::ConfigError("replay bag '" + o.replay_bag +
+                              "' is a robot hop, and this simulator was started for plate trials; give no ~config "
+                              "(the bag's own is used) or a robot config");
+    }
+    o.scenario = granular_hopper::LoadPlateScenario(recorded, o.scenario_source);
+  }
+  return std::move(log.commands);
+}
+
+TerrainSim::TerrainSim(ros::NodeHandle nh, TerrainSimOptions options, SimClock& clock)
+    : nh_(nh), options_(std::move(options)), clock_(clock) {
   // A DEM bed can take minutes to prepare the first time (then it comes from the cache): say how it goes.
   ros::WallTime last_note = ros::WallTime::now();
   backend_ = granular_hopper::MakePlateBackend(
@@ -76,97 +94,33 @@ TerrainSim::TerrainSim(ros::NodeHandle nh, TerrainSimOptions options)
         ROS_INFO("terrain_sim: preparing the bed: %s %.0f%%, kinetic energy %.3g J per grain", phase.c_str(),
                  100.0 * fraction, ke_per_grain);
       });
-  if (!options_.bag_path.empty()) bag_ = std::make_unique<BagWriter>(options_.bag_path);
-  topics_ = std::make_unique<PlateTopics>(nh_, options_.frames, bag_.get());
-  results_ = std::make_unique<KickoffResults>(nh_, bag_.get());
-  if (options_.replay_bag.empty()) {
-    command_sub_ = nh_.subscribe("kickoff", 100, &TerrainSim::OnCommand, this);
-  }
   ROS_INFO("terrain_sim: %s (from %s)", backend_->Describe().c_str(), options_.scenario_source.c_str());
-  if (bag_) ROS_INFO("terrain_sim: recording to %s", bag_->path().c_str());
 }
 
-void TerrainSim::LoadReplay() {
-  rosbag::Bag in;
-  try {
-    in.open(options_.replay_bag, rosbag::bagmode::Read);
-  } catch (const rosbag::BagException& e) {
-    throw std::runtime_error("cannot read replay bag '" + options_.replay_bag + "': " + e.what());
-  }
-  std::string recorded_config;
-  for (const rosbag::MessageInstance& m : rosbag::View(in, rosbag::TopicQuery({kConfigTopic, options_.replay_topic}))) {
-    if (m.getTopic() == kConfigTopic) {
-      if (auto s = m.instantiate<std_msgs::String>(); s && recorded_config.empty()) recorded_config = s->data;
-      continue;
-    }
-    const auto cmd = m.instantiate<granular_hopper::KickoffProfile>();
-    if (!cmd) continue;
-    try {
-      queue_.push_back({*cmd, FromPlateMsg(*cmd), ToNanoseconds(m.getTime())});
-    } catch (const core::InvalidArgument& e) {
-      ROS_ERROR("terrain_sim: skipping the recorded command at %.6f s in %s: %s", m.getTime().toSec(),
-                options_.replay_bag.c_str(), e.what());
-    }
-  }
-  if (queue_.empty()) {
-    throw std::runtime_error("replay bag '" + options_.replay_bag + "' holds no valid command on " +
-                             options_.replay_topic);
-  }
-  if (options_.scenario_source.empty()) {
-    if (recorded_config.empty()) {
-      throw std::runtime_error("replay bag '" + options_.replay_bag + "' has no " + std::string(kConfigTopic) +
-                               " and no ~config was given: the model to replay with is unknown");
-    }
-    options_.scenario_source = "the config recorded in '" + options_.replay_bag + "'";
-    const YAML::Node recorded = core::ParseYaml(recorded_config, options_.scenario_source);
-    if (recorded["robot"]) {
-      throw core::ConfigError("replay bag '" + options_.replay_bag +
-                              "' is a robot hop: replaying robot hops is not supported yet (plate trials only); "
-                              "play the bag with `rosbag play` to look at a recorded hop");
-    }
-    options_.scenario = granular_hopper::LoadPlateScenario(recorded, options_.scenario_source);
-  }
-  ROS_INFO("terrain_sim: replaying %zu command(s) from %s", queue_.size(), options_.replay_bag.c_str());
+void TerrainSim::Advertise(ros::NodeHandle& nh, BagWriter* bag) {
+  topics_ = std::make_unique<PlateTopics>(nh, options_.frames, bag);
 }
 
-void TerrainSim::OnCommand(const granular_hopper::KickoffProfile::ConstPtr& msg) {
-  try {
-    PendingTrial p{*msg, FromPlateMsg(*msg), std::nullopt};
-    ROS_INFO("terrain_sim: accepted kick-off: %s", DescribeProfile(p.profile).c_str());
-    results_->Accepted(*msg, static_cast<std::uint32_t>(queue_.size()) + (running_ ? 1 : 0), clock_.Now());
-    queue_.push_back(std::move(p));
-  } catch (const core::InvalidArgument& e) {
-    ROS_ERROR("terrain_sim: refused kick-off command: %s", e.what());
-    results_->Refused(*msg, e.what(), clock_.Now());
-  }
+std::string TerrainSim::Check(const granular_hopper::KickoffProfile& msg) const {
+  return DescribeProfile(FromPlateMsg(msg));
 }
 
-void TerrainSim::RunTrial(PendingTrial pending) {
-  const std::uint32_t index = trials_done_ + 1;
-  std::int64_t start_ns = clock_.now_ns();
-  if (pending.start_ns) {
-    if (*pending.start_ns >= start_ns) {
-      start_ns = *pending.start_ns;
-    } else {
-      ROS_WARN("terrain_sim: recorded start %.6f s is before the current sim time %.6f s; starting now",
-               *pending.start_ns * 1e-9, start_ns * 1e-9);
-    }
-  }
-  clock_.Set(start_ns);
-  topics_->RecordCommand(pending.msg, ToRosTime(start_ns));
-  results_->Started(pending.msg, index, clock_.Now());
-  running_ = true;
-  struct NotRunning {
-    bool& running;
-    ~NotRunning() { running = false; }
-  } not_running{running_};
+std::string TerrainSim::ConfigYaml() const { return core::EmitYaml(granular_hopper::ToYaml(options_.scenario)); }
+
+void TerrainSim::PublishIdle(const ros::Time& stamp) { topics_->PublishTransform(stamp, backend_->State()); }
+
+TrialEnd TerrainSim::Run(const granular_hopper::KickoffProfile& msg, std::uint32_t index,
+                         const std::function<void()>& started) {
+  const core::KickoffProfile profile = FromPlateMsg(msg);  // checked when it was accepted
+  const std::int64_t start_ns = clock_.now_ns();
+  started();
 
   const granular_hopper::SimulationConfig& sim = options_.scenario.simulation;
-  core::PlateTrial trial(*backend_, pending.profile, sim.post_drive_s);
-  const Eigen::Vector3d axis_W = pending.profile.Axis_W();
+  core::PlateTrial trial(*backend_, profile, sim.post_drive_s);
+  const Eigen::Vector3d axis_W = profile.Axis_W();
   const double dt = trial.TimeStep();
   const std::int64_t publish_every = std::max<std::int64_t>(1, std::llround(1.0 / (sim.publish_rate_hz * dt)));
-  ROS_INFO("terrain_sim: trial %u: %s, %lld steps of %s s", index, DescribeProfile(pending.profile).c_str(),
+  ROS_INFO("terrain_sim: trial %u: %s, %lld steps of %s s", index, DescribeProfile(profile).c_str(),
            static_cast<long long>(trial.TotalSteps()), core::FormatShort(dt).c_str());
 
   clock_.StartPacing();
@@ -205,25 +159,17 @@ void TerrainSim::RunTrial(PendingTrial pending) {
   } catch (const core::SimulationError& e) {
     ROS_ERROR("terrain_sim: trial %u stopped: %s", index, e.what());
     publish(true);
-    results_->Failed(pending.msg, index, e.what(), clock_.Now());
-    ++trials_done_;
-    failed_ = true;
-    return;
+    return {TrialEnd::Kind::kFailed, e.what()};
   }
   if (!trial.Done()) {
     ROS_WARN("terrain_sim: trial %u interrupted at t = %.4f s", index, trial.State().t_s);
-    results_->Failed(pending.msg, index, "interrupted at t = " + core::FormatShort(trial.State().t_s) + " s",
-                     clock_.Now());
-    return;
+    return {TrialEnd::Kind::kInterrupted, "interrupted at t = " + core::FormatShort(trial.State().t_s) + " s"};
   }
-  ++trials_done_;
   LogSummary(trial, index);
   const core::HopMetrics& m = trial.Metrics();
-  results_->Finished(pending.msg, index,
-                     "final depth " + core::FormatShort(m.depth_m * 1e3) + " mm, peak intrusion speed " +
-                         core::FormatShort(m.peak_intrusion_speed_mps) + " m/s, mean effective friction " +
-                         core::FormatShort(m.mean_mu_eff),
-                     clock_.Now());
+  return {TrialEnd::Kind::kFinished, "final depth " + core::FormatShort(m.depth_m * 1e3) +
+                                         " mm, peak intrusion speed " + core::FormatShort(m.peak_intrusion_speed_mps) +
+                                         " m/s, mean effective friction " + core::FormatShort(m.mean_mu_eff)};
 }
 
 void TerrainSim::LogSummary(const core::PlateTrial& trial, std::uint32_t index) const {
@@ -239,33 +185,6 @@ void TerrainSim::LogSummary(const core::PlateTrial& trial, std::uint32_t index) 
   } else {
     ROS_INFO("  added mass (estimate)    %8.3f kg", m.added_mass_kg);
   }
-}
-
-int TerrainSim::Run() {
-  clock_.Set(clock_.now_ns());
-  const ros::Time start = clock_.Now();
-  topics_->PublishConfig(core::EmitYaml(granular_hopper::ToYaml(options_.scenario)), start);
-  const bool replay = !options_.replay_bag.empty();
-  while (!StopRequested() && ros::ok()) {
-    ros::spinOnce();
-    if (!queue_.empty()) {
-      PendingTrial next = std::move(queue_.front());
-      queue_.pop_front();
-      RunTrial(std::move(next));
-      if (options_.max_trials > 0 && static_cast<int>(trials_done_) >= options_.max_trials) {
-        LetPublishersDrain();  // the last trial's final messages, before the node exits
-        break;
-      }
-      continue;
-    }
-    if (replay) break;
-    if (clock_.IdleTick()) topics_->PublishTransform(clock_.Now(), backend_->State());
-  }
-  if (bag_) {
-    bag_->Close();
-    ROS_INFO("terrain_sim: wrote %zu messages to %s", bag_->count(), bag_->path().c_str());
-  }
-  return failed_ ? 1 : 0;
 }
 
 }  // namespace granular_hopper_ros

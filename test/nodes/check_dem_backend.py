@@ -53,7 +53,12 @@ class DemBackend(unittest.TestCase):
         self.assertTrue(any(m.markers and m.markers[0].points for m in markers), "empty added-mass region")
         final = [m for m in metrics if m.final][-1]
         self.assertGreater(final.axis_travel, 0.002)
-        self.assertGreater(final.added_mass, 0.0)
+        # Grains move with the plate during the drive; as it stops, eq. 2 with its floor speed lets them go (the bare
+        # ratio would count every slow grain).
+        in_drive = [m.added_mass for m in metrics if 0.0 < m.time <= 0.05 and not math.isnan(m.added_mass)]
+        self.assertGreater(max(in_drive), 0.0)
+        self.assertTrue(math.isfinite(final.added_mass))
+        self.assertLessEqual(final.added_mass, max(in_drive))
         self.assertTrue(math.isnan(final.efficiency))
         loaded = [c for c in contact if c.n_bottom > 1.0]
         self.assertTrue(loaded)

@@ -8,6 +8,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include <ros/ros.h>
 
@@ -15,20 +16,16 @@
 #include <granular_hopper/LegCommand.h>
 
 #include "granular_hopper/robot_scenario.h"
-#include "granular_hopper/ros/bag_writer.h"
-#include "granular_hopper/ros/kickoff_results.h"
 #include "granular_hopper/ros/robot_topics.h"
-#include "granular_hopper/ros/sim_clock.h"
+#include "granular_hopper/ros/trial_server.h"
 
 namespace granular_hopper_ros {
 
 struct HopperSimOptions {
   granular_hopper::RobotScenario scenario;
   std::string scenario_source;  // for logs
-  std::string bag_path;         // empty: no recording
-  double rate = 0.0;            // real-time factor; 0 = as fast as possible
-  double start_time_s = 1.0;
-  int max_trials = 0;  // 0 = keep serving kick-off commands
+  TrialServerOptions server;
+  std::string replay_bag;  // non-empty: run the hops recorded there (kick-offs and leg commands), then exit
   // Lockstep: every control period the simulator publishes /hopper/state and waits (up to command_timeout of wall
   // time) for a LegCommand stamped with it. Free-running: commands apply at the next control period.
   bool lockstep = false;
@@ -37,30 +34,39 @@ struct HopperSimOptions {
   double max_leg_force_N = 2000.0;
   std::string world_frame = "world";
   std::string tf_prefix;
-  bool end_launch = false;  // at a normal end, shut the parent roslaunch down (see launch_end.h)
 };
 
-/// True when the node's config (~config or ~config_file) has a `robot` section.
+/// True when the node's config (~config or ~config_file, else the model recorded in ~replay_bag) has a `robot`
+/// section.
 bool HasRobotConfig(const ros::NodeHandle& pnh);
+/// A leg command as the bag recorded it: when it was applied.
+struct RecordedLegCommand {
+  std::int64_t applied_ns;
+  granular_hopper::LegCommand msg;
+};
+/// The kick-offs of options.replay_bag; its leg commands go to *legs. Throws std::runtime_error naming the bag.
+std::vector<QueuedCommand> LoadRobotReplay(const HopperSimOptions& options, std::vector<RecordedLegCommand>* legs);
 /// Throws core::ConfigError naming the bad parameter or config key.
 HopperSimOptions ReadHopperSimOptions(const ros::NodeHandle& pnh);
 
-class HopperSim {
+class HopperSim final : public TrialRunner {
  public:
   /// Loads the URDF, stands the robot at the default kick-off angle (a bad one throws) and advertises.
-  HopperSim(ros::NodeHandle nh, HopperSimOptions options);
-  /// Serves hops until max_trials or RequestStop(). Returns the process exit code.
-  int Run();
+  HopperSim(ros::NodeHandle nh, HopperSimOptions options, SimClock& clock);
+  /// A replay: these leg commands apply at the control tick of their recorded time, instead of a controller's.
+  void ReplayLegCommands(std::vector<RecordedLegCommand> legs);
+
+  void Advertise(ros::NodeHandle& nh, BagWriter* bag) override;
+  std::string Check(const granular_hopper::KickoffProfile& msg) const override;
+  TrialEnd Run(const granular_hopper::KickoffProfile& msg, std::uint32_t trial,
+               const std::function<void()>& started) override;
+  void PublishIdle(const ros::Time& stamp) override;
+  std::string ConfigYaml() const override;
 
  private:
-  struct PendingHop {
-    granular_hopper::KickoffProfile msg;
-    robot::LegDrive drive;
-    std::optional<granular_hopper::core::KickoffProfile> profile;
-  };
-  void OnKickoff(const granular_hopper::KickoffProfile::ConstPtr& msg);
   void OnLegCommand(const granular_hopper::LegCommand::ConstPtr& msg);
-  void RunHop(const PendingHop& pending);
+  /// Replay, at a control tick: the recorded leg commands due by now.
+  void ApplyRecordedLegCommands();
   /// Lockstep: spins until a command stamped in [tick, tick + control period) arrives, the timeout passes (warns,
   /// holds) or a stop. After 3 missed periods in a row it stops waiting for the rest of the hop.
   void AwaitCommand(const ros::Time& tick);
@@ -71,21 +77,16 @@ class HopperSim {
 
   ros::NodeHandle nh_;
   HopperSimOptions options_;
-  SimClock clock_;
+  SimClock& clock_;
   robot::HopperParams params_;
   std::unique_ptr<robot::HopperDynamics> robot_;
-  std::unique_ptr<BagWriter> bag_;
   std::unique_ptr<RobotTopics> topics_;
-  std::unique_ptr<KickoffResults> results_;
-  ros::Subscriber kickoff_sub_, leg_sub_;
-  std::deque<PendingHop> queue_;
+  ros::Subscriber leg_sub_;
+  std::optional<std::deque<RecordedLegCommand>> replay_legs_;
   double held_command_N_ = 0.0;
   ros::Time hop_start_, awaited_tick_;
   bool tick_answered_ = false, gave_up_ = false, warned_stamp_ = false;
-  std::uint32_t trials_done_ = 0;
   std::uint32_t missed_ticks_ = 0, consecutive_misses_ = 0;
-  bool failed_ = false;
-  bool running_ = false;  // a hop is under way (commands accepted now wait behind it)
 };
 
 }  // namespace granular_hopper_ros

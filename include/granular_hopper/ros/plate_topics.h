@@ -29,10 +29,6 @@ class PlateTopics {
   /// bag may be null (no recording).
   PlateTopics(ros::NodeHandle& nh, FrameIds frames, BagWriter* bag);
 
-  /// Latched: the effective scenario YAML, so any later subscriber or bag reader knows the model.
-  void PublishConfig(const std::string& yaml, const ros::Time& stamp);
-  /// Records an accepted command in the bag at the time its trial starts (replay reads it back from there).
-  void RecordCommand(const granular_hopper::KickoffProfile& msg, const ros::Time& start);
   /// Only the plate's tf: while idle rviz still shows the plate; metrics belong to trials.
   void PublishTransform(const ros::Time& stamp, const core::PlateState& state);
   /// tf, contact, wrenches, pose, twist and metrics of one instant.
@@ -40,8 +36,6 @@ class PlateTopics {
                     const core::HopMetrics& metrics, std::uint32_t trial, bool final);
   /// The grain field (PointCloud2) and the added-mass region (MarkerArray), for backends with grains.
   void PublishParticles(const ros::Time& stamp, const core::ParticleView& grains, const core::PlateState& state);
-  std::string CommandTopic() const { return command_topic_; }
-  std::string ConfigTopic() const { return config_pub_.getTopic(); }
 
  private:
   template <typename M>
@@ -49,9 +43,8 @@ class PlateTopics {
 
   FrameIds frames_;
   BagWriter* bag_;
-  std::string command_topic_;
-  ros::Publisher config_pub_, tf_pub_, contact_pub_, terrain_wrench_pub_, command_pub_, pose_pub_, twist_pub_,
-      metrics_pub_, particles_pub_, markers_pub_;
+  ros::Publisher tf_pub_, contact_pub_, terrain_wrench_pub_, command_pub_, pose_pub_, twist_pub_, metrics_pub_,
+      particles_pub_, markers_pub_;
 };
 
 }  // namespace granular_hopper_ros

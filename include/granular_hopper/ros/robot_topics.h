@@ -21,10 +21,7 @@ class RobotTopics {
   /// bag may be null (no recording).
   RobotTopics(ros::NodeHandle& nh, RobotFrameIds frames, const robot::HopperModel& model, BagWriter* bag);
 
-  /// Latched: the effective robot scenario YAML.
-  void PublishConfig(const std::string& yaml, const ros::Time& stamp);
-  /// Records an accepted kick-off at the time its hop starts, and each leg command when it is applied.
-  void RecordKickoff(const granular_hopper::KickoffProfile& msg, const ros::Time& stamp);
+  /// Records each leg command when it is applied.
   void RecordLegCommand(const granular_hopper::LegCommand& msg, const ros::Time& stamp);
   /// tf and joint_states only (the robot standing between hops).
   void PublishPose(const ros::Time& stamp, const robot::HopSample& s);
@@ -33,7 +30,6 @@ class RobotTopics {
                      double release_sole_x_m, std::uint32_t trial, bool final);
   /// The controller's tick (HopperState).
   void PublishState(const ros::Time& stamp, const robot::HopSample& s, std::uint32_t trial);
-  std::string KickoffTopic() const { return kickoff_topic_; }
   std::string LegCommandTopic() const { return leg_command_topic_; }
   std::uint32_t StateSubscribers() const { return state_pub_.getNumSubscribers(); }
 
@@ -44,8 +40,8 @@ class RobotTopics {
   RobotFrameIds frames_;
   const robot::HopperModel& model_;
   BagWriter* bag_;
-  std::string kickoff_topic_, leg_command_topic_;
-  ros::Publisher config_pub_, tf_pub_, joints_pub_, foot_wrench_pub_, sole_wrench_pub_, leg_wrench_pub_, body_pose_pub_,
+  std::string leg_command_topic_;
+  ros::Publisher tf_pub_, joints_pub_, foot_wrench_pub_, sole_wrench_pub_, leg_wrench_pub_, body_pose_pub_,
       foot_pose_pub_, state_pub_, metrics_pub_;
 };
 
