@@ -156,6 +156,16 @@ using rom::ExtraTerm;
 using rom::Feature;
 using rom::TermDirection;
 
+// Permanent deformation as support lost while withdrawing: the truth's spring alone (which would rebound the plate
+// elastically after the drive) less share x k x feature while moving out.
+void HideUnloadingLoss(ConcealedCase& c, const std::string& name, Feature feature, double share,
+                       const std::string& words) {
+  c.truth.terrain.plasticity.enabled = false;
+  const double k = c.truth.terrain.spring.stiffness_N_per_m;
+  HideExtra(c, "plastic_deformation", ExtraTerm(name, TermDirection::kNormal, {feature}, -share * k, false, true),
+            words);
+}
+
 struct CaseSpec {
   const char* name;
   const char* group;
@@ -334,25 +344,19 @@ const std::vector<CaseSpec>& CaseTable() {
              "shallow and the steep angles");
          Miscalibrate(c, "spring.stiffness", 0.8);
        }},
-      // Permanent deformation in forms other than the model's stiff unloading branch. The truth's spring alone would
-      // rebound the plate elastically after the drive.
+      // Permanent deformation in forms other than the model's stiff unloading branch.
       {"plastic_no_rebound", "other_form",
        [](ConcealedCase& c) {
-         c.truth.terrain.plasticity.enabled = false;
-         const double k = c.truth.terrain.spring.stiffness_N_per_m;
-         HideExtra(c, "plastic_deformation",
-                   ExtraTerm("no_rebound", TermDirection::kNormal, {Feature::kDepth}, -k, false, true),
-                   "a fully plastic bed: the spring's support is lost while the plate withdraws, -k z (v <= 0)");
+         HideUnloadingLoss(
+             c, "no_rebound", Feature::kDepth, 1.0,
+             "a fully plastic bed: the spring's support is lost while the plate withdraws, -k z (v <= 0)");
          Miscalibrate(c, "inertial.drag", 1.2);
        }},
       {"plastic_crater_offset", "other_form",
        [](ConcealedCase& c) {
-         c.truth.terrain.plasticity.enabled = false;
-         const double k = c.truth.terrain.spring.stiffness_N_per_m;
-         HideExtra(c, "plastic_deformation",
-                   ExtraTerm("crater_offset", TermDirection::kNormal, {Feature::kMaxDepth}, -0.7 * k, false, true),
-                   "unloading along the loading slope from a crater 70 % as deep as the deepest point, "
-                   "k (z - 0.7 z_max) (v <= 0)");
+         HideUnloadingLoss(c, "crater_offset", Feature::kMaxDepth, 0.7,
+                           "unloading along the loading slope from a crater 70 % as deep as the deepest point, "
+                           "k (z - 0.7 z_max) (v <= 0)");
          Miscalibrate(c, "spring.stiffness", 1.2);
        }},
       // Physics the ROM has no law for: three families, two forms each.

@@ -31,7 +31,6 @@ class KickoffResults {
                 const ros::Time& stamp);
   void Failed(const granular_hopper::KickoffProfile& command, std::uint32_t trial, const std::string& reason,
               const ros::Time& stamp);
-  std::string Topic() const { return pub_.getTopic(); }
 
  private:
   void Publish(const granular_hopper::KickoffProfile& command, std::uint8_t status, std::uint32_t trial,

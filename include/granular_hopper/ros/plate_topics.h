@@ -8,8 +8,6 @@
 
 #include <ros/ros.h>
 
-#include <granular_hopper/KickoffProfile.h>
-
 #include "granular_hopper/core/hop_metrics.h"
 #include "granular_hopper/core/plate_backend.h"
 #include "granular_hopper/core/plate_state.h"

@@ -7,7 +7,6 @@
 
 #include <ros/ros.h>
 
-#include <granular_hopper/KickoffProfile.h>
 #include <granular_hopper/LegCommand.h>
 
 #include "granular_hopper/robot/hop.h"
