@@ -62,6 +62,7 @@ add_library(granular_hopper_core
   src/dem/bed.cpp
   src/dem/probes.cpp
   src/dem/dem_plate.cpp
+  src/dem/dem_foot.cpp
   src/dem/sweep.cpp
   src/robot/leg_linkage.cpp
   src/robot/robot_model.cpp
@@ -168,6 +169,7 @@ if(CATKIN_ENABLE_TESTING)
     test/core/test_dem_bed.cpp
     test/core/test_dem_sweep.cpp
     test/core/test_robot.cpp
+    test/core/test_robot_dem.cpp
     test/core/test_recording.cpp
     test/core/test_lammps_csv.cpp
     test/core/test_compare.cpp

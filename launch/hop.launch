@@ -1,6 +1,7 @@
 <!-- One kick-off on the simulated terrain, recorded to a bag. Defaults: the paper's 500 N, 0.1 s half sine at 60 deg
      pushing the plate on the reduced-order terrain. robot:=true runs the spring-driven hopping robot instead (its
-     URDF, config/robot_rom.yaml, tf and joint_states). The launch ends when the simulator has finished max_trials.
+     URDF, config/robot_rom.yaml, tf and joint_states); with backend:=dem its foot stands on the DEM bed
+     (config/robot_dem.yaml). The launch ends when the simulator has finished max_trials.
      Each node's private parameters are cleared first, so a launch never inherits those of an earlier run. -->
 <launch>
   <arg name="robot" default="false" doc="true: the hopping robot (config/robot_rom.yaml) instead of the plate"/>
@@ -8,10 +9,10 @@
   <arg name="f_max" default="500" doc="peak drive force [N] (robot: only with drive:=profile)"/>
   <arg name="t_end" default="0.1" doc="duration of the half sine [s]"/>
   <arg name="drive" default="default" doc="robot: default (the config's) | spring | profile (leg actuator follows the half sine)"/>
-  <arg name="backend" default="rom" doc="plate: rom | dem picks the default config (plate_rom.yaml | dem_quick.yaml)"/>
-  <arg name="config" default="$(eval find('granular_hopper') + ('/config/robot_rom.yaml' if str(arg('robot')).lower() == 'true' else ('/config/plate_rom.yaml' if arg('backend') == 'rom' else '/config/dem_quick.yaml')))" doc="scenario YAML"/>
+  <arg name="backend" default="rom" doc="rom | dem picks the default config (plate: plate_rom.yaml | dem_quick.yaml; robot: robot_rom.yaml | robot_dem.yaml)"/>
+  <arg name="config" default="$(eval find('granular_hopper') + '/config/' + {('true', 'rom'): 'robot_rom.yaml', ('true', 'dem'): 'robot_dem.yaml', ('false', 'rom'): 'plate_rom.yaml', ('false', 'dem'): 'dem_quick.yaml'}[(str(arg('robot')).lower(), arg('backend'))])" doc="scenario YAML"/>
   <arg name="urdf" default="$(find granular_hopper)/urdf/hopper.urdf" doc="robot: URDF, used by the simulator and as robot_description"/>
-  <arg name="particles_rate" default="50" doc="plate, DEM: sim-time rate of /terrain/particles [Hz]; 0: never"/>
+  <arg name="particles_rate" default="50" doc="DEM: sim-time rate of /terrain/particles [Hz]; 0: never"/>
   <arg name="friction" default="config" doc="config (the config's terrain.friction.mode) | fixed | power | table: overrides it"/>
   <arg name="friction_table" default="none" doc="none, or a mu(theta) table file (angle_deg, mu), e.g. a dem_sweep's friction_table.yaml: replaces terrain.friction.table"/>
   <arg name="record" default="true" doc="false: write no bag"/>
@@ -45,7 +46,7 @@
     <param name="world_frame" value="$(arg world_frame)"/>
     <!-- Each mode refuses the other's parameters (a typo must not pass silently), hence the if/unless. -->
     <param unless="$(arg robot)" name="plate_frame" value="$(arg plate_frame)"/>
-    <param unless="$(arg robot)" name="particles_rate" value="$(arg particles_rate)"/>
+    <param name="particles_rate" value="$(arg particles_rate)"/>
     <param if="$(arg robot)" name="config/robot/urdf" value="$(arg urdf)"/>
     <param if="$(arg robot)" name="lockstep" value="$(arg lockstep)"/>
     <param if="$(arg robot)" name="control_period" value="$(arg control_period)"/>

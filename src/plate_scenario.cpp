@@ -13,9 +13,7 @@ using core::Interval;
 using core::UnderKey;
 using core::YamlReader;
 
-namespace {
-
-DemConfig ReadDem(YamlReader r) {
+DemConfig ReadDemConfig(YamlReader r) {
   DemConfig c;
   const Interval any = Interval::Any();
   {
@@ -78,25 +76,28 @@ DemConfig ReadDem(YamlReader r) {
   return c;
 }
 
-}  // namespace
-
 dem::DemPlateConfig MakeDemPlateConfig(const PlateScenario& sc) {
-  const DemConfig& d = sc.dem;
+  dem::DemPlateConfig c =
+      MakeDemBedConfig(sc.dem, sc.simulation.gravity_mps2, sc.simulation.dt_given ? sc.simulation.dt_s : 0.0);
+  c.plate_mass_kg = sc.plate.mass_kg;
+  c.plate_size_m = dem::Vec3(sc.plate.length_m, sc.plate.width_m, sc.plate.thickness_m);
+  return c;
+}
+
+dem::DemPlateConfig MakeDemBedConfig(const DemConfig& d, double gravity_mps2, double dt_override_s) {
   dem::DemPlateConfig c;
   c.bed = d.bed;
   c.bed.grain = d.grain;
   c.bed.threads = d.threads;
   c.threads = d.threads;
-  c.bed.gravity_mps2 = sc.simulation.gravity_mps2;
-  c.plate_mass_kg = sc.plate.mass_kg;
-  c.plate_size_m = dem::Vec3(sc.plate.length_m, sc.plate.width_m, sc.plate.thickness_m);
+  c.bed.gravity_mps2 = gravity_mps2;
   c.plate_friction = d.plate_friction;
   c.plate_start_back_m = d.plate_start_back_m;
   c.time_step_fraction = d.time_step_fraction;
   c.rest_time_max_s = d.rest_time_max_s;
   c.added_mass_threshold = d.added_mass_threshold;
   c.added_mass_reach_m = d.added_mass_reach_m;
-  c.dt_override_s = sc.simulation.dt_given ? sc.simulation.dt_s : 0.0;
+  c.dt_override_s = dt_override_s;
   if (d.cache_dir != "none") {
     c.cache_dir = d.cache_dir;
     if (c.cache_dir.rfind("~/", 0) == 0) {
@@ -126,13 +127,13 @@ PlateScenario LoadPlateScenario(const YAML::Node& root, const std::string& sourc
       });
     }
     sc.terrain = ReadRomTerrainConfig(r.Child("terrain"));
-    sc.dem = ReadDem(r.Child("dem"));
+    sc.dem = ReadDemConfig(r.Child("dem"));
     {
       YamlReader s = r.Child("simulation");
       SimulationConfig& sim = sc.simulation;
       sim.dt_given = s.Has("dt");
       sim.dt_s = s.Number("dt", sim.dt_s, Interval::Positive(), "s");
-      sim.post_drive_s = s.Number("post_drive_duration", sim.post_drive_s, Interval::Closed(0.0, 3600.0), "s");
+      sim.post_drive_s = s.Number("post_drive_duration", sim.post_drive_s, Interval::Closed(0.0, 60.0), "s");
       sim.gravity_mps2 = s.Number("gravity", sim.gravity_mps2, Interval::Closed(0.0, 1000.0), "m/s^2");
       sim.publish_rate_hz = s.Number("publish_rate", sim.publish_rate_hz, Interval::OpenClosed(0.0, 1e6), "Hz");
       s.RejectUnknownKeys();
@@ -149,6 +150,46 @@ PlateScenario LoadPlateScenarioFile(const std::string& path) {
   return LoadPlateScenario(core::LoadYamlFile(path), "'" + path + "'");
 }
 
+YAML::Node ToYaml(const DemConfig& d) {
+  YAML::Node dem;
+  const dem::GrainSpec& g = d.grain;
+  dem["grain"]["radius"] = core::YamlNumber(g.radius_m);
+  dem["grain"]["radius_spread"] = core::YamlNumber(g.radius_spread);
+  dem["grain"]["density"] = core::YamlNumber(g.density_kg_m3);
+  dem["grain"]["youngs_modulus"] = core::YamlNumber(g.youngs_modulus_Pa);
+  dem["grain"]["poisson_ratio"] = core::YamlNumber(g.poisson_ratio);
+  dem["grain"]["restitution"] = core::YamlNumber(g.restitution);
+  dem["grain"]["friction"] = core::YamlNumber(g.friction);
+  dem["grain"]["wall_friction"] = core::YamlNumber(g.wall_friction);
+  dem["grain"]["plate_friction"] = core::YamlNumber(d.plate_friction);
+  dem["grain"]["rolling_friction"] = core::YamlNumber(g.rolling_friction);
+  dem["grain"]["rolling_stiffness"] = core::YamlNumber(g.rolling_stiffness_N_per_m);
+  dem["grain"]["rolling_damping"] = core::YamlNumber(g.rolling_damping_Ns_per_m);
+  const dem::BedSpec& b = d.bed;
+  dem["bed"]["box"] = core::YamlNumberList({b.box_size_m.x(), b.box_size_m.y(), b.box_size_m.z()});
+  dem["bed"]["count"] = core::YamlNumber(static_cast<double>(b.count));
+  dem["bed"]["seed"] = core::YamlNumber(b.seed);
+  dem["bed"]["cloud_solid_fraction"] = core::YamlNumber(b.cloud_solid_fraction);
+  dem["bed"]["packing_youngs_modulus"] = core::YamlNumber(b.packing_youngs_modulus_Pa);
+  dem["bed"]["packing_rolling_friction"] = core::YamlNumber(b.packing_rolling_friction);
+  dem["bed"]["packing_friction"] = core::YamlNumber(b.packing_friction);
+  dem["bed"]["packing_drag"] = core::YamlNumber(b.packing_drag_per_s);
+  dem["bed"]["stiffening_stages"] = core::YamlNumber(b.stiffening_stages);
+  dem["bed"]["time_step_fraction"] = core::YamlNumber(b.time_step_fraction);
+  dem["bed"]["settle_time"] = core::YamlNumber(b.settle_time_s);
+  dem["bed"]["stage_time"] = core::YamlNumber(b.stage_time_s);
+  dem["bed"]["final_relax_time"] = core::YamlNumber(b.final_relax_time_s);
+  dem["bed"]["rest_kinetic_energy"] = core::YamlNumber(b.rest_kinetic_energy_J);
+  dem["plate_start_back"] = core::YamlNumber(d.plate_start_back_m);
+  dem["time_step_fraction"] = core::YamlNumber(d.time_step_fraction);
+  dem["rest_time_max"] = core::YamlNumber(d.rest_time_max_s);
+  dem["added_mass"]["threshold"] = core::YamlNumber(d.added_mass_threshold);
+  dem["added_mass"]["reach"] = core::YamlNumber(d.added_mass_reach_m);
+  dem["threads"] = core::YamlNumber(d.threads);
+  dem["cache_dir"] = d.cache_dir;
+  return dem;
+}
+
 YAML::Node ToYaml(const PlateScenario& sc) {
   YAML::Node root;
   root["backend"] = sc.backend;
@@ -157,45 +198,7 @@ YAML::Node ToYaml(const PlateScenario& sc) {
   root["plate"]["width"] = core::YamlNumber(sc.plate.width_m);
   root["plate"]["thickness"] = core::YamlNumber(sc.plate.thickness_m);
   root["terrain"] = ToYaml(sc.terrain);
-  if (sc.backend == "dem") {
-    const DemConfig& d = sc.dem;
-    YAML::Node dem = root["dem"];
-    const dem::GrainSpec& g = d.grain;
-    dem["grain"]["radius"] = core::YamlNumber(g.radius_m);
-    dem["grain"]["radius_spread"] = core::YamlNumber(g.radius_spread);
-    dem["grain"]["density"] = core::YamlNumber(g.density_kg_m3);
-    dem["grain"]["youngs_modulus"] = core::YamlNumber(g.youngs_modulus_Pa);
-    dem["grain"]["poisson_ratio"] = core::YamlNumber(g.poisson_ratio);
-    dem["grain"]["restitution"] = core::YamlNumber(g.restitution);
-    dem["grain"]["friction"] = core::YamlNumber(g.friction);
-    dem["grain"]["wall_friction"] = core::YamlNumber(g.wall_friction);
-    dem["grain"]["plate_friction"] = core::YamlNumber(d.plate_friction);
-    dem["grain"]["rolling_friction"] = core::YamlNumber(g.rolling_friction);
-    dem["grain"]["rolling_stiffness"] = core::YamlNumber(g.rolling_stiffness_N_per_m);
-    dem["grain"]["rolling_damping"] = core::YamlNumber(g.rolling_damping_Ns_per_m);
-    const dem::BedSpec& b = d.bed;
-    dem["bed"]["box"] = core::YamlNumberList({b.box_size_m.x(), b.box_size_m.y(), b.box_size_m.z()});
-    dem["bed"]["count"] = core::YamlNumber(static_cast<double>(b.count));
-    dem["bed"]["seed"] = core::YamlNumber(b.seed);
-    dem["bed"]["cloud_solid_fraction"] = core::YamlNumber(b.cloud_solid_fraction);
-    dem["bed"]["packing_youngs_modulus"] = core::YamlNumber(b.packing_youngs_modulus_Pa);
-    dem["bed"]["packing_rolling_friction"] = core::YamlNumber(b.packing_rolling_friction);
-    dem["bed"]["packing_friction"] = core::YamlNumber(b.packing_friction);
-    dem["bed"]["packing_drag"] = core::YamlNumber(b.packing_drag_per_s);
-    dem["bed"]["stiffening_stages"] = core::YamlNumber(b.stiffening_stages);
-    dem["bed"]["time_step_fraction"] = core::YamlNumber(b.time_step_fraction);
-    dem["bed"]["settle_time"] = core::YamlNumber(b.settle_time_s);
-    dem["bed"]["stage_time"] = core::YamlNumber(b.stage_time_s);
-    dem["bed"]["final_relax_time"] = core::YamlNumber(b.final_relax_time_s);
-    dem["bed"]["rest_kinetic_energy"] = core::YamlNumber(b.rest_kinetic_energy_J);
-    dem["plate_start_back"] = core::YamlNumber(d.plate_start_back_m);
-    dem["time_step_fraction"] = core::YamlNumber(d.time_step_fraction);
-    dem["rest_time_max"] = core::YamlNumber(d.rest_time_max_s);
-    dem["added_mass"]["threshold"] = core::YamlNumber(d.added_mass_threshold);
-    dem["added_mass"]["reach"] = core::YamlNumber(d.added_mass_reach_m);
-    dem["threads"] = core::YamlNumber(d.threads);
-    dem["cache_dir"] = d.cache_dir;
-  }
+  if (sc.backend == "dem") root["dem"] = ToYaml(sc.dem);
   if (sc.backend == "rom" || sc.simulation.dt_given) root["simulation"]["dt"] = core::YamlNumber(sc.simulation.dt_s);
   root["simulation"]["post_drive_duration"] = core::YamlNumber(sc.simulation.post_drive_s);
   root["simulation"]["gravity"] = core::YamlNumber(sc.simulation.gravity_mps2);

@@ -5,6 +5,7 @@
 #include "granular_hopper/core/errors.h"
 #include "granular_hopper/core/kickoff_profile.h"
 #include "granular_hopper/core/yaml_reader.h"
+#include "granular_hopper/dem/dem_foot.h"
 
 namespace granular_hopper {
 
@@ -51,6 +52,7 @@ RobotScenario LoadRobotScenario(const YAML::Node& root, const std::string& sourc
     sc.base_dir = base_dir;
     YamlReader r(root, "");
     const Interval any = Interval::Any();
+    sc.backend = r.String("backend", sc.backend, {"rom", "dem"});
     {
       YamlReader rb = r.Child("robot");
       sc.urdf_path = rb.String("urdf", "../urdf/hopper.urdf", {});
@@ -67,7 +69,9 @@ RobotScenario LoadRobotScenario(const YAML::Node& root, const std::string& sourc
       {
         YamlReader s = rb.Child("spring");
         sc.spring.stiffness_Nm_per_rad = s.Number("stiffness", sc.spring.stiffness_Nm_per_rad, any, "N m/rad");
-        sc.spring.rest_angle_rad = DegToRad(s.Number("rest_angle_deg", RadToDeg(sc.spring.rest_angle_rad), any, "deg"));
+        // Angles are checked in the unit the key is written in.
+        sc.spring.rest_angle_rad = DegToRad(
+            s.Number("rest_angle_deg", RadToDeg(sc.spring.rest_angle_rad), Interval::Closed(-180.0, 180.0), "deg"));
         sc.spring.stored_energy_J = s.Number("stored_energy", sc.spring.stored_energy_J, any, "J");
         s.RejectUnknownKeys();
         UnderKey("robot.spring", [&] { sc.spring.Validate(); });
@@ -75,9 +79,11 @@ RobotScenario LoadRobotScenario(const YAML::Node& root, const std::string& sourc
       {
         YamlReader s = rb.Child("stops");
         robot::LegStops& st = sc.stops;
-        st.extension_angle_rad = DegToRad(s.Number("extension_deg", RadToDeg(st.extension_angle_rad), any, "deg"));
-        st.compression_angle_rad =
-            DegToRad(s.Number("compression_deg", RadToDeg(st.compression_angle_rad), any, "deg"));
+        const double extension_deg =
+            s.Number("extension_deg", RadToDeg(st.extension_angle_rad), Interval::Closed(0.0, 180.0), "deg");
+        st.extension_angle_rad = DegToRad(extension_deg);
+        st.compression_angle_rad = DegToRad(s.Number("compression_deg", RadToDeg(st.compression_angle_rad),
+                                                     {extension_deg, 180.0, true, false}, "deg"));
         st.stiffness_Nm_per_rad = s.Number("stiffness", st.stiffness_Nm_per_rad, any, "N m/rad");
         st.damping_Nms_per_rad = s.Number("damping", st.damping_Nms_per_rad, any, "N m s/rad");
         s.RejectUnknownKeys();
@@ -99,9 +105,12 @@ RobotScenario LoadRobotScenario(const YAML::Node& root, const std::string& sourc
       rb.RejectUnknownKeys();
     }
     sc.terrain = ReadRomTerrainConfig(r.Child("terrain"));
+    sc.dem = ReadDemConfig(r.Child("dem"));
     {
       YamlReader s = r.Child("simulation");
-      sc.dt_s = s.Number("dt", sc.dt_s, Interval::Positive(), "s");
+      sc.dt_given = s.Has("dt");
+      // A physics step above 1 ms cannot resolve the foot's contact (the critical step is checked with the model).
+      sc.dt_s = s.Number("dt", sc.dt_s, Interval::OpenClosed(0.0, 1e-3), "s");
       sc.gravity_mps2 = s.Number("gravity", sc.gravity_mps2, Interval::Closed(0.0, 1000.0), "m/s^2");
       sc.publish_rate_hz = s.Number("publish_rate", sc.publish_rate_hz, Interval::OpenClosed(0.0, 1e6), "Hz");
       sc.hop.max_stance_s = s.Number("max_stance_time", sc.hop.max_stance_s, Interval::OpenClosed(0.0, 60.0), "s");
@@ -110,6 +119,9 @@ RobotScenario LoadRobotScenario(const YAML::Node& root, const std::string& sourc
     }
     r.RejectUnknownKeys();
     UnderKey("terrain", [&] { MakeRomTerrainLaws(sc.terrain); });
+    if (sc.backend == "dem") {
+      UnderKey("dem", [&] { MakeDemBedConfig(sc.dem, sc.gravity_mps2, sc.dt_given ? sc.dt_s : 0.0).Validate(); });
+    }
     for (const rom::RomLawSpec& law : rom::RomLawTable()) {
       if (!law.robot && rom::IsEnabled(law, sc.terrain)) {
         throw ConfigError("config 'terrain." + std::string(law.key) +
@@ -140,6 +152,7 @@ RobotScenario LoadRobotScenarioFile(const std::string& path) {
 
 YAML::Node ToYaml(const RobotScenario& sc) {
   YAML::Node root;
+  root["backend"] = sc.backend;
   YAML::Node rb = root["robot"];
   rb["urdf"] = sc.ResolvedUrdfPath();
   rb["leg"]["upper_rocker_tip"] = Point(sc.closures.p_upper_rocker_tip);
@@ -160,7 +173,8 @@ YAML::Node ToYaml(const RobotScenario& sc) {
   rb["kick_angle_deg"] = core::YamlNumber(RadToDeg(sc.kick_angle_rad));
   rb["drive"] = sc.drive;
   root["terrain"] = ToYaml(sc.terrain);
-  root["simulation"]["dt"] = core::YamlNumber(sc.dt_s);
+  if (sc.backend == "dem") root["dem"] = ToYaml(sc.dem);
+  if (sc.backend == "rom" || sc.dt_given) root["simulation"]["dt"] = core::YamlNumber(sc.dt_s);
   root["simulation"]["gravity"] = core::YamlNumber(sc.gravity_mps2);
   root["simulation"]["publish_rate"] = core::YamlNumber(sc.publish_rate_hz);
   root["simulation"]["max_stance_time"] = core::YamlNumber(sc.hop.max_stance_s);
@@ -178,6 +192,22 @@ robot::HopperParams MakeHopperParams(const RobotScenario& sc) {
   p.gravity_mps2 = sc.gravity_mps2;
   p.dt_s = sc.dt_s;
   return p;
+}
+
+std::unique_ptr<robot::FootBed> MakeFootBed(const RobotScenario& sc, const robot::HopperModel& model,
+                                            const dem::DemProgress& progress) {
+  if (sc.backend != "dem") return nullptr;
+  dem::DemPlateConfig c = MakeDemBedConfig(sc.dem, sc.gravity_mps2, sc.dt_given ? sc.dt_s : 0.0);
+  c.plate_size_m = dem::Vec3(model.sole_length_m, model.sole_width_m, model.foot_thickness_m);
+  c.plate_mass_kg = model.leg[static_cast<int>(robot::LegLink::kFoot)].mass_kg;
+  UnderKey("dem", [&] { c.Validate(); });
+  return std::make_unique<dem::DemFoot>(c, progress);
+}
+
+std::unique_ptr<robot::HopperDynamics> MakeHopper(const RobotScenario& sc, const dem::DemProgress& progress) {
+  robot::HopperParams p = MakeHopperParams(sc);
+  std::unique_ptr<robot::FootBed> bed = MakeFootBed(sc, p.model, progress);
+  return std::make_unique<robot::HopperDynamics>(std::move(p), std::move(bed));
 }
 
 }  // namespace granular_hopper

@@ -54,6 +54,12 @@ struct PlateScenario {
 
 /// The DEM plate configuration a scenario describes (cache_dir's "~" expanded from $HOME).
 dem::DemPlateConfig MakeDemPlateConfig(const PlateScenario& scenario);
+/// The bed, laws, step and threads of a dem section, without the plate's geometry and mass (the plate's or the
+/// robot foot's); dt_override_s > 0 replaces the dem section's time-step fraction.
+dem::DemPlateConfig MakeDemBedConfig(const DemConfig& dem, double gravity_mps2, double dt_override_s);
+/// The dem section's reader and writer, shared by the plate and robot scenarios.
+DemConfig ReadDemConfig(core::YamlReader reader);
+YAML::Node ToYaml(const DemConfig& dem);
 
 /// Reads and validates a scenario; source names the file or parameter namespace in error messages.
 PlateScenario LoadPlateScenario(const YAML::Node& root, const std::string& source);

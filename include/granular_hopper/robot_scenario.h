@@ -7,6 +7,7 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <memory>
 #include <string>
 
 #include "granular_hopper/plate_scenario.h"
@@ -17,13 +18,16 @@
 namespace granular_hopper {
 
 struct RobotScenario {
-  std::string urdf_path;  // as written in the config: absolute, or relative to the config file's directory
-  std::string base_dir;   // directory relative paths are resolved against
+  std::string backend = "rom";  // rom: the terrain section's laws; dem: the foot on the dem section's bed
+  std::string urdf_path;        // as written in the config: absolute, or relative to the config file's directory
+  std::string base_dir;         // directory relative paths are resolved against
   robot::LoopClosures closures;
   robot::LegSpring spring;
   robot::LegStops stops;
   robot::FootContactSpec foot;
-  RomTerrainConfig terrain;
+  RomTerrainConfig terrain;  // the rom backend's (kept, and checked, for dem too)
+  DemConfig dem;             // the dem backend's: its plate fields are the foot's (friction, start_back, settle)
+  bool dt_given = false;     // simulation.dt written: on the dem backend it overrides the DEM step
   double kick_angle_rad = 1.0471975511965976;  // 60 deg, the default command
   std::string drive = "spring";                // spring | profile
   robot::HopOptions hop;
@@ -38,5 +42,12 @@ RobotScenario LoadRobotScenarioFile(const std::string& path);
 YAML::Node ToYaml(const RobotScenario& scenario);
 /// Parses the URDF and builds the dynamics parameters; errors name the config key or the URDF element.
 robot::HopperParams MakeHopperParams(const RobotScenario& scenario);
+/// The bed the foot stands on: null for the rom backend; for dem, the dem section's bed (prepared, or read from the
+/// cache: minutes for a new bed, progress reports it) with the foot's collision box from the model.
+std::unique_ptr<robot::FootBed> MakeFootBed(const RobotScenario& scenario, const robot::HopperModel& model,
+                                            const dem::DemProgress& progress = nullptr);
+/// The dynamics on the scenario's backend.
+std::unique_ptr<robot::HopperDynamics> MakeHopper(const RobotScenario& scenario,
+                                                  const dem::DemProgress& progress = nullptr);
 
 }  // namespace granular_hopper

@@ -22,8 +22,8 @@ double DegToRad(double deg) { return deg * kPi / 180.0; }
 double RadToDeg(double rad) { return rad * 180.0 / kPi; }
 
 KickoffProfile KickoffProfile::HalfSine(double f_max_N, double t_end_s, double angle_rad) {
-  RequireIn("kick-off f_max", f_max_N, Interval::NonNegative(), "N");
-  RequireIn("kick-off t_end", t_end_s, Interval::Positive(), "s");
+  RequireIn("kick-off f_max", f_max_N, Interval::Closed(0.0, kMaxKickForceN), "N");
+  RequireIn("kick-off t_end", t_end_s, Interval::OpenClosed(0.0, kMaxKickDurationS), "s");
   RequireKickoffAngle(angle_rad);
   KickoffProfile p;
   p.f_max_N_ = f_max_N;
@@ -44,8 +44,8 @@ KickoffProfile KickoffProfile::Sampled(std::vector<double> times_s, std::vector<
   }
   for (std::size_t i = 0; i < times_s.size(); ++i) {
     const std::string idx = "[" + std::to_string(i) + "]";
-    RequireIn("kick-off times" + idx, times_s[i], Interval::NonNegative(), "s");
-    RequireIn("kick-off forces" + idx, forces_N[i], Interval::NonNegative(), "N");
+    RequireIn("kick-off times" + idx, times_s[i], Interval::Closed(0.0, kMaxKickDurationS), "s");
+    RequireIn("kick-off forces" + idx, forces_N[i], Interval::Closed(0.0, kMaxKickForceN), "N");
     if (i > 0 && !(times_s[i] > times_s[i - 1])) {
       throw InvalidArgument("kick-off times" + idx + " = " + FormatNumber(times_s[i]) + " s is not after times[" +
                             std::to_string(i - 1) + "] = " + FormatNumber(times_s[i - 1]) +

@@ -2,7 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <fstream>
+#include <set>
 #include <sstream>
 
 namespace granular_hopper::core {
@@ -209,16 +211,50 @@ void YamlReader::RejectUnknownKeys() const {
   }
 }
 
+namespace {
+// YAML leaves a key written twice to the parser (yaml-cpp keeps both, and a lookup finds the first): one of the two
+// values would be dropped without a word, so a duplicate is an error naming it.
+void RejectDuplicateKeys(const YAML::Node& node, const std::string& path, const std::string& source_name) {
+  if (node.IsSequence()) {
+    for (std::size_t i = 0; i < node.size(); ++i) {
+      RejectDuplicateKeys(node[i], path + "[" + std::to_string(i) + "]", source_name);
+    }
+    return;
+  }
+  if (!node.IsMap()) return;
+  std::set<std::string> seen;
+  for (const auto& kv : node) {
+    const std::string key = kv.first.IsScalar() ? kv.first.Scalar() : "?";
+    const std::string key_path = path.empty() ? key : path + "." + key;
+    if (!seen.insert(key).second) {
+      throw ConfigError("config '" + key_path + "' is written twice in " + source_name + " (line " +
+                        std::to_string(kv.first.Mark().line + 1) + "); expected each key once");
+    }
+    RejectDuplicateKeys(kv.second, key_path, source_name);
+  }
+}
+}  // namespace
+
 YAML::Node ParseYaml(const std::string& text, const std::string& source_name) {
+  YAML::Node root;
   try {
-    return YAML::Load(text);
+    root = YAML::Load(text);
   } catch (const YAML::Exception& e) {
     throw ConfigError("cannot parse YAML from " + source_name + " (line " + std::to_string(e.mark.line + 1) +
                       "): " + e.msg);
   }
+  if (!root.IsDefined() || root.IsNull()) {
+    throw ConfigError(source_name + " holds no YAML (it is empty or only comments); expected a mapping of keys");
+  }
+  RejectDuplicateKeys(root, "", source_name);
+  return root;
 }
 
 YAML::Node LoadYamlFile(const std::string& path) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) {
+    throw ConfigError("config file '" + path + "' is a directory; expected a YAML file");
+  }
   std::ifstream in(path);
   if (!in) throw ConfigError("cannot read config file '" + path + "'");
   std::stringstream ss;

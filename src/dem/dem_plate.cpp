@@ -15,6 +15,12 @@ void DemPlateConfig::Validate() const {
   RequireIn("plate mass", plate_mass_kg, Interval::Positive(), "kg");
   for (int a = 0; a < 3; ++a) RequireIn("plate size", plate_size_m[a], Interval::Positive(), "m");
   MindlinTangential(plate_friction, 1.0);
+  // Before where it starts: a plate wider than the box has no room to start anywhere.
+  if (plate_size_m.x() >= bed.box_size_m.x() || plate_size_m.y() >= bed.box_size_m.y()) {
+    throw core::InvalidArgument("plate " + FormatNumber(plate_size_m.x()) + " x " + FormatNumber(plate_size_m.y()) +
+                                " m does not fit in the bed box " + FormatNumber(bed.box_size_m.x()) + " x " +
+                                FormatNumber(bed.box_size_m.y()) + " m");
+  }
   const double room = 0.5 * (bed.box_size_m.x() - plate_size_m.x());
   RequireIn("plate start_back", plate_start_back_m, Interval::Closed(-room, room), "m");
   RequireIn("time_step_fraction", time_step_fraction, Interval::OpenClosed(0.0, 0.5));
@@ -26,11 +32,6 @@ void DemPlateConfig::Validate() const {
     throw core::InvalidArgument("time step dt = " + FormatNumber(dt_override_s) + " s is out of range: expected (0, " +
                                 FormatNumber(MaxTimeStep()) + "] s, half the Rayleigh critical step " +
                                 FormatNumber(2.0 * MaxTimeStep()) + " s of the smallest grain");
-  }
-  if (plate_size_m.x() >= bed.box_size_m.x() || plate_size_m.y() >= bed.box_size_m.y()) {
-    throw core::InvalidArgument("plate " + FormatNumber(plate_size_m.x()) + " x " + FormatNumber(plate_size_m.y()) +
-                                " m does not fit in the bed box " + FormatNumber(bed.box_size_m.x()) + " x " +
-                                FormatNumber(bed.box_size_m.y()) + " m");
   }
 }
 
@@ -89,16 +90,9 @@ void DemPlate::RestPlate() {
   plate.mass_kg = config_.plate_mass_kg;
   const Vec3 box = config_.bed.box_size_m;
   const double cx = 0.5 * box.x() - config_.plate_start_back_m, cy = 0.5 * box.y();
-  // Highest point of any grain under the footprint, counting grains centred just outside it whose sphere
-  // reaches under an edge (otherwise the plate starts inside them and throws them out at metres per second).
-  double top = 0.0;
-  const Particles& p = world_->particles();
-  for (std::size_t i = 0; i < p.size(); ++i) {
-    const double dx = std::max(0.0, std::abs(p.x[i].x() - cx) - plate.half_extents.x());
-    const double dy = std::max(0.0, std::abs(p.x[i].y() - cy) - plate.half_extents.y());
-    const double r = p.radius[i], d2 = dx * dx + dy * dy;
-    if (d2 < r * r) top = std::max(top, p.x[i].z() + std::sqrt(r * r - d2));
-  }
+  // The highest grain under the footprint (otherwise the plate starts inside one and throws it out at metres per
+  // second).
+  const double top = HighestGrainUnder(world_->particles(), cx, cy, plate.half_extents.x(), plate.half_extents.y());
   plate.center = Vec3(cx, cy, top + plate.half_extents.z() + 1e-6);  // 1 um clear of the highest grain
   plate.axis = Vec3(0.0, 0.0, -1.0);
   const ContactModel grain_plate(
@@ -158,15 +152,7 @@ void DemPlate::SetPlateStartBack(double back_m) {
 }
 
 core::ParticleView DemPlate::Grains() const {
-  core::ParticleView v;
-  const Particles& p = world_->particles();
-  v.x = &p.x;
-  v.v = &p.v;
-  v.radius = &p.radius;
-  v.origin = origin_;
-  v.added_mass_threshold = config_.added_mass_threshold;
-  v.v_norm_floor_mps = VNormFloor(peak_speed_mps_);
-  return v;
+  return ViewOf(world_->particles(), origin_, config_.added_mass_threshold, VNormFloor(peak_speed_mps_));
 }
 
 std::string DemPlate::Describe() const {

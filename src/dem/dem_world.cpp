@@ -112,6 +112,73 @@ std::string Vec(const Vec3& v) {
 }
 }  // namespace
 
+// Outward normals of the faces in the box frame, in the order of kNumFaces.
+static const Vec3 kFaceNormals[kNumFaces] = {Vec3(0, 0, -1), Vec3(0, 0, 1), Vec3(1, 0, 0),
+                                             Vec3(-1, 0, 0), Vec3(0, 1, 0), Vec3(0, -1, 0)};
+
+Vec3 Plate::ToWorld(const Vec3& r) const {
+  const double c = std::cos(pitch_rad), s = std::sin(pitch_rad);
+  return Vec3(c * r.x() - s * r.z(), r.y(), s * r.x() + c * r.z());
+}
+
+Vec3 Plate::BottomCenter() const { return center + ToWorld(Vec3(0.0, 0.0, -half_extents.z())); }
+
+Vec3 Plate::PointVelocity(const Vec3& r) const {
+  // Turning nose up at rate w is an angular velocity of -w about +y.
+  return velocity + pitch_rate_radps * Vec3(-r.z(), 0.0, r.x());
+}
+
+bool BoxSphereContact(const Vec3& c, const Vec3& h, double cos_p, double sin_p, const Vec3& x, double r,
+                      BoxSphereHit* hit) {
+  const Vec3 d_W = x - c;
+  const double reach = h.norm() + r;
+  if (d_W.squaredNorm() >= reach * reach) return false;  // beyond the box's bounding sphere: most grains
+  // Into the box frame (the transpose of the pitch rotation).
+  const Vec3 l(cos_p * d_W.x() + sin_p * d_W.z(), d_W.y(), -sin_p * d_W.x() + cos_p * d_W.z());
+  const Vec3 q = l.cwiseMax(-h).cwiseMin(h);  // closest point of the box
+  const Vec3 d = l - q;
+  const double dist2 = d.squaredNorm();
+  if (dist2 >= r * r) return false;
+  Vec3 n;
+  double dist;
+  Vec3 on_surface = q;
+  if (dist2 > 0.0) {
+    dist = std::sqrt(dist2);
+    n = d / dist;
+  } else {
+    // Centre inside the box: out through the face of least penetration.
+    double best = std::numeric_limits<double>::infinity();
+    int axis = 0, side = 1;
+    for (int a = 0; a < 3; ++a) {
+      for (int s = -1; s <= 1; s += 2) {
+        const double depth = s > 0 ? h[a] - l[a] : l[a] + h[a];
+        if (depth < best) {
+          best = depth;
+          axis = a;
+          side = s;
+        }
+      }
+    }
+    n = Vec3::Zero();
+    n[axis] = side;
+    on_surface[axis] = side * h[axis];
+    dist = -best;
+  }
+  // The face: the dominant direction of the normal, in the box frame.
+  int a = 0;
+  for (int b = 1; b < 3; ++b) {
+    if (std::abs(n[b]) > std::abs(n[a])) a = b;
+  }
+  hit->face = a == 2 ? (n[a] < 0 ? 0 : 1) : a == 0 ? (n[a] > 0 ? 2 : 3) : (n[a] > 0 ? 4 : 5);
+  auto to_world = [&](const Vec3& v) {
+    return Vec3(cos_p * v.x() - sin_p * v.z(), v.y(), sin_p * v.x() + cos_p * v.z());
+  };
+  hit->normal = to_world(n);
+  hit->arm = to_world(on_surface);
+  hit->delta = r - dist;
+  return true;
+}
+
 void Particles::Add(const Vec3& position, double radius_m, double density_kg_m3) {
   RequireIn("particle radius", radius_m, Interval::Positive(), "m");
   RequireIn("particle density", density_kg_m3, Interval::Positive(), "kg/m^3");
@@ -195,6 +262,15 @@ void DemWorld::SetPlate(const Plate& plate, const ContactModel& grain_plate) {
   RequireIn("plate mass", plate.mass_kg, Interval::Positive(), "kg");
   for (int a = 0; a < 3; ++a) RequireIn("plate half extent", plate.half_extents[a], Interval::Positive(), "m");
   RequireIn("plate axis length", plate.axis.norm(), Interval::Closed(1.0 - 1e-9, 1.0 + 1e-9));
+  if (!plate.kinematic && (plate.pitch_rad != 0.0 || plate.pitch_rate_radps != 0.0)) {
+    throw InvalidArgument("DemWorld: a driven plate does not turn: pitch " + FormatNumber(plate.pitch_rad) +
+                          " rad and pitch rate " + FormatNumber(plate.pitch_rate_radps) +
+                          " rad/s; expected 0 (or a kinematic plate)");
+  }
+  if (!(plate.center.allFinite() && plate.velocity.allFinite() && std::isfinite(plate.pitch_rad) &&
+        std::isfinite(plate.pitch_rate_radps))) {
+    throw InvalidArgument("DemWorld: the plate's pose or velocity is not finite");
+  }
   plate_ = plate;
   grain_plate_ = grain_plate;
   plate_hist_.assign(p_.size(), ContactHistory{});
@@ -404,8 +480,7 @@ void DemWorld::ComputeForces(bool packed) {
   const int nw = box.NumWalls();
   const bool has_plate = plate_.has_value();
   const Plate plate = has_plate ? *plate_ : Plate{};
-  const Vec3 plate_lo = plate.center - plate.half_extents;
-  const Vec3 plate_hi = plate.center + plate.half_extents;
+  const double cos_p = std::cos(plate.pitch_rad), sin_p = std::sin(plate.pitch_rad);
 
   if (!packed) {
     ForEachBlock(nt, n, [&](int, std::int64_t lo, std::int64_t hi) {
@@ -421,6 +496,7 @@ void DemWorld::ComputeForces(bool packed) {
     loads = PlateLoads{};
     ContactInput c;
     ContactOutput o;
+    BoxSphereHit hit;
     auto add = [acc](std::int64_t k, const Vec3& f, const Vec3& t) {
       for (int a = 0; a < 3; ++a) {
         acc[k].f[a] += f[a];
@@ -537,11 +613,7 @@ void DemWorld::ComputeForces(bool packed) {
 
       if (has_plate) {
         ContactHistory& h = plate_hist_[i];
-        // Closest point of the box to the centre; inside the box the nearest face decides.
-        const Vec3 q = xi.cwiseMax(plate_lo).cwiseMin(plate_hi);
-        Vec3 d = xi - q;
-        const double dist2 = d.squaredNorm();
-        if (dist2 >= ri * ri) {
+        if (!BoxSphereContact(plate.center, plate.half_extents, cos_p, sin_p, xi, ri, &hit)) {
           // Almost every grain, every step: only one that just left the plate has a history to clear.
           if (plate_touch_[i]) {
             h.Clear();
@@ -549,49 +621,22 @@ void DemWorld::ComputeForces(bool packed) {
           }
         } else {
           plate_touch_[i] = 1;
-          double dist = std::sqrt(dist2);
-          Vec3 normal;
-          if (dist > 0.0) {
-            normal = d / dist;
-          } else {
-            // Centre inside the plate: push out through the face of least penetration.
-            double best = std::numeric_limits<double>::infinity();
-            for (int a = 0; a < 3; ++a) {
-              for (int s = -1; s <= 1; s += 2) {
-                const double depth = s > 0 ? plate_hi[a] - xi[a] : xi[a] - plate_lo[a];
-                if (depth < best) {
-                  best = depth;
-                  normal = Vec3::Zero();
-                  normal[a] = s;
-                }
-              }
-            }
-            dist = -best;
-          }
-          c.n = normal;
-          c.delta = ri - dist;
+          c.n = hit.normal;
+          c.delta = hit.delta;
           c.R_eff = ri;
           c.m_eff = mi * plate.mass_kg / (mi + plate.mass_kg);
-          c.v_rel = vi - plate.velocity - (ri * wi).cross(c.n);
-          c.w_rel = wi;
+          c.v_rel = vi - plate.PointVelocity(hit.arm) - (ri * wi).cross(c.n);
+          c.w_rel = wi + Vec3(0.0, plate.pitch_rate_radps, 0.0);  // the box turns at -pitch rate about +y
           EvaluateContact(*grain_plate_, c, dt, h, o);
           f_i += o.force_i;
           t_i += -ri * c.n.cross(o.tangential) + o.roll_torque_i;
-          // The face the contact belongs to: the dominant direction of the normal.
-          int a = 0;
-          for (int b = 1; b < 3; ++b) {
-            if (std::abs(normal[b]) > std::abs(normal[a])) a = b;
-          }
-          const int face = a == 2   ? (normal[a] < 0 ? 0 : 1)
-                           : a == 0 ? (normal[a] > 0 ? 2 : 3)
-                                    : (normal[a] > 0 ? 4 : 5);
           const Vec3 on_plate = -o.force_i;
-          Vec3 face_normal = Vec3::Zero();
-          face_normal[a] = normal[a] > 0 ? 1.0 : -1.0;
+          const Vec3 face_normal = plate.ToWorld(kFaceNormals[hit.face]);
           const Vec3 fn = on_plate.dot(face_normal) * face_normal;
-          loads.normal[face] += fn;
-          loads.tangential[face] += on_plate - fn;
+          loads.normal[hit.face] += fn;
+          loads.tangential[hit.face] += on_plate - fn;
           loads.total += on_plate;
+          loads.moment += hit.arm.cross(on_plate) - o.roll_torque_i;
           ++loads.contacts;
         }
       }
@@ -626,6 +671,7 @@ void DemWorld::ComputeForces(bool packed) {
       plate_loads_.tangential[k] += l.tangential[k];
     }
     plate_loads_.total += l.total;
+    plate_loads_.moment += l.moment;
     plate_loads_.contacts += l.contacts;
   }
 }
@@ -664,7 +710,9 @@ void DemWorld::Step() {
     }
     moved[blk] = far;
   });
-  if (plate_) {
+  // A kinematic plate is where its owner put it for the end of this step.
+  const bool driven = plate_ && !plate_->kinematic;
+  if (driven) {
     Plate& pl = *plate_;
     pl.velocity += half * plate_accel() * pl.axis;
     pl.center += dt * pl.velocity;
@@ -684,7 +732,7 @@ void DemWorld::Step() {
       p_.w[i] += half * p_.inv_inertia[i] * torque_[i];
     }
   });
-  if (plate_) plate_->velocity += half * plate_accel() * plate_->axis;
+  if (driven) plate_->velocity += half * plate_accel() * plate_->axis;
 }
 
 void DemWorld::Run(std::int64_t steps) {

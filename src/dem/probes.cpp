@@ -63,4 +63,27 @@ AddedMassRegion MeasureAddedMass(const Particles& p, const Plate& plate, double 
   return r;
 }
 
+double HighestGrainUnder(const Particles& p, double cx, double cy, double half_x, double half_y) {
+  double top = 0.0;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    const double dx = std::max(0.0, std::abs(p.x[i].x() - cx) - half_x);
+    const double dy = std::max(0.0, std::abs(p.x[i].y() - cy) - half_y);
+    const double r = p.radius[i], d2 = dx * dx + dy * dy;
+    if (d2 < r * r) top = std::max(top, p.x[i].z() + std::sqrt(r * r - d2));
+  }
+  return top;
+}
+
+core::ParticleView ViewOf(const Particles& p, const Vec3& origin, double added_mass_threshold,
+                          double v_norm_floor_mps) {
+  core::ParticleView v;
+  v.x = &p.x;
+  v.v = &p.v;
+  v.radius = &p.radius;
+  v.origin = origin;
+  v.added_mass_threshold = added_mass_threshold;
+  v.v_norm_floor_mps = v_norm_floor_mps;
+  return v;
+}
+
 }  // namespace granular_hopper::dem

@@ -49,8 +49,15 @@ std::string ValueMap(const std::map<std::string, double>& m) {
   return "{" + Join(m, [](const auto& kv) { return Quote(kv.first) + ": " + Num(kv.second); }) + "}";
 }
 
-std::string Score(const FitScore& s) {
-  return "{\"train_nrmse\": " + Num(s.train_nrmse) + ", \"heldout_nrmse\": " + Num(s.heldout_nrmse) + "}";
+// A held-out score that could not be computed says why, instead of a bare null.
+std::string Score(const FitScore& s, std::size_t trials) {
+  std::string out = "{\"train_nrmse\": " + Num(s.train_nrmse) + ", \"heldout_nrmse\": " + Num(s.heldout_nrmse);
+  if (!std::isfinite(s.heldout_nrmse)) {
+    out += ", \"heldout_note\": " +
+           Quote(trials < 2 ? "not computed: with one trial there is none to hold out; record two or more"
+                            : "not computed: the held-out trials could not be re-simulated with this model");
+  }
+  return out + "}";
 }
 
 double AngleDeg(const TrialData& t) { return t.angle_rad * 180.0 / M_PI; }
@@ -156,8 +163,9 @@ std::string DiagnosisJson(const Diagnosis& d, const Dataset& data) {
     << ", \"why_not\": " << Quote(disc.why_not) << "},\n";
   j << "  \"outputs\": {\"recalibrated\": \"recalibrated.yaml\", \"augmented\": \"augmented.yaml\"},\n";
   j << "  \"recalibrated\": " << ValueMap(d.recalibrated) << ",\n";
-  j << "  \"fit\": {\"baseline\": " << Score(d.baseline) << ", \"recalibrated\": " << Score(d.recalibrated_fit)
-    << ", \"augmented\": " << Score(d.augmented) << "},\n";
+  j << "  \"fit\": {\"baseline\": " << Score(d.baseline, data.size())
+    << ", \"recalibrated\": " << Score(d.recalibrated_fit, data.size())
+    << ", \"augmented\": " << Score(d.augmented, data.size()) << "},\n";
   j << "  \"confounded_with\": [" << Join(d.confounded_with, Quote) << "],\n";
   if (d.verdict == "confounded") {
     const SeparatingTrial& s = d.separating_trial;
@@ -337,6 +345,19 @@ void WriteTextFile(const std::string& path, const std::string& text) {
   f << text;
   f.close();
   if (!f) throw std::runtime_error("cannot write '" + path + "'");
+}
+
+void CheckOutputDirectory(const std::string& dir) {
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (ec) throw std::runtime_error("cannot create output directory '" + dir + "': " + ec.message());
+  const std::string probe = dir + "/.hop_diagnose_write_test";
+  {
+    std::ofstream out(probe);
+    out << "probe\n";
+    if (!out.good()) throw std::runtime_error("cannot write in output directory '" + dir + "'");
+  }
+  std::filesystem::remove(probe, ec);
 }
 
 void WriteDiagnosis(const std::string& dir, const Diagnosis& d, const Dataset& data) {

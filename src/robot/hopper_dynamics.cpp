@@ -49,9 +49,11 @@ void FootContactSpec::Validate() const {
   RequireIn("foot tangential damping", tangential_damping_Ns_per_m, Interval::NonNegative(), "N s/m");
 }
 
-HopperDynamics::HopperDynamics(HopperParams params)
+HopperDynamics::HopperDynamics(HopperParams params, std::unique_ptr<FootBed> bed)
     : p_(std::move(params)),
-      linkage_(p_.model.geometry, 0.0, 0.5 * (p_.stops.extension_angle_rad + p_.stops.compression_angle_rad)) {
+      linkage_(p_.model.geometry, 0.0, 0.5 * (p_.stops.extension_angle_rad + p_.stops.compression_angle_rad)),
+      bed_(std::move(bed)) {
+  if (bed_) p_.dt_s = bed_->TimeStep();  // coupled at the bed's step
   p_.spring.Validate();
   p_.stops.Validate();
   p_.foot.Validate();
@@ -72,12 +74,17 @@ HopperDynamics::HopperDynamics(HopperParams params)
   const double m_foot = p_.model.leg[Idx(LegLink::kFoot)].mass_kg;
   const double critical = std::min(rom::RomTerrain(foot_laws_).CriticalTimeStep(m_foot),
                                    2.0 / std::sqrt(p_.foot.tangential_stiffness_N_per_m / m_foot));
-  if (p_.dt_s > 0.5 * critical) {
+  if (!bed_ && p_.dt_s > 0.5 * critical) {
     throw InvalidArgument("robot time step dt = " + FormatNumber(p_.dt_s) + " s is out of range: expected (0, " +
                           FormatNumber(0.5 * critical) + "] s, half the critical step " + FormatNumber(critical) +
                           " s of the stiffest foot contact on the " + FormatNumber(m_foot) + " kg foot");
   }
-  Stand(-M_PI / 6.0);
+  // On a bed the first Stand() settles the robot (seconds to minutes of grains): until then it only stands in place.
+  if (bed_) {
+    Place(-M_PI / 6.0);
+  } else {
+    Stand(-M_PI / 6.0);
+  }
 }
 
 Vec2 HopperDynamics::SoleSegmentOffset(int k) const {
@@ -187,6 +194,17 @@ Vec2 HopperDynamics::RotPhi(const Vec2& v) const {
 Vec2 HopperDynamics::PointVelocity(const PointJet& pj) const { return PointJacobian(pj) * s_.qd; }
 
 void HopperDynamics::Stand(double psi_rad) {
+  Place(psi_rad);
+  if (bed_) {
+    SettleOnBed();
+    return;
+  }
+  Jets j;
+  ComputeJets(s_.q[3], j);
+  StandOnRom(j);
+}
+
+void HopperDynamics::Place(double psi_rad) {
   RequireIn("leg axis angle psi", psi_rad, Interval::Closed(-M_PI / 2, M_PI / 2), "rad");
   const LegStops& st = p_.stops;
   linkage_.CheckStroke(psi_rad, st.extension_angle_rad, st.compression_angle_rad);
@@ -223,6 +241,9 @@ void HopperDynamics::Stand(double psi_rad) {
                           "angle or a longer leg");
   }
   s_.q[1] = -lowest;
+}
+
+void HopperDynamics::StandOnRom(const Jets& j) {
   // Static sinkage under the robot's weight on virgin loading: the spring law alone carries it.
   const double weight = TotalMass() * p_.gravity_mps2;
   if (foot_laws_.spring && foot_laws_.spring->stiffness_N_per_m() > 0.0) {
@@ -236,6 +257,15 @@ void HopperDynamics::Stand(double psi_rad) {
   Eigen::Matrix4d M = Eigen::Matrix4d::Zero();
   Vec4 Q = Vec4::Zero();
   ComputeAndApplyContact(j, M, Q);
+}
+
+void HopperDynamics::SetState(const HopperState& state) {
+  if (!(state.q.allFinite() && state.qd.allFinite() && std::isfinite(state.t_s))) {
+    throw InvalidArgument("robot state must be finite");
+  }
+  s_ = state;
+  cos_phi_ = std::cos(s_.q[2]);
+  sin_phi_ = std::sin(s_.q[2]);
 }
 
 void HopperDynamics::SetLegCommand(double force_N) {
@@ -343,6 +373,114 @@ void HopperDynamics::ComputeAndApplyContact(const Jets& j, Eigen::Matrix4d& M, V
   contact_ = c;
 }
 
+namespace {
+constexpr std::size_t kMaxSettled = 8;    // settled beds kept (one per kick-off angle), ~30 MB each at 40k grains
+constexpr double kSettleForceTol = 0.01;  // the standing foot carries the weight to 1 %
+constexpr double kSettleHold_s = 2e-3;    // ... at rest, for this long in a row
+// While it settles (only then), the robot's motion is damped at this rate: the grains' tangential contacts are
+// stiff and lightly damped, and the robot would rock on them for a second before coming to rest.
+constexpr double kSettleDamping_per_s = 100.0;
+}  // namespace
+
+HopperDynamics::PointJet HopperDynamics::SoleCentreJet(const Jets& j) const {
+  PointJet c{Vec2::Zero(), Vec2::Zero(), Vec2::Zero()};
+  const double n = static_cast<double>(j.sole.size());
+  for (const PointJet& pj : j.sole) {  // the segments are symmetric about the sole centre
+    c.r += pj.r / n;
+    c.dr += pj.dr / n;
+    c.ddr += pj.ddr / n;
+  }
+  return c;
+}
+
+FootMotion HopperDynamics::FootOf(const Jets& j) const {
+  const PointJet c = SoleCentreJet(j);
+  const LinkJet& foot = j.leg[Idx(LegLink::kFoot)];
+  FootMotion f;
+  f.p_WSo = s_.p_WBo() + RotPhi(c.r);
+  f.v_WSo = PointVelocity(c);
+  f.angle_rad = s_.q[2] + foot.angle;
+  f.w_radps = s_.qd[2] + foot.dangle * s_.qd[3];
+  return f;
+}
+
+FootMotion HopperDynamics::Foot() const {
+  Jets j;
+  ComputeJets(s_.q[3], j);
+  return FootOf(j);
+}
+
+void HopperDynamics::ApplyBedLoad(const Jets& j, Vec4& Q) {
+  const FootLoad& load = bed_->Load();
+  const LinkJet& foot = j.leg[Idx(LegLink::kFoot)];
+  Q += PointJacobian(SoleCentreJet(j)).transpose() * load.F_So_W;
+  Q += Vec4(0.0, 0.0, 1.0, foot.dangle) * load.M_So_Nm;  // the foot turns at phid + angle' betad
+  const FootMotion f = FootOf(j);
+  FootContact c;
+  c.in_contact = load.contacts > 0;
+  c.segments_in_contact = load.contacts;
+  const double n = load.F_So_W.y(), t = load.F_So_W.x();
+  c.n_N = n;
+  c.f_friction_N = t;
+  c.mu = n > 0.0 ? std::abs(t) / n : 0.0;
+  const double thrust = M_PI / 2 + psi_;
+  c.intrusion_angle_rad =
+      core::IntrusionAngle(Eigen::Vector3d(f.v_WSo.x(), 0.0, f.v_WSo.y()), std::min(thrust, M_PI - thrust));
+  // Centre of pressure along the sole: where the normal force alone would give the moment about So.
+  const double half = 0.5 * p_.model.sole_length_m;
+  const double d = n > 0.0 ? std::clamp(load.M_So_Nm / n, -half, half) : 0.0;
+  c.p_W_pressure = f.p_WSo + Rotate(f.angle_rad, Vec2(d, 0.0));
+  const Vec2 tip = Rotate(f.angle_rad, Vec2(half, 0.0));
+  c.max_depth_m = -std::min((f.p_WSo + tip).y(), (f.p_WSo - tip).y());
+  c.moment_So_Nm = load.M_So_Nm;
+  c.normal_power_W = n * f.v_WSo.y() + load.M_So_Nm * f.w_radps;
+  c.friction_power_W = t * f.v_WSo.x();
+  contact_ = c;
+}
+
+void HopperDynamics::SettleOnBed() {
+  // The same angle reached by another rounding (60 deg - 90 deg against -30 deg) is the same stand.
+  const auto it = settled_.lower_bound(psi_ - 1e-9);
+  if (it != settled_.end() && it->first <= psi_ + 1e-9) {
+    s_ = it->second.state;
+    contact_ = it->second.contact;
+    bed_ = it->second.bed->Clone();
+    settle_time_s_ = it->second.settle_time_s;
+    cos_phi_ = std::cos(s_.q[2]);
+    sin_phi_ = std::sin(s_.q[2]);
+    return;
+  }
+  bed_->Reset(Foot());
+  {
+    Jets j;
+    ComputeJets(s_.q[3], j);
+    Vec4 Q = Vec4::Zero();
+    ApplyBedLoad(j, Q);
+  }
+  // Latched, the robot sinks into the bed until the grains carry it.
+  const double weight = TotalMass() * p_.gravity_mps2;
+  const std::int64_t max_steps = std::llround(bed_->SettleTimeMax() / p_.dt_s);
+  const std::int64_t hold = std::max<std::int64_t>(1, std::llround(kSettleHold_s / p_.dt_s));
+  std::int64_t calm = 0, k = 0;
+  const double keep = 1.0 - kSettleDamping_per_s * p_.dt_s;
+  for (; k < max_steps && calm < hold; ++k) {
+    Step();
+    s_.qd *= keep;
+    if (settle_progress_ && k % 1000 == 999)
+      settle_progress_(static_cast<double>(k + 1) * p_.dt_s, bed_->SettleTimeMax());
+    const bool still = std::abs(contact_.n_N - weight) <= kSettleForceTol * weight && s_.qd.head<2>().norm() < 1e-3 &&
+                       std::abs(s_.qd[2]) < 1e-2;
+    calm = still ? calm + 1 : 0;
+  }
+  settle_time_s_ = static_cast<double>(k) * p_.dt_s;
+  // The hop starts from rest at t = 0.
+  s_.qd.setZero();
+  s_.t_s = 0.0;
+  step_ = 0;
+  if (settled_.size() >= kMaxSettled) settled_.erase(settled_.begin());
+  settled_[psi_] = Settled{s_, contact_, bed_->Clone(), settle_time_s_};
+}
+
 void HopperDynamics::Step() {
   Jets& j = jets_;
   ComputeJets(s_.q[3], j);
@@ -390,7 +528,11 @@ void HopperDynamics::Step() {
     q_beta += st.stiffness_Nm_per_rad * (st.compression_angle_rad - beta) - st.damping_Nms_per_rad * betad;
   }
   Q[3] += q_beta;
-  ComputeAndApplyContact(j, M, Q);
+  if (bed_) {
+    ApplyBedLoad(j, Q);
+  } else {
+    ComputeAndApplyContact(j, M, Q);
+  }
 
   Vec4 qdd = Vec4::Zero();
   bool positive = true;
@@ -418,6 +560,11 @@ void HopperDynamics::Step() {
     contact_.n_N += f_z;
     contact_.normal_power_W += f_z * cm.v_z_mps;
   }
+  if (!bed_ && contact_.in_contact) {
+    // The ROM's forces as one at the centre of pressure: their moment about the sole centre.
+    const Vec2 r = contact_.p_W_pressure - (s_.p_WBo() + RotPhi(SoleCentreJet(j).r));
+    contact_.moment_So_Nm = r.x() * contact_.n_N - r.y() * contact_.f_friction_N;
+  }
   s_.qd += p_.dt_s * qdd;
   if (!released_) s_.qd[3] = 0.0;
   s_.q += p_.dt_s * s_.qd;
@@ -431,6 +578,10 @@ void HopperDynamics::Step() {
   if (!s_.q.allFinite() || !s_.qd.allFinite()) {
     throw core::SimulationError("hopper: state is not finite at step " + std::to_string(step_) + " (t = " +
                                 FormatNumber(s_.t_s) + " s, foot normal force " + FormatNumber(contact_.n_N) + " N)");
+  }
+  if (bed_) {
+    ComputeJets(s_.q[3], j);
+    bed_->Advance(FootOf(j));  // the grains' step, with the foot where the robot has just put it
   }
 }
 

@@ -165,6 +165,7 @@ HopperModel LoadHopperModel(const std::string& urdf_xml, const LoopClosures& clo
   m.p_F_sole_centre_m = XZ(foot->collision->origin.position) - Vec2(0.0, 0.5 * box->dim.z);
   m.sole_length_m = box->dim.x;
   m.sole_width_m = box->dim.y;
+  m.foot_thickness_m = box->dim.z;
   // Body underside, for the check that the foot, not the body, stands on the ground.
   auto base = r.Link(names.base);
   if (base->collision && base->collision->geometry && base->collision->geometry->type == urdf::Geometry::BOX) {

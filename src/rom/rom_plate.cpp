@@ -16,11 +16,18 @@ namespace {
 constexpr double kMinInertiaFraction = 0.05;
 }  // namespace
 
+namespace {
+// No plate of a lab rig travels 10 m into a bed or moves at 100 m/s: a state beyond is a model run away.
+constexpr double kMaxTravel_m = 10.0;
+constexpr double kMaxSpeed_mps = 100.0;
+}  // namespace
+
 void PlateGeometry::Validate() const {
-  RequireIn("plate mass", mass_kg, Interval::Positive(), "kg");
-  RequireIn("plate length", length_m, Interval::Positive(), "m");
-  RequireIn("plate width", width_m, Interval::Positive(), "m");
-  RequireIn("plate thickness", thickness_m, Interval::Positive(), "m");
+  // From a 1 g, 1 mm coupon to a 100 kg, 2 m rover foot: the range of rigs this model describes.
+  RequireIn("plate mass", mass_kg, Interval::Closed(1e-3, 100.0), "kg");
+  RequireIn("plate length", length_m, Interval::Closed(1e-3, 2.0), "m");
+  RequireIn("plate width", width_m, Interval::Closed(1e-3, 2.0), "m");
+  RequireIn("plate thickness", thickness_m, Interval::Closed(1e-3, 2.0), "m");
 }
 
 RomPlate::RomPlate(PlateGeometry plate, RomTerrain terrain, double dt_s, double gravity_mps2)
@@ -124,10 +131,17 @@ void RomPlate::Step(double drive_force_N) {
     f_friction_x = f_axis / cos_a;
   }
   const double s_next = s + dt_s_ * v_next;
-  if (!std::isfinite(s_next) || !std::isfinite(v_next)) {
-    throw core::SimulationError("ROM plate: state is not finite at step " + std::to_string(step_) +
-                                " (t = " + FormatNumber(static_cast<double>(step_) * dt_s_) + " s, drive " +
-                                FormatNumber(drive_force_N) + " N, normal " + FormatNumber(n) + " N)");
+  // NaN fails the comparison too.
+  if (!(std::abs(s_next) <= kMaxTravel_m && std::abs(v_next) <= kMaxSpeed_mps)) {
+    const bool finite = std::isfinite(s_next) && std::isfinite(v_next);
+    throw core::SimulationError(
+        "ROM plate: " +
+        (finite ? "the plate has left the physical range (" + FormatNumber(s_next) + " m along the axis at " +
+                      FormatNumber(v_next) + " m/s; expected within " + FormatNumber(kMaxTravel_m) + " m and " +
+                      FormatNumber(kMaxSpeed_mps) + " m/s: the coefficients or the drive are far beyond a real bed's)"
+                : std::string("state is not finite")) +
+        " at step " + std::to_string(step_) + " (t = " + FormatNumber(static_cast<double>(step_) * dt_s_) +
+        " s, drive " + FormatNumber(drive_force_N) + " N, normal " + FormatNumber(n) + " N)");
   }
   ++step_;
   terrain_.Update(s_next * sin_a);

@@ -216,7 +216,8 @@ sensor_msgs::PointCloud2 ToPointCloud2(const core::ParticleView& g, const Eigen:
   return m;
 }
 
-visualization_msgs::MarkerArray ToAddedMassMarkers(const core::ParticleView& g, const core::PlateState& state,
+visualization_msgs::MarkerArray ToAddedMassMarkers(const core::ParticleView& g, const Eigen::Vector3d& v_body_W,
+                                                   const Eigen::Vector3d& p_body_W, double added_mass_kg,
                                                    const std_msgs::Header& header) {
   visualization_msgs::MarkerArray out;
   visualization_msgs::Marker region;
@@ -231,7 +232,7 @@ visualization_msgs::MarkerArray ToAddedMassMarkers(const core::ParticleView& g, 
   region.color.a = 0.8f;
   double r_mean = 0.0;
   for (std::size_t i = 0; i < g.size(); ++i) {
-    if (!(NormalizedSpeed((*g.v)[i], state.v_WPo_mps, g.v_norm_floor_mps) > g.added_mass_threshold)) continue;
+    if (!(NormalizedSpeed((*g.v)[i], v_body_W, g.v_norm_floor_mps) > g.added_mass_threshold)) continue;
     const Eigen::Vector3d x = (*g.x)[i] - g.origin;
     geometry_msgs::Point p;
     p.x = x.x();
@@ -252,14 +253,14 @@ visualization_msgs::MarkerArray ToAddedMassMarkers(const core::ParticleView& g, 
   label.ns = "added_mass";
   label.id = 1;
   label.type = visualization_msgs::Marker::TEXT_VIEW_FACING;
-  label.pose.position.x = state.p_WPo_m.x();
-  label.pose.position.y = state.p_WPo_m.y();
-  label.pose.position.z = state.p_WPo_m.z() + 0.05;
+  label.pose.position.x = p_body_W.x();
+  label.pose.position.y = p_body_W.y();
+  label.pose.position.z = p_body_W.z() + 0.05;
   label.pose.orientation.w = 1.0;
   label.scale.z = 0.01;
   label.color.r = label.color.g = label.color.b = label.color.a = 1.0f;
   char text[96];
-  std::snprintf(text, sizeof(text), "added mass %.3f kg (%zu grains, v_norm > %.2f)", state.added_mass_kg,
+  std::snprintf(text, sizeof(text), "added mass %.3f kg (%zu grains, v_norm > %.2f)", added_mass_kg,
                 region.points.size(), g.added_mass_threshold);
   label.text = text;
   out.markers.push_back(label);

@@ -12,6 +12,7 @@
 
 #include "granular_hopper/core/errors.h"
 #include "granular_hopper/core/yaml_reader.h"
+#include "granular_hopper/robot/foot_bed.h"
 #include "granular_hopper/ros/conversions.h"
 #include "granular_hopper/ros/params.h"
 #include "granular_hopper/ros/xmlrpc_yaml.h"
@@ -93,7 +94,7 @@ std::vector<QueuedCommand> LoadRobotReplay(const HopperSimOptions& o, std::vecto
 HopperSimOptions ReadHopperSimOptions(const ros::NodeHandle& pnh) {
   std::set<std::string> known = TrialServerParams();
   known.insert({"config", "config_file", "replay_bag", "world_frame", "tf_prefix", "lockstep", "control_period",
-                "command_timeout", "max_leg_force"});
+                "command_timeout", "max_leg_force", "particles_rate"});
   RejectUnknownParams(pnh, known);
   HopperSimOptions o;
   o.server = ReadTrialServerOptions(pnh);
@@ -103,6 +104,7 @@ HopperSimOptions ReadHopperSimOptions(const ros::NodeHandle& pnh) {
   o.max_leg_force_N = GetDouble(pnh, "max_leg_force", o.max_leg_force_N, Interval::Positive(), "N");
   o.world_frame = GetString(pnh, "world_frame", o.world_frame, false);
   o.tf_prefix = GetString(pnh, "tf_prefix", o.tf_prefix, true);
+  o.particles_rate_hz = GetDouble(pnh, "particles_rate", o.particles_rate_hz, Interval::Closed(0.0, 1e6), "Hz");
 
   o.replay_bag = GetString(pnh, "replay_bag", "", true);
   XmlRpc::XmlRpcValue tree;
@@ -132,16 +134,36 @@ HopperSimOptions ReadHopperSimOptions(const ros::NodeHandle& pnh) {
 
 HopperSim::HopperSim(ros::NodeHandle nh, HopperSimOptions options, SimClock& clock)
     : nh_(nh), options_(std::move(options)), clock_(clock) {
-  params_ = granular_hopper::MakeHopperParams(options_.scenario);
-  robot_ = std::make_unique<robot::HopperDynamics>(params_);
+  robot_ = granular_hopper::MakeHopper(options_.scenario, BedPreparationLog());
+  const std::string terrain =
+      robot_->bed() ? "with its foot on the " + robot_->bed()->Describe() : std::string("on the reduced-order terrain");
+  ROS_INFO("terrain_sim: hopping robot, %.3f kg, %s drive, %s (from %s)", robot_->TotalMass(),
+           options_.scenario.drive.c_str(), terrain.c_str(), options_.scenario_source.c_str());
+  if (robot_->bed()) {
+    auto last_note = std::make_shared<ros::WallTime>(ros::WallTime::now());
+    robot_->SetSettleProgress([last_note](double settled_s, double max_s) {
+      if ((ros::WallTime::now() - *last_note).toSec() < 5.0) return;
+      *last_note = ros::WallTime::now();
+      ROS_INFO("terrain_sim: the robot settles on the bed: %.3f s of at most %.3f s (sim time)", settled_s, max_s);
+    });
+  }
   // Stand at the default angle now: a default that puts the foot above the surface stops the node here.
   robot_->Stand(options_.scenario.kick_angle_rad - M_PI / 2);
+  if (robot_->bed()) {
+    const double weight = robot_->TotalMass() * options_.scenario.gravity_mps2;
+    ROS_INFO("terrain_sim: the robot stands on the bed after %.3f s: foot force %.2f N for its weight %.2f N",
+             robot_->settle_time_s(), robot_->contact().n_N, weight);
+    if (robot_->settle_time_s() >= robot_->bed()->SettleTimeMax()) {
+      ROS_WARN(
+          "terrain_sim: the robot did not come to rest on the bed within dem.rest_time_max = %.3f s (its foot "
+          "carries %.1f %% of its weight); its hops start from there; a longer rest_time_max lets it settle",
+          robot_->bed()->SettleTimeMax(), 100.0 * robot_->contact().n_N / weight);
+    }
+  }
   if (!options_.replay_bag.empty() && options_.lockstep) {
     ROS_WARN("terrain_sim: a replay takes its leg commands from the bag; lockstep is off");
     options_.lockstep = false;
   }
-  ROS_INFO("terrain_sim: hopping robot, %.3f kg, %s drive, on the reduced-order terrain (from %s)", robot_->TotalMass(),
-           options_.scenario.drive.c_str(), options_.scenario_source.c_str());
   if (options_.lockstep) {
     ROS_INFO("terrain_sim: lockstep with the controller every %.4g s (physics dt %.3g s), command timeout %.3g s",
              options_.control_period_s, robot_->dt_s(), options_.command_timeout_s);
@@ -151,7 +173,7 @@ HopperSim::HopperSim(ros::NodeHandle nh, HopperSimOptions options, SimClock& clo
 void HopperSim::Advertise(ros::NodeHandle& nh, BagWriter* bag) {
   topics_ = std::make_unique<RobotTopics>(
       nh, MakeRobotFrameIds(robot_->params().model, options_.world_frame, options_.tf_prefix), robot_->params().model,
-      bag);
+      bag, robot_->bed() != nullptr);
   if (options_.replay_bag.empty()) leg_sub_ = nh.subscribe("hopper/leg_command", 1000, &HopperSim::OnLegCommand, this);
 }
 
@@ -293,6 +315,12 @@ TrialEnd HopperSim::Run(const granular_hopper::KickoffProfile& msg, std::uint32_
   const std::int64_t control_every = std::max<std::int64_t>(1, std::llround(options_.control_period_s / dt));
   const std::int64_t publish_every =
       std::max<std::int64_t>(1, std::llround(1.0 / (options_.scenario.publish_rate_hz * dt)));
+  // Grains at their own rate, on a publishing step (0: none).
+  const std::int64_t grains_every =
+      robot_->bed() && options_.particles_rate_hz > 0.0
+          ? publish_every *
+                std::max<std::int64_t>(1, std::llround(1.0 / (options_.particles_rate_hz * dt * publish_every)))
+          : 0;
   const double release_x = hop->ReleaseSoleX();
   ROS_INFO("terrain_sim: hop %u: %s", index, DescribeKickoff(msg, drive).c_str());
   auto stamp_at = [&](double t_s) -> std::int64_t { return start_ns + std::llround(t_s * 1e9); };
@@ -309,6 +337,10 @@ TrialEnd HopperSim::Run(const granular_hopper::KickoffProfile& msg, std::uint32_
         clock_.Set(ns);
         const robot::HopSample s = hop->Sample();
         if (publish) topics_->PublishSample(clock_.Now(), s, hop->result(), release_x, index, false);
+        if (publish && grains_every > 0 && n % grains_every == 0) {
+          const robot::FootBed& bed = *robot_->bed();
+          topics_->PublishGrains(clock_.Now(), bed.Grains(), robot_->Foot(), bed.AddedMass());
+        }
         if (control) {
           topics_->PublishState(clock_.Now(), s, index);
           ++ticks;

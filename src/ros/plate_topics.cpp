@@ -35,7 +35,7 @@ void PlateTopics::PublishParticles(const ros::Time& stamp, const core::ParticleV
   h.stamp = stamp;
   h.frame_id = frames_.world;
   Send(particles_pub_, ToPointCloud2(grains, state.v_WPo_mps, h), stamp);
-  Send(markers_pub_, ToAddedMassMarkers(grains, state, h), stamp);
+  Send(markers_pub_, ToAddedMassMarkers(grains, state.v_WPo_mps, state.p_WPo_m, state.added_mass_kg, h), stamp);
 }
 
 void PlateTopics::PublishTransform(const ros::Time& stamp, const core::PlateState& state) {

@@ -133,10 +133,8 @@ geometry_msgs::WrenchStamped ToFootWrenchMsg(const robot::HopSample& s, const st
   m.header = header;
   const Vec2 F(s.contact.in_contact ? s.contact.f_friction_N : 0.0, s.contact.in_contact ? s.contact.n_N : 0.0);
   m.wrench.force = XZ(F);
-  if (s.contact.in_contact) {
-    const Vec2 r = s.contact.p_W_pressure - s.k.p_W_sole_centre;
-    m.wrench.torque.y = r.y() * F.x() - r.x() * F.y();  // (r x F)_y in x-z
-  }
+  // About the sole centre; counter-clockwise in x-z is a moment about -y.
+  if (s.contact.in_contact) m.wrench.torque.y = -s.contact.moment_So_Nm;
   return m;
 }
 

@@ -3,9 +3,12 @@
 #include <granular_hopper/HopMetrics.h>
 #include <granular_hopper/HopperState.h>
 
+#include "granular_hopper/ros/conversions.h"
+
 namespace granular_hopper_ros {
 
-RobotTopics::RobotTopics(ros::NodeHandle& nh, RobotFrameIds frames, const robot::HopperModel& model, BagWriter* bag)
+RobotTopics::RobotTopics(ros::NodeHandle& nh, RobotFrameIds frames, const robot::HopperModel& model, BagWriter* bag,
+                         bool with_grains)
     : frames_(std::move(frames)), model_(model), bag_(bag) {
   tf_pub_ = nh.advertise<tf2_msgs::TFMessage>("/tf", 1000);
   joints_pub_ = nh.advertise<sensor_msgs::JointState>("joint_states", 1000);
@@ -17,6 +20,20 @@ RobotTopics::RobotTopics(ros::NodeHandle& nh, RobotFrameIds frames, const robot:
   state_pub_ = nh.advertise<granular_hopper::HopperState>("hopper/state", 1000);
   metrics_pub_ = nh.advertise<granular_hopper::HopMetrics>("hop/metrics", 1000);
   leg_command_topic_ = nh.resolveName("hopper/leg_command");
+  if (with_grains) {
+    particles_pub_ = nh.advertise<sensor_msgs::PointCloud2>("terrain/particles", 10);
+    markers_pub_ = nh.advertise<visualization_msgs::MarkerArray>("terrain/added_mass", 10);
+  }
+}
+
+void RobotTopics::PublishGrains(const ros::Time& stamp, const core::ParticleView& grains, const robot::FootMotion& foot,
+                                double added_mass_kg) {
+  std_msgs::Header h;
+  h.stamp = stamp;
+  h.frame_id = frames_.world;
+  const Eigen::Vector3d v(foot.v_WSo.x(), 0.0, foot.v_WSo.y()), p(foot.p_WSo.x(), 0.0, foot.p_WSo.y());
+  Send(particles_pub_, ToPointCloud2(grains, v, h), stamp);
+  Send(markers_pub_, ToAddedMassMarkers(grains, v, p, added_mass_kg, h), stamp);
 }
 
 template <typename M>

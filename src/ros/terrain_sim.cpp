@@ -85,15 +85,7 @@ std::vector<QueuedCommand> LoadPlateReplay(TerrainSimOptions& o) {
 
 TerrainSim::TerrainSim(ros::NodeHandle nh, TerrainSimOptions options, SimClock& clock)
     : nh_(nh), options_(std::move(options)), clock_(clock) {
-  // A DEM bed can take minutes to prepare the first time (then it comes from the cache): say how it goes.
-  ros::WallTime last_note = ros::WallTime::now();
-  backend_ = granular_hopper::MakePlateBackend(
-      options_.scenario, [&last_note](const std::string& phase, double fraction, double ke_per_grain) {
-        if ((ros::WallTime::now() - last_note).toSec() < 5.0) return;
-        last_note = ros::WallTime::now();
-        ROS_INFO("terrain_sim: preparing the bed: %s %.0f%%, kinetic energy %.3g J per grain", phase.c_str(),
-                 100.0 * fraction, ke_per_grain);
-      });
+  backend_ = granular_hopper::MakePlateBackend(options_.scenario, BedPreparationLog());
   ROS_INFO("terrain_sim: %s (from %s)", backend_->Describe().c_str(), options_.scenario_source.c_str());
 }
 

@@ -19,6 +19,16 @@ const std::set<std::string>& TrialServerParams() {
   return params;
 }
 
+std::function<void(const std::string&, double, double)> BedPreparationLog() {
+  auto last_note = std::make_shared<ros::WallTime>(ros::WallTime::now());
+  return [last_note](const std::string& phase, double fraction, double ke_per_grain) {
+    if ((ros::WallTime::now() - *last_note).toSec() < 5.0) return;
+    *last_note = ros::WallTime::now();
+    ROS_INFO("terrain_sim: preparing the bed: %s %.0f%%, kinetic energy %.3g J per grain", phase.c_str(),
+             100.0 * fraction, ke_per_grain);
+  };
+}
+
 TrialServerOptions ReadTrialServerOptions(const ros::NodeHandle& pnh) {
   using core::Interval;
   TrialServerOptions o;

@@ -103,6 +103,7 @@ int Run(int argc, char** argv) {
     }
     if (out_dir.empty()) return Usage("--out is required");
     if (bags.empty()) return Usage("no recording bags given");
+    diagnosis::CheckOutputDirectory(out_dir);  // before minutes of analysis, not after
     core::RequireIn("--dt", dt_s, core::Interval::OpenClosed(0.0, 0.1), "s");
     options.Validate();
 

@@ -9,6 +9,7 @@
 
 #include "granular_hopper/diagnosis/concealed.h"
 #include "granular_hopper/diagnosis/diagnose.h"
+#include "granular_hopper/diagnosis/report.h"
 
 namespace granular_hopper::diagnosis {
 namespace {
@@ -136,8 +137,13 @@ namespace {
 
 TEST(Confounded, TheProposedTrialSeparatesTheTerms) {
   ConcealedCase c = MakeConcealedCase("confounded", LoadPlateScenarioFile(kRomConfig));
-  const Diagnosis first = Diagnose(AlignAll(RecordCase(c)), c.model, CaseOptions());
+  const auto one_trial = AlignAll(RecordCase(c));
+  const Diagnosis first = Diagnose(one_trial, c.model, CaseOptions());
   ASSERT_EQ(first.verdict, "confounded");
+  // One trial holds nothing out: the JSON says so instead of a bare null.
+  const std::string json = DiagnosisJson(first, MakeDataset(one_trial));
+  EXPECT_NE(json.find("\"heldout_nrmse\": null, \"heldout_note\": \"not computed: with one trial"), std::string::npos)
+      << json.substr(0, 2000);
   const SeparatingTrial& s = first.separating_trial;
   std::printf(
       "[ measure  ] proposed trial: %.0f deg, %.0f N over %.3f s (models differ by %.2f mm depth, %.2f mm slip, "

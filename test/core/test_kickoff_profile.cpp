@@ -63,6 +63,18 @@ TEST(KickoffProfile, BadValuesNameTheFieldAndRange) {
   EXPECT_NE(angle.find("angle"), std::string::npos);
   EXPECT_NE(angle.find("(0, 1.5707963267948966]"), std::string::npos) << angle;
   EXPECT_THROW(KickoffProfile::HalfSine(500.0, 0.1, 0.0), InvalidArgument);
+  // Beyond any real rig: refused with the range, not run into garbage (or a trial that never ends).
+  EXPECT_NE(MessageOf([] { KickoffProfile::HalfSine(1e300, 0.1, 1.0); }).find("expected [0, 10000] N"),
+            std::string::npos);
+  EXPECT_NE(MessageOf([] { KickoffProfile::HalfSine(500.0, 1e9, 1.0); })
+                .find("t_end = 1e+09 s is out of range: "
+                      "expected (0, 10] s"),
+            std::string::npos);
+  EXPECT_NE(MessageOf([] {
+              KickoffProfile::Sampled({0.0, 0.1}, {0.0, 2e4}, 1.0);
+            }).find("forces[1] = 20000 N"),
+            std::string::npos);
+  EXPECT_NO_THROW(KickoffProfile::HalfSine(kMaxKickForceN, kMaxKickDurationS, 1.0));
 }
 
 TEST(KickoffProfile, SampledRejectsMalformedArrays) {

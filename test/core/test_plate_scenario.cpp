@@ -52,7 +52,7 @@ TEST(PlateScenario, YamlRoundTripIsExact) {
 }
 
 TEST(PlateScenario, BadInputNamesTheKeyTheValueAndTheRange) {
-  EXPECT_NE(MessageOf("plate: {mass: -0.5}").find("plate mass = -0.5 kg is out of range: expected (0, inf) kg"),
+  EXPECT_NE(MessageOf("plate: {mass: -0.5}").find("plate mass = -0.5 kg is out of range: expected [0.001, 100] kg"),
             std::string::npos)
       << MessageOf("plate: {mass: -0.5}");
   EXPECT_NE(MessageOf("plate: {mass: 0}").find("config 'plate'"), std::string::npos);

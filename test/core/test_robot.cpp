@@ -116,6 +116,13 @@ TEST(HopperConfig, BadSpringFrictionAndAngleAreRefusedWithTheirNames) {
   EXPECT_NE(load(big_mu).find("[0, 2]"), std::string::npos) << load(big_mu);
   const std::string angle = std::regex_replace(base, std::regex("kick_angle_deg: 60.0"), "kick_angle_deg: 120.0");
   EXPECT_NE(load(angle).find("kick_angle_deg"), std::string::npos) << load(angle);
+  // A _deg key is checked, and reported, in degrees with its key path.
+  const std::string stop = std::regex_replace(base, std::regex("compression_deg: 80.0"), "compression_deg: 10.0");
+  EXPECT_NE(load(stop).find("config 'robot.stops.compression_deg' = 10 deg is out of range: expected (15, 180] deg"),
+            std::string::npos)
+      << load(stop);
+  const std::string rest = std::regex_replace(base, std::regex("rest_angle_deg: 0.0"), "rest_angle_deg: 400.0");
+  EXPECT_NE(load(rest).find("'robot.spring.rest_angle_deg' = 400 deg"), std::string::npos) << load(rest);
   // More energy than the spring holds at its compression stop.
   RobotScenario sc = Scenario();
   sc.spring.stored_energy_J = 1000.0;

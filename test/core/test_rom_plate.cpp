@@ -167,6 +167,19 @@ TEST(RomPlateFriction, SlidingPlateCarriesMuTimesNormal) {
   EXPECT_NEAR(s.depth_m(), s.s_axis_m * std::sin(angle), 1e-15);
 }
 
+TEST(RomPlateRange, APlateDrivenOutOfThePhysicalRangeStopsWithAClearMessage) {
+  // No terrain law: 10 kN on 0.585 kg passes 100 m/s within 6 ms, and the step says so instead of running on.
+  RomPlate plate(Plate(0.585), RomTerrain(RomTerrainLaws{}), 1e-5, kG);
+  plate.Reset(DegToRad(90.0));
+  try {
+    for (int n = 0; n < 100000; ++n) plate.Step(core::kMaxKickForceN);
+    FAIL() << "ran 1 s of a 10 kN push on a free plate";
+  } catch (const core::SimulationError& e) {
+    EXPECT_NE(std::string(e.what()).find("left the physical range"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("100 m/s"), std::string::npos) << e.what();
+  }
+}
+
 TEST(RomPlateFriction, StaticFrictionHoldsThePlateWhenThePushDrops) {
   RomTerrainLaws laws;
   laws.spring = DepthSpring(2000.0);

@@ -57,5 +57,26 @@ TEST(YamlParse, SyntaxErrorNamesSourceAndLine) {
   EXPECT_THROW(LoadYamlFile("/nonexistent/file.yaml"), ConfigError);
 }
 
+TEST(YamlParse, AnEmptyConfigIsAnErrorNotAllDefaults) {
+  for (const char* text : {"", "   \n", "# only a comment\n"}) {
+    const std::string m = MessageOf([&] { ParseYaml(text, "'empty.yaml'"); });
+    EXPECT_NE(m.find("'empty.yaml' holds no YAML"), std::string::npos) << m;
+  }
+}
+
+TEST(YamlParse, AKeyWrittenTwiceIsNamedWithItsPathAndLine) {
+  const std::string m = MessageOf([] { ParseYaml("plate:\n  mass: 1\n  length: 0.1\n  mass: 2\n", "'d.yaml'"); });
+  EXPECT_NE(m.find("'plate.mass' is written twice in 'd.yaml' (line 4)"), std::string::npos) << m;
+  // The same key in two sections is two keys.
+  EXPECT_EQ(MessageOf([] { ParseYaml("a: {k: 1}\nb: {k: 2}\n", "t"); }), "");
+  const std::string in_list = MessageOf([] { ParseYaml("terms:\n  - {name: x, name: y}\n", "t"); });
+  EXPECT_NE(in_list.find("'terms[0].name' is written twice"), std::string::npos) << in_list;
+}
+
+TEST(YamlParse, ADirectoryGivenAsTheConfigIsNamed) {
+  const std::string m = MessageOf([] { LoadYamlFile("/tmp"); });
+  EXPECT_NE(m.find("'/tmp' is a directory; expected a YAML file"), std::string::npos) << m;
+}
+
 }  // namespace
 }  // namespace granular_hopper::core

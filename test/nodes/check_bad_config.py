@@ -22,7 +22,7 @@ class BadConfig(unittest.TestCase):
 
     def test_zero_or_negative_mass(self):
         self.rejected("sim_mass", {"config": {"plate": {"mass": -0.5}}},
-                      "plate mass = -0.5 kg is out of range: expected (0, inf) kg")
+                      "plate mass = -0.5 kg is out of range: expected [0.001, 100] kg")
         self.rejected("sim_zero_mass", {"config": {"plate": {"mass": 0.0}}}, "plate mass = 0 kg")
 
     def test_unknown_key(self):

@@ -42,6 +42,16 @@ class DiagnoseBadInput(unittest.TestCase):
         self.assertRefused(diagnose("--model", self.model, "--out", util.temp_path("x"), "/nonexistent/trial.bag"),
                            "/nonexistent/trial.bag")
 
+    def test_an_unwritable_output_directory_is_named_before_the_analysis(self):
+        # Under a regular file no directory can be made, even by root; the bags are never read.
+        blocker = util.temp_path("a_file")
+        with open(blocker, "w") as f:
+            f.write("x")
+        out = os.path.join(blocker, "out")
+        p = diagnose("--model", self.model, "--out", out, "/nonexistent/trial.bag")
+        self.assertRefused(p, "cannot create output directory", out)
+        self.assertNotIn("/nonexistent/trial.bag", p.stdout)
+
     def test_a_dem_model_is_refused(self):
         cases = util.temp_path("cases")
         subprocess.run(["rosrun", "granular_hopper", "hop_conceal", "--case", "consistent", "--out", cases],

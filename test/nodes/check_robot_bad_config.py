@@ -61,7 +61,7 @@ class RobotBadConfig(unittest.TestCase):
         self.rejected("sim_period", None, {"control_period": 1e-6}, "shorter than the physics step")
         self.rejected("sim_timeout", None, {"command_timeout": -1.0}, "command_timeout = -1 s is out of range")
         self.rejected("sim_lockstep", None, {"lockstep": "yes"}, "lockstep is the string 'yes'; expected true")
-        self.rejected("sim_plate_param", None, {"particles_rate": 10.0}, "particles_rate is not a parameter")
+        self.rejected("sim_plate_param", None, {"plate_frame": "plate"}, "plate_frame is not a parameter")
         missing = util.temp_path("no_such_hop.bag")
         self.rejected("sim_replay", None, {"replay_bag": missing}, "cannot read replay bag '%s'" % missing)
 

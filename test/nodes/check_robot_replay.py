@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """A robot hop driven by a rover controller (free-running, its leg commands applied as they arrive), recorded, then
 replayed from the bag alone (model, kick-off and leg commands): every metric, state and applied command is
-bit-identical."""
+bit-identical. The test's ~config (a robot config in the package) picks the backend."""
 import unittest
 
 import rospy
@@ -20,11 +20,12 @@ class RobotReplay(unittest.TestCase):
         original = util.temp_path("robot_original.bag")
         # At a tenth of real time the free-running controller answers each state within the stance, however loaded
         # the machine; the replay runs as fast as it can.
-        code, out = util.finish(util.start_sim("robot_original", {"config": util.robot_config(), "bag": original,
-                                                                 "max_trials": 1, "rate": 0.1}), 60)
+        config = util.robot_config(rospy.get_param("~config", "config/robot_rom.yaml"))
+        code, out = util.finish(util.start_sim("robot_original", {"config": config, "bag": original,
+                                                                 "max_trials": 1, "rate": 0.1}), 90)
         self.assertEqual(code, 0, out)
         replayed = util.temp_path("robot_replay.bag")
-        code, out = util.finish(util.start_sim("robot_replay", {"replay_bag": original, "bag": replayed}), 60)
+        code, out = util.finish(util.start_sim("robot_replay", {"replay_bag": original, "bag": replayed}), 90)
         self.assertEqual(code, 0, out)
         self.assertIn("replaying 1 command(s)", out)
 

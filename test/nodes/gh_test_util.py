@@ -73,10 +73,11 @@ def package_path(*parts):
     return os.path.join(rospkg.RosPack().get_path("granular_hopper"), *parts)
 
 
-def robot_config():
-    """config/robot_rom.yaml as a dict, its URDF path made absolute (a rosparam config has no directory)."""
+def robot_config(path="config/robot_rom.yaml"):
+    """A robot config (a path in the package) as a dict, its URDF path made absolute (a rosparam config has no
+    directory)."""
     import yaml
-    with open(package_path("config", "robot_rom.yaml")) as f:
+    with open(package_path(path)) as f:
         config = yaml.safe_load(f)
     config["robot"]["urdf"] = package_path("urdf", "hopper.urdf")
     return config

@@ -130,8 +130,11 @@ TEST(RobotConversions, FootWrenchStateAndMetricsCarryTheSample) {
   const auto w = ToFootWrenchMsg(s, h);
   EXPECT_EQ(w.wrench.force.z, s.contact.n_N);
   EXPECT_EQ(w.wrench.force.x, s.contact.f_friction_N);
+  // The moment about the sole centre (counter-clockwise in x-z is -y): on the ROM, the force at the centre of
+  // pressure (the sample's sole centre is the step's end, the contact's its start: a few micrometres apart).
+  EXPECT_EQ(w.wrench.torque.y, -s.contact.moment_So_Nm);
   const Vec2 r = s.contact.p_W_pressure - s.k.p_W_sole_centre;
-  EXPECT_NEAR(w.wrench.torque.y, r.y() * s.contact.f_friction_N - r.x() * s.contact.n_N, 1e-12);
+  EXPECT_NEAR(w.wrench.torque.y, r.y() * s.contact.f_friction_N - r.x() * s.contact.n_N, 1e-4 * s.contact.n_N + 1e-9);
   // In the sole frame: the same force in the foot's axes, the same moment.
   const auto ws = ToSoleWrenchMsg(s, h);
   const double a = s.k.leg[static_cast<int>(LegLink::kFoot)].angle_rad;

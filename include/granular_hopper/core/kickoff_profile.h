@@ -6,6 +6,11 @@
 
 namespace granular_hopper::core {
 
+// What a real rig can push with: the paper drives a 0.585 kg plate with 500 N over 0.1 s, and no hopping rover's
+// actuator or spring comes near 10 kN or kicks for 10 s. Beyond these a command is refused, not run into garbage.
+constexpr double kMaxKickForceN = 1.0e4;
+constexpr double kMaxKickDurationS = 10.0;
+
 /// Throws InvalidArgument unless angle_rad, a kick-off's axis from the horizontal, is in (0, pi/2].
 void RequireKickoffAngle(double angle_rad);
 

@@ -37,16 +37,39 @@ struct Container {
   int NumWalls() const { return has_lid ? 6 : 5; }
 };
 
-/// Rigid box that does not rotate and moves only along `axis`, driven by `drive_force_N` along it.
+/// Rigid box. Either driven (the plate study): it does not rotate and moves only along `axis`, pushed by
+/// `drive_force_N` along it; or kinematic (a robot's foot): its owner sets its pose and twist in the x-z plane
+/// before each step, and DemWorld only reports the grains' loads on it.
 struct Plate {
   Vec3 half_extents = Vec3(0.075, 0.025, 0.005);  // length/2 (x), width/2 (y), thickness/2 (z)
   Vec3 center = Vec3::Zero();                     // geometric centre
   Vec3 velocity = Vec3::Zero();
   Vec3 axis = Vec3(0.0, 0.0, -1.0);  // unit
-  double mass_kg = 0.585;
+  double mass_kg = 0.585;            // also the body's mass in the grain contacts' effective mass
   double drive_force_N = 0.0;
-  Vec3 BottomCenter() const { return center - Vec3(0.0, 0.0, half_extents.z()); }
+  bool kinematic = false;
+  // Rotation in the x-z plane, + turning the box's x toward +z (nose up: a rotation of -pitch about +y), and its
+  // rate. Only a kinematic box turns.
+  double pitch_rad = 0.0;
+  double pitch_rate_radps = 0.0;
+  Vec3 BottomCenter() const;
+  /// A point fixed in the box frame (relative to the centre) in the world, and the world velocity of that point.
+  Vec3 ToWorld(const Vec3& r_box) const;
+  Vec3 PointVelocity(const Vec3& r_W_from_centre) const;
 };
+
+/// Sphere against a box of half extents h centred at c and turned by pitch (cos_p, sin_p) in the x-z plane.
+/// `normal` points from the box to the sphere's centre (world), `delta` is the overlap, `arm` the contact point on
+/// the box surface relative to c (world), `face` the face touched in the box frame (the order of kNumFaces).
+struct BoxSphereHit {
+  Vec3 normal = Vec3::Zero();
+  Vec3 arm = Vec3::Zero();
+  double delta = 0.0;
+  int face = 0;
+};
+/// True if the sphere (centre x, radius r) touches the box; a centre inside the box leaves by its nearest face.
+bool BoxSphereContact(const Vec3& c, const Vec3& h, double cos_p, double sin_p, const Vec3& x, double r,
+                      BoxSphereHit* hit);
 
 /// Faces in the plate frame: bottom (-z), top (+z), front (+x), back (-x), left (+y), right (-y).
 constexpr int kNumFaces = 6;
@@ -60,6 +83,7 @@ struct PlateLoads {
   std::array<Vec3, kNumFaces> normal;
   std::array<Vec3, kNumFaces> tangential;
   Vec3 total = Vec3::Zero();
+  Vec3 moment = Vec3::Zero();  // about the plate's centre, world [N m]: contact forces' and rolling resistance's
   int contacts = 0;
 };
 

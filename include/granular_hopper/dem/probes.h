@@ -4,6 +4,7 @@
 
 #include <vector>
 
+#include "granular_hopper/core/plate_backend.h"
 #include "granular_hopper/dem/dem_world.h"
 
 namespace granular_hopper::dem {
@@ -38,5 +39,13 @@ struct AddedMassRegion {
 /// VNormFloor). With floor_mps = 0, NaN fields while the plate is still.
 AddedMassRegion MeasureAddedMass(const Particles& p, const Plate& plate, double threshold, double reach_m,
                                  double floor_mps);
+
+/// Highest point of any grain under a footprint centred at (cx, cy) with half sizes half_x, half_y, counting grains
+/// centred just outside it whose sphere reaches under an edge (a body lowered there first touches that point).
+/// 0 if no grain is under it.
+double HighestGrainUnder(const Particles& p, double cx, double cy, double half_x, double half_y);
+
+/// The grains as a backend shows them: positions less `origin`, v_norm against a body with this floor speed.
+core::ParticleView ViewOf(const Particles& p, const Vec3& origin, double added_mass_threshold, double v_norm_floor_mps);
 
 }  // namespace granular_hopper::dem

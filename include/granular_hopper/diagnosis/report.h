@@ -19,6 +19,9 @@ std::string DiagnosisReport(const Diagnosis& d, const Dataset& data);
 /// Writes text to path; throws std::runtime_error naming the path if it cannot.
 void WriteTextFile(const std::string& path, const std::string& text);
 
+/// Creates dir if needed and checks that files can be written there, before any analysis: throws
+/// std::runtime_error naming the directory and the reason.
+void CheckOutputDirectory(const std::string& dir);
 /// Writes dir/diagnosis.json, dir/report.md, dir/series_<k>.csv for trial k (t, phase, then per channel: recorded,
 /// baseline, recalibrated, final model, and the held-out predictions of the recalibrated and final families), and
 /// the models as configs the simulator runs: dir/recalibrated.yaml (the existing parameters re-fitted) and

@@ -16,11 +16,15 @@
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <functional>
 #include <limits>
+#include <map>
+#include <memory>
 #include <optional>
 #include <vector>
 
 #include "granular_hopper/core/kickoff_profile.h"
+#include "granular_hopper/robot/foot_bed.h"
 #include "granular_hopper/robot/leg_linkage.h"
 #include "granular_hopper/robot/robot_model.h"
 #include "granular_hopper/rom/terrain_config.h"
@@ -78,6 +82,7 @@ struct FootContact {
   double mu = 0.0;            // coefficient used
   double intrusion_angle_rad = 0.0;
   Vec2 p_W_pressure = Vec2::Zero();  // centre of pressure
+  double moment_So_Nm = 0.0;         // the bed's moment about the sole centre, counter-clockwise in x-z
   double max_depth_m = 0.0;          // deepest sole point below the initial surface
   double normal_power_W = 0.0;       // rate of work of the bed's normal forces on the foot (< 0: absorbed)
   double friction_power_W = 0.0;     // same for friction
@@ -106,17 +111,25 @@ struct HopperParams {
 
 class HopperDynamics {
  public:
-  /// Throws InvalidArgument for bad parameters or a dt above half the stiffest contact's critical step.
-  explicit HopperDynamics(HopperParams params);
+  /// Throws InvalidArgument for bad parameters or a dt above half the stiffest contact's critical step. With a bed,
+  /// the foot stands on it instead of the ROM terrain (params.terrain is not used) and the robot steps at the bed's
+  /// time step: every step the bed's wrench on the foot enters the equations of motion and the foot's new pose
+  /// enters the bed (two-way coupling at the bed's step).
+  explicit HopperDynamics(HopperParams params, std::unique_ptr<FootBed> bed = nullptr);
 
   /// Stands the robot with the spring wound, the leg axis at psi (thrust angle theta = 90 deg + psi from the
   /// horizontal), the body level and the sole flat, sunk to static equilibrium under its weight. Throws
   /// InvalidArgument if the linkage cannot close over the stroke at this psi, or if the body would reach the
-  /// ground before the foot (the foot would hang above the surface).
+  /// ground before the foot (the foot would hang above the surface). On a bed the robot is set down on a fresh bed
+  /// and settles, latched, until its foot carries its weight (to 1 %) at rest, or for the bed's SettleTimeMax();
+  /// the settled robot and bed are kept per psi, so standing again at the same angle costs a copy.
   void Stand(double psi_rad);
   /// Unlatches the leg; with kForceProfile the profile's force drives it (and the spring is not wound).
   void Release(LegDrive drive, const std::optional<core::KickoffProfile>& profile = std::nullopt);
   void Step();
+  /// Puts the robot in this state (a test's or a user's initial condition; the leg stays latched or released as it
+  /// is). On a bed the foot moves there at the next step. Throws InvalidArgument for a non-finite state.
+  void SetState(const HopperState& state);
 
   const HopperState& state() const { return s_; }
   const FootContact& contact() const { return contact_; }
@@ -141,6 +154,16 @@ class HopperDynamics {
   /// without the commanded force.
   double LegForce() const { return leg_force_N_; }
   double TotalMass() const { return p_.model.TotalMass(); }
+  /// The bed the foot stands on; null on the ROM terrain.
+  const FootBed* bed() const { return bed_.get(); }
+  /// The foot's sole centre, pitch and their rates now.
+  FootMotion Foot() const;
+  /// Standing on a bed: the sim time the last settle took.
+  double settle_time_s() const { return settle_time_s_; }
+  /// Called during a settle on a bed (every 1000 steps) with the sim time settled so far and its maximum.
+  void SetSettleProgress(std::function<void(double settled_s, double max_s)> progress) {
+    settle_progress_ = std::move(progress);
+  }
 
  private:
   struct PointJet {  // body-frame position of a point and its derivatives in beta
@@ -164,6 +187,16 @@ class HopperDynamics {
   /// The bed's forces on the foot into Q; its inertial extra terms (grains moving with the sole) into M, since their
   /// force depends on the acceleration being solved for.
   void ComputeAndApplyContact(const Jets& j, Eigen::Matrix4d& M, Vec4& Q);
+  /// The bed's wrench on the foot into Q (at the sole centre, and its moment on the foot's pitch).
+  void ApplyBedLoad(const Jets& j, Vec4& Q);
+  FootMotion FootOf(const Jets& j) const;
+  PointJet SoleCentreJet(const Jets& j) const;
+  /// Sets the robot down on a fresh bed and lets it settle (or takes the settled one kept for this psi).
+  void SettleOnBed();
+  /// The standing pose at psi with the sole flat on z = 0, spring wound, at rest; the drive's state cleared.
+  void Place(double psi_rad);
+  /// On the ROM: sinks the standing robot to its static sinkage and evaluates its contact.
+  void StandOnRom(const Jets& j);
   /// With qdd = 0 a point still accelerates by this (velocity products), in W.
   Vec2 BiasAcceleration(const PointJet& pj) const;
   Vec2 PointVelocity(const PointJet& pj) const;
@@ -202,6 +235,16 @@ class HopperDynamics {
   bool anchor_valid_ = false;
   double anchor_x_m_ = 0.0;
   std::int64_t step_ = 0;
+  std::unique_ptr<FootBed> bed_;
+  struct Settled {
+    HopperState state;
+    FootContact contact;
+    std::unique_ptr<FootBed> bed;
+    double settle_time_s;
+  };
+  std::map<double, Settled> settled_;  // per psi
+  double settle_time_s_ = 0.0;
+  std::function<void(double, double)> settle_progress_;
 };
 
 }  // namespace granular_hopper::robot

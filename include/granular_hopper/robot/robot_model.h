@@ -52,6 +52,7 @@ struct HopperModel {
   Vec2 p_F_sole_centre_m = Vec2::Zero();  // in the foot frame
   double sole_length_m = 0.0;             // along the foot's x
   double sole_width_m = 0.0;
+  double foot_thickness_m = 0.0;  // of the collision box, along the foot's z
   // +1 for a joint turning about +y, -1 about -y, in LegLink order (the joint whose child is that link).
   std::array<double, kNumLegLinks> joint_axis_sign{1.0, 1.0, 1.0, 1.0, 1.0, 1.0};
   // The body's collision box in the body frame (its underside must stay above the sole when standing).

@@ -60,7 +60,9 @@ sensor_msgs::PointCloud2 ToPointCloud2(const core::ParticleView& grains, const E
                                        const std_msgs::Header& header);
 /// The added-mass region (grains with v_norm above the view's threshold) as a red sphere list, plus a text
 /// label with its mass; an empty list (action DELETE) while the plate is still.
-visualization_msgs::MarkerArray ToAddedMassMarkers(const core::ParticleView& grains, const core::PlateState& state,
+/// v_body_W: the plate's or foot's velocity (eq. 2's divisor); the label floats above p_body_W.
+visualization_msgs::MarkerArray ToAddedMassMarkers(const core::ParticleView& grains, const Eigen::Vector3d& v_body_W,
+                                                   const Eigen::Vector3d& p_body_W, double added_mass_kg,
                                                    const std_msgs::Header& header);
 
 /// Plate-trial metrics: efficiency and take-off velocity are NaN (they belong to robot hops).

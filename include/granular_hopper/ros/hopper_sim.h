@@ -1,4 +1,5 @@
-// The simulator node in robot mode: the spring-driven hopper on the reduced-order terrain, serving kick-off
+// The simulator node in robot mode: the spring-driven hopper on the reduced-order terrain or with its foot on the
+// DEM bed (the config's backend), serving kick-off
 // commands on /kickoff, taking a rover controller's leg commands on /hopper/leg_command (free-running or in
 // lockstep), publishing and recording. Chosen by terrain_sim_node when its config has a `robot` section.
 #pragma once
@@ -34,6 +35,7 @@ struct HopperSimOptions {
   double max_leg_force_N = 2000.0;
   std::string world_frame = "world";
   std::string tf_prefix;
+  double particles_rate_hz = 50.0;  // on a bed of grains: sim-time rate of /terrain/particles; 0: never
 };
 
 /// True when the node's config (~config or ~config_file, else the model recorded in ~replay_bag) has a `robot`
@@ -51,7 +53,8 @@ HopperSimOptions ReadHopperSimOptions(const ros::NodeHandle& pnh);
 
 class HopperSim final : public TrialRunner {
  public:
-  /// Loads the URDF, stands the robot at the default kick-off angle (a bad one throws) and advertises.
+  /// Loads the URDF (and on the DEM backend prepares or loads the bed), stands the robot at the default kick-off
+  /// angle (a bad one throws; on a bed it settles there, logging its progress).
   HopperSim(ros::NodeHandle nh, HopperSimOptions options, SimClock& clock);
   /// A replay: these leg commands apply at the control tick of their recorded time, instead of a controller's.
   void ReplayLegCommands(std::vector<RecordedLegCommand> legs);
@@ -78,7 +81,6 @@ class HopperSim final : public TrialRunner {
   ros::NodeHandle nh_;
   HopperSimOptions options_;
   SimClock& clock_;
-  robot::HopperParams params_;
   std::unique_ptr<robot::HopperDynamics> robot_;
   std::unique_ptr<RobotTopics> topics_;
   ros::Subscriber leg_sub_;

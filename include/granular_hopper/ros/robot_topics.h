@@ -17,8 +17,10 @@ namespace granular_hopper_ros {
 
 class RobotTopics {
  public:
-  /// bag may be null (no recording).
-  RobotTopics(ros::NodeHandle& nh, RobotFrameIds frames, const robot::HopperModel& model, BagWriter* bag);
+  /// bag may be null (no recording). with_grains: the foot stands on a bed of grains (/terrain/particles and
+  /// /terrain/added_mass are advertised).
+  RobotTopics(ros::NodeHandle& nh, RobotFrameIds frames, const robot::HopperModel& model, BagWriter* bag,
+              bool with_grains = false);
 
   /// Records each leg command when it is applied.
   void RecordLegCommand(const granular_hopper::LegCommand& msg, const ros::Time& stamp);
@@ -27,6 +29,9 @@ class RobotTopics {
   /// tf, joint_states, foot and leg wrenches, body and foot poses, and the hop's metrics.
   void PublishSample(const ros::Time& stamp, const robot::HopSample& s, const robot::HopResult& result,
                      double release_sole_x_m, std::uint32_t trial, bool final);
+  /// The grain field (eq. 2's v_norm against the foot's velocity) and the grains moving with the foot.
+  void PublishGrains(const ros::Time& stamp, const core::ParticleView& grains, const robot::FootMotion& foot,
+                     double added_mass_kg);
   /// The controller's tick (HopperState).
   void PublishState(const ros::Time& stamp, const robot::HopSample& s, std::uint32_t trial);
   std::string LegCommandTopic() const { return leg_command_topic_; }
@@ -41,7 +46,7 @@ class RobotTopics {
   BagWriter* bag_;
   std::string leg_command_topic_;
   ros::Publisher tf_pub_, joints_pub_, foot_wrench_pub_, sole_wrench_pub_, leg_wrench_pub_, body_pose_pub_,
-      foot_pose_pub_, state_pub_, metrics_pub_;
+      foot_pose_pub_, state_pub_, metrics_pub_, particles_pub_, markers_pub_;
 };
 
 }  // namespace granular_hopper_ros

@@ -73,6 +73,9 @@ struct TrialServerOptions {
 const std::set<std::string>& TrialServerParams();
 /// Reads them; throws core::ConfigError naming the bad one.
 TrialServerOptions ReadTrialServerOptions(const ros::NodeHandle& pnh);
+/// A DEM bed can take minutes to prepare the first time (then it comes from the cache): logs how it goes, at most
+/// every 5 s of wall time.
+std::function<void(const std::string& phase, double fraction, double ke_per_grain)> BedPreparationLog();
 
 class TrialServer {
  public:
