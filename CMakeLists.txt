@@ -170,6 +170,7 @@ if(CATKIN_ENABLE_TESTING)
     test/core/test_dem_sweep.cpp
     test/core/test_robot.cpp
     test/core/test_robot_dem.cpp
+    test/core/test_config_fuzz.cpp
     test/core/test_recording.cpp
     test/core/test_lammps_csv.cpp
     test/core/test_compare.cpp

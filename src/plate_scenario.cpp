@@ -108,11 +108,28 @@ dem::DemPlateConfig MakeDemBedConfig(const DemConfig& d, double gravity_mps2, do
   return c;
 }
 
+std::vector<std::string> MissingSections(const YAML::Node& root, const std::vector<std::string>& sections) {
+  std::vector<std::string> missing;
+  for (const std::string& s : sections) {
+    if (!root.IsMap() || !root[s].IsDefined() || root[s].IsNull()) missing.push_back(s);
+  }
+  return missing;
+}
+
+std::string DefaultedSectionsNote(const std::vector<std::string>& sections) {
+  if (sections.empty()) return "";
+  std::string list;
+  for (const std::string& s : sections) list += (list.empty() ? "" : ", ") + s;
+  return "the config has no " + list + " section" + (sections.size() > 1 ? "s" : "") + ": " +
+         (sections.size() > 1 ? "their" : "its") + " defaults apply";
+}
+
 PlateScenario LoadPlateScenario(const YAML::Node& root, const std::string& source) {
   try {
     PlateScenario sc;
     YamlReader r(root, "");
     sc.backend = r.String("backend", sc.backend, {"rom", "dem"});
+    sc.defaulted_sections = MissingSections(root, {"plate", sc.backend == "dem" ? "dem" : "terrain", "simulation"});
     {
       YamlReader p = r.Child("plate");
       const Interval any = Interval::Any();

@@ -53,6 +53,10 @@ RobotScenario LoadRobotScenario(const YAML::Node& root, const std::string& sourc
     YamlReader r(root, "");
     const Interval any = Interval::Any();
     sc.backend = r.String("backend", sc.backend, {"rom", "dem"});
+    sc.defaulted_sections = MissingSections(root, {sc.backend == "dem" ? "dem" : "terrain", "simulation"});
+    for (const std::string& s : MissingSections(root["robot"], {"leg", "spring", "stops"})) {
+      sc.defaulted_sections.push_back("robot." + s);
+    }
     {
       YamlReader rb = r.Child("robot");
       sc.urdf_path = rb.String("urdf", "../urdf/hopper.urdf", {});
@@ -63,7 +67,7 @@ RobotScenario LoadRobotScenario(const YAML::Node& root, const std::string& sourc
         c.p_knee_upper_attach = ReadPoint(l, "knee_upper_attach", c.p_knee_upper_attach);
         c.p_lower_rocker_tip = ReadPoint(l, "lower_rocker_tip", c.p_lower_rocker_tip);
         c.p_foot_lower_attach = ReadPoint(l, "foot_lower_attach", c.p_foot_lower_attach);
-        c.knee_ratio = l.Number("knee_ratio", c.knee_ratio, any, "");
+        c.knee_ratio = l.Number("knee_ratio", c.knee_ratio, Interval::Closed(-10.0, 10.0), "");  // a gear
         l.RejectUnknownKeys();
       }
       {

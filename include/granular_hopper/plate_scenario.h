@@ -46,6 +46,9 @@ struct DemConfig {
 
 struct PlateScenario {
   std::string backend = "rom";
+  // Sections the config left out, so their defaults apply: loaders say so (a forgotten section must not pass
+  // unnoticed), e.g. "terrain, simulation".
+  std::vector<std::string> defaulted_sections;
   rom::PlateGeometry plate;
   RomTerrainConfig terrain;  // used by the rom backend (kept, and checked, for dem too)
   DemConfig dem;             // used by the dem backend
@@ -57,6 +60,10 @@ dem::DemPlateConfig MakeDemPlateConfig(const PlateScenario& scenario);
 /// The bed, laws, step and threads of a dem section, without the plate's geometry and mass (the plate's or the
 /// robot foot's); dt_override_s > 0 replaces the dem section's time-step fraction.
 dem::DemPlateConfig MakeDemBedConfig(const DemConfig& dem, double gravity_mps2, double dt_override_s);
+/// Of these top-level sections, those the config does not have.
+std::vector<std::string> MissingSections(const YAML::Node& root, const std::vector<std::string>& sections);
+/// "the config has no terrain, simulation section(s): their defaults apply" ("" when none is missing).
+std::string DefaultedSectionsNote(const std::vector<std::string>& sections);
 /// The dem section's reader and writer, shared by the plate and robot scenarios.
 DemConfig ReadDemConfig(core::YamlReader reader);
 YAML::Node ToYaml(const DemConfig& dem);

@@ -9,6 +9,7 @@
 
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "granular_hopper/plate_scenario.h"
 #include "granular_hopper/robot/hop.h"
@@ -19,8 +20,9 @@ namespace granular_hopper {
 
 struct RobotScenario {
   std::string backend = "rom";  // rom: the terrain section's laws; dem: the foot on the dem section's bed
-  std::string urdf_path;        // as written in the config: absolute, or relative to the config file's directory
-  std::string base_dir;         // directory relative paths are resolved against
+  std::vector<std::string> defaulted_sections;  // left out of the config (see PlateScenario)
+  std::string urdf_path;  // as written in the config: absolute, or relative to the config file's directory
+  std::string base_dir;   // directory relative paths are resolved against
   robot::LoopClosures closures;
   robot::LegSpring spring;
   robot::LegStops stops;

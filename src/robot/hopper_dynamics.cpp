@@ -30,23 +30,25 @@ double LegSpring::WoundAngle() const {
   return rest_angle_rad + std::sqrt(2.0 * stored_energy_J / stiffness_Nm_per_rad);
 }
 
+// Names are the config keys', so that a refusal points at the key; the upper ends are far beyond a hopping rover's
+// springs and stops (the shipped ones are 25 N m/rad, 20 J, 500 N m/rad), so only a slip of orders is refused.
 void LegSpring::Validate() const {
-  RequireIn("spring stiffness", stiffness_Nm_per_rad, Interval::Positive(), "N m/rad");
-  RequireIn("spring rest angle", rest_angle_rad, Interval::Closed(-M_PI, M_PI), "rad");
-  RequireIn("spring stored energy", stored_energy_J, Interval::NonNegative(), "J");
+  RequireIn("spring stiffness", stiffness_Nm_per_rad, Interval::OpenClosed(0.0, 1e4), "N m/rad");
+  RequireIn("spring rest_angle", rest_angle_rad, Interval::Closed(-M_PI, M_PI), "rad");
+  RequireIn("spring stored_energy", stored_energy_J, Interval::Closed(0.0, 1e4), "J");
 }
 
 void LegStops::Validate() const {
   RequireIn("stop extension angle", extension_angle_rad, Interval::Closed(0.0, M_PI), "rad");
   RequireIn("stop compression angle", compression_angle_rad, {extension_angle_rad, M_PI, true, false}, "rad");
-  RequireIn("stop stiffness", stiffness_Nm_per_rad, Interval::Positive(), "N m/rad");
-  RequireIn("stop damping", damping_Nms_per_rad, Interval::NonNegative(), "N m s/rad");
+  RequireIn("stop stiffness", stiffness_Nm_per_rad, Interval::OpenClosed(0.0, 1e7), "N m/rad");
+  RequireIn("stop damping", damping_Nms_per_rad, Interval::Closed(0.0, 1e5), "N m s/rad");
 }
 
 void FootContactSpec::Validate() const {
   RequireIn("foot segments", segments, Interval::Closed(1, 1000));
-  RequireIn("foot tangential stiffness", tangential_stiffness_N_per_m, Interval::Positive(), "N/m");
-  RequireIn("foot tangential damping", tangential_damping_Ns_per_m, Interval::NonNegative(), "N s/m");
+  RequireIn("foot tangential_stiffness", tangential_stiffness_N_per_m, Interval::OpenClosed(0.0, 1e9), "N/m");
+  RequireIn("foot tangential_damping", tangential_damping_Ns_per_m, Interval::Closed(0.0, 1e7), "N s/m");
 }
 
 HopperDynamics::HopperDynamics(HopperParams params, std::unique_ptr<FootBed> bed)

@@ -139,6 +139,10 @@ HopperSim::HopperSim(ros::NodeHandle nh, HopperSimOptions options, SimClock& clo
       robot_->bed() ? "with its foot on the " + robot_->bed()->Describe() : std::string("on the reduced-order terrain");
   ROS_INFO("terrain_sim: hopping robot, %.3f kg, %s drive, %s (from %s)", robot_->TotalMass(),
            options_.scenario.drive.c_str(), terrain.c_str(), options_.scenario_source.c_str());
+  if (!options_.scenario.defaulted_sections.empty()) {
+    ROS_WARN("terrain_sim: %s: %s", options_.scenario_source.c_str(),
+             granular_hopper::DefaultedSectionsNote(options_.scenario.defaulted_sections).c_str());
+  }
   if (robot_->bed()) {
     auto last_note = std::make_shared<ros::WallTime>(ros::WallTime::now());
     robot_->SetSettleProgress([last_note](double settled_s, double max_s) {

@@ -87,6 +87,10 @@ TerrainSim::TerrainSim(ros::NodeHandle nh, TerrainSimOptions options, SimClock& 
     : nh_(nh), options_(std::move(options)), clock_(clock) {
   backend_ = granular_hopper::MakePlateBackend(options_.scenario, BedPreparationLog());
   ROS_INFO("terrain_sim: %s (from %s)", backend_->Describe().c_str(), options_.scenario_source.c_str());
+  if (!options_.scenario.defaulted_sections.empty()) {
+    ROS_WARN("terrain_sim: %s: %s", options_.scenario_source.c_str(),
+             granular_hopper::DefaultedSectionsNote(options_.scenario.defaulted_sections).c_str());
+  }
 }
 
 void TerrainSim::Advertise(ros::NodeHandle& nh, BagWriter* bag) {

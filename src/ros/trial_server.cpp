@@ -1,8 +1,10 @@
 #include "granular_hopper/ros/trial_server.h"
 
+#include <ros/master.h>
 #include <rosbag/bag.h>
 #include <rosbag/view.h>
 #include <std_msgs/String.h>
+#include <xmlrpcpp/XmlRpcValue.h>
 
 #include "granular_hopper/core/errors.h"
 #include "granular_hopper/ros/conversions.h"
@@ -97,7 +99,7 @@ void TrialServer::RunNext(QueuedCommand next) {
   running_ = true;
   // Recorded at the time its trial starts: a replay reads the start back from there.
   const auto started = [&] {
-    if (bag_) bag_->Write(kickoff_topic_, clock_.Now(), next.msg);
+    if (bag_) bag_->Write(kickoff_topic_, clock_.Now(), next.msg, /*sealed=*/true);
     results_->Started(next.msg, index, clock_.Now());
   };
   TrialEnd end;
@@ -127,6 +129,33 @@ void TrialServer::RunNext(QueuedCommand next) {
   }
 }
 
+bool TrialServer::MasterRestarted() {
+  const ros::WallTime now = ros::WallTime::now();
+  if ((now - last_master_check_).toSec() < 1.0) return false;
+  last_master_check_ = now;
+  if (!ros::master::check()) {
+    if (!master_gone_) {
+      ROS_WARN("terrain_sim: the ROS master at %s does not answer; serving nobody until it is back",
+               ros::master::getURI().c_str());
+    }
+    master_gone_ = true;
+    return false;
+  }
+  XmlRpc::XmlRpcValue args, result, payload;
+  args[0] = ros::this_node::getName();
+  args[1] = ros::this_node::getName();
+  if (ros::master::execute("lookupNode", args, result, payload, false)) {
+    if (master_gone_) ROS_INFO("terrain_sim: the ROS master answers again");
+    master_gone_ = false;
+    return false;
+  }
+  ROS_ERROR(
+      "terrain_sim: the ROS master at %s was restarted and does not know this node: no controller can reach its "
+      "topics. Exiting with status %d (respawn=\"true\" in a launch file brings it back, registered)",
+      ros::master::getURI().c_str(), kMasterRestartedExit);
+  return true;
+}
+
 int TrialServer::Serve(TrialRunner& runner) {
   runner_ = &runner;
   if (!options_.bag_path.empty()) {
@@ -140,7 +169,7 @@ int TrialServer::Serve(TrialRunner& runner) {
   std_msgs::String config;
   config.data = runner.ConfigYaml();
   config_pub_.publish(config);
-  if (bag_) bag_->Write(config_pub_.getTopic(), clock_.Now(), config);
+  if (bag_) bag_->Write(config_pub_.getTopic(), clock_.Now(), config, /*sealed=*/true);
   if (replay_source_) {
     // Checked as live commands are; a bad recorded one is skipped, not fatal.
     std::deque<QueuedCommand> valid;
@@ -159,6 +188,8 @@ int TrialServer::Serve(TrialRunner& runner) {
   } else {
     kickoff_sub_ = nh_.subscribe("kickoff", 100, &TrialServer::OnKickoff, this);
   }
+  bool restarted = false;
+  last_master_check_ = ros::WallTime::now();
   while (!StopRequested() && ros::ok()) {
     ros::spinOnce();
     if (!queue_.empty()) {
@@ -172,12 +203,17 @@ int TrialServer::Serve(TrialRunner& runner) {
       continue;
     }
     if (replay_source_) break;
+    if (MasterRestarted()) {
+      restarted = true;
+      break;
+    }
     if (clock_.IdleTick()) runner.PublishIdle(clock_.Now());
   }
   if (bag_) {
     bag_->Close();
     ROS_INFO("terrain_sim: wrote %zu messages to %s", bag_->count(), bag_->path().c_str());
   }
+  if (restarted) return kMasterRestartedExit;
   return failed_ ? 1 : 0;
 }
 

@@ -72,6 +72,18 @@ TEST(PlateScenario, BadInputNamesTheKeyTheValueAndTheRange) {
   EXPECT_EQ(MessageOf("plate: {mass: -1}").rfind("'test.yaml': ", 0), 0u);
 }
 
+TEST(PlateScenario, SectionsLeftOutAreListedForTheWarning) {
+  const PlateScenario sc = LoadPlateScenario(core::ParseYaml("plate: {mass: 0.5}\n", "t"), "t");
+  EXPECT_EQ(sc.defaulted_sections, (std::vector<std::string>{"terrain", "simulation"}));
+  EXPECT_EQ(DefaultedSectionsNote(sc.defaulted_sections),
+            "the config has no terrain, simulation sections: their defaults apply");
+  const PlateScenario dem = LoadPlateScenario(core::ParseYaml("backend: dem\n", "t"), "t");
+  EXPECT_EQ(dem.defaulted_sections, (std::vector<std::string>{"plate", "dem", "simulation"}));
+  EXPECT_TRUE(LoadPlateScenarioFile(std::string(GRANULAR_HOPPER_SOURCE_DIR) + "/config/plate_rom.yaml")
+                  .defaulted_sections.empty());
+  EXPECT_EQ(DefaultedSectionsNote({}), "");
+}
+
 TEST(PlateScenario, DisabledLawsAreLeftOutOfTheTerrain) {
   PlateScenario sc;
   sc.terrain.inertial.enabled = false;

@@ -108,7 +108,7 @@ TEST(HopperConfig, BadSpringFrictionAndAngleAreRefusedWithTheirNames) {
     return ErrorOf([&] { LoadRobotScenario(YAML::Load(text), "test", kSource + "/config"); });
   };
   const std::string neg = std::regex_replace(base, std::regex("stored_energy: 20.0"), "stored_energy: -1.0");
-  EXPECT_NE(load(neg).find("spring stored energy = -1 J"), std::string::npos) << load(neg);
+  EXPECT_NE(load(neg).find("spring stored_energy = -1 J"), std::string::npos) << load(neg);
   const std::string unsorted =
       std::regex_replace(base, std::regex("angle_deg: \\[30.0, 60.0\\]"), "angle_deg: [60.0, 30.0]");
   EXPECT_NE(load(unsorted).find("terrain.friction.table"), std::string::npos) << load(unsorted);

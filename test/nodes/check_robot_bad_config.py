@@ -39,7 +39,7 @@ class RobotBadConfig(unittest.TestCase):
     def test_negative_spring_energy(self):
         c = util.robot_config()
         c["robot"]["spring"]["stored_energy"] = -1.0
-        self.rejected("sim_spring", c, None, "spring stored energy = -1 J")
+        self.rejected("sim_spring", c, None, "spring stored_energy = -1 J")
 
     def test_friction_table_unsorted_or_out_of_range(self):
         c = util.robot_config()

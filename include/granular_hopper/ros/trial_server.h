@@ -86,12 +86,17 @@ class TrialServer {
   void Replay(std::vector<QueuedCommand> commands, const std::string& source);
   /// Opens the bag (throws std::runtime_error if it cannot be written), has the runner advertise, and serves trials
   /// until max_trials, the end of a replay, or RequestStop(); closes the bag. Returns the process exit status: 1 if a
-  /// trial failed.
+  /// trial failed, kMasterRestartedExit if the ROS master was restarted (a new master does not know this node, so
+  /// nobody could reach its topics: it exits so that respawn="true" brings it back registered).
   int Serve(TrialRunner& runner);
+  static constexpr int kMasterRestartedExit = 2;
 
  private:
   void OnKickoff(const granular_hopper::KickoffProfile::ConstPtr& msg);
   void RunNext(QueuedCommand next);
+  /// While idle, once a second of wall time: false while the master that knows this node answers (or, gone, until
+  /// one answers again); true once a master answers that does not know it (restarted).
+  bool MasterRestarted();
 
   ros::NodeHandle nh_;
   TrialServerOptions options_;
@@ -107,6 +112,8 @@ class TrialServer {
   std::uint32_t trials_done_ = 0;
   bool failed_ = false;
   bool running_ = false;  // a trial is under way (commands accepted now wait behind it)
+  ros::WallTime last_master_check_;
+  bool master_gone_ = false;
 };
 
 }  // namespace granular_hopper_ros
