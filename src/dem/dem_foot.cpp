@@ -10,29 +10,14 @@ using core::FormatNumber;
 
 DemFoot::DemFoot(DemPlateConfig config, const DemProgress& progress) : config_(std::move(config)) {
   config_.Validate();
-  Particles bed = PrepareBedCached(config_.bed, config_.cache_dir, progress, nullptr, nullptr);
-  double max_r = 0.0;
-  for (double r : bed.radius) max_r = std::max(max_r, r);
-  SortSpatially(bed, 2.0 * max_r);
-  const GrainSpec& g = config_.bed.grain;
-  DemSettings s;
-  s.dt_s = config_.TimeStep();
-  s.threads = config_.threads;
-  s.gravity = Vec3(0.0, 0.0, -config_.bed.gravity_mps2);
-  s.overlap_tolerance = 0.2;  // a settled bed carries its contact overlaps
-  auto world = std::make_shared<DemWorld>(std::move(bed), BedContainer(config_.bed),
-                                          GrainGrainModel(g, g.youngs_modulus_Pa, g.rolling_friction),
-                                          GrainWallModel(g, g.youngs_modulus_Pa, g.rolling_friction), s);
+  std::shared_ptr<DemWorld> world = MakeBedWorld(config_, PrepareSortedBed(config_, progress, nullptr, nullptr));
   Plate foot;
   foot.half_extents = 0.5 * config_.plate_size_m;
   foot.mass_kg = config_.plate_mass_kg;
   foot.kinematic = true;
   foot.center = Vec3(0.5 * config_.bed.box_size_m.x(), 0.5 * config_.bed.box_size_m.y(),
-                     config_.bed.box_size_m.z() + 1.0);  // out of reach until Reset places it
-  world->SetPlate(
-      foot, ContactModel(HertzNormal(g.youngs_modulus_Pa, g.poisson_ratio), RestitutionDamping(g.restitution),
-                         MindlinTangential(config_.plate_friction, 1.0),
-                         SdsRolling(g.rolling_stiffness_N_per_m, g.rolling_damping_Ns_per_m, g.rolling_friction)));
+                     config_.bed.box_size_m.z() + 1.0);  // 1 m above the box: out of reach until Reset places it
+  world->SetPlate(foot, GrainPlateModel(config_));
   fresh_ = std::move(world);
   world_ = std::make_unique<DemWorld>(*fresh_);
 }

@@ -45,13 +45,38 @@ double DemPlateConfig::TimeStep() const {
   return dt_override_s > 0.0 ? dt_override_s : 2.0 * time_step_fraction * MaxTimeStep();
 }
 
-DemPlate::DemPlate(DemPlateConfig config, const DemProgress& progress) : config_(std::move(config)) {
-  config_.Validate();
-  bed_ = PrepareBedCached(config_.bed, config_.cache_dir, progress, &bed_stats_, &bed_from_cache_);
+Particles PrepareSortedBed(const DemPlateConfig& config, const DemProgress& progress, BedStats* stats,
+                           bool* from_cache) {
+  Particles bed = PrepareBedCached(config.bed, config.cache_dir, progress, stats, from_cache);
   // Cells of one neighbour-list cell (two diameters): neighbours end up within a few cache lines.
   double max_r = 0.0;
-  for (double r : bed_.radius) max_r = std::max(max_r, r);
-  SortSpatially(bed_, 2.0 * max_r);
+  for (double r : bed.radius) max_r = std::max(max_r, r);
+  SortSpatially(bed, 2.0 * max_r);
+  return bed;
+}
+
+std::unique_ptr<DemWorld> MakeBedWorld(const DemPlateConfig& config, Particles bed) {
+  const GrainSpec& g = config.bed.grain;
+  DemSettings s;
+  s.dt_s = config.TimeStep();
+  s.threads = config.threads;
+  s.gravity = Vec3(0.0, 0.0, -config.bed.gravity_mps2);  // the gravity the bed was prepared under
+  s.overlap_tolerance = 0.2;                             // a settled bed carries its contact overlaps
+  return std::make_unique<DemWorld>(std::move(bed), BedContainer(config.bed),
+                                    GrainGrainModel(g, g.youngs_modulus_Pa, g.rolling_friction),
+                                    GrainWallModel(g, g.youngs_modulus_Pa, g.rolling_friction), s);
+}
+
+ContactModel GrainPlateModel(const DemPlateConfig& config) {
+  const GrainSpec& g = config.bed.grain;
+  return ContactModel(HertzNormal(g.youngs_modulus_Pa, g.poisson_ratio), RestitutionDamping(g.restitution),
+                      MindlinTangential(config.plate_friction, 1.0),
+                      SdsRolling(g.rolling_stiffness_N_per_m, g.rolling_damping_Ns_per_m, g.rolling_friction));
+}
+
+DemPlate::DemPlate(DemPlateConfig config, const DemProgress& progress) : config_(std::move(config)) {
+  config_.Validate();
+  bed_ = PrepareSortedBed(config_, progress, &bed_stats_, &bed_from_cache_);
   Reset(1.57079632679489661923);
 }
 
@@ -75,15 +100,7 @@ void DemPlate::Reset(double angle_rad) {
 }
 
 void DemPlate::RestPlate() {
-  const GrainSpec& g = config_.bed.grain;
-  DemSettings s;
-  s.dt_s = config_.TimeStep();
-  s.threads = config_.threads;
-  s.gravity = Vec3(0.0, 0.0, -config_.bed.gravity_mps2);  // the gravity the bed was prepared under
-  s.overlap_tolerance = 0.2;                              // a settled bed carries its contact overlaps
-  world_ = std::make_unique<DemWorld>(bed_, BedContainer(config_.bed),
-                                      GrainGrainModel(g, g.youngs_modulus_Pa, g.rolling_friction),
-                                      GrainWallModel(g, g.youngs_modulus_Pa, g.rolling_friction), s);
+  world_ = MakeBedWorld(config_, bed_);
   // The plate starts just above the highest grain inside its footprint, centred in y, `start_back` behind centre.
   Plate plate;
   plate.half_extents = 0.5 * config_.plate_size_m;
@@ -95,14 +112,10 @@ void DemPlate::RestPlate() {
   const double top = HighestGrainUnder(world_->particles(), cx, cy, plate.half_extents.x(), plate.half_extents.y());
   plate.center = Vec3(cx, cy, top + plate.half_extents.z() + 1e-6);  // 1 um clear of the highest grain
   plate.axis = Vec3(0.0, 0.0, -1.0);
-  const ContactModel grain_plate(
-      HertzNormal(g.youngs_modulus_Pa, g.poisson_ratio), RestitutionDamping(g.restitution),
-      MindlinTangential(config_.plate_friction, 1.0),
-      SdsRolling(g.rolling_stiffness_N_per_m, g.rolling_damping_Ns_per_m, g.rolling_friction));
-  world_->SetPlate(plate, grain_plate);
+  world_->SetPlate(plate, GrainPlateModel(config_));
   // Rest: let it sink under its own weight until the bed carries it, then start from rest (as the LAMMPS anchor).
   const double weight = plate.mass_kg * config_.bed.gravity_mps2;
-  const std::int64_t max_rest = std::llround(config_.rest_time_max_s / s.dt_s);
+  const std::int64_t max_rest = std::llround(config_.rest_time_max_s / config_.TimeStep());
   for (std::int64_t k = 0; k < max_rest && world_->plate_loads().total.z() < weight; ++k) world_->Step();
   world_->mutable_plate().velocity.setZero();
   rested_ = std::make_unique<DemWorld>(*world_);

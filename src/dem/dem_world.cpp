@@ -116,10 +116,7 @@ std::string Vec(const Vec3& v) {
 static const Vec3 kFaceNormals[kNumFaces] = {Vec3(0, 0, -1), Vec3(0, 0, 1), Vec3(1, 0, 0),
                                              Vec3(-1, 0, 0), Vec3(0, 1, 0), Vec3(0, -1, 0)};
 
-Vec3 Plate::ToWorld(const Vec3& r) const {
-  const double c = std::cos(pitch_rad), s = std::sin(pitch_rad);
-  return Vec3(c * r.x() - s * r.z(), r.y(), s * r.x() + c * r.z());
-}
+Vec3 Plate::ToWorld(const Vec3& r) const { return TurnXZ(std::cos(pitch_rad), std::sin(pitch_rad), r); }
 
 Vec3 Plate::BottomCenter() const { return center + ToWorld(Vec3(0.0, 0.0, -half_extents.z())); }
 
@@ -134,7 +131,7 @@ bool BoxSphereContact(const Vec3& c, const Vec3& h, double cos_p, double sin_p, 
   const double reach = h.norm() + r;
   if (d_W.squaredNorm() >= reach * reach) return false;  // beyond the box's bounding sphere: most grains
   // Into the box frame (the transpose of the pitch rotation).
-  const Vec3 l(cos_p * d_W.x() + sin_p * d_W.z(), d_W.y(), -sin_p * d_W.x() + cos_p * d_W.z());
+  const Vec3 l = TurnXZ(cos_p, -sin_p, d_W);
   const Vec3 q = l.cwiseMax(-h).cwiseMin(h);  // closest point of the box
   const Vec3 d = l - q;
   const double dist2 = d.squaredNorm();
@@ -170,11 +167,8 @@ bool BoxSphereContact(const Vec3& c, const Vec3& h, double cos_p, double sin_p, 
     if (std::abs(n[b]) > std::abs(n[a])) a = b;
   }
   hit->face = a == 2 ? (n[a] < 0 ? 0 : 1) : a == 0 ? (n[a] > 0 ? 2 : 3) : (n[a] > 0 ? 4 : 5);
-  auto to_world = [&](const Vec3& v) {
-    return Vec3(cos_p * v.x() - sin_p * v.z(), v.y(), sin_p * v.x() + cos_p * v.z());
-  };
-  hit->normal = to_world(n);
-  hit->arm = to_world(on_surface);
+  hit->normal = TurnXZ(cos_p, sin_p, n);
+  hit->arm = TurnXZ(cos_p, sin_p, on_surface);
   hit->delta = r - dist;
   return true;
 }
@@ -631,7 +625,7 @@ void DemWorld::ComputeForces(bool packed) {
           f_i += o.force_i;
           t_i += -ri * c.n.cross(o.tangential) + o.roll_torque_i;
           const Vec3 on_plate = -o.force_i;
-          const Vec3 face_normal = plate.ToWorld(kFaceNormals[hit.face]);
+          const Vec3 face_normal = TurnXZ(cos_p, sin_p, kFaceNormals[hit.face]);
           const Vec3 fn = on_plate.dot(face_normal) * face_normal;
           loads.normal[hit.face] += fn;
           loads.tangential[hit.face] += on_plate - fn;

@@ -376,9 +376,11 @@ void HopperDynamics::ComputeAndApplyContact(const Jets& j, Eigen::Matrix4d& M, V
 }
 
 namespace {
-constexpr std::size_t kMaxSettled = 8;    // settled beds kept (one per kick-off angle), ~30 MB each at 40k grains
-constexpr double kSettleForceTol = 0.01;  // the standing foot carries the weight to 1 %
-constexpr double kSettleHold_s = 2e-3;    // ... at rest, for this long in a row
+constexpr std::size_t kMaxSettled = 8;      // settled beds kept (one per kick-off angle), ~30 MB each at 40k grains
+constexpr double kSettleForceTol = 0.01;    // the standing foot carries the weight to 1 %
+constexpr double kSettleHold_s = 2e-3;      // ... at rest, for this long in a row
+constexpr double kSettleSpeed_mps = 1e-3;   // at rest: the body origin slower than this
+constexpr double kSettleRate_radps = 1e-2;  // and the body turning slower than this
 // While it settles (only then), the robot's motion is damped at this rate: the grains' tangential contacts are
 // stiff and lightly damped, and the robot would rock on them for a second before coming to rest.
 constexpr double kSettleDamping_per_s = 100.0;

@@ -43,7 +43,6 @@ class RobotOnDem(unittest.TestCase):
         for topic in TOPICS:
             self.assertTrue(got[topic], "nothing on " + topic)
         final = [m for m in got["/hop/metrics"] if m.final][0]
-        self.assertIn(final.phase, (HopMetrics.PHASE_LANDED, HopMetrics.PHASE_STUCK))
         self.assertEqual(final.phase, HopMetrics.PHASE_LANDED, "the robot did not take off from the grains")
         self.assertGreater(final.efficiency, 0.0)
         self.assertLess(final.efficiency, 1.0)

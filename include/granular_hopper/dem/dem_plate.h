@@ -33,6 +33,14 @@ struct DemPlateConfig {
 /// Progress of the (long) bed preparation, for logs.
 using DemProgress = BedProgress;
 
+/// The config's prepared bed (or the cached one), sorted so that neighbours lie within a few cache lines.
+Particles PrepareSortedBed(const DemPlateConfig& config, const DemProgress& progress, BedStats* stats,
+                           bool* from_cache);
+/// The bed's world at the production step, without a plate.
+std::unique_ptr<DemWorld> MakeBedWorld(const DemPlateConfig& config, Particles bed);
+/// The grains' contact law with the plate (or a robot's foot): the grain's laws with the plate friction.
+ContactModel GrainPlateModel(const DemPlateConfig& config);
+
 class DemPlate final : public core::PlateBackend {
  public:
   /// Prepares the bed (or reads it from the cache). Throws InvalidArgument for a bad config.

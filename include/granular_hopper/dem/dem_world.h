@@ -37,6 +37,11 @@ struct Container {
   int NumWalls() const { return has_lid ? 6 : 5; }
 };
 
+/// v turned in the x-z plane by the angle whose cosine and sine are c, s (+ turns x toward +z).
+inline Vec3 TurnXZ(double c, double s, const Vec3& v) {
+  return Vec3(c * v.x() - s * v.z(), v.y(), s * v.x() + c * v.z());
+}
+
 /// Rigid box. Either driven (the plate study): it does not rotate and moves only along `axis`, pushed by
 /// `drive_force_N` along it; or kinematic (a robot's foot): its owner sets its pose and twist in the x-z plane
 /// before each step, and DemWorld only reports the grains' loads on it.

@@ -76,10 +76,10 @@ struct HopperState {
 /// The foot's contact over the last step.
 struct FootContact {
   bool in_contact = false;
-  int segments_in_contact = 0;
-  double n_N = 0.0;           // total normal (vertical) force of the bed
-  double f_friction_N = 0.0;  // horizontal force of the bed: friction and tangential extra terms (+ forward)
-  double mu = 0.0;            // coefficient used
+  int segments_in_contact = 0;  // sole segments on the ROM; grains touching the foot on a bed
+  double n_N = 0.0;             // total normal (vertical) force of the bed
+  double f_friction_N = 0.0;    // horizontal force of the bed: friction and tangential extra terms (+ forward)
+  double mu = 0.0;              // coefficient used
   double intrusion_angle_rad = 0.0;
   Vec2 p_W_pressure = Vec2::Zero();  // centre of pressure
   double moment_So_Nm = 0.0;         // the bed's moment about the sole centre, counter-clockwise in x-z
