@@ -27,12 +27,6 @@ class DemFoot final : public robot::FootBed {
   core::ParticleView Grains() const override;
   double AddedMass() const override;
 
-  const DemWorld& world() const { return *world_; }
-  const DemPlateConfig& config() const { return config_; }
-  /// W in the bed's frame: a point p_W of the robot's world is at p_W + origin() in the box.
-  const Vec3& origin() const { return origin_; }
-  std::int64_t steps() const { return steps_; }
-
  private:
   DemFoot(const DemFoot& other);
   void Place(const robot::FootMotion& m);
@@ -41,7 +35,7 @@ class DemFoot final : public robot::FootBed {
   DemPlateConfig config_;
   std::shared_ptr<const DemWorld> fresh_;  // the prepared bed with the foot's box far above it, shared by clones
   std::unique_ptr<DemWorld> world_;
-  Vec3 origin_ = Vec3::Zero();
+  Vec3 origin_ = Vec3::Zero();  // W in the box's frame: a point p_W of the robot's world is at p_W + origin_
   robot::FootLoad load_;
   double peak_speed_mps_ = 0.0;  // of the foot since Reset, for eq. 2's floor speed
   std::int64_t steps_ = 0;
