@@ -71,6 +71,7 @@ add_library(granular_hopper_core
   src/robot/hopper_frames.cpp
   src/diagnosis/recording.cpp
   src/diagnosis/lammps_csv.cpp
+  src/diagnosis/model.cpp
   src/diagnosis/dataset.cpp
   src/diagnosis/compare.cpp
   src/diagnosis/residual_test.cpp
@@ -177,6 +178,7 @@ if(CATKIN_ENABLE_TESTING)
     test/core/test_recalibrate.cpp
     test/core/test_candidates.cpp
     test/core/test_diagnose.cpp
+    test/core/test_hop_diagnose.cpp
     test/core/test_open_world.cpp)
   target_link_libraries(test_core granular_hopper_core gtest_main)
   target_compile_definitions(test_core PRIVATE GRANULAR_HOPPER_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -2,7 +2,7 @@
 """Figures of a diagnosis (hop_diagnose writes the data, this draws it).
 
 usage: plot_diagnosis.py DIR     (reads DIR/diagnosis.json and DIR/series_*.csv, writes DIR/residuals.png,
-                                  DIR/term.png and DIR/heldout.png)
+                                  DIR/term.png, DIR/heldout.png and, for robot hops, DIR/trajectory.png)
 """
 import csv
 import glob
@@ -17,7 +17,10 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 MODELS = ["recorded", "baseline", "recalibrated", "final", "heldout_recalibrated", "heldout_final"]
-UNITS = {"depth": ("mm", 1e3), "slip": ("mm", 1e3), "terrain_normal": ("N", 1.0), "terrain_tangential": ("N", 1.0)}
+UNITS = {"depth": ("mm", 1e3), "slip": ("mm", 1e3), "terrain_normal": ("N", 1.0), "terrain_tangential": ("N", 1.0),
+         "body_x": ("mm", 1e3), "body_z": ("mm", 1e3), "body_pitch": ("deg", 180.0 / math.pi),
+         "foot_slip": ("mm", 1e3), "foot_sinkage": ("mm", 1e3), "foot_normal": ("N", 1.0),
+         "foot_tangential": ("N", 1.0), "foot_moment": ("N m", 1.0)}
 
 
 def read_series(path):
@@ -71,7 +74,8 @@ def main(d):
             ax.axvspan(mm["t_start"], mm["t_end"], color="orange", alpha=0.2, label="located window")
         ax.set_ylabel("%s residual [%s]" % (c, unit))
         ax.axhline(0.0, color="k", lw=0.5)
-    axes[-1, 0].set_xlabel("time since the drive's onset [s]")
+    hops = any(t.get("kind") == "hop" for t in diag["trials"])
+    axes[-1, 0].set_xlabel("time since the release [s]" if hops else "time since the drive's onset [s]")
     axes[0, 0].set_title("recorded - simulated: dashed as given, solid %s (verdict %s)" %
                          ("with the terms found" if diag["missing_physics"] else "recalibrated", diag["verdict"]))
     axes[0, 0].legend(fontsize=7, ncol=2)
@@ -132,7 +136,29 @@ def main(d):
     fig.tight_layout()
     fig.savefig(os.path.join(d, "heldout.png"), dpi=110)
     plt.close(fig)
-    print("plot_diagnosis: wrote residuals.png, term.png, heldout.png in " + d)
+    wrote = "residuals.png, term.png, heldout.png"
+
+    # A hop's path: the body's height over its travel, recorded and re-simulated before (as given) and after.
+    if hops and all("body_x" in s["channels"] and "body_z" in s["channels"] for s in series):
+        fig, ax = plt.subplots(figsize=(9, 4.5))
+        for i, s in enumerate(series):
+            col = colors[i % len(colors)]
+            ax.plot([1e3 * v for v in s["body_x_recorded"]], [1e3 * v for v in s["body_z_recorded"]], ".", color=col,
+                    ms=1.5, alpha=0.6)
+            ax.plot([1e3 * v for v in s["body_x_baseline"]], [1e3 * v for v in s["body_z_baseline"]], "--", color=col,
+                    lw=0.8)
+            ax.plot([1e3 * v for v in s["body_x_final"]], [1e3 * v for v in s["body_z_final"]], "-", color=col, lw=1.0,
+                    label=short(s["title"].split(",")[0]))
+        ax.set_xlabel("body x from the release [mm]")
+        ax.set_ylabel("body height [mm]")
+        ax.set_title("hops: recorded (dots), as given (dashed), %s (solid)" %
+                     ("with the terms found" if diag["missing_physics"] else "recalibrated"))
+        ax.legend(fontsize=7, ncol=2)
+        fig.tight_layout()
+        fig.savefig(os.path.join(d, "trajectory.png"), dpi=110)
+        plt.close(fig)
+        wrote += ", trajectory.png"
+    print("plot_diagnosis: wrote " + wrote + " in " + d)
 
 
 if __name__ == "__main__":

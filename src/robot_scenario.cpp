@@ -94,6 +94,13 @@ RobotScenario LoadRobotScenario(const YAML::Node& root, const std::string& sourc
         UnderKey("robot.stops", [&] { st.Validate(); });
       }
       {
+        YamlReader s = rb.Child("joint");
+        sc.joint.damping_Nms_per_rad = s.Number("damping", sc.joint.damping_Nms_per_rad, any, "N m s/rad");
+        sc.joint.friction_Nm = s.Number("friction", sc.joint.friction_Nm, any, "N m");
+        s.RejectUnknownKeys();
+        UnderKey("robot.joint", [&] { sc.joint.Validate(); });
+      }
+      {
         YamlReader s = rb.Child("foot");
         sc.foot.segments = static_cast<int>(s.Integer("segments", sc.foot.segments, 1, 1000));
         sc.foot.tangential_stiffness_N_per_m =
@@ -171,6 +178,8 @@ YAML::Node ToYaml(const RobotScenario& sc) {
   rb["stops"]["compression_deg"] = core::YamlNumber(RadToDeg(sc.stops.compression_angle_rad));
   rb["stops"]["stiffness"] = core::YamlNumber(sc.stops.stiffness_Nm_per_rad);
   rb["stops"]["damping"] = core::YamlNumber(sc.stops.damping_Nms_per_rad);
+  rb["joint"]["damping"] = core::YamlNumber(sc.joint.damping_Nms_per_rad);
+  rb["joint"]["friction"] = core::YamlNumber(sc.joint.friction_Nm);
   rb["foot"]["segments"] = sc.foot.segments;
   rb["foot"]["tangential_stiffness"] = core::YamlNumber(sc.foot.tangential_stiffness_N_per_m);
   rb["foot"]["tangential_damping"] = core::YamlNumber(sc.foot.tangential_damping_Ns_per_m);
@@ -187,10 +196,15 @@ YAML::Node ToYaml(const RobotScenario& sc) {
 }
 
 robot::HopperParams MakeHopperParams(const RobotScenario& sc) {
+  return MakeHopperParams(sc, robot::LoadHopperModelFile(sc.ResolvedUrdfPath(), sc.closures));
+}
+
+robot::HopperParams MakeHopperParams(const RobotScenario& sc, const robot::HopperModel& model) {
   robot::HopperParams p;
-  p.model = robot::LoadHopperModelFile(sc.ResolvedUrdfPath(), sc.closures);
+  p.model = model;
   p.spring = sc.spring;
   p.stops = sc.stops;
+  p.joint = sc.joint;
   p.foot = sc.foot;
   p.terrain = sc.terrain;
   p.gravity_mps2 = sc.gravity_mps2;

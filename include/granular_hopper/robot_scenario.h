@@ -26,6 +26,7 @@ struct RobotScenario {
   robot::LoopClosures closures;
   robot::LegSpring spring;
   robot::LegStops stops;
+  robot::LegJoint joint;  // robot.joint: the linkage's losses (none unless the config says)
   robot::FootContactSpec foot;
   RomTerrainConfig terrain;  // the rom backend's (kept, and checked, for dem too)
   DemConfig dem;             // the dem backend's: its plate fields are the foot's (friction, start_back, settle)
@@ -44,6 +45,8 @@ RobotScenario LoadRobotScenarioFile(const std::string& path);
 YAML::Node ToYaml(const RobotScenario& scenario);
 /// Parses the URDF and builds the dynamics parameters; errors name the config key or the URDF element.
 robot::HopperParams MakeHopperParams(const RobotScenario& scenario);
+/// The same with the URDF already parsed (for a scenario whose links and loop closures it was parsed with).
+robot::HopperParams MakeHopperParams(const RobotScenario& scenario, const robot::HopperModel& model);
 /// The bed the foot stands on: null for the rom backend; for dem, the dem section's bed (prepared, or read from the
 /// cache: minutes for a new bed, progress reports it) with the foot's collision box from the model.
 std::unique_ptr<robot::FootBed> MakeFootBed(const RobotScenario& scenario, const robot::HopperModel& model,

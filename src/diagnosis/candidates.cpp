@@ -52,7 +52,7 @@ std::size_t MinTrialsPerAngle(const Dataset& data, const std::vector<double>& no
 // minimum the existing parameters make for it.
 struct ScanData {
   const Dataset* data;
-  const PlateScenario* start;
+  const Model* start;
   const std::string* param;
   double v0;
   int* simulations;
@@ -60,7 +60,7 @@ struct ScanData {
 
 double ScanCost(const std::vector<double>& e, std::vector<double>& /*grad*/, void* data) {
   const auto* d = static_cast<const ScanData*>(data);
-  PlateScenario sc = *d->start;
+  Model sc = *d->start;
   try {
     SetRomParameter(sc, *d->param, d->v0 * std::pow(10.0, e[0]));
     if (d->simulations) ++*d->simulations;
@@ -70,8 +70,8 @@ double ScanCost(const std::vector<double>& e, std::vector<double>& /*grad*/, voi
   }
 }
 
-PlateScenario ScannedStart(const Dataset& dataset, const PlateScenario& start, const CandidateTerm& term,
-                           int* simulations, double* best_nrmse) {
+Model ScannedStart(const Dataset& dataset, const Model& start, const CandidateTerm& term, int* simulations,
+                   double* best_nrmse) {
   *best_nrmse = HUGE_VAL;
   if (term.params.size() != 1) return start;
   ScanData data{&dataset, &start, &term.params.front(), GetRomParameter(start, term.params.front()), simulations};
@@ -87,7 +87,7 @@ PlateScenario ScannedStart(const Dataset& dataset, const PlateScenario& start, c
   } catch (const std::exception&) {
     // NLopt signals its own limits by throwing; e holds its best point.
   }
-  PlateScenario best = start;
+  Model best = start;
   if (std::isfinite(cost)) {
     SetRomParameter(best, term.params.front(), data.v0 * std::pow(10.0, e[0]));
     *best_nrmse = cost;
@@ -121,8 +121,8 @@ std::vector<std::string> FittedWith(const std::vector<std::string>& existing, co
   return names;
 }
 
-std::vector<CandidateTerm> MissingTerms(const PlateScenario& model, const Dataset& data) {
-  const RomTerrainConfig& t = model.terrain;
+std::vector<CandidateTerm> MissingTerms(const Model& model, const Dataset& data) {
+  const RomTerrainConfig& t = model.terrain();
   std::vector<CandidateTerm> out;
   for (const rom::RomLawSpec& law : rom::RomLawTable()) {
     if (*law.term == '\0' || rom::IsEnabled(law, t)) continue;
@@ -135,6 +135,16 @@ std::vector<CandidateTerm> MissingTerms(const PlateScenario& model, const Datase
       if (p.candidate) c.params.push_back(rom::ParameterName(law, p));
     }
     out.push_back(c);
+  }
+  // The robot's own physics the config leaves out: losses in the linkage.
+  if (model.IsRobot()) {
+    for (const RobotParameterSpec& p : RobotParameterTable()) {
+      if (*p.term == '\0' || GetRomParameter(model, p.name) != 0.0) continue;
+      CandidateTerm c;
+      c.term = p.term;
+      c.params = {p.name};
+      out.push_back(c);
+    }
   }
   if (t.friction.enabled && t.friction.mode == "fixed") {
     const std::vector<double> nodes = InclinedAngles(data);
@@ -167,9 +177,9 @@ CandidateTerm DiscoveredTerm(const std::string& name, const std::vector<rom::Ext
   return c;
 }
 
-PlateScenario WithTerm(const PlateScenario& model, const CandidateTerm& term) {
-  PlateScenario sc = model;
-  RomTerrainConfig& t = sc.terrain;
+Model WithTerm(const Model& model, const CandidateTerm& term) {
+  Model sc = model;
+  RomTerrainConfig& t = sc.terrain();
   if (term.source == "discovered") {
     for (const rom::ExtraTerm& e : term.extra) {
       if (rom::FindExtraTerm(t, e.name()) >= 0)
@@ -195,6 +205,10 @@ PlateScenario WithTerm(const PlateScenario& model, const CandidateTerm& term) {
     t.friction.table_mu.assign(term.angles_deg.size(), std::max(t.friction.mu, 0.05));
     return sc;
   }
+  if (const RobotParameterSpec* p = FindRobotTerm(term.term)) {
+    SetRomParameter(sc, p->name, p->start);
+    return sc;
+  }
   const rom::RomLawSpec* law = rom::LawOfTerm(term.term);
   if (!law) throw core::InvalidArgument("unknown candidate term '" + term.term + "'");
   law->enabled(t) = true;
@@ -210,9 +224,9 @@ PlateScenario WithTerm(const PlateScenario& model, const CandidateTerm& term) {
   return sc;
 }
 
-std::vector<TermFit> SearchTerms(const Dataset& data, const PlateScenario& base,
-                                 const std::vector<std::string>& existing, double base_bic,
-                                 const std::vector<CandidateTerm>& extra, const Progress& progress, int* simulations) {
+std::vector<TermFit> SearchTerms(const Dataset& data, const Model& base, const std::vector<std::string>& existing,
+                                 double base_bic, const std::vector<CandidateTerm>& extra, const Progress& progress,
+                                 int* simulations) {
   std::vector<TermFit> out;
   std::vector<CandidateTerm> terms = MissingTerms(base, data);
   terms.insert(terms.end(), extra.begin(), extra.end());
@@ -224,11 +238,11 @@ std::vector<TermFit> SearchTerms(const Dataset& data, const PlateScenario& base,
     f.term = terms[i].term;
     f.candidate = terms[i];
     try {
-      const PlateScenario start = WithTerm(base, terms[i]);
+      const Model start = WithTerm(base, terms[i]);
       f.full = Recalibrate(data, start, names);
       if (simulations) *simulations += f.full.evaluations;
       double scanned_nrmse = HUGE_VAL;
-      const PlateScenario scanned = ScannedStart(data, start, terms[i], simulations, &scanned_nrmse);
+      const Model scanned = ScannedStart(data, start, terms[i], simulations, &scanned_nrmse);
       // A second fit from the scan's best point only if that point, with the others held, is already better than
       // where the first fit ended: otherwise it cannot end lower than the first.
       if (terms[i].params.size() == 1 && scanned_nrmse < f.full.nrmse_after &&

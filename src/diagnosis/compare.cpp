@@ -6,6 +6,7 @@
 
 #include "granular_hopper/core/errors.h"
 #include "granular_hopper/core/plate_trial.h"
+#include "granular_hopper/robot/hop.h"
 
 namespace granular_hopper::diagnosis {
 
@@ -86,31 +87,100 @@ Resimulation Resimulate(const AlignedTrial& trial, const PlateScenario& scenario
     const core::PlateState& s = sim.State();
     out.position_m.push_back(s.p_WPo_m);
     out.terrain_N.push_back(s.F_Po_W_N);
-    out.phase.push_back(sim.Metrics().phase);
+    out.phase.push_back(PhaseOf(sim.Metrics().phase));
   }
+  out.channels = Channels(out.position_m, trial.terrain_N ? &out.terrain_N : nullptr);
   return out;
 }
 
-std::vector<Residual> ResidualsByPhase(const AlignedTrial& trial, const Resimulation& sim) {
-  const bool terrain = trial.terrain_N.has_value();
-  const auto names = ChannelNames(terrain);
-  const auto real = Channels(trial.position_m, terrain ? &*trial.terrain_N : nullptr);
-  const auto model = Channels(sim.position_m, terrain ? &sim.terrain_N : nullptr);
+namespace {
+
+robot::LegDrive DriveOf(const HopKickoff& kick, const RobotScenario& sc) {
+  switch (kick.drive) {
+    case HopKickoff::Drive::kSpring:
+      return robot::LegDrive::kSpring;
+    case HopKickoff::Drive::kForceProfile:
+      return robot::LegDrive::kForceProfile;
+    case HopKickoff::Drive::kConfigured:
+      break;
+  }
+  return sc.drive == "profile" ? robot::LegDrive::kForceProfile : robot::LegDrive::kSpring;
+}
+
+Resimulation ResimulateHop(const TrialData& trial, const RobotScenario& sc, robot::HopperParams params) {
+  const AlignedHop& h = *trial.aligned.hop;
+  // A fit may try a foot contact stiffer than the config's step resolves; the step is numerics, not the model.
+  params.dt_s = std::min(params.dt_s, 0.9 * robot::HopperDynamics::StableTimeStep(params));
+  robot::HopperDynamics robot(std::move(params));
+  const robot::LegDrive drive = DriveOf(h.kickoff, sc);
+  if (drive == robot::LegDrive::kForceProfile && !h.kickoff.profile) {
+    throw InvalidArgument("'" + trial.source() +
+                          "': the kick-off drives the leg by a force profile but carries none (times/forces or "
+                          "f_max/t_end)");
+  }
+  robot::Hop hop(robot, h.kickoff.angle_rad, drive,
+                 drive == robot::LegDrive::kForceProfile ? h.kickoff.profile : std::nullopt, sc.hop);
+  const double dt = robot.dt_s();
+  std::size_t next_command = 0;
+  std::vector<Eigen::Vector3d> body, foot, wrench;
+  Resimulation out;  // position_m: the sole centre, for the discovery's foot states
+  for (double t : trial.aligned.t_s) {
+    // The state at the step nearest the grid time; commands act from their own time on (zero-order hold).
+    while (!hop.Done() && robot.state().t_s + 0.5 * dt < t) {
+      while (next_command < h.command_t_s.size() && h.command_t_s[next_command] <= robot.state().t_s + 0.5 * dt)
+        robot.SetLegCommand(h.command_N[next_command++]);
+      hop.Step();
+    }
+    const robot::HopSample s = hop.Done() && hop.HasFlight() ? hop.FlightSample(t) : hop.Sample();
+    body.emplace_back(s.k.body.p_m.x(), s.k.body.p_m.y(), s.k.body.angle_rad);
+    foot.emplace_back(s.k.p_W_sole_centre.x(), s.k.p_W_sole_centre.y(), s.k.sole_angle_rad);
+    out.position_m.emplace_back(s.k.p_W_sole_centre.x(), 0.0, s.k.p_W_sole_centre.y());
+    const bool on = s.contact.in_contact;
+    wrench.emplace_back(on ? s.contact.f_friction_N : 0.0, on ? s.contact.n_N : 0.0, on ? s.contact.moment_So_Nm : 0.0);
+  }
+  out.angle_rad = h.kickoff.angle_rad;
+  // The model's own release position: it stands where the recording stood.
+  out.channels = HopChannels(body, h.foot ? &foot : nullptr, h.foot_wrench ? &wrench : nullptr, body.front().x(),
+                             foot.front().x());
+  out.phase = HopPhases(trial.aligned.t_s, body);
+  return out;
+}
+
+}  // namespace
+
+Resimulation Resimulate(const TrialData& trial, const Model& model) {
+  if (trial.is_hop() != model.IsRobot()) {
+    throw InvalidArgument("'" + trial.source() + "' is a " + (trial.is_hop() ? "hop" : "plate trial") +
+                          " but the model is a " + model.kind() + " scenario: a " +
+                          (trial.is_hop() ? "robot config (with a robot section)" : "plate config") + " is needed");
+  }
+  if (model.backend() != "rom") {
+    throw InvalidArgument(std::string("the ") + model.kind() + " model has backend: " + model.backend() +
+                          "; the diagnosis re-simulates the reduced-order model, expected backend: rom");
+  }
+  if (!trial.is_hop()) return Resimulate(trial.aligned, model.plate());
+  return ResimulateHop(trial, model.robot(), model.robot_params());
+}
+
+std::vector<Residual> ResidualsByPhase(const TrialData& trial, const Resimulation& sim,
+                                       const std::vector<ChannelSpec>& table) {
+  const auto& real = trial.channels;
+  const auto& model = sim.channels;
   std::vector<Residual> out;
-  for (std::size_t ch = 0; ch < names.size(); ++ch) {
+  for (std::size_t ch = 0; ch < real.size(); ++ch) {
     const std::vector<double>& c_real = real[ch];
     const auto [lo, hi] = std::minmax_element(c_real.begin(), c_real.end());
     const double range = *hi - *lo;
-    std::map<core::HopPhase, Residual> by_phase;
+    std::map<Phase, Residual> by_phase;
     for (std::size_t i = 0; i < c_real.size(); ++i) {
       Residual& r = by_phase[sim.phase[i]];
       if (r.samples == 0) {
-        r.channel = names[ch];
+        r.channel = table[trial.ids[ch]].name;
         r.phase = sim.phase[i];
-        r.t_start_s = trial.t_s[i];
+        r.t_start_s = trial.aligned.t_s[i];
       }
       ++r.samples;
-      r.t_end_s = trial.t_s[i];
+      r.t_end_s = trial.aligned.t_s[i];
       const double e = c_real[i] - model[ch][i];
       r.rms += e * e;
     }

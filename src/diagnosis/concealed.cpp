@@ -11,8 +11,10 @@
 
 #include "granular_hopper/core/errors.h"
 #include "granular_hopper/core/plate_trial.h"
+#include "granular_hopper/diagnosis/compare.h"
 #include "granular_hopper/diagnosis/recalibrate.h"
 #include "granular_hopper/diagnosis/report.h"
+#include "granular_hopper/robot/hop.h"
 
 namespace granular_hopper::diagnosis {
 
@@ -65,6 +67,77 @@ PlateRecording SimulateRecording(const PlateScenario& scenario, const TrialDesig
   return r;
 }
 
+HopRecording SimulateHopRecording(const RobotScenario& scenario, const TrialDesign& design, const RecordOptions& o,
+                                  const std::string& source) {
+  core::RequireIn("recording period", o.period_s, core::Interval::Positive(), "s");
+  core::RequireIn("pose noise sigma", o.pose_sigma_m, core::Interval::NonNegative(), "m");
+  core::RequireIn("angle noise sigma", o.angle_sigma_rad, core::Interval::NonNegative(), "rad");
+  core::RequireIn("foot wrench noise sigma", o.terrain_sigma_N, core::Interval::NonNegative(), "N");
+  core::RequireIn("foot moment noise sigma", o.moment_sigma_Nm, core::Interval::NonNegative(), "N m");
+  core::RequireIn("pose delay", o.pose_delay_s, core::Interval::Closed(0.0, 1.0), "s");
+  const Model model(scenario);
+  robot::HopperParams params = model.robot_params();
+  params.dt_s = std::min(params.dt_s, 0.9 * robot::HopperDynamics::StableTimeStep(params));
+  robot::HopperDynamics robot(std::move(params));
+  HopKickoff kick;
+  kick.t_s = o.offset_s;
+  kick.angle_rad = core::DegToRad(design.angle_deg);
+  const bool profile_drive = scenario.drive == "profile";
+  kick.drive = profile_drive ? HopKickoff::Drive::kForceProfile : HopKickoff::Drive::kSpring;
+  if (profile_drive) kick.profile = core::KickoffProfile::HalfSine(design.f_max_N, design.t_end_s, kick.angle_rad);
+  robot::Hop hop(robot, kick.angle_rad, profile_drive ? robot::LegDrive::kForceProfile : robot::LegDrive::kSpring,
+                 kick.profile, scenario.hop);
+  HopRecording r;
+  r.source = source;
+  r.kickoffs.push_back(kick);
+  r.leg_command_N.topic = "/hopper/leg_command";
+  r.body_pose.topic = "/hopper/body_pose";
+  if (o.with_foot) r.foot_pose = Stream{"/hopper/foot_pose", {}, {}};
+  if (o.with_terrain) r.foot_wrench = Stream{"/hopper/foot_wrench", {}, {}};
+  std::mt19937 rng(o.seed);
+  std::normal_distribution<double> unit(0.0, 1.0);
+  const auto delay = static_cast<std::size_t>(std::llround(o.pose_delay_s / o.period_s));
+  std::vector<std::pair<Eigen::Vector3d, Eigen::Vector3d>> true_poses;  // body, foot, for the delayed pose streams
+  auto record = [&](double t, const robot::HopSample& s) {
+    // Drawn in this order on every sample, whether or not a sigma is zero (see SimulateRecording).
+    double u[9];
+    for (double& x : u) x = unit(rng);
+    true_poses.push_back({{s.k.body.p_m.x(), s.k.body.p_m.y(), s.k.body.angle_rad},
+                          {s.k.p_W_sole_centre.x(), s.k.p_W_sole_centre.y(), s.k.sole_angle_rad}});
+    const auto& [body, foot] = true_poses[true_poses.size() > delay ? true_poses.size() - 1 - delay : 0];
+    r.body_pose.t_s.push_back(t);
+    r.body_pose.v.push_back(body +
+                            Eigen::Vector3d(o.pose_sigma_m * u[0], o.pose_sigma_m * u[1], o.angle_sigma_rad * u[2]));
+    if (r.foot_pose) {
+      r.foot_pose->t_s.push_back(t);
+      r.foot_pose->v.push_back(foot +
+                               Eigen::Vector3d(o.pose_sigma_m * u[3], o.pose_sigma_m * u[4], o.angle_sigma_rad * u[5]));
+    }
+    if (r.foot_wrench) {
+      const bool on = s.contact.in_contact;
+      r.foot_wrench->t_s.push_back(t);
+      r.foot_wrench->v.emplace_back((on ? s.contact.f_friction_N : 0.0) + o.terrain_sigma_N * u[6],
+                                    (on ? s.contact.n_N : 0.0) + o.terrain_sigma_N * u[7],
+                                    (on ? s.contact.moment_So_Nm : 0.0) + o.moment_sigma_Nm * u[8]);
+    }
+  };
+  // The robot standing, wound and latched, before the kick-off.
+  const robot::HopSample standing = hop.Sample();
+  for (int i = -o.pre_samples; i < 0; ++i) record(o.offset_s + i * o.period_s, standing);
+  const double dt = robot.dt_s();
+  for (int i = 0;; ++i) {
+    const double t = i * o.period_s;
+    while (!hop.Done() && robot.state().t_s + 0.5 * dt < t) hop.Step();
+    if (hop.Done() && (!hop.HasFlight() || t >= hop.Touchdown())) {
+      record(o.offset_s + (hop.HasFlight() ? hop.Touchdown() : robot.state().t_s),
+             hop.HasFlight() ? hop.FlightSample(hop.Touchdown()) : hop.Sample());
+      break;
+    }
+    record(o.offset_s + t, hop.Done() ? hop.FlightSample(t) : hop.Sample());
+  }
+  return r;
+}
+
 namespace {
 
 // Trials at three angles, each at two drive levels: every fold of leave-one-trial-out keeps every angle, so a
@@ -92,7 +165,7 @@ void HideLaw(ConcealedCase& c, const std::string& term) {
   c.hidden_term = term;
   c.expected_family = term;
   c.model = c.truth;
-  rom::LawOfTerm(term)->enabled(c.model.terrain) = false;
+  rom::LawOfTerm(term)->enabled(c.model.terrain()) = false;
   c.without = c.model;
 }
 
@@ -104,7 +177,7 @@ void HideExtra(ConcealedCase& c, const std::string& family, rom::ExtraTerm term,
   c.model = c.truth;
   c.hidden_formula = words + ": " + term.Formula();
   c.truth_values["extra " + term.name()] = term.coefficient();
-  c.truth.terrain.extra_terms.push_back(std::move(term));
+  c.truth.terrain().extra_terms.push_back(std::move(term));
 }
 
 // The bed's force recorded too (a force sensor under the plate, 2 N noise): the effect's signature is in the force.
@@ -118,15 +191,15 @@ void WithForceSensor(ConcealedCase& c) {
 void HideFriction(ConcealedCase& c) {
   c.hidden_term = c.expected_family = "angle_dependent_friction";
   c.model = c.truth;
-  c.model.terrain.friction.mode = "fixed";
-  c.model.terrain.friction.mu = 0.5;
+  c.model.terrain().friction.mode = "fixed";
+  c.model.terrain().friction.mu = 0.5;
   c.without = c.model;
   c.model_values["friction.mu"] = 0.5;
 }
 
 // mu above the model's fixed value at 30 deg and below it at 60 deg: their mean is the model's 0.5.
 void HideFrictionTable(ConcealedCase& c) {
-  RomTerrainConfig& t = c.truth.terrain;
+  RomTerrainConfig& t = c.truth.terrain();
   t.friction.mode = "table";
   t.friction.table_angle_deg = {30.0, 60.0};
   t.friction.table_mu = {0.62, 0.38};
@@ -138,7 +211,7 @@ void HideFrictionTable(ConcealedCase& c) {
 // The truth's friction is a smooth curve in the angle that is neither the model's table nor its power law,
 // tabulated every 10 deg so that it is the curve, not a table of the design's angles.
 void HideFrictionCurve(ConcealedCase& c, const std::function<double(double)>& mu_of_deg, const std::string& words) {
-  RomTerrainConfig& t = c.truth.terrain;
+  RomTerrainConfig& t = c.truth.terrain();
   t.friction.mode = "table";
   t.friction.table_angle_deg.clear();
   t.friction.table_mu.clear();
@@ -160,8 +233,8 @@ using rom::TermDirection;
 // elastically after the drive) less share x k x feature while moving out.
 void HideUnloadingLoss(ConcealedCase& c, const std::string& name, Feature feature, double share,
                        const std::string& words) {
-  c.truth.terrain.plasticity.enabled = false;
-  const double k = c.truth.terrain.spring.stiffness_N_per_m;
+  c.truth.terrain().plasticity.enabled = false;
+  const double k = c.truth.terrain().spring.stiffness_N_per_m;
   HideExtra(c, "plastic_deformation", ExtraTerm(name, TermDirection::kNormal, {feature}, -share * k, false, true),
             words);
 }
@@ -170,14 +243,23 @@ struct CaseSpec {
   const char* name;
   const char* group;
   void (*build)(ConcealedCase& c);
+  bool robot = false;  // a robot case: built on a robot scenario, recorded as hops
 };
+
+// Hops at six kick-off angles: the robot's spring release reads nothing but the angle, so the angles are what the
+// design varies, and each fold of leave-one-hop-out predicts an angle it has not seen.
+std::vector<TrialDesign> HopDesign() {
+  std::vector<TrialDesign> d;
+  for (double angle : {80.0, 72.0, 64.0, 56.0, 48.0, 40.0}) d.push_back({angle, 0.0, 0.0});
+  return d;
+}
 
 const std::vector<CaseSpec>& CaseTable() {
   static const std::vector<CaseSpec> table{
       {"viscous_damping", "named",
        [](ConcealedCase& c) {
-         c.truth.terrain.damper.enabled = true;
-         c.truth.terrain.damper.damping_Ns_per_m = 25.0;
+         c.truth.terrain().damper.enabled = true;
+         c.truth.terrain().damper.damping_Ns_per_m = 25.0;
          c.truth_values["damper.damping"] = 25.0;
          HideLaw(c, "viscous_damping");
          Miscalibrate(c, "spring.stiffness", 1.5);
@@ -185,12 +267,12 @@ const std::vector<CaseSpec>& CaseTable() {
       {"velocity_squared_drag", "named",
        [](ConcealedCase& c) {
          // The model's rate dependence is a linear damper, which absorbs much of the truth's quadratic drag.
-         c.truth.terrain.inertial.enabled = true;
-         c.truth.terrain.inertial.drag_Ns2_per_m2 = 300.0;
+         c.truth.terrain().inertial.enabled = true;
+         c.truth.terrain().inertial.drag_Ns2_per_m2 = 300.0;
          c.truth_values["inertial.drag"] = 300.0;
          HideLaw(c, "velocity_squared_drag");
-         c.model.terrain.damper.enabled = true;
-         c.model.terrain.damper.damping_Ns_per_m = 150.0;
+         c.model.terrain().damper.enabled = true;
+         c.model.terrain().damper.damping_Ns_per_m = 150.0;
          c.concealment.push_back(
              "the model has a linear damper (150 N s/m) in place of the drag: recalibrated, it takes up most of the "
              "rate dependence");
@@ -198,8 +280,8 @@ const std::vector<CaseSpec>& CaseTable() {
        }},
       {"added_mass", "named",
        [](ConcealedCase& c) {
-         c.truth.terrain.added_mass.enabled = true;
-         c.truth.terrain.added_mass.mass_per_depth_kg_per_m = 8.0;
+         c.truth.terrain().added_mass.enabled = true;
+         c.truth.terrain().added_mass.mass_per_depth_kg_per_m = 8.0;
          c.truth_values["added_mass.mass_per_depth"] = 8.0;
          HideLaw(c, "added_mass");
          // Noise above the effect: the co-moving mass moves depth and slip by 1.2 and 1.7 mm RMS, the noise is 2 mm.
@@ -210,8 +292,8 @@ const std::vector<CaseSpec>& CaseTable() {
       {"plastic_deformation", "named",
        [](ConcealedCase& c) {
          // Unloading 10x stiffer than loading would rebound the plate; 500x gives 1 to 2 mm, about the noise.
-         c.truth.terrain.plasticity.enabled = true;
-         c.truth.terrain.plasticity.unloading_stiffness_N_per_m = 2.0e5;
+         c.truth.terrain().plasticity.enabled = true;
+         c.truth.terrain().plasticity.unloading_stiffness_N_per_m = 2.0e5;
          c.truth_values["plasticity.unloading_stiffness"] = 2.0e5;
          HideLaw(c, "plastic_deformation");
          Miscalibrate(c, "inertial.drag", 1.4);
@@ -219,8 +301,8 @@ const std::vector<CaseSpec>& CaseTable() {
       {"depth_dependent_resistance", "named",
        [](ConcealedCase& c) {
          // The plastic branch needs the spring, so this truth has the spring alone, without plasticity.
-         c.truth.terrain.plasticity.enabled = false;
-         c.truth.terrain.spring.stiffness_N_per_m = 1500.0;
+         c.truth.terrain().plasticity.enabled = false;
+         c.truth.terrain().spring.stiffness_N_per_m = 1500.0;
          c.truth_values["spring.stiffness"] = 1500.0;
          HideLaw(c, "depth_dependent_resistance");
          Miscalibrate(c, "inertial.drag", 0.7);
@@ -245,8 +327,8 @@ const std::vector<CaseSpec>& CaseTable() {
          // A quadratic drag, seen in one short, moderate drive: the co-moving grains of an added mass hand over
          // momentum at the same rate, k v^2, and their inertia shows only under accelerations this trial does not
          // reach. The model has neither law.
-         c.truth.terrain.inertial.enabled = true;
-         c.truth.terrain.inertial.drag_Ns2_per_m2 = 300.0;
+         c.truth.terrain().inertial.enabled = true;
+         c.truth.terrain().inertial.drag_Ns2_per_m2 = 300.0;
          c.truth_values["inertial.drag"] = 300.0;
          HideLaw(c, "velocity_squared_drag");
          c.expected_verdict = "confounded";
@@ -271,7 +353,7 @@ const std::vector<CaseSpec>& CaseTable() {
        }},
       {"drag_growing_with_depth", "other_form",
        [](ConcealedCase& c) {
-         c.truth.terrain.inertial.enabled = false;
+         c.truth.terrain().inertial.enabled = false;
          HideExtra(c, "velocity_squared_drag",
                    ExtraTerm("drag_z", TermDirection::kNormal, {Feature::kDepth, Feature::kVIn, Feature::kAbsVIn},
                              4000.0, true, false),
@@ -280,7 +362,7 @@ const std::vector<CaseSpec>& CaseTable() {
        }},
       {"drag_both_ways", "other_form",
        [](ConcealedCase& c) {
-         c.truth.terrain.inertial.enabled = false;
+         c.truth.terrain().inertial.enabled = false;
          HideExtra(c, "velocity_squared_drag",
                    ExtraTerm("drag_sym", TermDirection::kNormal, {Feature::kVIn, Feature::kAbsVIn}, 250.0),
                    "a quadratic drag that also resists withdrawal, b v |v|");
@@ -319,7 +401,7 @@ const std::vector<CaseSpec>& CaseTable() {
        }},
       {"friction_power_law", "other_form",
        [](ConcealedCase& c) {
-         RomTerrainConfig& t = c.truth.terrain;
+         RomTerrainConfig& t = c.truth.terrain();
          t.friction.mode = "power";
          t.friction.mu_max = 0.9;
          t.friction.exponent = 1.5;
@@ -433,6 +515,116 @@ const std::vector<CaseSpec>& CaseTable() {
          c.expected_verdict = "consistent";
          c.trials = OnePerAngle();
        }},
+      // Robot cases: hops of the robot of config/robot_rom.yaml on its own terrain (spring, plastic unloading, a light
+      // damper, inertial drag, fixed mu 0.5) plus what each case says.
+      {"robot_viscous_damping", "robot_named",
+       [](ConcealedCase& c) {
+         c.truth.terrain().damper.enabled = true;
+         c.truth.terrain().damper.damping_Ns_per_m = 200.0;
+         c.truth_values["damper.damping"] = 200.0;
+         HideLaw(c, "viscous_damping");
+         Miscalibrate(c, "robot.spring.stiffness", 1.2);
+       },
+       true},
+      {"robot_velocity_squared_drag", "robot_named",
+       [](ConcealedCase& c) {
+         c.truth.terrain().inertial.enabled = true;
+         c.truth.terrain().inertial.drag_Ns2_per_m2 = 300.0;
+         c.truth_values["inertial.drag"] = 300.0;
+         HideLaw(c, "velocity_squared_drag");
+         Miscalibrate(c, "spring.stiffness", 0.7);
+       },
+       true},
+      {"robot_added_mass", "robot_named",
+       [](ConcealedCase& c) {
+         c.truth.terrain().added_mass.enabled = true;
+         c.truth.terrain().added_mass.mass_per_depth_kg_per_m = 8.0;
+         c.truth_values["added_mass.mass_per_depth"] = 8.0;
+         HideLaw(c, "added_mass");
+       },
+       true},
+      {"robot_plastic_deformation", "robot_named",
+       [](ConcealedCase& c) {
+         c.truth_values["plasticity.unloading_stiffness"] = c.truth.terrain().plasticity.unloading_stiffness_N_per_m;
+         HideLaw(c, "plastic_deformation");
+         Miscalibrate(c, "robot.spring.stored_energy", 0.85);
+       },
+       true},
+      {"robot_angle_dependent_friction", "robot_named",
+       [](ConcealedCase& c) {
+         // mu(theta) = 0.8 cos(theta)^0.8 in the foot's intrusion angle: 0.7 at 30 deg, 0.46 at 60 deg, less
+         // steeply than the model's fixed 0.5 can follow.
+         RomTerrainConfig& t = c.truth.terrain();
+         t.friction.mode = "power";
+         t.friction.mu_max = 0.8;
+         t.friction.exponent = 0.8;
+         c.truth_values["friction.mu_max"] = 0.8;
+         c.truth_values["friction.exponent"] = 0.8;
+         c.hidden_formula = "mu(theta) = 0.8 cos(theta)^0.8 in the foot's intrusion angle";
+         HideFriction(c);
+       },
+       true},
+      // Robot-side physics: the truth's linkage loses energy in its joints, the model's is lossless.
+      {"robot_linkage_damping", "robot_side",
+       [](ConcealedCase& c) {
+         c.truth.robot().joint.damping_Nms_per_rad = 0.05;
+         c.truth_values["robot.joint.damping"] = 0.05;
+         c.hidden_term = c.expected_family = "linkage_damping";
+         c.hidden_formula = "tau = -c dbeta/dt on the leg's opening, c = 0.05 N m s/rad";
+         c.model = c.truth;
+         c.model.robot().joint.damping_Nms_per_rad = 0.0;
+         c.without = c.model;
+         Miscalibrate(c, "spring.stiffness", 0.8);
+       },
+       true},
+      {"robot_linkage_friction", "robot_side",
+       [](ConcealedCase& c) {
+         c.truth.robot().joint.friction_Nm = 1.0;
+         c.truth_values["robot.joint.friction"] = 1.0;
+         c.hidden_term = c.expected_family = "linkage_friction";
+         c.hidden_formula = "tau = -1 N m tanh(dbeta/dt / 0.2 rad/s) on the leg's opening (Coulomb friction)";
+         c.model = c.truth;
+         c.model.robot().joint.friction_Nm = 0.0;
+         c.without = c.model;
+       },
+       true},
+      // Three hops at one kick-off angle: the design varies nothing, yet the bed's damping (on the foot's velocity)
+      // and a linkage's (on the leg's opening) leave different traces in the stroke.
+      {"robot_one_angle", "robot_design",
+       [](ConcealedCase& c) {
+         c.trials = {{60.0, 0.0, 0.0}, {60.0, 0.0, 0.0}, {60.0, 0.0, 0.0}};
+         c.truth.terrain().damper.enabled = true;
+         c.truth.terrain().damper.damping_Ns_per_m = 200.0;
+         c.truth_values["damper.damping"] = 200.0;
+         HideLaw(c, "viscous_damping");
+         c.concealment.push_back("every hop at 60 deg: a design that varies nothing but the noise");
+       },
+       true},
+      {"robot_parameters_only", "robot_null",
+       [](ConcealedCase& c) {
+         c.expected_verdict = "parameters_only";
+         Miscalibrate(c, "robot.spring.stiffness", 1.3);
+         Miscalibrate(c, "spring.stiffness", 0.6);
+       },
+       true},
+      {"robot_consistent", "robot_null", [](ConcealedCase& c) { c.expected_verdict = "consistent"; }, true},
+      {"robot_plastic_body_only", "robot_body_only",
+       [](ConcealedCase& c) {
+         c.truth_values["plasticity.unloading_stiffness"] = c.truth.terrain().plasticity.unloading_stiffness_N_per_m;
+         HideLaw(c, "plastic_deformation");
+         c.record.with_foot = false;
+         c.concealment[0] =
+             "only the body's pose is recorded (no foot pose, no foot force): the foot's sinkage and "
+             "slip show only through the body";
+       },
+       true},
+      {"robot_consistent_body_only", "robot_body_only",
+       [](ConcealedCase& c) {
+         c.expected_verdict = "consistent";
+         c.record.with_foot = false;
+         c.concealment[0] = "only the body's pose is recorded";
+       },
+       true},
   };
   return table;
 }
@@ -441,8 +633,25 @@ const std::vector<CaseSpec>& CaseTable() {
 
 std::vector<std::string> ConcealedCaseNames() {
   std::vector<std::string> names;
-  for (const CaseSpec& s : CaseTable()) names.push_back(s.name);
+  for (const CaseSpec& s : CaseTable()) {
+    if (!s.robot) names.push_back(s.name);
+  }
   return names;
+}
+
+std::vector<std::string> HopCaseNames() {
+  std::vector<std::string> names;
+  for (const CaseSpec& s : CaseTable()) {
+    if (s.robot) names.push_back(s.name);
+  }
+  return names;
+}
+
+bool IsHopCase(const std::string& name) {
+  for (const CaseSpec& s : CaseTable()) {
+    if (name == s.name) return s.robot;
+  }
+  return false;
 }
 
 std::vector<std::string> ConcealedCaseNames(const std::string& group) {
@@ -453,31 +662,48 @@ std::vector<std::string> ConcealedCaseNames(const std::string& group) {
   return names;
 }
 
-ConcealedCase MakeConcealedCase(const std::string& name, const PlateScenario& base) {
-  if (base.backend != "rom")
-    throw core::InvalidArgument("concealed cases are built on a ROM scenario, not '" + base.backend + "'");
+ConcealedCase MakeConcealedCase(const std::string& name, const Model& base) {
+  if (base.backend() != "rom")
+    throw core::InvalidArgument("concealed cases are built on a ROM scenario, not '" + base.backend() + "'");
   const auto& table = CaseTable();
   const auto spec = std::find_if(table.begin(), table.end(), [&](const CaseSpec& s) { return name == s.name; });
   if (spec == table.end()) {
     std::string known;
-    for (const std::string& n : ConcealedCaseNames()) known += (known.empty() ? "" : ", ") + n;
+    for (const CaseSpec& s : table) known += (known.empty() ? "" : ", ") + std::string(s.name);
     throw core::InvalidArgument("unknown concealed case '" + name + "': expected one of " + known);
+  }
+  if (spec->robot != base.IsRobot()) {
+    throw core::InvalidArgument("concealed case '" + name + "' is a " + (spec->robot ? "robot" : "plate") +
+                                " case, built on a " + (spec->robot ? "robot" : "plate") + " scenario (config/" +
+                                (spec->robot ? "robot_rom.yaml" : "plate_rom.yaml") + "); the base given is a " +
+                                base.kind() + " scenario");
   }
   ConcealedCase c;
   c.name = name;
   c.group = spec->group;
-  c.trials = StandardDesign();
-  c.record.pose_sigma_m = 1e-3;  // 1 mm, a motion-capture rig's noise on a plate moving ~0.1 m
   c.record.seed = 11;
   c.truth = base;
-  // The truth has no laws beyond what each case says: damper, inertial depth gain and added mass off unless it is
-  // the term.
-  RomTerrainConfig& t = c.truth.terrain;
-  t.damper.enabled = false;
-  t.added_mass.enabled = false;
-  t.inertial.depth_gain_Ns2_per_m3 = 0.0;
-  c.concealment.push_back("no /plate/terrain_wrench: the bed's force shows only through the plate's motion");
-  c.concealment.push_back("pose noise sigma 1 mm on x and z");
+  if (spec->robot) {
+    // The robot's truth is its config's terrain (with the damping and drag that keep the foot from bouncing off the
+    // bed's spring) plus what each case says.
+    c.trials = HopDesign();
+    c.record.pre_samples = 100;          // the robot stood 0.1 s before its release
+    c.record.pose_sigma_m = 1e-3;        // 1 mm and 0.1 deg: a motion-capture rig's noise on a robot moving ~0.5 m
+    c.record.angle_sigma_rad = 1.75e-3;  // 0.1 deg
+    c.concealment.push_back("no /hopper/foot_wrench: the bed's force shows only through the robot's motion");
+    c.concealment.push_back("pose noise sigma 1 mm on x and z, 0.1 deg on pitch, body and foot");
+  } else {
+    // The plate's truth has no laws beyond what each case says: damper, inertial depth gain and added mass off
+    // unless it is the term.
+    RomTerrainConfig& t = c.truth.terrain();
+    t.damper.enabled = false;
+    t.added_mass.enabled = false;
+    t.inertial.depth_gain_Ns2_per_m3 = 0.0;
+    c.trials = StandardDesign();
+    c.record.pose_sigma_m = 1e-3;  // 1 mm, a motion-capture rig's noise on a plate moving ~0.1 m
+    c.concealment.push_back("no /plate/terrain_wrench: the bed's force shows only through the plate's motion");
+    c.concealment.push_back("pose noise sigma 1 mm on x and z");
+  }
   c.expected_verdict = "missing_physics";
   c.model = c.truth;
   c.without = c.truth;
@@ -485,34 +711,73 @@ ConcealedCase MakeConcealedCase(const std::string& name, const PlateScenario& ba
   return c;
 }
 
+namespace {
+
+RecordOptions TrialRecordOptions(const ConcealedCase& c, std::size_t k) {
+  RecordOptions o = c.record;
+  o.seed = c.record.seed + static_cast<unsigned>(k);
+  o.offset_s = c.record.offset_s + 1000.0 + 37.25 * static_cast<double>(k);  // each trial on the rig's own clock
+  return o;
+}
+
+}  // namespace
+
 std::vector<PlateRecording> RecordCase(const ConcealedCase& c) {
   std::vector<PlateRecording> out;
   for (std::size_t k = 0; k < c.trials.size(); ++k) {
-    RecordOptions o = c.record;
-    o.seed = c.record.seed + static_cast<unsigned>(k);
-    o.offset_s = c.record.offset_s + 1000.0 + 37.25 * static_cast<double>(k);  // each trial on the rig's own clock
+    const RecordOptions o = TrialRecordOptions(c, k);
     const TrialDesign& d = c.trials[k];
     const std::string source = c.name + "_" + std::to_string(k) + "_" + core::FormatShort(d.angle_deg) + "deg_" +
                                core::FormatShort(d.f_max_N) + "N.bag";
-    out.push_back(SimulateRecording(c.truth, d, o, source));
+    out.push_back(SimulateRecording(c.truth.plate(), d, o, source));
+  }
+  return out;
+}
+
+std::vector<HopRecording> RecordHopCase(const ConcealedCase& c) {
+  std::vector<HopRecording> out;
+  for (std::size_t k = 0; k < c.trials.size(); ++k) {
+    const std::string source =
+        c.name + "_" + std::to_string(k) + "_" + core::FormatShort(c.trials[k].angle_deg) + "deg.bag";
+    out.push_back(SimulateHopRecording(c.truth.robot(), c.trials[k], TrialRecordOptions(c, k), source));
   }
   return out;
 }
 
 std::map<std::string, double> EffectSize(const ConcealedCase& c) {
-  std::map<std::string, double> size{{"depth_m", 0.0}, {"slip_m", 0.0}};
   // What the effect (or the recording fault) changes in the noise-free recordings.
   RecordOptions with = c.record;
   with.pose_sigma_m = 0.0;
   with.terrain_sigma_N = 0.0;
+  with.angle_sigma_rad = 0.0;
+  with.moment_sigma_Nm = 0.0;
   RecordOptions clean = with;
   clean.pose_delay_s = 0.0;
   clean.depth_gain = 1.0;
+  if (c.truth.IsRobot()) {
+    // On the common grid from each hop's release, up to the shorter of the two hops.
+    std::vector<double> ss(3, 0.0);
+    std::size_t n = 0;
+    for (const TrialDesign& d : c.trials) {
+      const auto a = AlignHops(SimulateHopRecording(c.truth.robot(), d, with, "with"), 1e-3).front().hop->body;
+      const auto b = AlignHops(SimulateHopRecording(c.without.robot(), d, clean, "without"), 1e-3).front().hop->body;
+      const std::size_t m = std::min(a.size(), b.size());
+      for (std::size_t i = 0; i < m; ++i) {
+        const Eigen::Vector3d e = a[i] - b[i] - (a[0] - b[0]).cwiseProduct(Eigen::Vector3d(1.0, 0.0, 0.0));
+        for (int j = 0; j < 3; ++j) ss[j] += e[j] * e[j];
+      }
+      n += m;
+    }
+    return {{"body_x_m", std::sqrt(ss[0] / n)},
+            {"body_z_m", std::sqrt(ss[1] / n)},
+            {"body_pitch_rad", std::sqrt(ss[2] / n)}};
+  }
+  std::map<std::string, double> size{{"depth_m", 0.0}, {"slip_m", 0.0}};
   double sd = 0.0, ss = 0.0;
   std::size_t n = 0;
   for (const TrialDesign& d : c.trials) {
-    const PlateRecording a = SimulateRecording(c.truth, d, with, "with");
-    const PlateRecording b = SimulateRecording(c.without, d, clean, "without");
+    const PlateRecording a = SimulateRecording(c.truth.plate(), d, with, "with");
+    const PlateRecording b = SimulateRecording(c.without.plate(), d, clean, "without");
     const std::size_t m = std::min(a.position_m.size(), b.position_m.size());
     for (std::size_t i = 0; i < m; ++i) {
       const Eigen::Vector3d e = a.position_m.v[i] - b.position_m.v[i];
@@ -567,7 +832,7 @@ void WriteCaseFiles(const std::string& dir, const ConcealedCase& c) {
   std::filesystem::create_directories(dir, ec);
   if (ec) throw std::runtime_error("cannot create '" + dir + "': " + ec.message());
   YAML::Emitter model;
-  model << ToYaml(c.model);
+  model << c.model.ToYaml();
   WriteTextFile(dir + "/model.yaml",
                 "# the model the diagnosis is given (case " + c.name + ")\n" + std::string(model.c_str()) + "\n");
   WriteTextFile(dir + "/truth.yaml", "# ground truth: the diagnosis never reads this file\n" + TruthSidecarYaml(c));

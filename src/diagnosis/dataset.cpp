@@ -8,6 +8,111 @@
 
 namespace granular_hopper::diagnosis {
 
+const char* PhaseName(Phase phase) {
+  switch (phase) {
+    case Phase::kIdle:
+      return "idle";
+    case Phase::kLoading:
+      return "loading";
+    case Phase::kUnloading:
+      return "unloading";
+    case Phase::kRebound:
+      return "rebound";
+    case Phase::kRest:
+      return "rest";
+    case Phase::kStance:
+      return "stance";
+    case Phase::kTakeoff:
+      return "takeoff";
+    case Phase::kFlight:
+      return "flight";
+    case Phase::kLanding:
+      return "landing";
+  }
+  return "unknown";
+}
+
+Phase PhaseOf(core::HopPhase p) {
+  switch (p) {
+    case core::HopPhase::kIdle:
+      return Phase::kIdle;
+    case core::HopPhase::kLoading:
+      return Phase::kLoading;
+    case core::HopPhase::kUnloading:
+      return Phase::kUnloading;
+    case core::HopPhase::kRebound:
+      return Phase::kRebound;
+    case core::HopPhase::kRest:
+      return Phase::kRest;
+  }
+  return Phase::kIdle;
+}
+
+const std::vector<ChannelSpec>& ChannelTable(bool robot) {
+  static const std::vector<ChannelSpec> plate{
+      {"depth", "m", true}, {"slip", "m", true}, {"terrain_normal", "N", false}, {"terrain_tangential", "N", false}};
+  static const std::vector<ChannelSpec> hop{{"body_x", "m", true},           {"body_z", "m", true},
+                                            {"body_pitch", "rad", true},     {"foot_slip", "m", true},
+                                            {"foot_sinkage", "m", true},     {"foot_normal", "N", false},
+                                            {"foot_tangential", "N", false}, {"foot_moment", "N m", false}};
+  return robot ? hop : plate;
+}
+
+std::vector<std::size_t> HopChannelIds(bool with_foot, bool with_wrench) {
+  std::vector<std::size_t> ids{0, 1, 2};
+  if (with_foot) ids.insert(ids.end(), {3, 4});
+  if (with_wrench) ids.insert(ids.end(), {5, 6, 7});
+  return ids;
+}
+
+std::vector<std::vector<double>> HopChannels(const std::vector<Eigen::Vector3d>& body,
+                                             const std::vector<Eigen::Vector3d>* foot,
+                                             const std::vector<Eigen::Vector3d>* wrench, double body_x0_m,
+                                             double foot_x0_m) {
+  std::vector<std::vector<double>> c(3 + (foot ? 2 : 0) + (wrench ? 3 : 0));
+  for (auto& x : c) x.reserve(body.size());
+  for (std::size_t i = 0; i < body.size(); ++i) {
+    std::size_t j = 0;
+    c[j++].push_back(body[i].x() - body_x0_m);
+    c[j++].push_back(body[i].y());
+    c[j++].push_back(body[i].z());
+    if (foot) {
+      c[j++].push_back((*foot)[i].x() - foot_x0_m);
+      c[j++].push_back(-(*foot)[i].y());
+    }
+    if (wrench) {
+      c[j++].push_back((*wrench)[i].y());
+      c[j++].push_back((*wrench)[i].x());
+      c[j++].push_back((*wrench)[i].z());
+    }
+  }
+  return c;
+}
+
+// The take-off window: this much either side of the take-off [s].
+constexpr double kTakeoffHalfS = 0.005;
+
+std::vector<Phase> HopPhases(const std::vector<double>& t, const std::vector<Eigen::Vector3d>& body) {
+  const std::size_t n = t.size();
+  std::vector<Phase> phase(n, Phase::kStance);
+  const std::size_t takeoff = TakeoffIndex(t, body);
+  if (takeoff == 0) return phase;
+  std::size_t apex = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (body[i].y() > body[apex].y()) apex = i;
+  }
+  // Landing only when the grid reaches past the highest point (the whole flight kept).
+  const bool has_apex = apex + 1 < n;
+  for (std::size_t i = 0; i < n; ++i) {
+    const double since = t[i] - t[takeoff];
+    phase[i] = since < -kTakeoffHalfS   ? Phase::kStance
+               : since <= kTakeoffHalfS ? Phase::kTakeoff
+               : !has_apex || i <= apex ? Phase::kFlight
+                                        : Phase::kLanding;
+  }
+  return phase;
+}
+
 std::vector<std::string> ChannelNames(bool with_terrain) {
   std::vector<std::string> names{"depth", "slip"};
   if (with_terrain) names.insert(names.end(), {"terrain_normal", "terrain_tangential"});
@@ -41,11 +146,34 @@ double EstimateNoise(const std::vector<double>& x) {
 
 namespace {
 
+TrialData MakeHopData(const AlignedTrial& a) {
+  TrialData t;
+  t.aligned = a;
+  const AlignedHop& h = *a.hop;
+  t.angle_rad = h.kickoff.angle_rad;
+  t.ids = HopChannelIds(h.foot.has_value(), h.foot_wrench.has_value());
+  t.channels = HopChannels(h.body, h.foot ? &*h.foot : nullptr, h.foot_wrench ? &*h.foot_wrench : nullptr, h.body_x0_m,
+                           h.foot_x0_m);
+  for (const auto& c : t.channels) t.noise.push_back(EstimateNoise(c));
+  t.phase = HopPhases(a.t_s, h.body);
+  // A force-profile kick-off's peak and end, for designs scaled like it (a spring release has neither).
+  if (h.kickoff.profile && h.kickoff.drive != HopKickoff::Drive::kSpring) {
+    for (double s : a.t_s) {
+      const double f = h.kickoff.profile->Force(s);
+      t.peak_force_N = std::max(t.peak_force_N, f);
+      if (f > 0.0) t.drive_end_s = s;
+    }
+  }
+  return t;
+}
+
 TrialData MakeTrialData(const AlignedTrial& a) {
+  if (a.hop) return MakeHopData(a);
   TrialData t;
   t.aligned = a;
   t.angle_rad = DriveAngle(a);
   t.channels = Channels(a.position_m, a.terrain_N ? &*a.terrain_N : nullptr);
+  for (std::size_t c = 0; c < t.channels.size(); ++c) t.ids.push_back(c);
   for (const auto& c : t.channels) t.noise.push_back(EstimateNoise(c));
   std::size_t peak = 0;
   for (std::size_t i = 0; i < a.t_s.size(); ++i) {
@@ -56,32 +184,33 @@ TrialData MakeTrialData(const AlignedTrial& a) {
   t.peak_force_N = a.command_N[peak].norm();
   // The recording's own phases, so that the cells of a residual test are the same whatever model is compared.
   for (std::size_t i = 0; i < a.t_s.size(); ++i) {
-    t.phase.push_back(i < peak                            ? core::HopPhase::kLoading
-                      : a.t_s[i] <= t.drive_end_s + 1e-12 ? core::HopPhase::kUnloading
-                                                          : core::HopPhase::kRest);
+    t.phase.push_back(i < peak                            ? Phase::kLoading
+                      : a.t_s[i] <= t.drive_end_s + 1e-12 ? Phase::kUnloading
+                                                          : Phase::kRest);
   }
   return t;
 }
 
 // Pooled noise per channel, scaled, and the level over every residual.
 void SetNoise(Dataset& d) {
-  std::vector<double> sum(kMaxChannels, 0.0), count(kMaxChannels, 0.0);
+  const std::size_t rows = d.table().size();
+  std::vector<double> sum(rows, 0.0), count(rows, 0.0);
   double all = 0.0, all_count = 0.0;
   for (const TrialData& t : d.trials) {
     for (std::size_t c = 0; c < t.channels.size(); ++c) {
-      const double s = t.noise[c] * d.scale[c];
+      const std::size_t id = t.ids[c];
+      const double s = t.noise[c] * d.scale[id];
       const double n = static_cast<double>(t.channels[c].size());
-      sum[c] += s * s * n;
-      count[c] += n;
+      sum[id] += s * s * n;
+      count[id] += n;
     }
   }
   d.noise_nrmse.clear();
   d.channels.clear();
-  const std::vector<std::string> names = ChannelNames(true);
-  for (std::size_t c = 0; c < kMaxChannels; ++c) {
+  for (std::size_t c = 0; c < rows; ++c) {
     if (count[c] > 0.0) {
       d.noise_nrmse.push_back(std::sqrt(sum[c] / count[c]));
-      d.channels.push_back(names[c]);
+      d.channels.push_back(d.table()[c].name);
       all += sum[c];
       all_count += count[c];
     }
@@ -99,6 +228,7 @@ std::size_t Dataset::ResidualCount() const {
 
 Dataset Dataset::Subset(const std::vector<std::size_t>& indices) const {
   Dataset d;
+  d.robot = robot;
   d.scale = scale;
   d.noise_nrmse = noise_nrmse;
   d.channels = channels;
@@ -118,13 +248,18 @@ Dataset Dataset::Without(std::size_t k) const {
 Dataset MakeDataset(const std::vector<AlignedTrial>& trials) {
   if (trials.empty()) throw core::InvalidArgument("the diagnosis needs at least one recorded trial");
   Dataset d;
-  std::vector<double> range(kMaxChannels, 0.0);
+  d.robot = trials.front().hop.has_value();
+  std::vector<double> range(d.table().size(), 0.0);
   for (const AlignedTrial& a : trials) {
+    if (a.hop.has_value() != d.robot)
+      throw core::InvalidArgument("'" + a.source + "' is a " + (a.hop ? "hop" : "plate trial") + " but '" +
+                                  trials.front().source + "' is a " + (d.robot ? "hop" : "plate trial") +
+                                  ": one diagnosis takes recordings of one kind");
     d.trials.push_back(MakeTrialData(a));
-    const auto& channels = d.trials.back().channels;
-    for (std::size_t c = 0; c < channels.size(); ++c) {
-      const auto [lo, hi] = std::minmax_element(channels[c].begin(), channels[c].end());
-      range[c] = std::max(range[c], *hi - *lo);
+    const TrialData& t = d.trials.back();
+    for (std::size_t c = 0; c < t.channels.size(); ++c) {
+      const auto [lo, hi] = std::minmax_element(t.channels[c].begin(), t.channels[c].end());
+      range[t.ids[c]] = std::max(range[t.ids[c]], *hi - *lo);
     }
   }
   // One scale per channel over every trial, not per trial: a channel that barely moves in one trial (slip at 90 deg)

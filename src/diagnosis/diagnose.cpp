@@ -27,13 +27,13 @@ void DiagnosisOptions::Validate() const {
 
 namespace {
 
-std::vector<Resimulation> SimulateAll(const Dataset& data, const PlateScenario& model) {
+std::vector<Resimulation> SimulateAll(const Dataset& data, const Model& model) {
   std::vector<Resimulation> out(data.trials.size());
   std::vector<std::exception_ptr> failure(data.trials.size());
 #pragma omp parallel for schedule(dynamic)
   for (std::size_t k = 0; k < data.trials.size(); ++k) {
     try {
-      out[k] = Resimulate(data.trials[k].aligned, model);
+      out[k] = Resimulate(data.trials[k], model);
     } catch (...) {
       failure[k] = std::current_exception();
     }
@@ -42,10 +42,6 @@ std::vector<Resimulation> SimulateAll(const Dataset& data, const PlateScenario& 
     if (f) std::rethrow_exception(f);
   }
   return out;
-}
-
-std::vector<std::vector<double>> SimulatedChannels(const TrialData& t, const Resimulation& s) {
-  return Channels(s.position_m, t.has_terrain() ? &s.terrain_N : nullptr);
 }
 
 // A trial carries the mismatch when its residual in the located channel is at least this share of the largest
@@ -66,7 +62,7 @@ const FitSettings kBootstrap{1e-5, 20, 0};
 // of it) and keeps the fit with the lowest cost on its training trials.
 struct Heldout {
   double nrmse = std::numeric_limits<double>::quiet_NaN();
-  std::vector<PlateScenario> models;
+  std::vector<Model> models;
   std::vector<double> trial_ss;      // per held-out trial: its sum of squared scaled residuals
   std::vector<std::size_t> trial_n;  // and their count
   int simulations = 0;
@@ -82,9 +78,9 @@ Heldout LeaveOneOut(const Dataset& data, const std::vector<std::string>& names, 
     const Dataset train = data.Without(k);
     Recalibration best;
     bool have = false;
-    const std::vector<PlateScenario> from = starts(k);
+    const std::vector<Model> from = starts(k);
     for (std::size_t i = 0; i < from.size(); ++i) {
-      const PlateScenario& start = from[i];
+      const Model& start = from[i];
       try {
         Recalibration fit = Recalibrate(train, start, names, i == 0 ? kQuick : kOtherStart);
         h.simulations += fit.evaluations;
@@ -146,7 +142,7 @@ double Percentile(std::vector<double> v, double p) {
 }
 
 // Bootstrap over trials: the term's parameters refitted to resamples (with replacement) of the trials.
-std::map<std::string, std::pair<double, double>> BootstrapCi(const Dataset& data, const PlateScenario& fitted,
+std::map<std::string, std::pair<double, double>> BootstrapCi(const Dataset& data, const Model& fitted,
                                                              const std::vector<std::string>& names,
                                                              const std::vector<std::string>& report, int resamples,
                                                              unsigned seed, int* simulations) {
@@ -172,12 +168,20 @@ std::map<std::string, std::pair<double, double>> BootstrapCi(const Dataset& data
   return ci;
 }
 
-// Depth and slip of a model under a half-sine drive, every millisecond (a noise-free recording of it).
-std::pair<std::vector<double>, std::vector<double>> Predict(const PlateScenario& model, const TrialDesign& design) {
+// The first two channels of a model's noise-free recording of a design, every millisecond: depth and slip under a
+// half-sine drive; a hop's body x and height.
+std::pair<std::vector<double>, std::vector<double>> Predict(const Model& model, const TrialDesign& design) {
   RecordOptions o;
+  if (model.IsRobot()) {
+    o.pre_samples = 1;
+    o.with_foot = false;
+    const auto hop = AlignHops(SimulateHopRecording(model.robot(), design, o, "prediction"), 1e-3).front().hop;
+    const auto c = HopChannels(hop->body, nullptr, nullptr, hop->body.front().x(), 0.0);
+    return {c[0], c[1]};
+  }
   o.pre_samples = 0;
-  o.post_drive_s = model.simulation.post_drive_s;
-  const PlateRecording r = SimulateRecording(model, design, o, "prediction");
+  o.post_drive_s = model.plate().simulation.post_drive_s;
+  const PlateRecording r = SimulateRecording(model.plate(), design, o, "prediction");
   const auto c = Channels(r.position_m.v, nullptr);
   return {c[0], c[1]};
 }
@@ -191,7 +195,7 @@ double RmsDifference(const std::vector<double>& a, const std::vector<double>& b)
 
 // Over angles and scaled drives like the recorded ones: the design on which two fitted models differ most,
 // measured against the recorded noise (or the channel's range when the recordings carry no measurable noise).
-SeparatingTrial Separate(const Dataset& data, const PlateScenario& a, const PlateScenario& b) {
+SeparatingTrial Separate(const Dataset& data, const Model& a, const Model& b) {
   double f0 = 0.0, t0 = 0.0;
   for (const TrialData& t : data.trials) {
     f0 = std::max(f0, t.peak_force_N);
@@ -204,9 +208,14 @@ SeparatingTrial Separate(const Dataset& data, const PlateScenario& a, const Plat
   const double ss = noise[1] > 0.0 ? noise[1] / scale[1] : 1.0 / scale[1];
   SeparatingTrial best;
   double best_score = -1.0;
-  for (double angle : {90.0, 75.0, 60.0, 45.0, 30.0, 15.0}) {
-    for (double ff : {0.5, 1.0, 2.0}) {
-      for (double tf : {0.5, 1.0, 2.0}) {
+  // A spring-released hop has no drive to scale: the kick-off angle is the design (15 deg is no hop).
+  const bool spring = data.robot && !(f0 > 0.0);
+  const std::vector<double> scales = spring ? std::vector<double>{1.0} : std::vector<double>{0.5, 1.0, 2.0};
+  const std::vector<double> angles = data.robot ? std::vector<double>{85.0, 75.0, 60.0, 45.0, 30.0}
+                                                : std::vector<double>{90.0, 75.0, 60.0, 45.0, 30.0, 15.0};
+  for (double angle : angles) {
+    for (double ff : scales) {
+      for (double tf : scales) {
         try {
           const TrialDesign design{angle, ff * f0, tf * t0};
           const auto pa = Predict(a, design);
@@ -231,7 +240,7 @@ constexpr double kAtBound = 0.02;
 
 // The fitted parameters at an end of their fit range, or moved far from the config's value: a fit compensating for
 // physics it does not have.
-std::vector<Suspect> Suspects(const Dataset& data, const Recalibration& fit, const PlateScenario& config, double factor,
+std::vector<Suspect> Suspects(const Dataset& data, const Recalibration& fit, const Model& config, double factor,
                               double support_bic, int* simulations, const MeasurementFit* fault = nullptr) {
   std::vector<Suspect> out;
   const double bic_fit = Bic(fit.channel_rss_after, fit.channel_count, fit.values.size());
@@ -258,7 +267,7 @@ std::vector<Suspect> Suspects(const Dataset& data, const Recalibration& fit, con
       continue;
     }
     if (start > 0.0) {
-      PlateScenario reset = fit.scenario;
+      Model reset = fit.scenario;
       try {
         SetRomParameter(reset, name, start);
         std::vector<double> rss;
@@ -289,7 +298,7 @@ std::string TestLine(const std::string& what, const ResidualTest& t) {
   if (t.passes)
     return what + ": the residual passes the noise test (" + FormatShort(t.size_overall, 3) + " x noise RMS)";
   const CellTest& w = t.cells[static_cast<std::size_t>(t.worst)];
-  return what + ": the residual is not noise: " + w.channel + " during " + core::PhaseName(w.phase) + " carries " +
+  return what + ": the residual is not noise: " + w.channel + " during " + PhaseName(w.phase) + " carries " +
          FormatShort(w.size, 3) + " noise units beyond the noise (Ljung-Box p " + FormatShort(w.p_value, 2) + ")";
 }
 
@@ -298,17 +307,19 @@ std::string TestLine(const std::string& what, const ResidualTest& t) {
 Mismatch Locate(const Dataset& data, const std::vector<Resimulation>& sims, double window_fraction) {
   const std::vector<double>& scale = data.scale;
   const std::vector<TrialData>& trials = data.trials;
-  const std::vector<std::string> names = ChannelNames(true);
+  const std::vector<ChannelSpec>& table = data.table();
   auto index = [&](const std::string& channel) {
-    return static_cast<std::size_t>(std::find(names.begin(), names.end(), channel) - names.begin());
+    return static_cast<std::size_t>(
+        std::find_if(table.begin(), table.end(), [&](const ChannelSpec& c) { return channel == c.name; }) -
+        table.begin());
   };
   Mismatch m;
   // Scaled sum of squares per channel x phase over trials, and per trial x channel, from each trial's residuals.
-  std::map<std::pair<std::size_t, core::HopPhase>, double> cell;
-  std::vector<std::vector<double>> per_trial(trials.size(), std::vector<double>(names.size(), 0.0));
+  std::map<std::pair<std::size_t, Phase>, double> cell;
+  std::vector<std::vector<double>> per_trial(trials.size(), std::vector<double>(table.size(), 0.0));
   double total = 0.0;
   for (std::size_t k = 0; k < trials.size(); ++k) {
-    m.residuals.push_back(ResidualsByPhase(trials[k].aligned, sims[k]));
+    m.residuals.push_back(ResidualsByPhase(trials[k], sims[k], table));
     for (const Residual& r : m.residuals.back()) {
       const std::size_t c = index(r.channel);
       const double ss = std::pow(scale[c] * r.rms, 2) * static_cast<double>(r.samples);
@@ -321,7 +332,7 @@ Mismatch Locate(const Dataset& data, const std::vector<Resimulation>& sims, doub
   const auto worst =
       std::max_element(cell.begin(), cell.end(), [](const auto& a, const auto& b) { return a.second < b.second; });
   const std::size_t c = worst->first.first;
-  m.channel = names[c];
+  m.channel = table[c].name;
   m.phase = worst->first.second;
   m.share = total > 0.0 ? worst->second / total : 0.0;
   double largest = 0.0;
@@ -341,11 +352,13 @@ Mismatch Locate(const Dataset& data, const std::vector<Resimulation>& sims, doub
   std::vector<double> ms, t;
   std::vector<bool> in_phase;
   for (std::size_t k : carrying) {
-    const auto& rec = trials[k].channels;
-    const auto sim = SimulatedChannels(trials[k], sims[k]);
-    const std::size_t n = rec[c].size();
+    const auto& ids = trials[k].ids;
+    const auto local = static_cast<std::size_t>(std::find(ids.begin(), ids.end(), c) - ids.begin());
+    const auto& rec = trials[k].channels[local];
+    const auto& sim = sims[k].channels[local];
+    const std::size_t n = rec.size();
     std::vector<double> prefix(n + 1, 0.0);
-    for (std::size_t i = 0; i < n; ++i) prefix[i + 1] = prefix[i] + std::pow(scale[c] * (rec[c][i] - sim[c][i]), 2);
+    for (std::size_t i = 0; i < n; ++i) prefix[i + 1] = prefix[i] + std::pow(scale[c] * (rec[i] - sim[i]), 2);
     if (ms.size() < n) {
       ms.resize(n, 0.0);
       t.resize(n, 0.0);
@@ -376,19 +389,16 @@ Mismatch Locate(const Dataset& data, const std::vector<Resimulation>& sims, doub
   return m;
 }
 
-Diagnosis Diagnose(const std::vector<AlignedTrial>& trials, const PlateScenario& model, const DiagnosisOptions& options,
+Diagnosis Diagnose(const std::vector<AlignedTrial>& trials, const Model& model, const DiagnosisOptions& options,
                    const Progress& progress) {
   return Diagnose(MakeDataset(trials), model, options, progress);
 }
 
-Diagnosis Diagnose(const Dataset& data, const PlateScenario& model, const DiagnosisOptions& options,
-                   const Progress& progress) {
+Diagnosis Diagnose(const Dataset& data, const Model& model, const DiagnosisOptions& options, const Progress& progress) {
   options.Validate();
   if (data.trials.empty()) throw InvalidArgument("diagnosis needs at least one recorded trial");
   Diagnosis d;
   d.baseline_model = model;
-  const std::vector<std::string> existing = options.existing.empty() ? FittableRomParameters(model) : options.existing;
-  if (existing.empty()) throw InvalidArgument("the model enables no law with a parameter to recalibrate");
   d.noise_nrmse = data.noise_nrmse;
   d.channels = data.channels;
   const double noise = data.noise_total;
@@ -396,6 +406,27 @@ Diagnosis Diagnose(const Dataset& data, const PlateScenario& model, const Diagno
     d.reasoning.push_back(line);
     if (progress) progress(line);
   };
+  std::vector<std::string> existing = options.existing;
+  if (existing.empty() && !model.IsRobot()) existing = FittableRomParameters(model);
+  if (existing.empty()) {
+    // A robot's by default: every parameter the model enables, less those its hops cannot see (a light damper, the
+    // plastic branch's stiffness): fitted, they wander to the ends of their ranges and open false minima for the
+    // others. On the plate such a parameter can still matter once it has moved by decades (the plastic branch's
+    // stiffness falls tenfold for a bed that gives back less), and every one is fitted.
+    for (const std::string& p : FittableRomParameters(model)) {
+      const double chi2 = TenPercentChiSquare(data, model, p);
+      ++d.simulations;
+      if (chi2 >= options.support_bic) {
+        existing.push_back(p);
+      } else {
+        d.not_fitted.push_back(p);
+        say("not fitted: " + p + " = " + FormatShort(GetRomParameter(model, p)) + " (10 % more moves the recordings' " +
+            "chi-square by " + FormatShort(chi2, 3) + ", less than the support threshold " +
+            FormatShort(options.support_bic) + ": they cannot pin it); held at the config's value");
+      }
+    }
+  }
+  if (existing.empty()) throw InvalidArgument("the model enables no law with a parameter the recordings can fit");
   auto note = [&](const std::string& line) {
     if (progress) progress(line);
   };
@@ -425,7 +456,7 @@ Diagnosis Diagnose(const Dataset& data, const PlateScenario& model, const Diagno
   note("leave-one-trial-out: recalibrated model");
   // Each fold starts from the full fit: the fold's optimum lies near it.
   const Heldout recal_out =
-      LeaveOneOut(data, existing, [&](std::size_t) { return std::vector<PlateScenario>{recal.scenario}; });
+      LeaveOneOut(data, existing, [&](std::size_t) { return std::vector<Model>{recal.scenario}; });
   d.simulations += recal_out.simulations;
   d.recalibrated_fit.heldout_nrmse = recal_out.nrmse;
   d.heldout_recalibrated = recal_out.models;
@@ -457,14 +488,14 @@ Diagnosis Diagnose(const Dataset& data, const PlateScenario& model, const Diagno
   // round's fits start from the model as given, not from its recalibration: without the missing term, a
   // recalibration can drive parameters to the ends of their range to mimic it, and a fit from there stalls. Later
   // rounds start from the model with the terms found so far.
-  PlateScenario current = model, current_fitted = recal.scenario;
+  Model current = model, current_fitted = recal.scenario;
   std::vector<std::string> names = existing;
   double current_bic = bic_recal;
   FitScore current_score = d.recalibrated_fit;
   Heldout current_out = recal_out;
   ResidualTest current_test = d.recalibrated_test;
   Recalibration current_fit = recal;
-  std::vector<PlateScenario> current_heldout(data.size(), model);
+  std::vector<Model> current_heldout(data.size(), model);
   double best_term_delta_bic = std::numeric_limits<double>::infinity();
   for (std::size_t round = 0; round < options.max_terms; ++round) {
     // Once the residual is noise there is nothing left to explain (the first round always runs: an effect can hide
@@ -475,7 +506,7 @@ Diagnosis Diagnose(const Dataset& data, const PlateScenario& model, const Diagno
     }
     std::vector<CandidateTerm> discovered;
     if (options.discover) {
-      note("discovery: regressing the force residual on the feature library");
+      note("discovery: regressing the residual on the feature library");
       const Discovery found = Discover(data, current_fitted, names, options.discovery,
                                        "discovered" + std::to_string(round + 1), &d.simulations);
       if (round == 0) d.discovery = found;
@@ -511,6 +542,20 @@ Diagnosis Diagnose(const Dataset& data, const PlateScenario& model, const Diagno
     if (!(best.delta_bic < -options.support_bic)) {
       say("best candidate " + best.term + ": delta BIC " + FormatShort(best.delta_bic) + ", not below -" +
           FormatShort(options.support_bic) + ": no term supported");
+      break;
+    }
+    // A term the fit drives to nothing (every coefficient at the lower end of its range) is not there: what it gained
+    // came from refitting the other parameters along with it.
+    if (!best.candidate.params.empty() &&
+        std::all_of(best.candidate.params.begin(), best.candidate.params.end(), [&](const std::string& p) {
+          const auto b = best.full.bounds.find(p);
+          const auto v = best.full.values.find(p);
+          return b != best.full.bounds.end() && v != best.full.values.end() &&
+                 std::log(v->second / b->second.first) < kAtBound * std::log(b->second.second / b->second.first);
+        })) {
+      say(best.term + " is supported by BIC (" + FormatShort(best.delta_bic) +
+          ") only with its coefficients at the lower end of their range: the fit drives it to nothing, and the gain is "
+          "the other parameters' refit; not added");
       break;
     }
     // A measurement fault that explains the recordings better than any physics term: it is the verdict.
@@ -552,15 +597,15 @@ Diagnosis Diagnose(const Dataset& data, const PlateScenario& model, const Diagno
     const std::vector<std::string> with = FittedWith(names, best.candidate);
     note("leave-one-trial-out: with " + best.term);
     const Heldout out = LeaveOneOut(data, with, [&](std::size_t k) {
-      return std::vector<PlateScenario>{best.full.scenario, WithTerm(current_heldout[k], best.candidate)};
+      return std::vector<Model>{best.full.scenario, WithTerm(current_heldout[k], best.candidate)};
     });
     d.simulations += out.simulations;
     MissingTerm mt;
     mt.term = best.term;
     mt.source = best.candidate.source;
     for (const rom::ExtraTerm& e : best.candidate.extra) {
-      const int i = rom::FindExtraTerm(best.full.scenario.terrain, e.name());
-      mt.formula += (mt.formula.empty() ? "" : " + ") + best.full.scenario.terrain.extra_terms[i].Formula();
+      const int i = rom::FindExtraTerm(best.full.scenario.terrain(), e.name());
+      mt.formula += (mt.formula.empty() ? "" : " + ") + best.full.scenario.terrain().extra_terms[i].Formula();
     }
     mt.parameters = best.parameters;
     mt.delta_bic = best.delta_bic;

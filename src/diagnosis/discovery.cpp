@@ -257,8 +257,8 @@ std::vector<double> ModelAxisForce(const PlateScenario& model, double angle_rad,
 constexpr double kComplexityCost = 2.0;
 // A selected column is kept in the candidate when it carries at least this share of the strongest one's part.
 constexpr double kMinShare = 0.1;
-// Relative step of the existing parameters' sensitivities.
-constexpr double kSensitivityStep = 1e-3;
+// Relative step of the existing parameters' sensitivities (a hop's, coarser: see DiffOptions in recalibrate.cpp).
+constexpr double kSensitivityStep = 1e-3, kHopSensitivityStep = 1e-2;
 // A library column's probe force where its features are typical [N]: small against the bed's hundreds of newtons
 // (the response stays linear), large against round-off.
 constexpr double kProbeForceN = 2.0;
@@ -334,16 +334,43 @@ struct TrialRows {
 };
 
 std::vector<double> Stacked(const TrialData& t, const Resimulation& sim, const std::vector<double>& scale) {
-  const auto c = Channels(sim.position_m, t.has_terrain() ? &sim.terrain_N : nullptr);
   std::vector<double> out;
-  for (std::size_t j = 0; j < c.size(); ++j) {
-    for (double x : c[j]) out.push_back(scale[j] * x);
+  for (std::size_t j = 0; j < sim.channels.size(); ++j) {
+    for (double x : sim.channels[j]) out.push_back(scale[t.ids[j]] * x);
+  }
+  return out;
+}
+
+// A hop's foot states from its sole centre's path: depth below the surface, velocity into the bed and along it, and the
+// intrusion angle of that motion (what the robot's ROM laws see).
+std::vector<std::pair<rom::ContactState, double>> FootStatesOf(const Resimulation& sim, double dt) {
+  const std::size_t n = sim.position_m.size();
+  std::vector<std::pair<rom::ContactState, double>> out(n);
+  double deepest = 0.0;
+  auto vz = [&](std::size_t i) {
+    const std::size_t lo = i > 0 ? i - 1 : 0, hi = std::min(n - 1, i + 1);
+    return -(sim.position_m[hi].z() - sim.position_m[lo].z()) / (static_cast<double>(hi - lo) * dt);
+  };
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::size_t lo = i > 0 ? i - 1 : 0, hi = std::min(n - 1, i + 1);
+    rom::ContactState& c = out[i].first;
+    c.depth_m = -sim.position_m[i].z();
+    deepest = std::max(deepest, c.depth_m);
+    c.max_depth_m = deepest;
+    c.v_in_mps = vz(i);
+    c.v_slip_mps = (sim.position_m[hi].x() - sim.position_m[lo].x()) / (static_cast<double>(hi - lo) * dt);
+    c.angle_rad = std::atan2(std::abs(c.v_in_mps), std::abs(c.v_slip_mps));
+    c.sin_angle = std::sin(c.angle_rad);
+    c.cos_angle = std::cos(c.angle_rad);
+    out[i].second = i > 0 && i + 1 < n ? (vz(i + 1) - vz(i - 1)) / (2.0 * dt) : 0.0;
   }
   return out;
 }
 
 // Feature values along a simulated trajectory (noise-free: finite differences of the simulation's own positions).
-std::vector<std::pair<rom::ContactState, double>> StatesOf(const Resimulation& sim, double angle_rad, double dt) {
+std::vector<std::pair<rom::ContactState, double>> StatesOf(const Resimulation& sim, double angle_rad, double dt,
+                                                           bool hop) {
+  if (hop) return FootStatesOf(sim, dt);
   const double sin_a = std::sin(angle_rad), cos_a = std::cos(angle_rad);
   const std::size_t n = sim.position_m.size();
   std::vector<double> s(n);
@@ -368,29 +395,29 @@ std::vector<std::pair<rom::ContactState, double>> StatesOf(const Resimulation& s
   return out;
 }
 
-std::vector<TrialRows> SensitivityRows(const Dataset& data, const PlateScenario& model,
+std::vector<TrialRows> SensitivityRows(const Dataset& data, const Model& model,
                                        const std::vector<std::string>& existing,
                                        const std::vector<LibraryColumn>& library, int* simulations) {
   std::vector<TrialRows> out(data.trials.size());
   for (std::size_t k = 0; k < data.trials.size(); ++k) {
     const TrialData& t = data.trials[k];
-    const Resimulation base = Resimulate(t.aligned, model);
+    const Resimulation base = Resimulate(t, model);
     const std::vector<double> base_y = Stacked(t, base, data.scale);
     std::vector<double> recorded;
     for (std::size_t j = 0; j < t.channels.size(); ++j) {
-      for (double x : t.channels[j]) recorded.push_back(data.scale[j] * x);
+      for (double x : t.channels[j]) recorded.push_back(data.scale[t.ids[j]] * x);
     }
     TrialRows& r = out[k];
     r.y.resize(recorded.size());
     for (std::size_t i = 0; i < recorded.size(); ++i) r.y[i] = recorded[i] - base_y[i];
     const double dt = t.samples() > 1 ? t.aligned.t_s[1] - t.aligned.t_s[0] : 1e-3;
-    const auto states = StatesOf(base, t.angle_rad, dt);
+    const auto states = StatesOf(base, t.angle_rad, dt, t.is_hop());
     r.column.assign(library.size(), std::vector<double>(recorded.size(), 0.0));
     r.forced.assign(existing.size(), std::vector<double>(recorded.size(), 0.0));
 #pragma omp parallel for schedule(dynamic)
     for (std::size_t j = 0; j < library.size() + existing.size(); ++j) {
       try {
-        PlateScenario probe = model;
+        Model probe = model;
         double per = 1.0;
         if (j < library.size()) {
           // A probe whose force is about kProbeForceN where the feature product is typical along this trial.
@@ -416,19 +443,20 @@ std::vector<TrialRows> SensitivityRows(const Dataset& data, const PlateScenario&
           const double typical = n ? std::sqrt(ss / static_cast<double>(n)) : 0.0;
           if (!(typical > 0.0)) continue;
           per = kProbeForceN / typical;
-          probe.terrain.extra_terms.push_back(unit.WithCoefficient(per));
+          probe.terrain().extra_terms.push_back(unit.WithCoefficient(per));
         } else {
           const std::string& p = existing[j - library.size()];
           const double v = GetRomParameter(model, p);
+          const double step = model.IsRobot() ? kHopSensitivityStep : kSensitivityStep;
           try {
-            SetRomParameter(probe, p, v * (1.0 + kSensitivityStep));
-            per = kSensitivityStep;
+            SetRomParameter(probe, p, v * (1.0 + step));
+            per = step;
           } catch (const std::exception&) {
-            SetRomParameter(probe, p, v * (1.0 - kSensitivityStep));
-            per = -kSensitivityStep;
+            SetRomParameter(probe, p, v * (1.0 - step));
+            per = -step;
           }
         }
-        const std::vector<double> y = Stacked(t, Resimulate(t.aligned, probe), data.scale);
+        const std::vector<double> y = Stacked(t, Resimulate(t, probe), data.scale);
         std::vector<double>& col = j < library.size() ? r.column[j] : r.forced[j - library.size()];
         for (std::size_t i = 0; i < y.size(); ++i) col[i] = (y[i] - base_y[i]) / per;
       } catch (const std::exception&) {
@@ -531,15 +559,18 @@ void Stack(const std::vector<TrialRows>& rows, const std::vector<std::size_t>& t
 
 }  // namespace
 
-Discovery Discover(const Dataset& data, const PlateScenario& model, const std::vector<std::string>& existing,
+Discovery Discover(const Dataset& data, const Model& model, const std::vector<std::string>& existing,
                    const DiscoveryOptions& options, const std::string& prefix, int* simulations) {
   Discovery d;
-  if (model.backend != "rom") {
+  if (model.backend() != "rom") {
     d.why_not = "discovery needs a ROM model";
     return d;
   }
   const std::vector<LibraryColumn> library = FeatureLibrary();
-  const std::vector<double> force = WeakForceResidual(data, model, &d.sigma_N);
+  // The force estimate in newtons is the plate's axis equation; a hop's foot force is not estimated (the regression
+  // itself works in the recorded channels either way).
+  const std::vector<double> force =
+      model.IsRobot() ? std::vector<double>{} : WeakForceResidual(data, model.plate(), &d.sigma_N);
   double ss = 0.0;
   for (double f : force) ss += f * f;
   d.residual_rms_N = force.empty() ? 0.0 : std::sqrt(ss / static_cast<double>(force.size()));
@@ -607,7 +638,7 @@ Discovery Discover(const Dataset& data, const PlateScenario& model, const std::v
     const LibraryColumn& col = library[c];
     const double coef = full.coefficients[static_cast<Eigen::Index>(i)];
     std::string name = prefix + "_" + std::to_string(d.terms.size() + 1);
-    while (rom::FindExtraTerm(model.terrain, name) >= 0) name += "_";
+    while (rom::FindExtraTerm(model.terrain(), name) >= 0) name += "_";
     d.terms.emplace_back(name, col.direction, col.features, coef, col.moving_in, col.moving_out);
     explained += coef * X.col(static_cast<Eigen::Index>(c));
   }

@@ -40,26 +40,25 @@ struct Simulated {
   std::vector<std::vector<std::vector<double>>> channels;  // [trial][channel][sample]
 };
 
-Simulated SimulateChannels(const Dataset& data, const PlateScenario& model) {
+Simulated SimulateChannels(const Dataset& data, const Model& model) {
   Simulated s;
-  for (const TrialData& t : data.trials) {
-    const Resimulation sim = Resimulate(t.aligned, model);
-    s.channels.push_back(Channels(sim.position_m, t.has_terrain() ? &sim.terrain_N : nullptr));
-  }
+  for (const TrialData& t : data.trials) s.channels.push_back(Resimulate(t, model).channels);
   return s;
 }
 
 // BIC of fixed simulated channels seen through a fault at `value`.
 double BicThrough(const Dataset& data, const Simulated& sim, const MeasurementModel& m, double value, std::size_t k) {
-  std::vector<double> rss(kMaxChannels, 0.0);
-  std::vector<std::size_t> n(kMaxChannels, 0);
+  std::vector<double> rss(data.table().size(), 0.0);
+  std::vector<std::size_t> n(data.table().size(), 0);
   for (std::size_t j = 0; j < data.trials.size(); ++j) {
     const TrialData& t = data.trials[j];
     std::vector<std::vector<double>> s = sim.channels[j];
     m.apply(value, t, s);
     for (std::size_t c = 0; c < t.channels.size(); ++c) {
-      for (std::size_t i = 0; i < s[c].size(); ++i) rss[c] += std::pow(data.scale[c] * (t.channels[c][i] - s[c][i]), 2);
-      n[c] += t.channels[c].size();
+      const std::size_t id = t.ids[c];
+      for (std::size_t i = 0; i < s[c].size(); ++i)
+        rss[id] += std::pow(data.scale[id] * (t.channels[c][i] - s[c][i]), 2);
+      n[id] += t.channels[c].size();
     }
   }
   return Bic(rss, n, k);
@@ -77,7 +76,9 @@ MeasurementModel PoseDelayModel(double start_s) {
   m.apply = [](double delay, const TrialData& t, std::vector<std::vector<double>>& s) {
     const auto& ts = t.aligned.t_s;
     const double dt = ts.size() > 1 ? ts[1] - ts[0] : 1e-3;
-    for (std::size_t c = 0; c < 2 && c < s.size(); ++c) {
+    const std::vector<ChannelSpec>& table = ChannelTable(t.is_hop());
+    for (std::size_t c = 0; c < s.size(); ++c) {
+      if (!table[t.ids[c]].pose) continue;
       const std::vector<double> v = s[c];
       for (std::size_t i = 0; i < v.size(); ++i) s[c][i] = At(v, static_cast<double>(i) - delay / dt);
     }
@@ -85,23 +86,23 @@ MeasurementModel PoseDelayModel(double start_s) {
   return m;
 }
 
-MeasurementModel ChannelGainModel(std::size_t channel, double start_gain) {
+MeasurementModel ChannelGainModel(bool robot, std::size_t channel, double start_gain) {
   MeasurementModel m;
-  m.name = "measurement.gain@" + ChannelNames(true)[channel];
+  m.name = std::string("measurement.gain@") + ChannelTable(robot).at(channel).name;
   m.start = start_gain;
   m.lo = 1.0 / (1.01 * kMaxGain);
   m.hi = 1.01 * kMaxGain;
-  m.apply = [channel](double gain, const TrialData&, std::vector<std::vector<double>>& s) {
-    if (channel < s.size()) {
-      for (double& x : s[channel]) x *= gain;
+  m.apply = [channel](double gain, const TrialData& t, std::vector<std::vector<double>>& s) {
+    for (std::size_t c = 0; c < s.size(); ++c) {
+      if (t.ids[c] != channel) continue;
+      for (double& x : s[c]) x *= gain;
     }
   };
   return m;
 }
 
-std::vector<MeasurementFit> SearchMeasurement(const Dataset& data, const PlateScenario& model,
-                                              const PlateScenario& given, const std::vector<std::string>& names,
-                                              int* simulations) {
+std::vector<MeasurementFit> SearchMeasurement(const Dataset& data, const Model& model, const Model& given,
+                                              const std::vector<std::string>& names, int* simulations) {
   std::vector<MeasurementFit> out;
   const std::size_t k = names.size();
   auto count = [&](int n) {
@@ -113,7 +114,7 @@ std::vector<MeasurementFit> SearchMeasurement(const Dataset& data, const PlateSc
   ChannelRss(data, model, &base_rss, &base_n);
   count(1);
   const double base_bic = Bic(base_rss, base_n, k);
-  auto fit_fault = [&](MeasurementFit m, const PlateScenario& start) -> std::optional<MeasurementFit> {
+  auto fit_fault = [&](MeasurementFit m, const Model& start) -> std::optional<MeasurementFit> {
     try {
       m.fit = Recalibrate(data, start, names, {}, &m.model);
     } catch (const std::exception&) {
@@ -131,7 +132,7 @@ std::vector<MeasurementFit> SearchMeasurement(const Dataset& data, const PlateSc
   // fitted together.
   {
     std::optional<MeasurementFit> best;
-    for (const PlateScenario* start : {&model, &given}) {
+    for (const Model* start : {&model, &given}) {
       const Simulated sim = SimulateChannels(data, *start);
       count(1);
       const MeasurementModel probe = PoseDelayModel(0.0);
@@ -157,25 +158,26 @@ std::vector<MeasurementFit> SearchMeasurement(const Dataset& data, const PlateSc
   {
     const Simulated sim = SimulateChannels(data, model);
     count(1);
-    std::vector<double> ym(kMaxChannels, 0.0), mm(kMaxChannels, 0.0);
+    const std::size_t rows = data.table().size();
+    std::vector<double> ym(rows, 0.0), mm(rows, 0.0);
     for (std::size_t j = 0; j < data.trials.size(); ++j) {
       const TrialData& t = data.trials[j];
       for (std::size_t c = 0; c < t.channels.size(); ++c) {
         for (std::size_t i = 0; i < t.channels[c].size(); ++i) {
-          ym[c] += t.channels[c][i] * sim.channels[j][c][i];
-          mm[c] += sim.channels[j][c][i] * sim.channels[j][c][i];
+          ym[t.ids[c]] += t.channels[c][i] * sim.channels[j][c][i];
+          mm[t.ids[c]] += sim.channels[j][c][i] * sim.channels[j][c][i];
         }
       }
     }
-    for (std::size_t c = 0; c < kMaxChannels; ++c) {
+    for (std::size_t c = 0; c < rows; ++c) {
       if (!(mm[c] > 0.0) || !(ym[c] > 0.0)) continue;
       const double gain = std::clamp(ym[c] / mm[c], 1.0 / kMaxGain, kMaxGain);
       // Where even the recalibrated model's channel needs no gain, a joint fit would not find one either.
       if (std::abs(gain - 1.0) < 0.5 * kMinGainError) continue;
       MeasurementFit m;
       m.kind = "channel_scale";
-      m.channel = ChannelNames(true)[c];
-      m.model = ChannelGainModel(c, gain);
+      m.channel = data.table()[c].name;
+      m.model = ChannelGainModel(data.robot, c, gain);
       auto fitted = fit_fault(std::move(m), model);
       if (fitted && std::abs(fitted->estimate - 1.0) >= kMinGainError) out.push_back(std::move(*fitted));
     }

@@ -54,6 +54,7 @@ bool StartsWith(const std::string& s, const char* prefix) { return s.rfind(prefi
   for (const rom::RomLawSpec& law : rom::RomLawTable()) {
     for (const rom::RomParameterSpec& p : law.parameters) known += rom::ParameterName(law, p) + ", ";
   }
+  for (const RobotParameterSpec& r : RobotParameterTable()) known += std::string(r.name) + " (robot), ";
   throw InvalidArgument("ROM parameter '" + name + "' is not one a recalibration can fit: expected " + known +
                         "friction.mu@ANGLE_DEG (a friction-table entry) or extra_terms.NAME (an extra term's "
                         "coefficient)");
@@ -61,6 +62,7 @@ bool StartsWith(const std::string& s, const char* prefix) { return s.rfind(prefi
 
 // The range a parameter's value must lie in.
 core::Interval RangeOf(const std::string& name) {
+  if (const RobotParameterSpec* r = FindRobotParameter(name)) return r->range;
   if (StartsWith(name, kTableNode)) return core::Interval::Closed(0.0, 2.0);
   if (StartsWith(name, kExtraTerm)) return core::Interval::NonNegative();
   const rom::RomLawSpec* law = nullptr;
@@ -78,9 +80,8 @@ std::vector<std::size_t> Offsets(const Dataset& d) {
 
 // Residuals of one model against every trial, scaled as the dataset says. Trials are simulated in parallel (each
 // writes its own slice, so the result does not depend on the thread count); the first failure is rethrown.
-std::vector<double> ScaledResiduals(const Dataset& d, const std::vector<std::size_t>& offset,
-                                    const PlateScenario& model, const MeasurementModel* measurement = nullptr,
-                                    double value = 0.0) {
+std::vector<double> ScaledResiduals(const Dataset& d, const std::vector<std::size_t>& offset, const Model& model,
+                                    const MeasurementModel* measurement = nullptr, double value = 0.0) {
   const std::size_t n_trials = d.trials.size();
   std::vector<double> out(offset.back());
   std::vector<std::exception_ptr> failure(n_trials);
@@ -88,13 +89,12 @@ std::vector<double> ScaledResiduals(const Dataset& d, const std::vector<std::siz
   for (std::size_t k = 0; k < n_trials; ++k) {
     try {
       const TrialData& t = d.trials[k];
-      const Resimulation sim = Resimulate(t.aligned, model);
-      auto simulated = Channels(sim.position_m, t.has_terrain() ? &sim.terrain_N : nullptr);
+      auto simulated = Resimulate(t, model).channels;
       if (measurement) measurement->apply(value, t, simulated);
       std::size_t j = offset[k];
       for (std::size_t c = 0; c < simulated.size(); ++c) {
-        for (std::size_t i = 0; i < simulated[c].size(); ++i)
-          out[j++] = d.scale[c] * (t.channels[c][i] - simulated[c][i]);
+        const double scale = d.scale[t.ids[c]];
+        for (std::size_t i = 0; i < simulated[c].size(); ++i) out[j++] = scale * (t.channels[c][i] - simulated[c][i]);
       }
     } catch (...) {
       failure[k] = std::current_exception();
@@ -123,8 +123,8 @@ struct Coordinates {
     h.push_back(0.5 * (std::log(hi) - std::log(lo)));
   }
   // The model with the named parameters at coordinates x.
-  PlateScenario Apply(const PlateScenario& model, const std::vector<std::string>& names, const double* x) const {
-    PlateScenario sc = model;
+  Model Apply(const Model& model, const std::vector<std::string>& names, const double* x) const {
+    Model sc = model;
     for (std::size_t k = 0; k < names.size(); ++k) SetRomParameter(sc, names[k], Value(k, x[k]));
     return sc;
   }
@@ -134,7 +134,7 @@ struct ModelResiduals {
   const Dataset* data;
   const MeasurementModel* measurement;  // or null
   const std::vector<std::size_t>* offset;
-  const PlateScenario* model;
+  const Model* model;
   const std::vector<std::string>* names;
   const Coordinates* coordinates;
   int* evaluations;
@@ -143,7 +143,7 @@ struct ModelResiduals {
     // exceptions must not unwind through the solver.
     ++*evaluations;
     try {
-      const PlateScenario sc = coordinates->Apply(*model, *names, x[0]);
+      const Model sc = coordinates->Apply(*model, *names, x[0]);
       const double value =
           measurement ? coordinates->Value(names->size(), x[0][names->size()]) - measurement->offset : 0.0;
       const std::vector<double> r = ScaledResiduals(*data, *offset, sc, measurement, value);
@@ -155,26 +155,29 @@ struct ModelResiduals {
   }
 };
 
-ceres::NumericDiffOptions DiffOptions() {
+ceres::NumericDiffOptions DiffOptions(bool robot) {
   ceres::NumericDiffOptions o;
   // The simulated channels move in tiny steps as contact and friction events cross step boundaries; a difference
   // step of 1e-8 in ln v can straddle one and report a slope of noise. ~1e-4 in ln v (0.01 % of the value) averages
-  // over them: fits that stalled short of the optimum now reach it.
-  o.relative_step_size = 1.5e-6;  // of x ~ kOffset: 1.5e-5 in tanh's argument, ~1e-4 in ln v
+  // over them on the plate: fits that stalled short of the optimum now reach it. A hop's eight sole segments touch
+  // down and lift off one by one and its take-off amplifies what they leave over the whole flight: its steps are
+  // ~100 times coarser, and so is its difference step (~1 % in ln v).
+  o.relative_step_size = robot ? 1.5e-4 : 1.5e-6;  // of x ~ kOffset: in tanh's argument, / kOffset
   return o;
 }
 
-// Sum of squares and count per channel index (ChannelNames(true) order) of residuals laid out as ScaledResiduals
-// writes them: trial by trial, channel by channel.
+// Sum of squares and count per row of the channel table of residuals laid out as ScaledResiduals writes them: trial
+// by trial, channel by channel.
 void ChannelSums(const Dataset& d, const std::vector<double>& r, std::vector<double>* rss,
                  std::vector<std::size_t>* n) {
-  rss->assign(kMaxChannels, 0.0);
-  n->assign(kMaxChannels, 0);
+  rss->assign(d.table().size(), 0.0);
+  n->assign(d.table().size(), 0);
   std::size_t j = 0;
   for (const TrialData& t : d.trials) {
     for (std::size_t c = 0; c < t.channels.size(); ++c) {
-      for (std::size_t i = 0; i < t.channels[c].size(); ++i, ++j) (*rss)[c] += r[j] * r[j];
-      (*n)[c] += t.channels[c].size();
+      const std::size_t id = t.ids[c];
+      for (std::size_t i = 0; i < t.channels[c].size(); ++i, ++j) (*rss)[id] += r[j] * r[j];
+      (*n)[id] += t.channels[c].size();
     }
   }
 }
@@ -190,20 +193,24 @@ double UpperBound(const std::string& name) {
 
 }  // namespace
 
-double ScaledNrmse(const Dataset& data, const PlateScenario& model) {
+double ScaledNrmse(const Dataset& data, const Model& model) {
   const std::vector<double> r = ScaledResiduals(data, Offsets(data), model);
   double sum = 0.0;
   for (double x : r) sum += x * x;
   return r.empty() ? 0.0 : std::sqrt(sum / static_cast<double>(r.size()));
 }
 
-void ChannelRss(const Dataset& data, const PlateScenario& model, std::vector<double>* rss,
-                std::vector<std::size_t>* count, const MeasurementModel* measurement, double value) {
+void ChannelRss(const Dataset& data, const Model& model, std::vector<double>* rss, std::vector<std::size_t>* count,
+                const MeasurementModel* measurement, double value) {
   ChannelSums(data, ScaledResiduals(data, Offsets(data), model, measurement, value), rss, count);
 }
 
-double GetRomParameter(const PlateScenario& sc, const std::string& name) {
-  const RomTerrainConfig& t = sc.terrain;
+double GetRomParameter(const Model& sc, const std::string& name) {
+  if (const RobotParameterSpec* r = FindRobotParameter(name)) {
+    RobotScenario robot = sc.robot();  // the table's slots are writable; reading one costs a copy
+    return r->slot(robot);
+  }
+  const RomTerrainConfig& t = sc.terrain();
   if (StartsWith(name, kTableNode)) return t.friction.table_mu[TableNode(t, name)];
   if (StartsWith(name, kExtraTerm)) return std::abs(t.extra_terms[ExtraTermIndex(t, name)].coefficient());
   const rom::RomLawSpec* law = nullptr;
@@ -212,9 +219,13 @@ double GetRomParameter(const PlateScenario& sc, const std::string& name) {
   return rom::ValueOf(*p, t);
 }
 
-void SetRomParameter(PlateScenario& sc, const std::string& name, double value) {
+void SetRomParameter(Model& sc, const std::string& name, double value) {
   core::RequireIn("ROM parameter " + name, value, RangeOf(name), "");
-  RomTerrainConfig& t = sc.terrain;
+  if (const RobotParameterSpec* r = FindRobotParameter(name)) {
+    r->slot(sc.robot()) = value;
+    return;
+  }
+  RomTerrainConfig& t = sc.terrain();
   if (StartsWith(name, kTableNode)) {
     t.friction.table_mu[TableNode(t, name)] = value;
   } else if (StartsWith(name, kExtraTerm)) {
@@ -229,8 +240,8 @@ void SetRomParameter(PlateScenario& sc, const std::string& name, double value) {
   }
 }
 
-std::vector<std::string> FittableRomParameters(const PlateScenario& sc) {
-  const RomTerrainConfig& t = sc.terrain;
+std::vector<std::string> FittableRomParameters(const Model& sc) {
+  const RomTerrainConfig& t = sc.terrain();
   std::vector<std::string> names;
   // A coefficient set to zero is a piece the config leaves out (the depth gain of a constant drag); a fit relative
   // to its starting value could not move it anyway.
@@ -243,13 +254,93 @@ std::vector<std::string> FittableRomParameters(const PlateScenario& sc) {
   for (const rom::ExtraTerm& e : t.extra_terms) {
     if (e.coefficient() != 0.0) names.push_back(kExtraTerm + e.name());
   }
+  if (sc.IsRobot()) {
+    for (const RobotParameterSpec& r : RobotParameterTable()) {
+      if (r.default_fit) names.push_back(r.name);
+    }
+  }
   return names;
 }
 
-Recalibration Recalibrate(const Dataset& data, const PlateScenario& model, const std::vector<std::string>& names,
+double TenPercentChiSquare(const Dataset& data, const Model& model, const std::string& name) {
+  const double v = GetRomParameter(model, name);
+  Model changed = model;
+  try {
+    SetRomParameter(changed, name, 1.1 * v);
+  } catch (const std::exception&) {
+    try {
+      SetRomParameter(changed, name, 0.9 * v);
+    } catch (const std::exception&) {
+      return std::numeric_limits<double>::infinity();
+    }
+  }
+  double chi2 = 0.0;
+  try {
+    for (const TrialData& t : data.trials) {
+      const Resimulation a = Resimulate(t, model), b = Resimulate(t, changed);
+      for (std::size_t c = 0; c < t.channels.size(); ++c) {
+        // Against the trial's noise, floored at the resolution a re-simulation reproduces a recording to.
+        const double sigma = std::max(t.noise[c], kResolution / data.scale[t.ids[c]]);
+        for (std::size_t i = 0; i < t.samples(); ++i)
+          chi2 += std::pow((a.channels[c][i] - b.channels[c][i]) / sigma, 2);
+      }
+    }
+  } catch (const std::exception&) {
+    return std::numeric_limits<double>::infinity();
+  }
+  return chi2;
+}
+
+namespace {
+
+Recalibration Solve(const Dataset& data, const Model& model, const std::vector<std::string>& names,
+                    const FitSettings& settings, const MeasurementModel* measurement);
+
+// A parameter whose 10 % change the recordings see this many times less than the most visible one's waits for the
+// second stage [-].
+constexpr double kWeakShare = 1e-2;
+
+}  // namespace
+
+Recalibration Recalibrate(const Dataset& data, const Model& model, const std::vector<std::string>& names,
                           const FitSettings& settings, const MeasurementModel* measurement) {
   if (data.trials.empty()) throw InvalidArgument("recalibration needs at least one trial");
   if (names.empty()) throw InvalidArgument("recalibration needs at least one parameter to fit");
+  // A hop's parameters are seen very unequally (the spring and the bed's stiffness set the whole take-off; a drag's
+  // depth gain barely moves it): fitted all at once from far away, the weak ones take the first steps' slack, run to
+  // the ends of their ranges and leave the strong ones in a false minimum. The strong ones are fitted first, then
+  // all from there.
+  if (model.IsRobot() && !measurement && names.size() > 2) {
+    std::vector<double> chi2;
+    for (const std::string& n : names) chi2.push_back(TenPercentChiSquare(data, model, n));
+    const double strongest = *std::max_element(chi2.begin(), chi2.end());
+    std::vector<std::string> strong;
+    for (std::size_t i = 0; i < names.size(); ++i) {
+      if (chi2[i] >= kWeakShare * strongest) strong.push_back(names[i]);
+    }
+    if (strong.size() < names.size()) {
+      const Recalibration first = Solve(data, model, strong, settings, nullptr);
+      Recalibration all = Solve(data, first.scenario, names, settings, nullptr);
+      all.evaluations += first.evaluations + 2 * static_cast<int>(names.size());
+      all.iterations += first.iterations;
+      all.nrmse_before = first.nrmse_before;
+      all.channel_rss_before = first.channel_rss_before;
+      // The ranges are the model's own, as an unstaged fit's would be.
+      for (const std::string& n : names) {
+        const double v = GetRomParameter(model, n), cap = UpperBound(n);
+        all.bounds[n] = {v / kMaxFactor,
+                         cap > 0.0 ? std::max(std::min(v * kMaxFactor, cap), v * (1.0 + 1e-9)) : v * kMaxFactor};
+      }
+      return all;
+    }
+  }
+  return Solve(data, model, names, settings, measurement);
+}
+
+namespace {
+
+Recalibration Solve(const Dataset& data, const Model& model, const std::vector<std::string>& names,
+                    const FitSettings& settings, const MeasurementModel* measurement) {
   Coordinates coordinates;
   std::vector<double> x;
   for (const std::string& n : names) {
@@ -280,7 +371,7 @@ Recalibration Recalibrate(const Dataset& data, const PlateScenario& model, const
 
   auto* cost = new ceres::DynamicNumericDiffCostFunction<ModelResiduals, ceres::CENTRAL>(
       new ModelResiduals{&data, measurement, &offset, &model, &names, &coordinates, &out.evaluations},
-      ceres::TAKE_OWNERSHIP, DiffOptions());
+      ceres::TAKE_OWNERSHIP, DiffOptions(model.IsRobot()));
   cost->AddParameterBlock(static_cast<int>(x.size()));
   cost->SetNumResiduals(static_cast<int>(m));
   ChannelSums(data, ScaledResiduals(data, offset, model, measurement, measurement ? measurement->start : 0.0),
@@ -324,5 +415,7 @@ Recalibration Recalibrate(const Dataset& data, const PlateScenario& model, const
   out.nrmse_after = nrmse(out.channel_rss_after);
   return out;
 }
+
+}  // namespace
 
 }  // namespace granular_hopper::diagnosis

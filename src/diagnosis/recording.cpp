@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "granular_hopper/core/errors.h"
 
@@ -117,6 +118,173 @@ AlignedTrial Align(const PlateRecording& r, double dt_s, std::size_t min_samples
   a.t_s.resize(n);
   for (std::size_t i = 0; i < n; ++i) a.t_s[i] = static_cast<double>(i) * dt_s;
   return a;
+}
+
+}  // namespace granular_hopper::diagnosis
+
+namespace granular_hopper::diagnosis {
+
+namespace {
+
+// Planar angles read from quaternions wrap at +-pi; a body that turns past it in flight must not jump by 2 pi.
+void UnwrapAngle(Stream& s) {
+  for (std::size_t i = 1; i < s.size(); ++i) {
+    double d = s.v[i].z() - s.v[i - 1].z();
+    while (d > M_PI) d -= 2.0 * M_PI, s.v[i].z() -= 2.0 * M_PI;
+    while (d < -M_PI) d += 2.0 * M_PI, s.v[i].z() += 2.0 * M_PI;
+  }
+}
+
+// A hop's take-off: the height's slope is taken over this much either side [s].
+constexpr double kTakeoffSmoothS = 0.003;
+
+// The robot stands still before its release; its standing x is averaged over this long [s].
+constexpr double kStandingS = 0.1;
+
+double StandingX(const Stream& s, double t0) {
+  double sum = 0.0;
+  int n = 0;
+  for (std::size_t i = 0; i < s.size() && s.t_s[i] <= t0; ++i) {
+    if (s.t_s[i] >= t0 - kStandingS) sum += s.v[i].x(), ++n;
+  }
+  return n > 0 ? sum / n : s.v.front().x();
+}
+
+// A hop whose apex is this much above its release counts as a flight, and its touch-down ends the grid [m].
+constexpr double kMinFlightHeightM = 0.005;
+
+// Stamp at which the hop released at t0 touches down again: after the apex (of the body's height), the first sample
+// at which the sole centre is back on the surface (z <= 0), or, with the body's pose alone, the body back at its
+// height at release (what a simulator's bag also shows once it stands the robot up again). Infinity for no flight.
+double Touchdown(const Stream& body, const Stream* foot, double t0, double end) {
+  std::size_t apex = 0;
+  double z0 = 0.0, z_apex = -HUGE_VAL;
+  bool have_z0 = false;
+  for (std::size_t i = 0; i < body.size(); ++i) {
+    if (body.t_s[i] < t0 || body.t_s[i] > end) continue;
+    if (!have_z0) z0 = body.v[i].y(), have_z0 = true;
+    if (body.v[i].y() > z_apex) z_apex = body.v[i].y(), apex = i;
+  }
+  if (!have_z0 || !(z_apex > z0 + kMinFlightHeightM)) return HUGE_VAL;
+  const double t_apex = body.t_s[apex];
+  const Stream& s = foot ? *foot : body;
+  const double ground = foot ? 0.0 : z0;
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    if (s.t_s[i] > t_apex && s.t_s[i] <= end && s.v[i].y() <= ground) return s.t_s[i];
+  }
+  return HUGE_VAL;
+}
+
+}  // namespace
+
+std::size_t TakeoffIndex(const std::vector<double>& t_s, const std::vector<Eigen::Vector3d>& body) {
+  const std::size_t n = t_s.size();
+  if (n < 3) return 0;
+  const double dt = t_s[1] - t_s[0];
+  const auto half = std::max<std::size_t>(1, static_cast<std::size_t>(std::lround(kTakeoffSmoothS / dt)));
+  std::size_t apex = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (body[i].y() > body[apex].y()) apex = i;
+  }
+  std::size_t takeoff = 0;
+  double v_best = -HUGE_VAL;
+  for (std::size_t i = half; i + half < n && i <= apex; ++i) {
+    const double v = (body[i + half].y() - body[i - half].y()) / (2.0 * static_cast<double>(half) * dt);
+    if (v > v_best) v_best = v, takeoff = i;
+  }
+  return takeoff;
+}
+
+std::vector<AlignedTrial> AlignHops(const HopRecording& r, double dt_s, std::size_t min_samples, double max_flight_s) {
+  core::RequireIn("alignment grid step", dt_s, core::Interval::Positive(), "s");
+  core::RequireIn("flight kept after take-off", max_flight_s,
+                  core::Interval{0.0, std::numeric_limits<double>::infinity(), true, false}, "s");
+  if (r.kickoffs.empty())
+    throw InvalidArgument("'" + r.source + "' has no /kickoff: a hop is aligned on its release, which it records");
+  Stream body = r.body_pose;
+  ValidateStream(body, r.source, min_samples);
+  UnwrapAngle(body);
+  std::optional<Stream> foot = r.foot_pose, wrench = r.foot_wrench;
+  if (foot) ValidateStream(*foot, r.source, min_samples), UnwrapAngle(*foot);
+  if (wrench) ValidateStream(*wrench, r.source, min_samples);
+  ValidateStream(r.leg_command_N, r.source, 0);
+  for (std::size_t k = 1; k < r.kickoffs.size(); ++k) {
+    if (!(r.kickoffs[k].t_s > r.kickoffs[k - 1].t_s))
+      throw InvalidArgument("'" + r.source + "' /kickoff at t = " + Stamp(r.kickoffs[k].t_s) +
+                            " s: not after the kick-off before it (" + Stamp(r.kickoffs[k - 1].t_s) + " s)");
+  }
+  std::vector<AlignedTrial> out;
+  for (std::size_t k = 0; k < r.kickoffs.size(); ++k) {
+    const HopKickoff& kick = r.kickoffs[k];
+    const double t0 = kick.t_s;
+    if (!std::isfinite(t0))
+      throw InvalidArgument("'" + r.source + "' /kickoff " + std::to_string(k) + ": time not finite");
+    core::RequireIn("'" + r.source + "' /kickoff at t = " + Stamp(t0) + " s: angle", kick.angle_rad,
+                    core::Interval::OpenClosed(0.0, M_PI / 2), "rad");
+    AlignedTrial a;
+    a.source = r.kickoffs.size() > 1 ? r.source + "#" + std::to_string(k + 1) : r.source;
+    a.clock_offset_s = t0;
+    double end = body.t_s.back();
+    if (k + 1 < r.kickoffs.size()) end = std::min(end, r.kickoffs[k + 1].t_s - 0.5 * dt_s);
+    for (const std::optional<Stream>* s : {&foot, &wrench}) {
+      if (!*s) continue;
+      if ((*s)->t_s.front() > t0)
+        throw InvalidArgument(Where(r.source, (*s)->topic) + " starts at " + Stamp((*s)->t_s.front()) +
+                              " s, after the release at " + Stamp(t0) + " s");
+      end = std::min(end, (*s)->t_s.back());
+    }
+    if (body.t_s.front() > t0)
+      throw InvalidArgument(Where(r.source, body.topic) + " starts at " + Stamp(body.t_s.front()) +
+                            " s, after the release at " + Stamp(t0) +
+                            " s: the recording must start before the "
+                            "kick-off");
+    end = std::min(end, Touchdown(body, foot ? &*foot : nullptr, t0, end));
+    if (!(end > t0))
+      throw InvalidArgument("'" + a.source + "': no pose recorded after the release at " + Stamp(t0) + " s");
+    const auto n = static_cast<std::size_t>(std::floor((end - t0) / dt_s + 1e-9)) + 1;
+    if (n < min_samples) {
+      throw InvalidArgument("'" + a.source + "': only " + FormatNumber(end - t0) + " s recorded after the release, " +
+                            std::to_string(n) + " samples at dt " + FormatNumber(dt_s) + " s; at least " +
+                            std::to_string(min_samples) + " are needed");
+    }
+    std::vector<double> grid(n);
+    for (std::size_t i = 0; i < n; ++i) grid[i] = t0 + static_cast<double>(i) * dt_s;
+    AlignedHop h;
+    h.kickoff = kick;
+    h.kickoff.t_s = 0.0;
+    for (std::size_t i = 0; i < r.leg_command_N.size(); ++i) {
+      const double t = r.leg_command_N.t_s[i];
+      // Commands from before the release belong to no hop (the simulator drops them too).
+      if (t >= t0 && t <= end) {
+        h.command_t_s.push_back(t - t0);
+        h.command_N.push_back(r.leg_command_N.v[i].x());
+      }
+    }
+    h.body = Resample(body, grid, r.source);
+    h.body_x0_m = StandingX(body, t0);
+    if (foot) h.foot = Resample(*foot, grid, r.source), h.foot_x0_m = StandingX(*foot, t0);
+    if (wrench) h.foot_wrench = Resample(*wrench, grid, r.source);
+    a.t_s.resize(n);
+    for (std::size_t i = 0; i < n; ++i) a.t_s[i] = static_cast<double>(i) * dt_s;
+    // The flight kept: up to max_flight_s after the take-off (never fewer than min_samples in all).
+    if (std::isfinite(max_flight_s)) {
+      const std::size_t takeoff = TakeoffIndex(a.t_s, h.body);
+      const auto keep =
+          std::max(min_samples, takeoff + 1 + static_cast<std::size_t>(std::floor(max_flight_s / dt_s + 1e-9)));
+      if (takeoff > 0 && keep < n) {
+        a.t_s.resize(keep);
+        h.body.resize(keep);
+        if (h.foot) h.foot->resize(keep);
+        if (h.foot_wrench) h.foot_wrench->resize(keep);
+        h.command_t_s.erase(std::upper_bound(h.command_t_s.begin(), h.command_t_s.end(), a.t_s.back()),
+                            h.command_t_s.end());
+        h.command_N.resize(h.command_t_s.size());
+      }
+    }
+    a.hop = std::move(h);
+    out.push_back(std::move(a));
+  }
+  return out;
 }
 
 }  // namespace granular_hopper::diagnosis

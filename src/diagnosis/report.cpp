@@ -83,7 +83,7 @@ std::string TestJson(const ResidualTest& t) {
          ", \"cells\": [" +
          Join(t.cells,
               [](const CellTest& c) {
-                return "{\"channel\": " + Quote(c.channel) + ", \"phase\": " + Quote(core::PhaseName(c.phase)) +
+                return "{\"channel\": " + Quote(c.channel) + ", \"phase\": " + Quote(PhaseName(c.phase)) +
                        ", \"samples\": " + std::to_string(c.samples) + ", \"rms\": " + Num(c.rms) +
                        ", \"noise\": " + Num(c.noise) + ", \"size\": " + Num(c.size) +
                        ", \"ljung_box_q\": " + Num(c.ljung_box_q) + ", \"dof\": " + Num(c.ljung_box_dof) +
@@ -98,7 +98,7 @@ std::string DiagnosisJson(const Diagnosis& d, const Dataset& data) {
   std::ostringstream j;
   j << "{\n  \"verdict\": " << Quote(d.verdict) << ",\n";
   const Mismatch& m = d.mismatch;
-  j << "  \"mismatch\": {\"channel\": " << Quote(m.channel) << ", \"phase\": " << Quote(core::PhaseName(m.phase))
+  j << "  \"mismatch\": {\"channel\": " << Quote(m.channel) << ", \"phase\": " << Quote(PhaseName(m.phase))
     << ", \"t_start\": " << Num(m.t_start_s) << ", \"t_end\": " << Num(m.t_end_s) << ", \"trials\": ["
     << Join(m.trials, Quote) << "], \"share\": " << Num(m.share) << ",\n    \"by_trial\": ["
     << Join(m.by_trial,
@@ -112,8 +112,7 @@ std::string DiagnosisJson(const Diagnosis& d, const Dataset& data) {
               return "[" +
                      Join(trial,
                           [](const Residual& r) {
-                            return "{\"channel\": " + Quote(r.channel) +
-                                   ", \"phase\": " + Quote(core::PhaseName(r.phase)) +
+                            return "{\"channel\": " + Quote(r.channel) + ", \"phase\": " + Quote(PhaseName(r.phase)) +
                                    ", \"samples\": " + std::to_string(r.samples) + ", \"rms\": " + Num(r.rms) +
                                    ", \"nrmse\": " + Num(r.nrmse) + ", \"t_start\": " + Num(r.t_start_s) +
                                    ", \"t_end\": " + Num(r.t_end_s) + "}";
@@ -132,7 +131,7 @@ std::string DiagnosisJson(const Diagnosis& d, const Dataset& data) {
            ", \"heldout_gain_spread\": " + Num(t.heldout_gain_spread) + "}";
   }) << "],\n";
   j << "  \"unexplained\": [" << Join(d.unexplained, [](const Unexplained& u) {
-    return "{\"channel\": " + Quote(u.channel) + ", \"phase\": " + Quote(core::PhaseName(u.phase)) + ", \"window\": [" +
+    return "{\"channel\": " + Quote(u.channel) + ", \"phase\": " + Quote(PhaseName(u.phase)) + ", \"window\": [" +
            Num(u.t_start_s) + ", " + Num(u.t_end_s) + "], \"trials\": [" + Join(u.trials, Quote) +
            "], \"size_noise_units\": " + Num(u.size) + "}";
   }) << "],\n";
@@ -163,6 +162,7 @@ std::string DiagnosisJson(const Diagnosis& d, const Dataset& data) {
     << ", \"why_not\": " << Quote(disc.why_not) << "},\n";
   j << "  \"outputs\": {\"recalibrated\": \"recalibrated.yaml\", \"augmented\": \"augmented.yaml\"},\n";
   j << "  \"recalibrated\": " << ValueMap(d.recalibrated) << ",\n";
+  j << "  \"not_fitted\": [" << Join(d.not_fitted, Quote) << "],\n";
   j << "  \"fit\": {\"baseline\": " << Score(d.baseline, data.size())
     << ", \"recalibrated\": " << Score(d.recalibrated_fit, data.size())
     << ", \"augmented\": " << Score(d.augmented, data.size()) << "},\n";
@@ -182,11 +182,16 @@ std::string DiagnosisJson(const Diagnosis& d, const Dataset& data) {
   for (std::size_t c = 0; c < d.noise_nrmse.size() && c < d.channels.size(); ++c)
     noise[d.channels[c]] = d.noise_nrmse[c];
   j << "  \"noise_nrmse\": " << ValueMap(noise) << ",\n";
+  j << "  \"noise_level\": " << Num(data.noise_total) << ",\n";
   j << "  \"trials\": [" << Join(data.trials, [](const TrialData& t) {
     const AlignedTrial& a = t.aligned;
-    return "{\"source\": " + Quote(a.source) + ", \"angle_deg\": " + Num(AngleDeg(t)) +
-           ", \"clock_offset_s\": " + Num(a.clock_offset_s) + ", \"samples\": " + std::to_string(a.t_s.size()) +
-           ", \"terrain_wrench\": " + (a.terrain_N ? "true" : "false") + "}";
+    std::string channels;
+    for (std::size_t id : t.ids) channels += (channels.empty() ? "" : ", ") + Quote(ChannelTable(t.is_hop())[id].name);
+    return "{\"source\": " + Quote(a.source) + ", \"kind\": " + Quote(t.is_hop() ? "hop" : "plate") +
+           ", \"angle_deg\": " + Num(AngleDeg(t)) + ", \"clock_offset_s\": " + Num(a.clock_offset_s) +
+           ", \"samples\": " + std::to_string(a.t_s.size()) +
+           ", \"terrain_wrench\": " + (a.terrain_N || (a.hop && a.hop->foot_wrench) ? "true" : "false") +
+           ", \"channels\": [" + channels + "]}";
   }) << "],\n";
   j << "  \"reasoning\": [" << Join(d.reasoning, Quote) << "],\n";
   j << "  \"simulations\": " << d.simulations << "\n}\n";
@@ -197,18 +202,22 @@ std::string DiagnosisReport(const Diagnosis& d, const Dataset& data) {
   std::ostringstream r;
   r << "# Diagnosis: " << d.verdict << "\n\n";
   r << data.size() << " trial(s), " << d.simulations << " simulations of the trial set.\n\n";
-  r << "| trial | angle [deg] | samples | terrain wrench | clock offset [s] |\n|---|---|---|---|---|\n";
+  r << "| " << (data.robot ? "hop | kick-off" : "trial | drive") << " angle [deg] | samples | channels | "
+    << (data.robot ? "release" : "clock offset") << " [s] |\n|---|---|---|---|---|\n";
   for (const TrialData& t : data.trials) {
     const AlignedTrial& a = t.aligned;
-    r << "| " << a.source << " | " << Fixed(AngleDeg(t), 1) << " | " << a.t_s.size() << " | "
-      << (a.terrain_N ? "yes" : "no") << " | " << Fixed(a.clock_offset_s, 6) << " |\n";
+    std::string channels;
+    for (std::size_t id : t.ids) channels += (channels.empty() ? "" : ", ") + std::string(data.table()[id].name);
+    r << "| " << a.source << " | " << Fixed(AngleDeg(t), 1) << " | " << a.t_s.size() << " | " << channels << " | "
+      << Fixed(a.clock_offset_s, 6) << " |\n";
   }
   const Mismatch& m = d.mismatch;
   r << "\n## Where the mismatch is\n\n";
   r << "Model " << (d.verdict == "missing_physics" || d.verdict == "confounded" ? "recalibrated" : "as given")
     << ": the largest share of the squared residual (" << Fixed(100.0 * m.share, 0) << " %) is in **" << m.channel
-    << "** during **" << core::PhaseName(m.phase) << "**, " << Fixed(m.t_start_s, 3) << " to " << Fixed(m.t_end_s, 3)
-    << " s after the drive's onset, carried by " << m.trials.size() << " of " << data.size() << " trials.\n\n";
+    << "** during **" << PhaseName(m.phase) << "**, " << Fixed(m.t_start_s, 3) << " to " << Fixed(m.t_end_s, 3)
+    << " s after the " << (data.robot ? "release" : "drive's onset") << ", carried by " << m.trials.size() << " of "
+    << data.size() << " trials.\n\n";
   r << "| trial | angle [deg] | NRMSE of " << m.channel << " |\n|---|---|---|\n";
   for (const Mismatch::PerTrial& t : m.by_trial)
     r << "| " << t.source << " | " << Fixed(t.angle_deg, 1) << " | " << Sci(t.nrmse) << " |\n";
@@ -220,11 +229,12 @@ std::string DiagnosisReport(const Diagnosis& d, const Dataset& data) {
     ++n;
   }
   if (by_angle.size() > 1) {
-    r << "\nBy drive angle (mean NRMSE of " << m.channel << "):";
+    r << "\nBy " << (data.robot ? "kick-off" : "drive") << " angle (mean NRMSE of " << m.channel << "):";
     for (const auto& [angle, sn] : by_angle) r << " " << Fixed(angle, 0) << " deg " << Sci(sn.first / sn.second) << ";";
     r << "\n";
   }
   r << "\n![residuals](residuals.png)\n\n";
+  if (data.robot) r << "The hops' paths, recorded and re-simulated as given and after:\n\n![hops](trajectory.png)\n\n";
   r << "## Fits\n\nNRMSE: root mean square of the residuals, each channel divided by its largest recorded range. "
        "Held out: each trial predicted by the model fitted to the others.\n\n";
   r << "| model | train NRMSE | held-out NRMSE |\n|---|---|---|\n";
@@ -247,8 +257,7 @@ std::string DiagnosisReport(const Diagnosis& d, const Dataset& data) {
     std::string failing;
     for (const CellTest& c : t->cells) {
       if (!c.passes)
-        failing +=
-            (failing.empty() ? "" : "; ") + c.channel + "/" + core::PhaseName(c.phase) + " " + FormatShort(c.size, 3);
+        failing += (failing.empty() ? "" : "; ") + c.channel + "/" + PhaseName(c.phase) + " " + FormatShort(c.size, 3);
     }
     r << "| " << name << " | " << (t->passes ? "yes" : "no") << " | " << Fixed(t->size_overall, 2) << " | "
       << (failing.empty() ? "none" : failing) << " |\n";
@@ -257,7 +266,7 @@ std::string DiagnosisReport(const Diagnosis& d, const Dataset& data) {
     r << "\n**Unexplained** by the final model (physics it does not have, found or not):\n\n"
          "| channel | phase | window [s] | trials | size [noise units] |\n|---|---|---|---|---|\n";
     for (const Unexplained& u : d.unexplained) {
-      r << "| " << u.channel << " | " << core::PhaseName(u.phase) << " | " << Fixed(u.t_start_s, 3) << " - "
+      r << "| " << u.channel << " | " << PhaseName(u.phase) << " | " << Fixed(u.t_start_s, 3) << " - "
         << Fixed(u.t_end_s, 3) << " | " << u.trials.size() << " | " << Fixed(u.size, 2) << " |\n";
     }
   }
@@ -369,23 +378,24 @@ void WriteDiagnosis(const std::string& dir, const Diagnosis& d, const Dataset& d
   // The models as configs the simulator runs (hop.launch config:=DIR/augmented.yaml).
   WriteTextFile(dir + "/recalibrated.yaml", "# hop_diagnose: the model's existing parameters re-fitted to " +
                                                 std::to_string(data.size()) + " recorded trial(s)\n" +
-                                                core::EmitYaml(ToYaml(d.recalibrated_model)) + "\n");
+                                                core::EmitYaml(d.recalibrated_model.ToYaml()) + "\n");
   WriteTextFile(dir + "/augmented.yaml", "# hop_diagnose: the final model (verdict " + d.verdict +
-                                             "), with the terms found\n" + core::EmitYaml(ToYaml(d.final_model)) +
+                                             "), with the terms found\n" + core::EmitYaml(d.final_model.ToYaml()) +
                                              "\n");
   for (std::size_t k = 0; k < data.size(); ++k) {
     const TrialData& t = data.trials[k];
     const AlignedTrial& a = t.aligned;
-    std::vector<Resimulation> sims{Resimulate(a, d.baseline_model), Resimulate(a, d.recalibrated_model),
-                                   Resimulate(a, d.final_model)};
-    sims.push_back(k < d.heldout_recalibrated.size() ? Resimulate(a, d.heldout_recalibrated[k]) : sims[1]);
-    sims.push_back(k < d.heldout_final.size() ? Resimulate(a, d.heldout_final[k]) : sims[2]);
+    std::vector<Resimulation> sims{Resimulate(t, d.baseline_model), Resimulate(t, d.recalibrated_model),
+                                   Resimulate(t, d.final_model)};
+    sims.push_back(k < d.heldout_recalibrated.size() ? Resimulate(t, d.heldout_recalibrated[k]) : sims[1]);
+    sims.push_back(k < d.heldout_final.size() ? Resimulate(t, d.heldout_final[k]) : sims[2]);
     const auto& rec = t.channels;
     std::vector<std::vector<std::vector<double>>> sim;
-    for (const Resimulation& s : sims) sim.push_back(Channels(s.position_m, a.terrain_N ? &s.terrain_N : nullptr));
+    for (const Resimulation& s : sims) sim.push_back(s.channels);
     std::ostringstream csv;
     csv << "# " << a.source << ", angle_deg " << Fixed(AngleDeg(t), 2) << "\nt,phase";
-    const auto names = ChannelNames(a.terrain_N.has_value());
+    std::vector<std::string> names;
+    for (std::size_t id : t.ids) names.push_back(data.table()[id].name);
     for (const std::string& n : names) {
       for (const char* what :
            {"recorded", "baseline", "recalibrated", "final", "heldout_recalibrated", "heldout_final"})
@@ -393,7 +403,7 @@ void WriteDiagnosis(const std::string& dir, const Diagnosis& d, const Dataset& d
     }
     csv << "\n";
     for (std::size_t i = 0; i < a.t_s.size(); ++i) {
-      csv << core::FormatNumber(a.t_s[i]) << "," << core::PhaseName(sims[2].phase[i]);
+      csv << core::FormatNumber(a.t_s[i]) << "," << PhaseName(sims[2].phase[i]);
       for (std::size_t c = 0; c < names.size(); ++c) {
         csv << "," << core::FormatNumber(rec[c][i]);
         for (const auto& s : sim) csv << "," << core::FormatNumber(s[c][i]);

@@ -53,24 +53,23 @@ double SizeOf(double mean_square) { return std::sqrt(std::max(0.0, mean_square -
 
 ResidualTest TestResiduals(const Dataset& data, const std::vector<Resimulation>& sims,
                            const ResidualTestOptions& options, const MeasurementModel* fault, double value) {
-  const std::vector<std::string> names = ChannelNames(true);
-  std::map<std::pair<std::size_t, core::HopPhase>, Accumulator> cells;
+  std::map<std::pair<std::size_t, Phase>, Accumulator> cells;
   ResidualTest out;
   double total_sq = 0.0;
   std::size_t total_n = 0;
   for (std::size_t k = 0; k < data.trials.size(); ++k) {
     const TrialData& t = data.trials[k];
-    auto sim = Channels(sims[k].position_m, t.has_terrain() ? &sims[k].terrain_N : nullptr);
+    auto sim = sims[k].channels;
     if (fault) fault->apply(value, t, sim);
     for (std::size_t c = 0; c < t.channels.size(); ++c) {
       // The noise a residual is measured against: the trial's own, but never below the resolution a re-simulation
       // reproduces a recording to (a noise-free recording is not a "significant" 1e-4 mismatch).
-      const double sigma = std::max(t.noise[c], kResolution / data.scale[c]);
+      const double sigma = std::max(t.noise[c], kResolution / data.scale[t.ids[c]]);
       // Split the trial's samples by the recording's phase; each contiguous run is one series for the whiteness test.
-      std::map<core::HopPhase, std::vector<std::size_t>> runs;
+      std::map<Phase, std::vector<std::size_t>> runs;
       for (std::size_t i = 0; i < t.samples(); ++i) runs[t.phase[i]].push_back(i);
       for (const auto& [phase, idx] : runs) {
-        Accumulator& a = cells[{c, phase}];
+        Accumulator& a = cells[{t.ids[c], phase}];
         std::vector<double> u;
         u.reserve(idx.size());
         for (std::size_t i : idx) u.push_back((t.channels[c][i] - sim[c][i]) / sigma);
@@ -108,7 +107,7 @@ ResidualTest TestResiduals(const Dataset& data, const std::vector<Resimulation>&
   for (auto& [key, a] : cells) {
     if (a.n < options.min_samples) continue;
     CellTest cell;
-    cell.channel = names[key.first];
+    cell.channel = data.table()[key.first].name;
     cell.phase = key.second;
     cell.samples = a.n;
     cell.rms = std::sqrt(a.sum_sq_raw / static_cast<double>(a.n));

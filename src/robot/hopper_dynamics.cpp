@@ -45,6 +45,15 @@ void LegStops::Validate() const {
   RequireIn("stop damping", damping_Nms_per_rad, Interval::Closed(0.0, 1e5), "N m s/rad");
 }
 
+double LegJoint::Torque(double betad_radps) const {
+  return -damping_Nms_per_rad * betad_radps - friction_Nm * std::tanh(betad_radps / kJointFrictionRateRadps);
+}
+
+void LegJoint::Validate() const {
+  RequireIn("joint damping", damping_Nms_per_rad, Interval::Closed(0.0, 1e3), "N m s/rad");
+  RequireIn("joint friction", friction_Nm, Interval::Closed(0.0, 1e3), "N m");
+}
+
 void FootContactSpec::Validate() const {
   RequireIn("foot segments", segments, Interval::Closed(1, 1000));
   RequireIn("foot tangential_stiffness", tangential_stiffness_N_per_m, Interval::OpenClosed(0.0, 1e9), "N/m");
@@ -58,6 +67,7 @@ HopperDynamics::HopperDynamics(HopperParams params, std::unique_ptr<FootBed> bed
   if (bed_) p_.dt_s = bed_->TimeStep();  // coupled at the bed's step
   p_.spring.Validate();
   p_.stops.Validate();
+  p_.joint.Validate();
   p_.foot.Validate();
   RequireIn("gravity", p_.gravity_mps2, Interval::NonNegative(), "m/s^2");
   RequireIn("robot time step dt", p_.dt_s, Interval::Positive(), "s");
@@ -72,10 +82,8 @@ HopperDynamics::HopperDynamics(HopperParams params, std::unique_ptr<FootBed> bed
   foot_laws_ = rom::MakeRomTerrainLaws(p_.terrain);
   segment_terrain_.assign(p_.foot.segments,
                           rom::RomTerrain(rom::MakeRomTerrainLaws(rom::ShareAmong(p_.terrain, p_.foot.segments))));
-  // Stability: the stiffest law of the whole foot acting on the foot's own mass (the lightest body it moves).
   const double m_foot = p_.model.leg[Idx(LegLink::kFoot)].mass_kg;
-  const double critical = std::min(rom::RomTerrain(foot_laws_).CriticalTimeStep(m_foot),
-                                   2.0 / std::sqrt(p_.foot.tangential_stiffness_N_per_m / m_foot));
+  const double critical = 2.0 * StableTimeStep(p_);
   if (!bed_ && p_.dt_s > 0.5 * critical) {
     throw InvalidArgument("robot time step dt = " + FormatNumber(p_.dt_s) + " s is out of range: expected (0, " +
                           FormatNumber(0.5 * critical) + "] s, half the critical step " + FormatNumber(critical) +
@@ -87,6 +95,13 @@ HopperDynamics::HopperDynamics(HopperParams params, std::unique_ptr<FootBed> bed
   } else {
     Stand(-M_PI / 6.0);
   }
+}
+
+double HopperDynamics::StableTimeStep(const HopperParams& p) {
+  // The stiffest law of the whole foot acting on the foot's own mass (the lightest body it moves).
+  const double m_foot = p.model.leg[Idx(LegLink::kFoot)].mass_kg;
+  return 0.5 * std::min(rom::RomTerrain(rom::MakeRomTerrainLaws(p.terrain)).CriticalTimeStep(m_foot),
+                        2.0 / std::sqrt(p.foot.tangential_stiffness_N_per_m / m_foot));
 }
 
 Vec2 HopperDynamics::SoleSegmentOffset(int k) const {
@@ -317,17 +332,23 @@ void HopperDynamics::ComputeAndApplyContact(const Jets& j, Eigen::Matrix4d& M, V
         extras ? terrain.StateAt(depth, -v_W.y(), v_W.x(),
                                  core::IntrusionAngle(Eigen::Vector3d(v_W.x(), 0.0, v_W.y()), rest_angle))
                : terrain.StateAt(depth, -v_W.y(), v_W.x(), rest_angle, 1.0, 0.0));
-    if (nf.in_contact && nf.extra.normal_mass_kg != 0.0) {
+    // Co-moving grains under the segment (the added-mass law: m_a = k z) move with it vertically, and the grains that
+    // join them while it moves in take their momentum, k v_in^2, as on the plate.
+    const auto& added = terrain.laws().added_mass;
+    const double m_added = added && nf.in_contact ? added->Mass(depth) : 0.0;
+    const double flux_N =
+        added && nf.in_contact && -v_W.y() > 0.0 ? added->mass_per_depth_kg_per_m() * v_W.y() * v_W.y() : 0.0;
+    if (nf.in_contact && nf.extra.normal_mass_kg + m_added != 0.0) {
       // The grains' force is -m a_z: with a_z = J_z qdd + bias_z, m J_z^T J_z joins the mass matrix.
       const Eigen::Matrix<double, 1, 4> jz = PointJacobian(pj).row(1);
-      const double m = nf.extra.normal_mass_kg, bias_z = BiasAcceleration(pj).y();
+      const double m = nf.extra.normal_mass_kg + m_added, bias_z = BiasAcceleration(pj).y();
       M += m * jz.transpose() * jz;
       Q -= jz.transpose() * (m * bias_z);
       co_moving_.push_back({m, jz, bias_z, v_W.y()});
     }
-    if (!nf.in_contact || nf.total_N <= 0.0) continue;
+    if (!nf.in_contact || nf.total_N + flux_N <= 0.0) continue;
     ++c.segments_in_contact;
-    const double n = nf.total_N;
+    const double n = nf.total_N + flux_N;
     Q += PointJacobian(pj).transpose() * Vec2(0.0, n);
     c.normal_power_W += n * v_W.y();
     n_sum += n;
@@ -343,16 +364,21 @@ void HopperDynamics::ComputeAndApplyContact(const Jets& j, Eigen::Matrix4d& M, V
     const Vec2 v_cop = PointVelocity(cop);
     c.intrusion_angle_rad = core::IntrusionAngle(Eigen::Vector3d(v_cop.x(), 0.0, v_cop.y()), rest_angle);
     c.mu = foot_laws_.friction ? foot_laws_.friction->Mu(c.intrusion_angle_rad) : 0.0;
+    // The stick spring holds a point of the sole (its centre), not the centre of pressure: that one jumps along the
+    // sole as segments touch down and lift off, and a spring on it would snap by the jump, the stick-slip chattering
+    // with it.
+    const PointJet sole = SoleCentreJet(j);
+    const double x_sole = p_WBo.x() + RotPhi(sole.r).x(), v_sole = PointVelocity(sole).x();
     if (!anchor_valid_) {
       anchor_valid_ = true;
-      anchor_x_m_ = c.p_W_pressure.x();
+      anchor_x_m_ = x_sole;
     }
     const double k_t = p_.foot.tangential_stiffness_N_per_m;
-    double f_t = -k_t * (c.p_W_pressure.x() - anchor_x_m_) - p_.foot.tangential_damping_Ns_per_m * v_cop.x();
+    double f_t = -k_t * (x_sole - anchor_x_m_) - p_.foot.tangential_damping_Ns_per_m * v_sole;
     const double cap = c.mu * n_sum;
     if (std::abs(f_t) > cap) {
       f_t = std::copysign(cap, f_t);
-      anchor_x_m_ = c.p_W_pressure.x() + f_t / k_t;  // slipping: the spring is held at the Coulomb cap
+      anchor_x_m_ = x_sole + f_t / k_t;  // slipping: the spring is held at the Coulomb cap
     }
     // The tangential extra terms act once, on the whole foot at its centre of pressure, beside the Coulomb spring.
     if (extras) {
@@ -531,6 +557,7 @@ void HopperDynamics::Step() {
   } else if (beta > st.compression_angle_rad) {
     q_beta += st.stiffness_Nm_per_rad * (st.compression_angle_rad - beta) - st.damping_Nms_per_rad * betad;
   }
+  q_beta += p_.joint.Torque(betad);
   Q[3] += q_beta;
   if (bed_) {
     ApplyBedLoad(j, Q);

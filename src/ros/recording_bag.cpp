@@ -2,15 +2,19 @@
 
 #include <geometry_msgs/PoseStamped.h>
 #include <geometry_msgs/WrenchStamped.h>
+#include <granular_hopper/KickoffProfile.h>
+#include <granular_hopper/LegCommand.h>
 #include <rosbag/bag.h>
 #include <rosbag/view.h>
 #include <std_msgs/String.h>
 
+#include <Eigen/Geometry>
 #include <cmath>
 
 #include "granular_hopper/core/errors.h"
 #include "granular_hopper/ros/bag_writer.h"
 #include "granular_hopper/ros/conversions.h"
+#include "granular_hopper/ros/robot_conversions.h"
 
 namespace granular_hopper_ros {
 
@@ -62,12 +66,11 @@ diagnosis::PlateRecording ReadPlateRecording(const std::string& bag_path) {
   }
   if (wrong_type) throw core::InvalidArgument("recording '" + bag_path + "': " + wrong_topic);
   if (r.command_N.t_s.empty()) {
-    // A hop recording is documented (README "Recordings") but not yet diagnosed; say so rather than "no topic".
     rosbag::View hop(bag, rosbag::TopicQuery(std::vector<std::string>{"/hopper/foot_wrench", "/hopper/body_pose"}));
     if (hop.size() > 0) {
       throw core::InvalidArgument("recording '" + bag_path +
-                                  "' is a robot hop (/hopper/... topics): the diagnosis reads plate trials "
-                                  "(/plate/command, /plate/pose) only so far");
+                                  "' is a robot hop (/hopper/... topics), not a plate trial: read it with "
+                                  "ReadHopRecording");
     }
   }
   for (const diagnosis::Stream* s : {&r.command_N, &r.position_m}) {
@@ -126,6 +129,177 @@ void WritePlateRecording(const std::string& bag_path, const diagnosis::PlateReco
     p.pose.position.z = r.position_m.v[i].z();
     p.pose.orientation.w = 1.0;
     bag.Write(r.position_m.topic, p.header.stamp, p);
+  }
+  bag.Close();
+}
+
+namespace {
+
+const char* const kBodyPose = "/hopper/body_pose";
+const char* const kFootPose = "/hopper/foot_pose";
+const char* const kFootWrench = "/hopper/foot_wrench";
+const char* const kLegCommand = "/hopper/leg_command";
+const char* const kKickoff = "/kickoff";
+const char* const kConfig = "/granular_hopper/config";
+
+rosbag::Bag OpenForReading(const std::string& path) {
+  rosbag::Bag bag;
+  try {
+    bag.open(path, rosbag::bagmode::Read);
+  } catch (const rosbag::BagException& e) {
+    throw std::runtime_error("cannot read recording bag '" + path + "': " + e.what());
+  }
+  return bag;
+}
+
+// (x, z, pitch): the pose's x axis projected on the x-z plane gives the planar angle, counter-clockwise from x
+// towards z (a nose-up pitch, REP 103's negative rotation about y).
+Eigen::Vector3d PlanarPose(const geometry_msgs::Pose& p) {
+  const Eigen::Quaterniond q(p.orientation.w, p.orientation.x, p.orientation.y, p.orientation.z);
+  const double n = q.norm();
+  const Eigen::Vector3d x_axis = (n > 0.0 ? q.normalized() : Eigen::Quaterniond::Identity()) * Eigen::Vector3d::UnitX();
+  return {p.position.x, p.position.z, std::atan2(x_axis.z(), x_axis.x())};
+}
+
+diagnosis::HopKickoff KickoffOf(const granular_hopper::KickoffProfile& msg, double t_s) {
+  diagnosis::HopKickoff k;
+  k.t_s = t_s;
+  k.angle_rad = msg.angle;
+  if (msg.drive > granular_hopper::KickoffProfile::DRIVE_SPRING)
+    throw core::InvalidArgument("/kickoff at t = " + core::FormatShort(t_s, 13) + " s: drive " +
+                                std::to_string(msg.drive) +
+                                " is none of DRIVE_DEFAULT (0), DRIVE_FORCE_PROFILE (1), "
+                                "DRIVE_SPRING (2)");
+  k.drive = static_cast<diagnosis::HopKickoff::Drive>(msg.drive);
+  if (k.drive != diagnosis::HopKickoff::Drive::kSpring) {
+    try {
+      k.profile = FromMsg(msg);
+    } catch (const core::InvalidArgument&) {
+      // DRIVE_DEFAULT of a spring robot carries no profile; one that needs it is refused when re-simulated.
+      if (k.drive == diagnosis::HopKickoff::Drive::kForceProfile) throw;
+    }
+  }
+  return k;
+}
+
+}  // namespace
+
+bool IsHopRecording(const std::string& bag_path) {
+  rosbag::Bag bag = OpenForReading(bag_path);
+  rosbag::View hop(bag, rosbag::TopicQuery(std::vector<std::string>{kBodyPose}));
+  return hop.size() > 0;
+}
+
+diagnosis::HopRecording ReadHopRecording(const std::string& bag_path) {
+  rosbag::Bag bag = OpenForReading(bag_path);
+  diagnosis::HopRecording r;
+  r.source = bag_path;
+  r.body_pose.topic = kBodyPose;
+  r.leg_command_N.topic = kLegCommand;
+  diagnosis::Stream foot{kFootPose, {}, {}}, wrench{kFootWrench, {}, {}};
+  const std::vector<std::string> topics{kBodyPose, kFootPose, kFootWrench, kLegCommand, kKickoff, kConfig};
+  auto wrong = [&](const rosbag::MessageInstance& m, const char* expected) {
+    return core::InvalidArgument("recording '" + bag_path + "': " + m.getTopic() + " (" + m.getDataType() +
+                                 ", expected " + expected + ")");
+  };
+  for (const rosbag::MessageInstance& m : rosbag::View(bag, rosbag::TopicQuery(topics))) {
+    const std::string& topic = m.getTopic();
+    const double t_rec = m.getTime().toSec();
+    if (topic == kConfig) {
+      if (auto s = m.instantiate<std_msgs::String>(); s && r.config_yaml.empty()) r.config_yaml = s->data;
+    } else if (topic == kKickoff) {
+      auto k = m.instantiate<granular_hopper::KickoffProfile>();
+      if (!k) throw wrong(m, "granular_hopper/KickoffProfile");
+      try {
+        r.kickoffs.push_back(KickoffOf(*k, t_rec));
+      } catch (const core::InvalidArgument& e) {
+        throw core::InvalidArgument("recording '" + bag_path + "': " + e.what());
+      }
+    } else if (topic == kLegCommand) {
+      auto c = m.instantiate<granular_hopper::LegCommand>();
+      if (!c) throw wrong(m, "granular_hopper/LegCommand");
+      r.leg_command_N.t_s.push_back(t_rec);
+      r.leg_command_N.v.emplace_back(c->leg_force, 0.0, 0.0);
+    } else if (topic == kFootWrench) {
+      auto w = m.instantiate<geometry_msgs::WrenchStamped>();
+      if (!w) throw wrong(m, "geometry_msgs/WrenchStamped");
+      wrench.t_s.push_back(w->header.stamp.toSec());
+      // The planar moment is counter-clockwise in x-z: a moment about -y.
+      wrench.v.emplace_back(w->wrench.force.x, w->wrench.force.z, -w->wrench.torque.y);
+    } else {
+      auto p = m.instantiate<geometry_msgs::PoseStamped>();
+      if (!p) throw wrong(m, "geometry_msgs/PoseStamped");
+      diagnosis::Stream& s = topic == kBodyPose ? r.body_pose : foot;
+      s.t_s.push_back(p->header.stamp.toSec());
+      s.v.push_back(PlanarPose(p->pose));
+    }
+  }
+  if (r.body_pose.t_s.empty()) {
+    throw core::InvalidArgument("recording '" + bag_path + "' has no " + std::string(kBodyPose) +
+                                " (required for a robot hop; /kickoff too, /hopper/foot_pose, /hopper/foot_wrench "
+                                "and /hopper/leg_command optional)");
+  }
+  if (r.kickoffs.empty()) {
+    throw core::InvalidArgument("recording '" + bag_path + "' has no " + std::string(kKickoff) +
+                                ": a hop is aligned on its release, the kick-off command's record time");
+  }
+  if (!foot.t_s.empty()) r.foot_pose = std::move(foot);
+  if (!wrench.t_s.empty()) r.foot_wrench = std::move(wrench);
+  return r;
+}
+
+void WriteHopRecording(const std::string& bag_path, const diagnosis::HopRecording& r, const std::string& frame_id) {
+  diagnosis::Stream kicks{kKickoff, {}, {}};
+  for (const auto& k : r.kickoffs) kicks.t_s.push_back(k.t_s);
+  const diagnosis::Stream* k = &kicks;
+  for (const diagnosis::Stream* s : {&r.body_pose, &r.leg_command_N, k, r.foot_pose ? &*r.foot_pose : nullptr,
+                                     r.foot_wrench ? &*r.foot_wrench : nullptr}) {
+    if (!s) continue;
+    for (double t : s->t_s) StampOf(t, *s);
+  }
+  BagWriter bag(bag_path);
+  if (!r.config_yaml.empty() && !r.body_pose.t_s.empty()) {
+    std_msgs::String config;
+    config.data = r.config_yaml;
+    bag.Write(kConfig, StampOf(r.body_pose.t_s.front(), r.body_pose), config);
+  }
+  for (const diagnosis::HopKickoff& k : r.kickoffs) {
+    std_msgs::Header h;
+    h.stamp = StampOf(k.t_s, kicks);
+    granular_hopper::KickoffProfile msg;
+    if (k.profile) msg = ToMsg(*k.profile, h);
+    msg.header = h;
+    msg.angle = k.angle_rad;
+    msg.drive = static_cast<std::uint8_t>(k.drive);
+    bag.Write(kKickoff, h.stamp, msg);
+  }
+  for (std::size_t i = 0; i < r.leg_command_N.size(); ++i) {
+    granular_hopper::LegCommand c;
+    c.header.stamp = StampOf(r.leg_command_N.t_s[i], r.leg_command_N);
+    c.leg_force = r.leg_command_N.v[i].x();
+    bag.Write(kLegCommand, c.header.stamp, c);
+  }
+  auto poses = [&](const diagnosis::Stream& s) {
+    for (std::size_t i = 0; i < s.size(); ++i) {
+      geometry_msgs::PoseStamped p;
+      p.header.stamp = StampOf(s.t_s[i], s);
+      p.header.frame_id = frame_id;
+      p.pose = ToPoseMsg({granular_hopper::robot::Vec2(s.v[i].x(), s.v[i].y()), s.v[i].z()});
+      bag.Write(s.topic, p.header.stamp, p);
+    }
+  };
+  poses(r.body_pose);
+  if (r.foot_pose) poses(*r.foot_pose);
+  if (r.foot_wrench) {
+    for (std::size_t i = 0; i < r.foot_wrench->size(); ++i) {
+      geometry_msgs::WrenchStamped w;
+      w.header.stamp = StampOf(r.foot_wrench->t_s[i], *r.foot_wrench);
+      w.header.frame_id = frame_id;
+      w.wrench.force.x = r.foot_wrench->v[i].x();
+      w.wrench.force.z = r.foot_wrench->v[i].y();
+      w.wrench.torque.y = -r.foot_wrench->v[i].z();
+      bag.Write(kFootWrench, w.header.stamp, w);
+    }
   }
   bag.Close();
 }

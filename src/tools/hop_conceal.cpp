@@ -1,7 +1,8 @@
 // hop_conceal: "real" recordings from a truth model with one effect more than the model the diagnosis is given,
 // the effect concealed, and the ground truth in a sidecar the diagnosis never reads.
-//   rosrun granular_hopper hop_conceal --case NAME|all --out DIR [--base CONFIG.yaml]
-// Writes DIR/<case>/trial_<k>.bag, DIR/<case>/model.yaml (what to diagnose against) and DIR/<case>/truth.yaml.
+//   rosrun granular_hopper hop_conceal --case NAME|all|robot --out DIR [--base CONFIG.yaml]
+// Writes DIR/<case>/trial_<k>.bag (a robot case: hop_<k>.bag), DIR/<case>/model.yaml (what to diagnose against) and
+// DIR/<case>/truth.yaml.
 #include <cstdio>
 #include <string>
 #include <vector>
@@ -17,10 +18,15 @@ using namespace granular_hopper;
 
 int Usage(const char* why) {
   if (why) std::fprintf(stderr, "hop_conceal: %s\n", why);
-  std::string names;
+  std::string names, hops;
   for (const auto& n : diagnosis::ConcealedCaseNames()) names += " " + n;
-  std::fprintf(stderr, "usage: hop_conceal --case NAME|all --out DIR [--base CONFIG.yaml]\n  cases:%s\n",
-               names.c_str());
+  for (const auto& n : diagnosis::HopCaseNames()) hops += " " + n;
+  std::fprintf(stderr,
+               "usage: hop_conceal --case NAME|all|robot --out DIR [--base CONFIG.yaml]\n"
+               "  --base: the scenario the cases are built on (default config/plate_rom.yaml for plate cases,\n"
+               "          config/robot_rom.yaml for robot cases)\n"
+               "  plate cases (all):%s\n  robot cases (robot):%s\n",
+               names.c_str(), hops.c_str());
   return 1;
 }
 
@@ -47,21 +53,29 @@ int main(int argc, char** argv) {
     }
     if (which.empty()) return Usage("--case is required");
     if (out_dir.empty()) return Usage("--out is required");
-    if (base_path.empty()) base_path = tools::PackageRoot("config/plate_rom.yaml") + "/config/plate_rom.yaml";
-    const PlateScenario base = LoadPlateScenarioFile(base_path);
-    const std::vector<std::string> names =
-        which == "all" ? diagnosis::ConcealedCaseNames() : std::vector<std::string>{which};
+    const std::vector<std::string> names = which == "all"     ? diagnosis::ConcealedCaseNames()
+                                           : which == "robot" ? diagnosis::HopCaseNames()
+                                                              : std::vector<std::string>{which};
+    auto base_of = [&](bool robot) {
+      if (!base_path.empty()) return diagnosis::LoadModelFile(base_path);
+      const std::string file = robot ? "config/robot_rom.yaml" : "config/plate_rom.yaml";
+      return diagnosis::LoadModelFile(tools::PackageRoot(file) + "/" + file);
+    };
     for (const std::string& name : names) {
-      const diagnosis::ConcealedCase c = diagnosis::MakeConcealedCase(name, base);
+      const diagnosis::ConcealedCase c = diagnosis::MakeConcealedCase(name, base_of(diagnosis::IsHopCase(name)));
       const std::string dir = out_dir + "/" + name;
       diagnosis::WriteCaseFiles(dir, c);
-      const auto recordings = diagnosis::RecordCase(c);
-      for (std::size_t k = 0; k < recordings.size(); ++k) {
-        // A real rig's bag says nothing of the truth: no config topic.
-        granular_hopper_ros::WritePlateRecording(dir + "/trial_" + std::to_string(k) + ".bag", recordings[k]);
+      // A real rig's bag says nothing of the truth: no config topic.
+      std::size_t n = 0;
+      if (c.truth.IsRobot()) {
+        for (const auto& r : diagnosis::RecordHopCase(c))
+          granular_hopper_ros::WriteHopRecording(dir + "/hop_" + std::to_string(n++) + ".bag", r);
+      } else {
+        for (const auto& r : diagnosis::RecordCase(c))
+          granular_hopper_ros::WritePlateRecording(dir + "/trial_" + std::to_string(n++) + ".bag", r);
       }
-      std::printf("%s: %zu trial bag(s), model.yaml, truth.yaml in %s (expected verdict %s)\n", name.c_str(),
-                  recordings.size(), dir.c_str(), c.expected_verdict.c_str());
+      std::printf("%s: %zu %s bag(s), model.yaml, truth.yaml in %s (expected verdict %s)\n", name.c_str(), n,
+                  c.truth.IsRobot() ? "hop" : "trial", dir.c_str(), c.expected_verdict.c_str());
     }
   } catch (const std::exception& e) {
     std::fprintf(stderr, "hop_conceal: %s\n", e.what());

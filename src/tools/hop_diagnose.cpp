@@ -3,6 +3,7 @@
 //   rosrun granular_hopper hop_diagnose --model CONFIG.yaml --out DIR [options] REAL.bag...
 // Writes DIR/diagnosis.json, DIR/report.md, DIR/series_<k>.csv and, unless --no-plots, the report's PNGs.
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <string>
@@ -23,10 +24,13 @@ int Usage(const char* why) {
   if (why) std::fprintf(stderr, "hop_diagnose: %s\n", why);
   std::fprintf(stderr,
                "usage: hop_diagnose --model CONFIG.yaml --out DIR [options] REAL.bag...\n"
-               "  --model CONFIG.yaml  the ROM configuration the simulation used (default: the config the first\n"
-               "                       bag carries on /granular_hopper/config, as the simulator's bags do)\n"
+               "  --model CONFIG.yaml  the ROM configuration the simulation used, plate or robot (default: the config\n"
+               "                       the first bag carries on /granular_hopper/config, as the simulator's bags do)\n"
+               "  REAL.bag             plate trials (/plate/command, /plate/pose) or robot hops (/hopper/body_pose,\n"
+               "                       /kickoff; one hop per kick-off), all of one kind\n"
                "  --fit a,b,...        existing parameters to recalibrate (default: every one the model enables)\n"
                "  --dt S               alignment grid step [s] (default 0.001)\n"
+               "  --flight S|all       hops: the flight kept after take-off [s] (default 0.1; all: up to touch-down)\n"
                "  --bootstrap N        resamples of the trials for the 95 %% intervals (default 20; 0: none)\n"
                "  --max-terms N        terms added one after another at most (default 2)\n"
                "  --seed N             of the bootstrap (default 1)\n"
@@ -56,11 +60,11 @@ std::vector<std::string> SplitComma(const std::string& s) {
 int Run(int argc, char** argv) {
   std::string model_path, out_dir;
   std::vector<std::string> bags;
-  double dt_s = 1e-3;
+  double dt_s = 1e-3, flight_s = diagnosis::kDefaultFlightS;
   bool plots = true, quiet = false;
   diagnosis::DiagnosisOptions options;
   std::vector<diagnosis::AlignedTrial> trials;
-  PlateScenario model;
+  diagnosis::Model model;
   const auto t0 = std::chrono::steady_clock::now();
   auto elapsed = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); };
   try {
@@ -76,6 +80,10 @@ int Run(int argc, char** argv) {
         options.existing = SplitComma(value());
       } else if (a == "--dt") {
         dt_s = tools::ParseNumber(a, value());
+      } else if (a == "--flight") {
+        const std::string v = value();
+        flight_s = v == "all" ? HUGE_VAL : tools::ParseNumber(a, v);
+        if (!(flight_s > 0.0)) return Usage("--flight: expected a positive time [s] or all");
       } else if (a == "--bootstrap") {
         options.bootstrap = static_cast<int>(tools::ParseNumber(a, value()));
       } else if (a == "--max-terms") {
@@ -107,29 +115,48 @@ int Run(int argc, char** argv) {
     core::RequireIn("--dt", dt_s, core::Interval::OpenClosed(0.0, 0.1), "s");
     options.Validate();
 
-    std::vector<diagnosis::PlateRecording> recordings;
-    for (const std::string& b : bags) recordings.push_back(granular_hopper_ros::ReadPlateRecording(b));
+    // Plate trials (one per bag) or robot hops (one per kick-off in each bag), by what the bags record.
+    std::string config_yaml;
+    for (const std::string& b : bags) {
+      if (granular_hopper_ros::IsHopRecording(b)) {
+        const diagnosis::HopRecording r = granular_hopper_ros::ReadHopRecording(b);
+        for (auto& t : diagnosis::AlignHops(r, dt_s, 10, flight_s)) trials.push_back(std::move(t));
+        if (config_yaml.empty()) config_yaml = r.config_yaml;
+      } else {
+        const diagnosis::PlateRecording r = granular_hopper_ros::ReadPlateRecording(b);
+        trials.push_back(diagnosis::Align(r, dt_s));
+        if (config_yaml.empty()) config_yaml = r.config_yaml;
+      }
+    }
     if (model_path.empty()) {
-      if (recordings.front().config_yaml.empty())
+      if (config_yaml.empty())
         throw core::InvalidArgument("no --model given, and '" + bags.front() +
                                     "' carries no /granular_hopper/config to take the model from");
-      model = LoadPlateScenario(YAML::Load(recordings.front().config_yaml), "'" + bags.front() + "' config");
+      // A recorded robot config names its URDF by absolute path; a relative one is the package's.
+      model = diagnosis::LoadModel(YAML::Load(config_yaml), "'" + bags.front() + "' config",
+                                   tools::PackageRoot("config/robot_rom.yaml") + "/config");
       model_path = bags.front() + " (/granular_hopper/config)";
     } else {
-      model = LoadPlateScenarioFile(model_path);
+      model = diagnosis::LoadModelFile(model_path);
     }
-    if (model.backend != "rom") {
-      throw core::InvalidArgument("model '" + model_path + "' has backend: " + model.backend +
+    if (model.backend() != "rom") {
+      throw core::InvalidArgument("model '" + model_path + "' has backend: " + model.backend() +
                                   "; the diagnosis fits the reduced-order model, expected backend: rom");
     }
-    for (const auto& r : recordings) trials.push_back(diagnosis::Align(r, dt_s));
+    if (trials.front().hop.has_value() != model.IsRobot()) {
+      throw core::InvalidArgument(
+          "the recordings are " + std::string(trials.front().hop ? "robot hops" : "plate trials") + " but model '" +
+          model_path + "' is a " + model.kind() + " scenario: give a " +
+          (trials.front().hop ? "robot config (config/robot_rom.yaml)" : "plate config (config/plate_rom.yaml)"));
+    }
   } catch (const std::exception& e) {
     std::fprintf(stderr, "hop_diagnose: %s\n", e.what());
     return 1;
   }
   try {
     if (!quiet) {
-      std::fprintf(stderr, "hop_diagnose: %zu trial(s) against %s\n", trials.size(), model_path.c_str());
+      std::fprintf(stderr, "hop_diagnose: %zu %s against %s\n", trials.size(), model.IsRobot() ? "hop(s)" : "trial(s)",
+                   model_path.c_str());
     }
     const auto progress = [&](const std::string& line) {
       if (!quiet) std::fprintf(stderr, "[%6.1f s] %s\n", elapsed(), line.c_str());
@@ -156,7 +183,7 @@ int Run(int argc, char** argv) {
                   m.kind == "pose_delay" ? " s" : "", m.delta_bic);
     for (const auto& u : d.unexplained)
       std::printf("unexplained: %s in %s, %.3f-%.3f s, %zu trial(s), %.2f noise units\n", u.channel.c_str(),
-                  core::PhaseName(u.phase), u.t_start_s, u.t_end_s, u.trials.size(), u.size);
+                  diagnosis::PhaseName(u.phase), u.t_start_s, u.t_end_s, u.trials.size(), u.size);
     for (const auto& x : d.suspect)
       std::printf("suspect: %s = %s, %s\n", x.parameter.c_str(), core::FormatShort(x.value).c_str(), x.reason.c_str());
     if (!d.confounded_with.empty()) {
@@ -164,7 +191,7 @@ int Run(int argc, char** argv) {
       for (const auto& t : d.confounded_with) std::printf(" %s", t.c_str());
       std::printf("\n");
     }
-    std::printf("mismatch: %s in %s, %.3f-%.3f s\n", d.mismatch.channel.c_str(), core::PhaseName(d.mismatch.phase),
+    std::printf("mismatch: %s in %s, %.3f-%.3f s\n", d.mismatch.channel.c_str(), diagnosis::PhaseName(d.mismatch.phase),
                 d.mismatch.t_start_s, d.mismatch.t_end_s);
     std::printf("held-out NRMSE: baseline %.4g, recalibrated %.4g, augmented %.4g\n", d.baseline.heldout_nrmse,
                 d.recalibrated_fit.heldout_nrmse, d.augmented.heldout_nrmse);

@@ -55,8 +55,8 @@ void Print(const ConcealedCase& c, const Diagnosis& d) {
   }
   for (const std::string& line : d.reasoning) std::printf("[ measure  ]   > %s\n", line.c_str());
   std::printf("[ measure  ]   mismatch: %s in %s, %.3f-%.3f s, share %.2f; %zu simulations\n",
-              d.mismatch.channel.c_str(), core::PhaseName(d.mismatch.phase), d.mismatch.t_start_s, d.mismatch.t_end_s,
-              d.mismatch.share, static_cast<std::size_t>(d.simulations));
+              d.mismatch.channel.c_str(), diagnosis::PhaseName(d.mismatch.phase), d.mismatch.t_start_s,
+              d.mismatch.t_end_s, d.mismatch.share, static_cast<std::size_t>(d.simulations));
 }
 
 TEST(EstimateNoise, RecoversTheSigmaOfWhiteNoiseOnASmoothSignal) {

@@ -16,7 +16,7 @@ namespace {
 
 const std::string kRomConfig = std::string(GRANULAR_HOPPER_SOURCE_DIR) + "/config/plate_rom.yaml";
 
-PlateScenario Model() { return LoadPlateScenarioFile(kRomConfig); }
+PlateScenario RomModel() { return LoadPlateScenarioFile(kRomConfig); }
 
 // Trials of the truth at 90/60/30 deg and 500/350 N, pose noise sigma_m.
 Dataset Record(const PlateScenario& truth, double sigma_m, bool with_terrain = false) {
@@ -48,7 +48,7 @@ TEST(ChiSquare, UpperTailMatchesKnownQuantiles) {
 }
 
 TEST(ResidualTest, NoiseOnlyPassesAndAModelErrorFailsWhereItIs) {
-  const PlateScenario model = Model();
+  const PlateScenario model = RomModel();
   const Dataset data = Record(model, 1e-3);
   const ResidualTest same = TestResiduals(data, Sims(data, model));
   std::printf("[ measure  ] the model against its own noisy recordings: %.3f x noise RMS\n", same.size_overall);
@@ -61,7 +61,7 @@ TEST(ResidualTest, NoiseOnlyPassesAndAModelErrorFailsWhereItIs) {
   ASSERT_FALSE(off.passes);
   const CellTest& worst = off.cells[static_cast<std::size_t>(off.worst)];
   std::printf("[ measure  ] 30 %% more drag: worst cell %s/%s, %.2f noise units, p %.2g, %zu trials\n",
-              worst.channel.c_str(), core::PhaseName(worst.phase), worst.size, worst.p_value, worst.trials.size());
+              worst.channel.c_str(), diagnosis::PhaseName(worst.phase), worst.size, worst.p_value, worst.trials.size());
   EXPECT_TRUE(worst.channel == "depth" || worst.channel == "slip") << worst.channel;
   EXPECT_GT(worst.size, 1.0);
   EXPECT_LT(worst.p_value, 1e-6);
@@ -69,7 +69,7 @@ TEST(ResidualTest, NoiseOnlyPassesAndAModelErrorFailsWhereItIs) {
 
 TEST(ResidualTest, AMisjudgedNoiseLevelAloneDoesNotFail) {
   // White noise 25 % above what the estimate says is large but white: the test needs both.
-  const PlateScenario model = Model();
+  const PlateScenario model = RomModel();
   Dataset data = Record(model, 1e-3);
   for (TrialData& t : data.trials) {
     for (double& s : t.noise) s /= 1.25;
@@ -80,7 +80,7 @@ TEST(ResidualTest, AMisjudgedNoiseLevelAloneDoesNotFail) {
 TEST(Discovery, FindsAndNamesATermTheRomHasNoLawFor) {
   // The truth: the grains piled ahead of the plate resist its slip with a force growing with depth (bulldozing),
   // k z sgn(u) along -x. The ROM has no such law.
-  const PlateScenario model = Model();
+  const PlateScenario model = RomModel();
   PlateScenario truth = model;
   truth.terrain.extra_terms.push_back(rom::ExtraTerm("pile", rom::TermDirection::kTangential,
                                                      {rom::Feature::kDepth, rom::Feature::kSignVSlip}, 1500.0));
@@ -99,14 +99,14 @@ TEST(Discovery, FindsAndNamesATermTheRomHasNoLawFor) {
 }
 
 TEST(Discovery, FindsNothingWhenNothingIsMissing) {
-  const PlateScenario model = Model();
+  const PlateScenario model = RomModel();
   const Dataset data = Record(model, 1e-3);
   const Discovery d = Discover(data, model, FittableRomParameters(model));
   EXPECT_TRUE(d.terms.empty()) << d.formula;
 }
 
 TEST(Measurement, APoseDelayIsMeasuredNotModelledAsPhysics) {
-  const PlateScenario model = Model();
+  const PlateScenario model = RomModel();
   const Dataset clean = Record(model, 1e-3);
   // The pose stream lags the command by 6 ms: each recorded pose is the plate's 6 ms earlier.
   Dataset late = clean;
@@ -127,7 +127,7 @@ TEST(Measurement, APoseDelayIsMeasuredNotModelledAsPhysics) {
 }
 
 TEST(Measurement, AChannelScaleErrorIsMeasured) {
-  const PlateScenario model = Model();
+  const PlateScenario model = RomModel();
   const Dataset clean = Record(model, 1e-3);
   Dataset scaled = clean;  // depth reads 8 % high
   for (TrialData& t : scaled.trials) {

@@ -40,7 +40,7 @@ TEST(Recalibrate, AMiscalibratedModelIsFittedBackToTheTruthFromMotionAlone) {
 }
 
 TEST(Recalibrate, UnknownParametersAndEmptyInputsAreRefused) {
-  PlateScenario sc = LoadPlateScenarioFile(kRomConfig);
+  Model sc = LoadPlateScenarioFile(kRomConfig);
   try {
     SetRomParameter(sc, "spring.stifness", 1.0);
     FAIL();

@@ -41,8 +41,9 @@ TEST(RomLawTable, EveryParameterIsReadWrittenAndFittedUnderItsOwnName) {
       p.slot(sc.terrain) = v;
       const PlateScenario back = LoadPlateScenario(ToYaml(sc), "round trip");
       EXPECT_EQ(rom::ValueOf(p, back.terrain), v) << name;
-      diagnosis::SetRomParameter(sc, name, 0.75 * v);
-      EXPECT_EQ(diagnosis::GetRomParameter(sc, name), 0.75 * v) << name;
+      diagnosis::Model m(sc);
+      diagnosis::SetRomParameter(m, name, 0.75 * v);
+      EXPECT_EQ(diagnosis::GetRomParameter(m, name), 0.75 * v) << name;
       // Above its range, the reader names the key and the range.
       const std::string e = MessageOf("terrain: {" + std::string(law.key) + ": {" + p.key + ": 1e30}}");
       EXPECT_NE(e.find("config 'terrain." + name + "' = 1e+30"), std::string::npos) << e;
@@ -73,8 +74,8 @@ TEST(RomLawTable, EveryTermOfTheVocabularyIsACandidateWhenItsLawIsOff) {
     const auto terms = diagnosis::MissingTerms(sc, {});
     const auto it = std::find_if(terms.begin(), terms.end(), [&](const auto& t) { return t.term == law.term; });
     ASSERT_NE(it, terms.end()) << law.term;
-    const PlateScenario with = diagnosis::WithTerm(sc, *it);
-    EXPECT_TRUE(rom::IsEnabled(law, with.terrain)) << law.term;
+    const diagnosis::Model with = diagnosis::WithTerm(sc, *it);
+    EXPECT_TRUE(rom::IsEnabled(law, with.terrain())) << law.term;
     for (const std::string& p : it->params) EXPECT_GT(diagnosis::GetRomParameter(with, p), 0.0) << p;
   }
 }

@@ -33,16 +33,12 @@ CandidateTerm DiscoveredTerm(const std::string& name, const std::vector<rom::Ext
 /// angle_dependent_friction is one when the model's friction is a fixed coefficient and the trials are driven at
 /// two or more inclined angles (one inclined angle cannot tell mu(theta) from a recalibrated fixed mu; at 90 deg
 /// the plate does not slide): a table with a node at each distinct inclined angle (at most four, evenly spread).
-std::vector<CandidateTerm> MissingTerms(const PlateScenario& model, const Dataset& data);
+std::vector<CandidateTerm> MissingTerms(const Model& model, const Dataset& data);
 /// The model with the candidate's law switched on (its coefficients as the config has them, or a default if zero;
 /// a friction table starts at the fixed coefficient).
-PlateScenario WithTerm(const PlateScenario& model, const CandidateTerm& term);
+Model WithTerm(const Model& model, const CandidateTerm& term);
 /// The parameters fitted with the term: the existing ones, less those it replaces, then its own.
 std::vector<std::string> FittedWith(const std::vector<std::string>& existing, const CandidateTerm& term);
-/// Residuals below this fraction of a channel's recorded range count as a match: re-simulating a trial from its
-/// own recorded (sampled) command reproduces it to ~1e-4, so a noise-free recording must not make that
-/// difference "significant".
-constexpr double kResolution = 1e-3;
 
 /// BIC of a fit with k parameters under Gaussian noise of its own unknown variance in each channel:
 /// sum over channels of n_c ln(max(RSS_c / n_c, kResolution^2)), plus k ln(n). One pooled variance would let a
@@ -65,9 +61,8 @@ struct TermFit {
 /// One round of the search: every term `base` lacks, fitted on top of it with `existing` re-fitted alongside, its
 /// BIC against base_bic (the BIC of `base` with `existing` fitted). Best (lowest delta_bic) first.
 /// `extra` are candidates beyond MissingTerms (the discovered ones).
-std::vector<TermFit> SearchTerms(const Dataset& data, const PlateScenario& base,
-                                 const std::vector<std::string>& existing, double base_bic,
-                                 const std::vector<CandidateTerm>& extra = {}, const Progress& progress = nullptr,
-                                 int* simulations = nullptr);
+std::vector<TermFit> SearchTerms(const Dataset& data, const Model& base, const std::vector<std::string>& existing,
+                                 double base_bic, const std::vector<CandidateTerm>& extra = {},
+                                 const Progress& progress = nullptr, int* simulations = nullptr);
 
 }  // namespace granular_hopper::diagnosis

@@ -9,12 +9,14 @@
 #include <string>
 #include <vector>
 
+#include "granular_hopper/diagnosis/model.h"
 #include "granular_hopper/diagnosis/recording.h"
 #include "granular_hopper/plate_scenario.h"
 
 namespace granular_hopper::diagnosis {
 
-/// A plate trial to record: the half-sine drive F(t) = f_max sin(pi t / t_end) at angle_deg.
+/// A plate trial to record: the half-sine drive F(t) = f_max sin(pi t / t_end) at angle_deg. A hop: kicked off at
+/// angle_deg by the robot's configured drive (the spring; a force profile is this half sine).
 struct TrialDesign {
   double angle_deg = 90.0;
   double f_max_N = 500.0;
@@ -35,6 +37,11 @@ struct RecordOptions {
   // recorded at t is the plate's at t - delay), and the recorded depth this many times the true one.
   double pose_delay_s = 0.0;
   double depth_gain = 1.0;
+  // Hops: the body's pose is always recorded; the sole centre's (/hopper/foot_pose) and the foot wrench
+  // (/hopper/foot_wrench, with_terrain) when asked. The pitch of either pose gets this noise [rad].
+  bool with_foot = true;
+  double angle_sigma_rad = 0.0;
+  double moment_sigma_Nm = 0.0;  // on the foot wrench's moment
 };
 
 /// A scenario's trial (the "rig" of a concealed case, or a fitted model's prediction) as a recording, simulated at
@@ -42,6 +49,12 @@ struct RecordOptions {
 /// gives the same recording everywhere. Throws what the scenario's backend throws.
 PlateRecording SimulateRecording(const PlateScenario& scenario, const TrialDesign& design, const RecordOptions& options,
                                  const std::string& source);
+/// A robot scenario's hop as a recording (README "Recordings"): the standing robot for pre_samples, the kick-off at
+/// offset_s, then every period_s the poses (and foot wrench) through stance and the ballistic flight up to
+/// touch-down. Noise is drawn in a fixed order (body x, z, pitch, foot x, z, pitch, wrench x, z, moment per sample).
+/// Throws what the robot's dynamics throw.
+HopRecording SimulateHopRecording(const RobotScenario& scenario, const TrialDesign& design,
+                                  const RecordOptions& options, const std::string& source);
 
 struct ConcealedCase {
   std::string name;
@@ -56,27 +69,35 @@ struct ConcealedCase {
   std::vector<std::string> concealment;        // how the effect is hidden, one line each
   std::string fault_kind;                      // measurement: pose_delay or channel_scale
   double fault_value = 0.0;                    // its size (s, or the gain)
-  PlateScenario truth, model;
-  PlateScenario without;  // the truth without the hidden effect (for its size)
+  Model truth, model;
+  Model without;  // the truth without the hidden effect (for its size)
   std::vector<TrialDesign> trials;
   RecordOptions record;
 };
 
-/// Every case of the generator's table, in order: the ROM's own laws hidden (viscous_damping, ...,
+/// Every plate case of the generator's table, in order: the ROM's own laws hidden (viscous_damping, ...,
 /// angle_dependent_friction), the null cases (parameters_only, consistent), confounded, the named effects in other
 /// functional forms than the ROM's laws, effects the ROM has no law for (open world), recording faults, and
 /// designs of one trial per angle.
 std::vector<std::string> ConcealedCaseNames();
-/// The names of one group (named, other_form, open_world, null, measurement, design, confounded).
+/// The robot cases (robot_...): hops of a truth robot with a terrain law, a robot-side effect or nothing more than
+/// the model, body motion only in some.
+std::vector<std::string> HopCaseNames();
+/// The names of one group (named, other_form, open_world, null, measurement, design, confounded; robot_named,
+/// robot_side, robot_null, robot_body_only, robot_design).
 std::vector<std::string> ConcealedCaseNames(const std::string& group);
-/// The named case built on `base` (a ROM scenario, e.g. config/plate_rom.yaml). Throws InvalidArgument naming the
-/// known cases for an unknown name.
-ConcealedCase MakeConcealedCase(const std::string& name, const PlateScenario& base);
+bool IsHopCase(const std::string& name);
+/// The named case built on `base` (a ROM scenario of the case's kind: config/plate_rom.yaml, or
+/// config/robot_rom.yaml for a robot case). Throws InvalidArgument naming the known cases for an unknown name, or
+/// the kind expected.
+ConcealedCase MakeConcealedCase(const std::string& name, const Model& base);
 /// Its recordings, one per trial design; trial k is seeded with record.seed + k and offset by a different clock.
 std::vector<PlateRecording> RecordCase(const ConcealedCase& c);
+/// The same for a robot case: one recording (one hop) per design.
+std::vector<HopRecording> RecordHopCase(const ConcealedCase& c);
 
 /// Size of the hidden effect in each recorded channel: RMS over the trials of (truth - truth without the effect),
-/// depth and slip [m]; zero for the null cases.
+/// depth and slip [m] (a hop: body x and z [m], pitch [rad]); zero for the null cases.
 std::map<std::string, double> EffectSize(const ConcealedCase& c);
 
 /// The sidecar: the case, its truth and its concealment, as YAML.

@@ -51,7 +51,7 @@ struct FitScore {
 /// time window, and the trials that carry it.
 struct Mismatch {
   std::string channel;
-  core::HopPhase phase = core::HopPhase::kLoading;
+  Phase phase = Phase::kLoading;
   double share = 0.0;  // of the residual sum of squares over every channel, phase and trial
   double t_start_s = 0.0, t_end_s = 0.0;
   std::vector<std::string> trials;  // those with at least half the largest trial's residual in that channel
@@ -77,7 +77,7 @@ struct MissingTerm {
 /// What the residual test still finds after the final model: a channel x phase cell that is not noise.
 struct Unexplained {
   std::string channel;
-  core::HopPhase phase = core::HopPhase::kLoading;
+  Phase phase = Phase::kLoading;
   double t_start_s = 0.0, t_end_s = 0.0;
   std::vector<std::string> trials;
   double size = 0.0;  // unexplained RMS in noise units
@@ -104,8 +104,9 @@ struct MeasurementFault {
 
 /// A trial that would tell two confounded terms apart: the design on which their fitted models differ most.
 struct SeparatingTrial {
-  double angle_deg = 0.0, f_max_N = 0.0, t_end_s = 0.0;
-  double depth_difference_m = 0.0, slip_difference_m = 0.0;  // RMS difference of the two models' predictions
+  double angle_deg = 0.0, f_max_N = 0.0, t_end_s = 0.0;  // a spring-released hop: the kick-off angle alone
+  // RMS difference of the two models' predictions: of depth and slip; of a hop's body x and height.
+  double depth_difference_m = 0.0, slip_difference_m = 0.0;
   double noise_ratio = 0.0;  // that difference over the recorded noise level (0 when no noise is measurable)
 };
 
@@ -113,7 +114,10 @@ struct Diagnosis {
   std::string verdict;  // missing_physics, parameters_only, consistent, confounded or measurement
   Mismatch mismatch;    // of the model the verdict is about: recalibrated for missing physics, baseline otherwise
   std::map<std::string, double> recalibrated;  // existing parameters, re-fitted without any new term
-  double delta_bic_recalibrated = 0.0;         // recalibrated against the model as given
+  // Parameters the model enables that were held at the config's value: a 10 % change moves the recordings' chi-square
+  // by less than the support threshold (only when the parameters to fit were not named).
+  std::vector<std::string> not_fitted;
+  double delta_bic_recalibrated = 0.0;  // recalibrated against the model as given
   FitScore baseline, recalibrated_fit, augmented;
   std::vector<MissingTerm> missing_physics;  // terms added, in order
   std::vector<TermFit> candidates;           // first search round, best first
@@ -128,18 +132,18 @@ struct Diagnosis {
   std::vector<MeasurementFit> measurement_candidates;
   Discovery discovery;                 // of the first round: what the force residual says
   std::vector<std::string> reasoning;  // one line per decision, for the report
-  PlateScenario baseline_model, recalibrated_model, final_model;
+  Model baseline_model, recalibrated_model, final_model;
   // Leave-one-trial-out: model k was fitted without trial k.
-  std::vector<PlateScenario> heldout_recalibrated, heldout_final;
+  std::vector<Model> heldout_recalibrated, heldout_final;
   int simulations = 0;  // trial-set evaluations over every fit
 };
 
 /// Diagnoses the trials against the model. Throws InvalidArgument for no trials, bad options or a model with
 /// nothing to fit.
-Diagnosis Diagnose(const Dataset& data, const PlateScenario& model, const DiagnosisOptions& options = {},
+Diagnosis Diagnose(const Dataset& data, const Model& model, const DiagnosisOptions& options = {},
                    const Progress& progress = nullptr);
-Diagnosis Diagnose(const std::vector<AlignedTrial>& trials, const PlateScenario& model,
-                   const DiagnosisOptions& options = {}, const Progress& progress = nullptr);
+Diagnosis Diagnose(const std::vector<AlignedTrial>& trials, const Model& model, const DiagnosisOptions& options = {},
+                   const Progress& progress = nullptr);
 
 /// Where the residuals of `sim` (one per trial) concentrate; channels scaled as in the fits.
 Mismatch Locate(const Dataset& data, const std::vector<Resimulation>& sims, double window_fraction = 0.5);

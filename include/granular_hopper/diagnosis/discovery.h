@@ -18,7 +18,7 @@
 #include <vector>
 
 #include "granular_hopper/diagnosis/dataset.h"
-#include "granular_hopper/plate_scenario.h"
+#include "granular_hopper/diagnosis/model.h"
 #include "granular_hopper/rom/extra_term.h"
 
 namespace granular_hopper::diagnosis {
@@ -71,7 +71,7 @@ struct Discovery {
 
 /// Discovers a candidate term from the model's force residual, the `existing` parameters re-fitted alongside (their
 /// force sensitivities are projected out). Term names are prefixed with `prefix` (unique in the model's extra_terms).
-Discovery Discover(const Dataset& data, const PlateScenario& model, const std::vector<std::string>& existing,
+Discovery Discover(const Dataset& data, const Model& model, const std::vector<std::string>& existing,
                    const DiscoveryOptions& options = {}, const std::string& prefix = "discovered",
                    int* simulations = nullptr);
 

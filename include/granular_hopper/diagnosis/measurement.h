@@ -16,10 +16,11 @@ namespace granular_hopper::diagnosis {
 /// The largest pose delay tried, either way [s].
 constexpr double kMaxPoseDelayS = 0.025;
 
-/// The pose channels (depth, slip) read delay_s late: what the model says at t - delay_s.
+/// The pose channels (depth and slip; a hop's body and foot poses) read delay_s late: what the model says at
+/// t - delay_s.
 MeasurementModel PoseDelayModel(double start_s);
-/// Channel c reads `gain` times the truth.
-MeasurementModel ChannelGainModel(std::size_t channel, double start_gain);
+/// The channel of row `channel` of ChannelTable(robot) reads `gain` times the truth.
+MeasurementModel ChannelGainModel(bool robot, std::size_t channel, double start_gain);
 
 struct MeasurementFit {
   std::string kind;                   // pose_delay or channel_scale
@@ -32,8 +33,7 @@ struct MeasurementFit {
 
 /// Both faults fitted on top of `model` (the model recalibrated to these recordings; `given`, the model as given, is a
 /// second start for the delay) with `names` re-fitted; best (lowest delta BIC) first.
-std::vector<MeasurementFit> SearchMeasurement(const Dataset& data, const PlateScenario& model,
-                                              const PlateScenario& given, const std::vector<std::string>& names,
-                                              int* simulations = nullptr);
+std::vector<MeasurementFit> SearchMeasurement(const Dataset& data, const Model& model, const Model& given,
+                                              const std::vector<std::string>& names, int* simulations = nullptr);
 
 }  // namespace granular_hopper::diagnosis

@@ -14,13 +14,15 @@ namespace granular_hopper::diagnosis {
 
 /// The ROM parameters a recalibration may move (config key under terrain.): spring.stiffness, damper.damping,
 /// inertial.drag, inertial.depth_gain, plasticity.unloading_stiffness, added_mass.mass_per_depth, friction.mu, and
-/// friction.mu@ANGLE_DEG for the friction table's entry at that angle (degrees as written in the table).
-double GetRomParameter(const PlateScenario& sc, const std::string& name);
+/// friction.mu@ANGLE_DEG for the friction table's entry at that angle (degrees as written in the table); for a robot
+/// also its own (RobotParameterTable(): robot.spring.stiffness, ...).
+double GetRomParameter(const Model& sc, const std::string& name);
 /// Throws InvalidArgument naming an unknown parameter or a value out of its range (positive; friction coefficients <=
 /// 2).
-void SetRomParameter(PlateScenario& sc, const std::string& name, double value);
-/// The parameters whose law the config enables and that are positive (friction.mu only in fixed mode).
-std::vector<std::string> FittableRomParameters(const PlateScenario& sc);
+void SetRomParameter(Model& sc, const std::string& name, double value);
+/// The parameters whose law the config enables and that are positive (friction.mu only in fixed mode); for a robot
+/// also the robot parameters fitted by default.
+std::vector<std::string> FittableRomParameters(const Model& sc);
 
 struct Recalibration {
   std::map<std::string, double> values;                     // fitted
@@ -32,11 +34,21 @@ struct Recalibration {
   // Sum of squared scaled residuals per channel (ChannelNames(true) order; 0 and count 0 for an absent channel).
   std::vector<double> channel_rss_before, channel_rss_after;
   std::vector<std::size_t> channel_count;
-  PlateScenario scenario;  // the model with the fitted values
+  Model scenario;  // the model with the fitted values
 };
 
+/// Residuals below this fraction of a channel's recorded range count as a match: re-simulating a trial from its
+/// own recorded (sampled) command reproduces it to ~1e-4, so a noise-free recording must not make that
+/// difference "significant".
+constexpr double kResolution = 1e-3;
+
+/// How much the recordings see a parameter: the chi-square (each channel against its trial's noise, floored at
+/// kResolution of its range) between the model and the model with that parameter 10 % larger (10 % smaller where larger
+/// is refused); infinity when neither can be simulated. Two simulations of the trial set.
+double TenPercentChiSquare(const Dataset& data, const Model& model, const std::string& name);
+
 /// RMS over every trial, channel and sample of the dataset's scale x (recorded - simulated).
-double ScaledNrmse(const Dataset& data, const PlateScenario& model);
+double ScaledNrmse(const Dataset& data, const Model& model);
 /// How far a fit goes. Fits whose BIC are compared need the tight default: over n ~ 1e3 residuals a fit stopped 1 %
 /// short of its optimum shifts a BIC by ~10. Held-out predictions and bootstrap refits can stop earlier.
 struct FitSettings {
@@ -58,13 +70,13 @@ struct MeasurementModel {
 
 /// Sum of squared scaled residuals and their count per channel (ChannelNames(true) order) of a model (seen through
 /// a recording fault at `value`, when given).
-void ChannelRss(const Dataset& data, const PlateScenario& model, std::vector<double>* rss,
-                std::vector<std::size_t>* count, const MeasurementModel* measurement = nullptr, double value = 0.0);
+void ChannelRss(const Dataset& data, const Model& model, std::vector<double>* rss, std::vector<std::size_t>* count,
+                const MeasurementModel* measurement = nullptr, double value = 0.0);
 
 /// Fits the named parameters (positive, in smooth bounded log coordinates that keep them within 1e-3x to 1e3x of
 /// the model's value and inside their law's range) to every trial's channels at once with Ceres, each channel scaled
 /// by the dataset's scale; with `measurement`, its value too (values[measurement->name] is the fitted value).
-Recalibration Recalibrate(const Dataset& data, const PlateScenario& model, const std::vector<std::string>& names,
+Recalibration Recalibrate(const Dataset& data, const Model& model, const std::vector<std::string>& names,
                           const FitSettings& settings = {}, const MeasurementModel* measurement = nullptr);
 
 }  // namespace granular_hopper::diagnosis

@@ -12,6 +12,8 @@
 #include <string>
 #include <vector>
 
+#include "granular_hopper/core/kickoff_profile.h"
+
 namespace granular_hopper::diagnosis {
 
 /// One recorded topic: header stamps [s] and a 3-vector per stamp.
@@ -42,17 +44,69 @@ double DriveOnset(const Stream& command, const std::string& source, double thres
 /// Linear interpolation of s at the grid times; throws if a grid time lies outside the stream's span.
 std::vector<Eigen::Vector3d> Resample(const Stream& s, const std::vector<double>& grid_s, const std::string& source);
 
-/// A trial on its own uniform grid, t = 0 at the drive's onset.
+/// The kick-off of a recorded hop: when the drive was released and how (granular_hopper/KickoffProfile).
+struct HopKickoff {
+  enum class Drive { kConfigured = 0, kForceProfile = 1, kSpring = 2 };  // the message's DRIVE_* values
+  double t_s = 0.0;        // the release: when the command reached the robot (its record time)
+  double angle_rad = 0.0;  // kick-off angle from the horizontal, (0, pi/2]
+  Drive drive = Drive::kConfigured;
+  std::optional<core::KickoffProfile> profile;  // the force profile, for any drive but the spring's
+};
+
+/// A recorded robot session, one or more hops (README "Recordings"): the body's pose required, the rest optional.
+/// Poses are (x, z, planar angle counter-clockwise from x towards z, i.e. nose-up positive) in the world.
+struct HopRecording {
+  std::string source;
+  std::vector<HopKickoff> kickoffs;   // /kickoff, one hop each
+  Stream leg_command_N;               // /hopper/leg_command: x = leg force, at the times they were applied
+  Stream body_pose;                   // /hopper/body_pose: base_link
+  std::optional<Stream> foot_pose;    // /hopper/foot_pose: the sole centre
+  std::optional<Stream> foot_wrench;  // /hopper/foot_wrench: (F_x [N], F_z [N], moment about the sole centre [N m])
+  std::string config_yaml;            // the model it was simulated with, if it says
+};
+
+/// One hop on its own uniform grid, t = 0 at its release; the grid ends at the recorded touch-down (or at the next
+/// kick-off, or where a stream ends).
+struct AlignedHop {
+  HopKickoff kickoff;                          // its t_s is 0
+  std::vector<double> command_t_s, command_N;  // leg commands since release (zero-order hold)
+  std::vector<Eigen::Vector3d> body;           // per grid sample; pitch unwrapped
+  std::optional<std::vector<Eigen::Vector3d>> foot, foot_wrench;
+  // Where the body and the sole centre stood at the release (x [m]): the mean over the standing samples of the
+  // last 0.1 s before it, so that a single noisy sample does not offset the slip of the whole hop.
+  double body_x0_m = 0.0, foot_x0_m = 0.0;
+};
+
+/// A trial on its own uniform grid, t = 0 at the drive's onset. For a hop only source, clock_offset_s and t_s are
+/// used (the hop itself is in `hop`).
 struct AlignedTrial {
   std::string source;
   double clock_offset_s = 0.0;  // recorded stamp of t = 0
   std::vector<double> t_s;
   std::vector<Eigen::Vector3d> command_N, position_m;
   std::optional<std::vector<Eigen::Vector3d>> terrain_N;
+  std::optional<AlignedHop> hop;
 };
 
 /// Validates every stream (at least min_samples each), finds the onset, and resamples all streams at dt_s from
 /// the onset to the end of the shortest stream. Throws core::InvalidArgument naming what is wrong.
 AlignedTrial Align(const PlateRecording& r, double dt_s, std::size_t min_samples = 10);
+
+/// The sample at which a hop takes off: where its body rises fastest (the height's slope over +-3 ms peaks as the leg
+/// leaves the ground), before its highest point; 0 for a hop that never rises (n >= 3; body (x, z, pitch)).
+std::size_t TakeoffIndex(const std::vector<double>& t_s, const std::vector<Eigen::Vector3d>& body);
+
+/// The flight kept by default after take-off [s]. The flight is ballistic: the take-off state sets all of it, and
+/// its first 0.1 s measure that state to well below the pose noise. Later samples add nothing the model can learn
+/// about the bed or the robot, but they multiply an error in the take-off's pitch rate by the flight time, until a
+/// 0.1 % error in a fitted parameter outweighs every residual of the stance.
+constexpr double kDefaultFlightS = 0.1;
+
+/// Each hop of a robot recording aligned on its release (a recording of n kick-offs gives n trials, named
+/// "SOURCE#k" when there are several), up to max_flight_s after its take-off (infinity: the whole flight). Throws
+/// core::InvalidArgument naming the recording, the topic and the stamp: no kick-off, a hop whose body pose does not
+/// cover its release, fewer than min_samples after it.
+std::vector<AlignedTrial> AlignHops(const HopRecording& r, double dt_s, std::size_t min_samples = 10,
+                                    double max_flight_s = kDefaultFlightS);
 
 }  // namespace granular_hopper::diagnosis

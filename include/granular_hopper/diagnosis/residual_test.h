@@ -22,7 +22,7 @@ struct ResidualTestOptions {
 /// One channel x phase cell, pooled over the trials that have it.
 struct CellTest {
   std::string channel;
-  core::HopPhase phase = core::HopPhase::kLoading;
+  Phase phase = Phase::kLoading;
   std::size_t samples = 0;
   double rms = 0.0;    // of the residual, in the channel's unit
   double noise = 0.0;  // the noise sigma it is measured against (the trials' own, floored at kResolution of the range)

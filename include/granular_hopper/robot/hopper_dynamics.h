@@ -55,6 +55,18 @@ struct LegStops {
   void Validate() const;
 };
 
+/// Losses in the linkage's joints, on the leg's opening: viscous damping and a Coulomb friction (smoothed over
+/// kJointFrictionRate, so that a stroke reversing through rest is not a kink). Zero (the default) is a lossless
+/// linkage.
+struct LegJoint {
+  double damping_Nms_per_rad = 0.0;
+  double friction_Nm = 0.0;
+  /// The torque on the opening at rate betad [N m] (opposing it).
+  double Torque(double betad_radps) const;
+  void Validate() const;
+};
+constexpr double kJointFrictionRateRadps = 0.2;
+
 struct FootContactSpec {
   int segments = 8;
   double tangential_stiffness_N_per_m = 2.0e5;
@@ -103,6 +115,7 @@ struct HopperParams {
   HopperModel model;
   LegSpring spring;
   LegStops stops;
+  LegJoint joint;
   FootContactSpec foot;
   rom::RomTerrainConfig terrain;  // at the scale of the whole foot; rom::ShareAmong splits it over the segments
   double gravity_mps2 = 9.81;
@@ -116,6 +129,9 @@ class HopperDynamics {
   /// time step: every step the bed's wrench on the foot enters the equations of motion and the foot's new pose
   /// enters the bed (two-way coupling at the bed's step).
   explicit HopperDynamics(HopperParams params, std::unique_ptr<FootBed> bed = nullptr);
+  /// The largest ROM time step these parameters are stable with: half the critical step of the stiffest foot
+  /// contact (terrain laws of the whole foot, or the tangential spring) on the foot's mass [s].
+  static double StableTimeStep(const HopperParams& params);
 
   /// Stands the robot with the spring wound, the leg axis at psi (thrust angle theta = 90 deg + psi from the
   /// horizontal), the body level and the sole flat, sunk to static equilibrium under its weight. Throws

@@ -18,4 +18,18 @@ granular_hopper::diagnosis::PlateRecording ReadPlateRecording(const std::string&
 void WritePlateRecording(const std::string& bag_path, const granular_hopper::diagnosis::PlateRecording& recording,
                          const std::string& frame_id = "world");
 
+/// Whether the bag holds a robot recording (/hopper/body_pose) rather than a plate trial. Throws std::runtime_error
+/// for a bag that cannot be read.
+bool IsHopRecording(const std::string& bag_path);
+
+/// Reads a robot recording (README "Recordings"): /hopper/body_pose required, /kickoff (each hop's release at its
+/// record time), /hopper/foot_pose, /hopper/foot_wrench, /hopper/leg_command (at their record times) and
+/// /granular_hopper/config optional. Poses become planar (x, z, pitch): the pitch is the angle of the pose's x axis
+/// in the x-z plane, so a small roll or yaw of a real rig's pose does not refuse it. Throws like ReadPlateRecording.
+granular_hopper::diagnosis::HopRecording ReadHopRecording(const std::string& bag_path);
+
+/// Writes a robot recording in the same schema (record time = header stamp, the release at the kick-off's time).
+void WriteHopRecording(const std::string& bag_path, const granular_hopper::diagnosis::HopRecording& recording,
+                       const std::string& frame_id = "world");
+
 }  // namespace granular_hopper_ros
