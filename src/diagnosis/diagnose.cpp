@@ -15,7 +15,7 @@ using core::InvalidArgument;
 void DiagnosisOptions::Validate() const {
   core::RequireIn("diagnosis support_bic", support_bic, core::Interval::Positive());
   core::RequireIn("diagnosis confound_bic", confound_bic, core::Interval::NonNegative());
-  core::RequireIn("diagnosis bootstrap", bootstrap, core::Interval{0.0, 10000.0, true, true});
+  core::RequireIn("diagnosis bootstrap", bootstrap, core::Interval::Closed(0.0, 10000.0));  // 0: no intervals
   core::RequireIn("diagnosis window_fraction", window_fraction, core::Interval::OpenClosed(0.0, 1.0));
   if (max_terms < 1) throw InvalidArgument("diagnosis max_terms = 0: expected at least 1");
   core::RequireIn("diagnosis min_explained_excess", min_explained_excess, core::Interval::Closed(0.0, 1.0));
