@@ -110,8 +110,7 @@ robot::LegDrive DriveOf(const HopKickoff& kick, const RobotScenario& sc) {
 Resimulation ResimulateHop(const TrialData& trial, const RobotScenario& sc, robot::HopperParams params) {
   const AlignedHop& h = *trial.aligned.hop;
   // A fit may try a foot contact stiffer than the config's step resolves; the step is numerics, not the model.
-  params.dt_s = std::min(params.dt_s, 0.9 * robot::HopperDynamics::StableTimeStep(params));
-  robot::HopperDynamics robot(std::move(params));
+  robot::HopperDynamics robot(robot::HopperDynamics::WithStableStep(std::move(params)));
   const robot::LegDrive drive = DriveOf(h.kickoff, sc);
   if (drive == robot::LegDrive::kForceProfile && !h.kickoff.profile) {
     throw InvalidArgument("'" + trial.source() +

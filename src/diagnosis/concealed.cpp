@@ -76,9 +76,7 @@ HopRecording SimulateHopRecording(const RobotScenario& scenario, const TrialDesi
   core::RequireIn("foot moment noise sigma", o.moment_sigma_Nm, core::Interval::NonNegative(), "N m");
   core::RequireIn("pose delay", o.pose_delay_s, core::Interval::Closed(0.0, 1.0), "s");
   const Model model(scenario);
-  robot::HopperParams params = model.robot_params();
-  params.dt_s = std::min(params.dt_s, 0.9 * robot::HopperDynamics::StableTimeStep(params));
-  robot::HopperDynamics robot(std::move(params));
+  robot::HopperDynamics robot(robot::HopperDynamics::WithStableStep(model.robot_params()));
   HopKickoff kick;
   kick.t_s = o.offset_s;
   kick.angle_rad = core::DegToRad(design.angle_deg);

@@ -50,12 +50,12 @@ constexpr double kCarryingFraction = 0.5;
 constexpr double kWindowHalfWidth = 0.025;
 
 // Held-out predictions and bootstrap refits: their scores are not compared by BIC, and they are most of the work.
-const FitSettings kQuick{1e-6, 100, 0};
+const FitSettings kQuick{1e-6, 100, 0, false};
 // A fold's further starts only need to show whether they lead to a lower minimum than the full fit's start.
-const FitSettings kOtherStart{1e-5, 12, 0};
+const FitSettings kOtherStart{1e-5, 12, 0, false};
 // A bootstrap refit starts at the full fit, a small step from its resample's optimum; the spread of the draws, not
 // their last digits, makes the interval.
-const FitSettings kBootstrap{1e-5, 20, 0};
+const FitSettings kBootstrap{1e-5, 20, 0, false};
 
 // Leave one trial out: each trial predicted by the family's fit to the others. Each fold is fitted from every start
 // the caller gives (the full fit first: a fold's optimum lies near it, and a fold started far away can stall short
@@ -413,9 +413,12 @@ Diagnosis Diagnose(const Dataset& data, const Model& model, const DiagnosisOptio
     // plastic branch's stiffness): fitted, they wander to the ends of their ranges and open false minima for the
     // others. On the plate such a parameter can still matter once it has moved by decades (the plastic branch's
     // stiffness falls tenfold for a bed that gives back less), and every one is fitted.
-    for (const std::string& p : FittableRomParameters(model)) {
-      const double chi2 = TenPercentChiSquare(data, model, p);
-      ++d.simulations;
+    const std::vector<std::string> all = FittableRomParameters(model);
+    const std::vector<double> seen = TenPercentChiSquares(data, model, all);
+    d.simulations += 1 + static_cast<int>(all.size());
+    for (std::size_t k = 0; k < all.size(); ++k) {
+      const std::string& p = all[k];
+      const double chi2 = seen[k];
       if (chi2 >= options.support_bic) {
         existing.push_back(p);
       } else {

@@ -262,31 +262,40 @@ std::vector<std::string> FittableRomParameters(const Model& sc) {
   return names;
 }
 
-double TenPercentChiSquare(const Dataset& data, const Model& model, const std::string& name) {
-  const double v = GetRomParameter(model, name);
-  Model changed = model;
+std::vector<double> TenPercentChiSquares(const Dataset& data, const Model& model,
+                                         const std::vector<std::string>& names) {
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+  std::vector<double> chi2(names.size(), kInf);
+  std::vector<Resimulation> base;
   try {
-    SetRomParameter(changed, name, 1.1 * v);
+    for (const TrialData& t : data.trials) base.push_back(Resimulate(t, model));  // once, for every parameter
   } catch (const std::exception&) {
-    try {
-      SetRomParameter(changed, name, 0.9 * v);
-    } catch (const std::exception&) {
-      return std::numeric_limits<double>::infinity();
-    }
+    return chi2;
   }
-  double chi2 = 0.0;
-  try {
-    for (const TrialData& t : data.trials) {
-      const Resimulation a = Resimulate(t, model), b = Resimulate(t, changed);
-      for (std::size_t c = 0; c < t.channels.size(); ++c) {
-        // Against the trial's noise, floored at the resolution a re-simulation reproduces a recording to.
-        const double sigma = std::max(t.noise[c], kResolution / data.scale[t.ids[c]]);
-        for (std::size_t i = 0; i < t.samples(); ++i)
-          chi2 += std::pow((a.channels[c][i] - b.channels[c][i]) / sigma, 2);
+  for (std::size_t k = 0; k < names.size(); ++k) {
+    const double v = GetRomParameter(model, names[k]);
+    Model changed = model;
+    try {
+      try {
+        SetRomParameter(changed, names[k], 1.1 * v);
+      } catch (const std::exception&) {
+        SetRomParameter(changed, names[k], 0.9 * v);
       }
+      double sum = 0.0;
+      for (std::size_t j = 0; j < data.trials.size(); ++j) {
+        const TrialData& t = data.trials[j];
+        const Resimulation b = Resimulate(t, changed);
+        for (std::size_t c = 0; c < t.channels.size(); ++c) {
+          // Against the trial's noise, floored at the resolution a re-simulation reproduces a recording to.
+          const double sigma = std::max(t.noise[c], kResolution / data.scale[t.ids[c]]);
+          for (std::size_t i = 0; i < t.samples(); ++i)
+            sum += std::pow((base[j].channels[c][i] - b.channels[c][i]) / sigma, 2);
+        }
+      }
+      chi2[k] = sum;
+    } catch (const std::exception&) {
+      // Neither change can be simulated: infinity, and the fit will say what is wrong.
     }
-  } catch (const std::exception&) {
-    return std::numeric_limits<double>::infinity();
   }
   return chi2;
 }
@@ -310,9 +319,8 @@ Recalibration Recalibrate(const Dataset& data, const Model& model, const std::ve
   // depth gain barely moves it): fitted all at once from far away, the weak ones take the first steps' slack, run to
   // the ends of their ranges and leave the strong ones in a false minimum. The strong ones are fitted first, then
   // all from there.
-  if (model.IsRobot() && !measurement && names.size() > 2) {
-    std::vector<double> chi2;
-    for (const std::string& n : names) chi2.push_back(TenPercentChiSquare(data, model, n));
+  if (settings.staged && model.IsRobot() && !measurement && names.size() > 2) {
+    const std::vector<double> chi2 = TenPercentChiSquares(data, model, names);
     const double strongest = *std::max_element(chi2.begin(), chi2.end());
     std::vector<std::string> strong;
     for (std::size_t i = 0; i < names.size(); ++i) {
@@ -321,7 +329,7 @@ Recalibration Recalibrate(const Dataset& data, const Model& model, const std::ve
     if (strong.size() < names.size()) {
       const Recalibration first = Solve(data, model, strong, settings, nullptr);
       Recalibration all = Solve(data, first.scenario, names, settings, nullptr);
-      all.evaluations += first.evaluations + 2 * static_cast<int>(names.size());
+      all.evaluations += first.evaluations + 1 + static_cast<int>(names.size());
       all.iterations += first.iterations;
       all.nrmse_before = first.nrmse_before;
       all.channel_rss_before = first.channel_rss_before;

@@ -104,6 +104,11 @@ double HopperDynamics::StableTimeStep(const HopperParams& p) {
                         2.0 / std::sqrt(p.foot.tangential_stiffness_N_per_m / m_foot));
 }
 
+HopperParams HopperDynamics::WithStableStep(HopperParams params) {
+  params.dt_s = std::min(params.dt_s, 0.9 * StableTimeStep(params));
+  return params;
+}
+
 Vec2 HopperDynamics::SoleSegmentOffset(int k) const {
   const int n = p_.foot.segments;
   const double x = (static_cast<double>(k) + 0.5) / n - 0.5;

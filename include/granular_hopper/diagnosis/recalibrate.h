@@ -42,10 +42,12 @@ struct Recalibration {
 /// difference "significant".
 constexpr double kResolution = 1e-3;
 
-/// How much the recordings see a parameter: the chi-square (each channel against its trial's noise, floored at
-/// kResolution of its range) between the model and the model with that parameter 10 % larger (10 % smaller where larger
-/// is refused); infinity when neither can be simulated. Two simulations of the trial set.
-double TenPercentChiSquare(const Dataset& data, const Model& model, const std::string& name);
+/// How much the recordings see each parameter: the chi-square (each channel against its trial's noise, floored at
+/// kResolution of its range) between the model and the model with that parameter 10 % larger (10 % smaller where
+/// larger is refused); infinity when neither can be simulated. One simulation of the trial set per name and one of
+/// the model.
+std::vector<double> TenPercentChiSquares(const Dataset& data, const Model& model,
+                                         const std::vector<std::string>& names);
 
 /// RMS over every trial, channel and sample of the dataset's scale x (recorded - simulated).
 double ScaledNrmse(const Dataset& data, const Model& model);
@@ -55,6 +57,9 @@ struct FitSettings {
   double function_tolerance = 1e-10;  // relative cost change that ends the fit
   int max_iterations = 100;           // per solve
   int restarts = 3;                   // further solves from the result while they still lower the cost
+  // A robot's fit from far away: its best-seen parameters first (see Recalibrate). A refit that starts at a fit's
+  // optimum (a held-out fold, a bootstrap resample) needs no staging.
+  bool staged = true;
 };
 
 /// A recording fault fitted along with the model's parameters: it maps what the model says onto what the faulty

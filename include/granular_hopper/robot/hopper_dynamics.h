@@ -132,6 +132,9 @@ class HopperDynamics {
   /// The largest ROM time step these parameters are stable with: half the critical step of the stiffest foot
   /// contact (terrain laws of the whole foot, or the tangential spring) on the foot's mass [s].
   static double StableTimeStep(const HopperParams& params);
+  /// params with its step shortened, if need be, to 0.9 x StableTimeStep (a margin so that rounding never puts it
+  /// just above): for a caller that fits or varies the contact laws, where the step is numerics, not the model.
+  static HopperParams WithStableStep(HopperParams params);
 
   /// Stands the robot with the spring wound, the leg axis at psi (thrust angle theta = 90 deg + psi from the
   /// horizontal), the body level and the sole flat, sunk to static equilibrium under its weight. Throws
