@@ -17,6 +17,7 @@ robot:
     stiffness: 25.0          # N m/rad
     rest_angle_deg: 0.0      # beta at which the spring is relaxed (fully straight, past the extension stop)
     stored_energy: 20.0      # J; >= 0, and no more than the spring holds at the compression stop
+    hysteresis: 0.0          # share of what it stores the spring does not return while relaxing, [0, 0.95]
   stops:
     extension_deg: 15.0      # fully extended half-opening (the leg's end stop)
     compression_deg: 80.0    # fully compressed

@@ -77,6 +77,7 @@ RobotScenario LoadRobotScenario(const YAML::Node& root, const std::string& sourc
         sc.spring.rest_angle_rad = DegToRad(
             s.Number("rest_angle_deg", RadToDeg(sc.spring.rest_angle_rad), Interval::Closed(-180.0, 180.0), "deg"));
         sc.spring.stored_energy_J = s.Number("stored_energy", sc.spring.stored_energy_J, any, "J");
+        sc.spring.hysteresis = s.Number("hysteresis", sc.spring.hysteresis, any, "");
         s.RejectUnknownKeys();
         UnderKey("robot.spring", [&] { sc.spring.Validate(); });
       }
@@ -174,6 +175,7 @@ YAML::Node ToYaml(const RobotScenario& sc) {
   rb["spring"]["stiffness"] = core::YamlNumber(sc.spring.stiffness_Nm_per_rad);
   rb["spring"]["rest_angle_deg"] = core::YamlNumber(RadToDeg(sc.spring.rest_angle_rad));
   rb["spring"]["stored_energy"] = core::YamlNumber(sc.spring.stored_energy_J);
+  rb["spring"]["hysteresis"] = core::YamlNumber(sc.spring.hysteresis);
   rb["stops"]["extension_deg"] = core::YamlNumber(RadToDeg(sc.stops.extension_angle_rad));
   rb["stops"]["compression_deg"] = core::YamlNumber(RadToDeg(sc.stops.compression_angle_rad));
   rb["stops"]["stiffness"] = core::YamlNumber(sc.stops.stiffness_Nm_per_rad);

@@ -120,9 +120,15 @@ Resimulation ResimulateHop(const TrialData& trial, const RobotScenario& sc, robo
   robot::Hop hop(robot, h.kickoff.angle_rad, drive,
                  drive == robot::LegDrive::kForceProfile ? h.kickoff.profile : std::nullopt, sc.hop);
   const double dt = robot.dt_s();
+  const double g = robot.params().gravity_mps2;
   std::size_t next_command = 0;
-  std::vector<Eigen::Vector3d> body, foot, wrench;
+  // The model's hop on the recording's grid, with the streams the recording has.
+  AlignedHop m;
+  if (h.foot) m.foot.emplace();
+  if (h.foot_wrench) m.foot_wrench.emplace();
+  if (h.imu) m.imu.emplace();
   Resimulation out;  // position_m: the sole centre, for the discovery's foot states
+  std::optional<robot::HopSample> before;
   for (double t : trial.aligned.t_s) {
     // The state at the step nearest the grid time; commands act from their own time on (zero-order hold).
     while (!hop.Done() && robot.state().t_s + 0.5 * dt < t) {
@@ -131,17 +137,19 @@ Resimulation ResimulateHop(const TrialData& trial, const RobotScenario& sc, robo
       hop.Step();
     }
     const robot::HopSample s = hop.Done() && hop.HasFlight() ? hop.FlightSample(t) : hop.Sample();
-    body.emplace_back(s.k.body.p_m.x(), s.k.body.p_m.y(), s.k.body.angle_rad);
-    foot.emplace_back(s.k.p_W_sole_centre.x(), s.k.p_W_sole_centre.y(), s.k.sole_angle_rad);
+    m.body.emplace_back(s.k.body.p_m.x(), s.k.body.p_m.y(), s.k.body.angle_rad);
+    if (m.foot) m.foot->emplace_back(s.k.p_W_sole_centre.x(), s.k.p_W_sole_centre.y(), s.k.sole_angle_rad);
+    if (m.foot_wrench) m.foot_wrench->push_back(robot::FootWrenchOf(s));
+    if (m.imu) m.imu->push_back(robot::ImuBetween(before ? *before : s, s, g).AsVector());
     out.position_m.emplace_back(s.k.p_W_sole_centre.x(), 0.0, s.k.p_W_sole_centre.y());
-    const bool on = s.contact.in_contact;
-    wrench.emplace_back(on ? s.contact.f_friction_N : 0.0, on ? s.contact.n_N : 0.0, on ? s.contact.moment_So_Nm : 0.0);
+    before = s;
   }
   out.angle_rad = h.kickoff.angle_rad;
   // The model's own release position: it stands where the recording stood.
-  out.channels = HopChannels(body, h.foot ? &foot : nullptr, h.foot_wrench ? &wrench : nullptr, body.front().x(),
-                             foot.front().x());
-  out.phase = HopPhases(trial.aligned.t_s, body);
+  m.body_x0_m = m.body.front().x();
+  m.foot_x0_m = out.position_m.front().x();
+  out.channels = HopChannels(m);
+  out.phase = HopPhases(trial.aligned.t_s, m.body);
   return out;
 }
 

@@ -92,8 +92,13 @@ HopRecording SimulateHopRecording(const RobotScenario& scenario, const TrialDesi
   r.body_pose.topic = "/hopper/body_pose";
   if (o.with_foot) r.foot_pose = Stream{"/hopper/foot_pose", {}, {}};
   if (o.with_terrain) r.foot_wrench = Stream{"/hopper/foot_wrench", {}, {}};
-  std::mt19937 rng(o.seed);
+  if (o.with_imu) r.imu = Stream{"/hopper/imu", {}, {}};
+  core::RequireIn("IMU acceleration noise sigma", o.imu_accel_sigma_mps2, core::Interval::NonNegative(), "m/s^2");
+  core::RequireIn("IMU rate noise sigma", o.imu_rate_sigma_radps, core::Interval::NonNegative(), "rad/s");
+  std::mt19937 rng(o.seed), imu_rng(o.seed + 7919u);
   std::normal_distribution<double> unit(0.0, 1.0);
+  const double g = robot.params().gravity_mps2;
+  std::optional<robot::HopSample> before;  // the IMU's previous sample
   const auto delay = static_cast<std::size_t>(std::llround(o.pose_delay_s / o.period_s));
   std::vector<std::pair<Eigen::Vector3d, Eigen::Vector3d>> true_poses;  // body, foot, for the delayed pose streams
   auto record = [&](double t, const robot::HopSample& s) {
@@ -112,20 +117,45 @@ HopRecording SimulateHopRecording(const RobotScenario& scenario, const TrialDesi
                                Eigen::Vector3d(o.pose_sigma_m * u[3], o.pose_sigma_m * u[4], o.angle_sigma_rad * u[5]));
     }
     if (r.foot_wrench) {
-      const bool on = s.contact.in_contact;
       r.foot_wrench->t_s.push_back(t);
-      r.foot_wrench->v.emplace_back((on ? s.contact.f_friction_N : 0.0) + o.terrain_sigma_N * u[6],
-                                    (on ? s.contact.n_N : 0.0) + o.terrain_sigma_N * u[7],
-                                    (on ? s.contact.moment_So_Nm : 0.0) + o.moment_sigma_Nm * u[8]);
+      r.foot_wrench->v.push_back(robot::FootWrenchOf(s) + Eigen::Vector3d(o.terrain_sigma_N * u[6],
+                                                                          o.terrain_sigma_N * u[7],
+                                                                          o.moment_sigma_Nm * u[8]));
     }
+    if (r.imu) {
+      // Its own noise stream: recordings without an IMU keep the noise they had.
+      const double a = unit(imu_rng), b = unit(imu_rng), w = unit(imu_rng);
+      r.imu->t_s.push_back(t);
+      r.imu->v.push_back(
+          robot::ImuBetween(before ? *before : s, s, g).AsVector() +
+          Eigen::Vector3d(o.imu_accel_sigma_mps2 * a, o.imu_accel_sigma_mps2 * b, o.imu_rate_sigma_radps * w));
+    }
+    before = s;
   };
   // The robot standing, wound and latched, before the kick-off.
   const robot::HopSample standing = hop.Sample();
   for (int i = -o.pre_samples; i < 0; ++i) record(o.offset_s + i * o.period_s, standing);
   const double dt = robot.dt_s();
+  // The leg command as the recording stamps it; applied, as a re-simulation applies it, from the step its stamp is
+  // nearest.
+  std::vector<std::pair<double, double>> commands;
+  if (design.has_command()) {
+    core::RequireIn("leg command", design.command_N, core::Interval::Closed(-1e4, 1e4), "N");
+    core::RequireIn("leg command start", design.command_start_s, core::Interval::Closed(0.0, 10.0), "s");
+    commands = {{design.command_start_s, design.command_N}, {design.command_end_s, 0.0}};
+    for (const auto& [t, f] : commands) {
+      r.leg_command_N.t_s.push_back(o.offset_s + t);
+      r.leg_command_N.v.emplace_back(f, 0.0, 0.0);
+    }
+  }
+  std::size_t next_command = 0;
   for (int i = 0;; ++i) {
     const double t = i * o.period_s;
-    while (!hop.Done() && robot.state().t_s + 0.5 * dt < t) hop.Step();
+    while (!hop.Done() && robot.state().t_s + 0.5 * dt < t) {
+      while (next_command < commands.size() && commands[next_command].first <= robot.state().t_s + 0.5 * dt)
+        robot.SetLegCommand(commands[next_command++].second);
+      hop.Step();
+    }
     if (hop.Done() && (!hop.HasFlight() || t >= hop.Touchdown())) {
       record(o.offset_s + (hop.HasFlight() ? hop.Touchdown() : robot.state().t_s),
              hop.HasFlight() ? hop.FlightSample(hop.Touchdown()) : hop.Sample());
@@ -165,6 +195,36 @@ void HideLaw(ConcealedCase& c, const std::string& term) {
   c.model = c.truth;
   rom::LawOfTerm(term)->enabled(c.model.terrain()) = false;
   c.without = c.model;
+}
+
+// The hidden effect is robot-side physics (a RobotParameterTable term): the truth's parameter at value, the model's
+// at zero (the config leaves the effect out).
+void HideRobotTerm(ConcealedCase& c, const std::string& parameter, double value, const std::string& formula) {
+  const RobotParameterSpec* p = FindRobotParameter(parameter);
+  if (!p || *p->term == '\0') throw core::InvalidArgument("'" + parameter + "' carries no robot-side term");
+  p->slot(c.truth.robot()) = value;
+  c.truth_values[parameter] = value;
+  c.hidden_term = c.expected_family = p->term;
+  c.hidden_formula = formula;
+  c.model = c.truth;
+  p->slot(c.model.robot()) = 0.0;  // off: the range of a fit excludes it
+  c.without = c.model;
+}
+
+// The body's pose and an IMU on the body (a MEMS unit: 0.2 m/s^2 and 0.01 rad/s of noise at 1 kHz), no foot pose.
+void WithImu(ConcealedCase& c) {
+  c.record.with_foot = false;
+  c.record.with_imu = true;
+  c.record.imu_accel_sigma_mps2 = 0.2;
+  c.record.imu_rate_sigma_radps = 0.01;
+  c.concealment[0] =
+      "the body's pose and an IMU on the body (/hopper/imu, noise 0.2 m/s^2 and 0.01 rad/s), no foot pose or force";
+}
+
+// Hops whose controller pulls the leg in for a while in stance, harder than the spring pushes it (~270 N at the
+// start of the stroke of config/robot_rom.yaml): the spring is loaded again, which a release alone never does.
+std::vector<TrialDesign> CommandedHops() {
+  return {{60.0, 0.0, 0.0, -300.0, 0.0, 0.01}, {48.0, 0.0, 0.0, -400.0, 0.005, 0.015}};
 }
 
 // The hidden effect is a term the truth has beyond the model: an extra term of a form the ROM may have no law for.
@@ -565,25 +625,36 @@ const std::vector<CaseSpec>& CaseTable() {
       // Robot-side physics: the truth's linkage loses energy in its joints, the model's is lossless.
       {"robot_linkage_damping", "robot_side",
        [](ConcealedCase& c) {
-         c.truth.robot().joint.damping_Nms_per_rad = 0.05;
-         c.truth_values["robot.joint.damping"] = 0.05;
-         c.hidden_term = c.expected_family = "linkage_damping";
-         c.hidden_formula = "tau = -c dbeta/dt on the leg's opening, c = 0.05 N m s/rad";
-         c.model = c.truth;
-         c.model.robot().joint.damping_Nms_per_rad = 0.0;
-         c.without = c.model;
+         HideRobotTerm(c, "robot.joint.damping", 0.05, "tau = -c dbeta/dt on the leg's opening, c = 0.05 N m s/rad");
          Miscalibrate(c, "spring.stiffness", 0.8);
        },
        true},
       {"robot_linkage_friction", "robot_side",
        [](ConcealedCase& c) {
-         c.truth.robot().joint.friction_Nm = 1.0;
-         c.truth_values["robot.joint.friction"] = 1.0;
-         c.hidden_term = c.expected_family = "linkage_friction";
-         c.hidden_formula = "tau = -1 N m tanh(dbeta/dt / 0.2 rad/s) on the leg's opening (Coulomb friction)";
-         c.model = c.truth;
-         c.model.robot().joint.friction_Nm = 0.0;
-         c.without = c.model;
+         HideRobotTerm(c, "robot.joint.friction", 1.0,
+                       "tau = -1 N m tanh(dbeta/dt / 0.2 rad/s) on the leg's opening (Coulomb friction)");
+       },
+       true},
+      // A spring that returns 75 % of what it stores. On releases alone it is a spring 0.75 as stiff wound with 0.75
+      // of the energy: the hops cannot tell them apart, and the diagnosis must say so and name the hop that would.
+      {"robot_spring_hysteresis_confounded", "robot_confounded",
+       [](ConcealedCase& c) {
+         HideRobotTerm(c, "robot.spring.hysteresis", 0.25,
+                       "the spring pushes with 0.75 k (beta - beta_rest) while it relaxes, k while it is loaded");
+         c.expected_verdict = "confounded";
+         c.confounded_terms = {"parameters_only", "spring_hysteresis"};
+         c.concealment.push_back("spring releases only: a release never loads the spring again");
+       },
+       true},
+      // The same spring with two hops whose controller loaded the spring again in stance: they separate it.
+      {"robot_spring_hysteresis", "robot_side",
+       [](ConcealedCase& c) {
+         HideRobotTerm(c, "robot.spring.hysteresis", 0.25,
+                       "the spring pushes with 0.75 k (beta - beta_rest) while it relaxes, k while it is loaded");
+         for (const TrialDesign& d : CommandedHops()) c.trials.push_back(d);
+         c.concealment.push_back(
+             "two of the eight hops pull the leg in during stance (a leg command of -300 N for "
+             "10 ms, -400 N from 5 to 15 ms): /hopper/leg_command");
        },
        true},
       // Three hops at one kick-off angle: the design varies nothing, yet the bed's damping (on the foot's velocity)
@@ -614,6 +685,22 @@ const std::vector<CaseSpec>& CaseTable() {
          c.concealment[0] =
              "only the body's pose is recorded (no foot pose, no foot force): the foot's sinkage and "
              "slip show only through the body";
+       },
+       true},
+      // A rover's own sensors instead of a foot tracker: the body's pose and an IMU on the body.
+      {"robot_added_mass_imu", "robot_body_only",
+       [](ConcealedCase& c) {
+         c.truth.terrain().added_mass.enabled = true;
+         c.truth.terrain().added_mass.mass_per_depth_kg_per_m = 8.0;
+         c.truth_values["added_mass.mass_per_depth"] = 8.0;
+         HideLaw(c, "added_mass");
+         WithImu(c);
+       },
+       true},
+      {"robot_consistent_imu", "robot_body_only",
+       [](ConcealedCase& c) {
+         c.expected_verdict = "consistent";
+         WithImu(c);
        },
        true},
       {"robot_consistent_body_only", "robot_body_only",
@@ -818,7 +905,12 @@ std::string TruthSidecarYaml(const ConcealedCase& c) {
   e << YAML::Key << "trials" << YAML::Value << YAML::BeginSeq;
   for (const TrialDesign& d : c.trials) {
     e << YAML::Flow << YAML::BeginMap << YAML::Key << "angle_deg" << YAML::Value << d.angle_deg << YAML::Key
-      << "f_max_N" << YAML::Value << d.f_max_N << YAML::Key << "t_end_s" << YAML::Value << d.t_end_s << YAML::EndMap;
+      << "f_max_N" << YAML::Value << d.f_max_N << YAML::Key << "t_end_s" << YAML::Value << d.t_end_s;
+    if (d.has_command()) {
+      e << YAML::Key << "command_N" << YAML::Value << d.command_N << YAML::Key << "command_start_s" << YAML::Value
+        << d.command_start_s << YAML::Key << "command_end_s" << YAML::Value << d.command_end_s;
+    }
+    e << YAML::EndMap;
   }
   e << YAML::EndSeq;
   e << YAML::EndMap;

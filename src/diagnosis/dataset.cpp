@@ -51,39 +51,47 @@ Phase PhaseOf(core::HopPhase p) {
 const std::vector<ChannelSpec>& ChannelTable(bool robot) {
   static const std::vector<ChannelSpec> plate{
       {"depth", "m", true}, {"slip", "m", true}, {"terrain_normal", "N", false}, {"terrain_tangential", "N", false}};
-  static const std::vector<ChannelSpec> hop{{"body_x", "m", true},           {"body_z", "m", true},
-                                            {"body_pitch", "rad", true},     {"foot_slip", "m", true},
-                                            {"foot_sinkage", "m", true},     {"foot_normal", "N", false},
-                                            {"foot_tangential", "N", false}, {"foot_moment", "N m", false}};
+  static const std::vector<ChannelSpec> hop{{"body_x", "m", true},
+                                            {"body_z", "m", true},
+                                            {"body_pitch", "rad", true},
+                                            {"foot_slip", "m", true},
+                                            {"foot_sinkage", "m", true},
+                                            {"foot_normal", "N", false},
+                                            {"foot_tangential", "N", false},
+                                            {"foot_moment", "N m", false},
+                                            {"imu_accel_x", "m/s^2", false},
+                                            {"imu_accel_z", "m/s^2", false},
+                                            {"imu_pitch_rate", "rad/s", false}};
   return robot ? hop : plate;
 }
 
-std::vector<std::size_t> HopChannelIds(bool with_foot, bool with_wrench) {
+std::vector<std::size_t> HopChannelIds(const AlignedHop& h) {
   std::vector<std::size_t> ids{0, 1, 2};
-  if (with_foot) ids.insert(ids.end(), {3, 4});
-  if (with_wrench) ids.insert(ids.end(), {5, 6, 7});
+  if (h.foot) ids.insert(ids.end(), {3, 4});
+  if (h.foot_wrench) ids.insert(ids.end(), {5, 6, 7});
+  if (h.imu) ids.insert(ids.end(), {8, 9, 10});
   return ids;
 }
 
-std::vector<std::vector<double>> HopChannels(const std::vector<Eigen::Vector3d>& body,
-                                             const std::vector<Eigen::Vector3d>* foot,
-                                             const std::vector<Eigen::Vector3d>* wrench, double body_x0_m,
-                                             double foot_x0_m) {
-  std::vector<std::vector<double>> c(3 + (foot ? 2 : 0) + (wrench ? 3 : 0));
-  for (auto& x : c) x.reserve(body.size());
-  for (std::size_t i = 0; i < body.size(); ++i) {
+std::vector<std::vector<double>> HopChannels(const AlignedHop& h) {
+  std::vector<std::vector<double>> c(HopChannelIds(h).size());
+  for (auto& x : c) x.reserve(h.body.size());
+  for (std::size_t i = 0; i < h.body.size(); ++i) {
     std::size_t j = 0;
-    c[j++].push_back(body[i].x() - body_x0_m);
-    c[j++].push_back(body[i].y());
-    c[j++].push_back(body[i].z());
-    if (foot) {
-      c[j++].push_back((*foot)[i].x() - foot_x0_m);
-      c[j++].push_back(-(*foot)[i].y());
+    c[j++].push_back(h.body[i].x() - h.body_x0_m);
+    c[j++].push_back(h.body[i].y());
+    c[j++].push_back(h.body[i].z());
+    if (h.foot) {
+      c[j++].push_back((*h.foot)[i].x() - h.foot_x0_m);
+      c[j++].push_back(-(*h.foot)[i].y());
     }
-    if (wrench) {
-      c[j++].push_back((*wrench)[i].y());
-      c[j++].push_back((*wrench)[i].x());
-      c[j++].push_back((*wrench)[i].z());
+    if (h.foot_wrench) {
+      c[j++].push_back((*h.foot_wrench)[i].y());
+      c[j++].push_back((*h.foot_wrench)[i].x());
+      c[j++].push_back((*h.foot_wrench)[i].z());
+    }
+    if (h.imu) {
+      for (int k = 0; k < 3; ++k) c[j++].push_back((*h.imu)[i][k]);
     }
   }
   return c;
@@ -151,9 +159,8 @@ TrialData MakeHopData(const AlignedTrial& a) {
   t.aligned = a;
   const AlignedHop& h = *a.hop;
   t.angle_rad = h.kickoff.angle_rad;
-  t.ids = HopChannelIds(h.foot.has_value(), h.foot_wrench.has_value());
-  t.channels = HopChannels(h.body, h.foot ? &*h.foot : nullptr, h.foot_wrench ? &*h.foot_wrench : nullptr, h.body_x0_m,
-                           h.foot_x0_m);
+  t.ids = HopChannelIds(h);
+  t.channels = HopChannels(h);
   for (const auto& c : t.channels) t.noise.push_back(EstimateNoise(c));
   t.phase = HopPhases(a.t_s, h.body);
   // A force-profile kick-off's peak and end, for designs scaled like it (a spring release has neither).

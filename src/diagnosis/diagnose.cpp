@@ -6,6 +6,7 @@
 
 #include "granular_hopper/core/errors.h"
 #include "granular_hopper/diagnosis/concealed.h"
+#include "granular_hopper/robot/hop.h"
 
 namespace granular_hopper::diagnosis {
 
@@ -176,7 +177,7 @@ std::pair<std::vector<double>, std::vector<double>> Predict(const Model& model, 
     o.pre_samples = 1;
     o.with_foot = false;
     const auto hop = AlignHops(SimulateHopRecording(model.robot(), design, o, "prediction"), 1e-3).front().hop;
-    const auto c = HopChannels(hop->body, nullptr, nullptr, hop->body.front().x(), 0.0);
+    const auto c = HopChannels(*hop);
     return {c[0], c[1]};
   }
   o.pre_samples = 0;
@@ -184,6 +185,25 @@ std::pair<std::vector<double>, std::vector<double>> Predict(const Model& model, 
   const PlateRecording r = SimulateRecording(model.plate(), design, o, "prediction");
   const auto c = Channels(r.position_m.v, nullptr);
   return {c[0], c[1]};
+}
+
+// A robot model's peak drive force along the leg and its stance time on a design without commands.
+std::pair<double, double> LegForceAndStance(const Model& model, const TrialDesign& design) {
+  const RobotScenario& sc = model.robot();
+  robot::HopperDynamics r(robot::HopperDynamics::WithStableStep(model.robot_params()));
+  const bool profile = sc.drive == "profile";
+  robot::Hop hop(r, core::DegToRad(design.angle_deg),
+                 profile ? robot::LegDrive::kForceProfile : robot::LegDrive::kSpring,
+                 profile ? std::optional(core::KickoffProfile::HalfSine(design.f_max_N, design.t_end_s,
+                                                                        core::DegToRad(design.angle_deg)))
+                         : std::nullopt,
+                 sc.hop);
+  double force = 0.0;
+  while (!hop.Done() && hop.phase() == robot::RobotPhase::kStance) {
+    hop.Step();
+    force = std::max(force, std::abs(r.LegForce()));
+  }
+  return {force, r.state().t_s};
 }
 
 double RmsDifference(const std::vector<double>& a, const std::vector<double>& b) {
@@ -213,23 +233,47 @@ SeparatingTrial Separate(const Dataset& data, const Model& a, const Model& b) {
   const std::vector<double> scales = spring ? std::vector<double>{1.0} : std::vector<double>{0.5, 1.0, 2.0};
   const std::vector<double> angles = data.robot ? std::vector<double>{85.0, 75.0, 60.0, 45.0, 30.0}
                                                 : std::vector<double>{90.0, 75.0, 60.0, 45.0, 30.0, 15.0};
+  std::vector<TrialDesign> designs;
   for (double angle : angles) {
     for (double ff : scales) {
-      for (double tf : scales) {
-        try {
-          const TrialDesign design{angle, ff * f0, tf * t0};
-          const auto pa = Predict(a, design);
-          const auto pb = Predict(b, design);
-          const double dd = RmsDifference(pa.first, pb.first), ds = RmsDifference(pa.second, pb.second);
-          const double score = std::max(dd / sd, ds / ss);
-          if (score > best_score) {
-            best_score = score;
-            best = {angle, ff * f0, tf * t0, dd, ds, noise[0] > 0.0 ? score : 0.0};
-          }
-        } catch (const std::exception&) {
-          // A design the models refuse (too deep, unstable) is no proposal.
+      for (double tf : scales) designs.push_back({angle, ff * f0, tf * t0});
+    }
+  }
+  // Two robot models can differ only where their leg is loaded again: a hop whose controller pulls the leg in for a
+  // while, harder than the drive pushes it, is a design too.
+  if (data.robot) {
+    try {
+      const auto [force, stance] = LegForceAndStance(a, designs.front());
+      for (double angle : angles) {
+        for (double c : {1.1, 1.5}) {
+          for (const auto& [from, to] : {std::pair{0.0, 0.4}, std::pair{0.2, 0.6}})
+            designs.push_back({angle, f0, t0, -c * force, from * stance, to * stance});
         }
       }
+    } catch (const std::exception&) {
+      // A model that cannot hop at the first angle proposes no commanded hop.
+    }
+  }
+  for (const TrialDesign& design : designs) {
+    try {
+      const auto pa = Predict(a, design);
+      const auto pb = Predict(b, design);
+      const double dd = RmsDifference(pa.first, pb.first), ds = RmsDifference(pa.second, pb.second);
+      const double score = std::max(dd / sd, ds / ss);
+      if (score > best_score) {
+        best_score = score;
+        best = {design.angle_deg,
+                design.f_max_N,
+                design.t_end_s,
+                design.command_N,
+                design.command_start_s,
+                design.command_end_s,
+                dd,
+                ds,
+                noise[0] > 0.0 ? score : 0.0};
+      }
+    } catch (const std::exception&) {
+      // A design the models refuse (too deep, unstable) is no proposal.
     }
   }
   return best;
@@ -300,6 +344,68 @@ std::string TestLine(const std::string& what, const ResidualTest& t) {
   const CellTest& w = t.cells[static_cast<std::size_t>(t.worst)];
   return what + ": the residual is not noise: " + w.channel + " during " + PhaseName(w.phase) + " carries " +
          FormatShort(w.size, 3) + " noise units beyond the noise (Ljung-Box p " + FormatShort(w.p_value, 2) + ")";
+}
+
+// A robot whose own parameters re-fitted explain its hops may instead carry physics of its own that the config
+// leaves out, with its parameters as rated: a spring that returns less than it stores reads, on a release, as a
+// weaker spring wound with less. When a robot-side term fitted with the robot's parameters held at the config's
+// explains the hops as well as the re-fitted parameters do, the hops cannot tell the two apart: confounded, with the
+// hop that would separate them.
+template <typename Say>
+void RobotAlias(const Dataset& data, const Model& model, const std::vector<std::string>& existing,
+                const Recalibration& recal, double bic_baseline, const DiagnosisOptions& options, Diagnosis& d,
+                const Say& say) {
+  const double bic_recal = Bic(recal.channel_rss_after, recal.channel_count, existing.size());
+  std::vector<std::string> moved, held;
+  for (const std::string& p : existing) {
+    if (!FindRobotParameter(p)) {
+      held.push_back(p);
+    } else if (std::abs(recal.values.at(p) / GetRomParameter(model, p) - 1.0) > 0.01) {
+      moved.push_back(p + " x" + FormatShort(recal.values.at(p) / GetRomParameter(model, p), 3));
+    }
+  }
+  if (moved.empty()) return;
+  for (const CandidateTerm& c : MissingTerms(model, data)) {
+    if (!FindRobotTerm(c.term)) continue;
+    std::vector<std::string> names = held;
+    names.insert(names.end(), c.params.begin(), c.params.end());
+    Recalibration fit;
+    try {
+      fit = Recalibrate(data, WithTerm(model, c), names);
+    } catch (const std::exception&) {
+      continue;
+    }
+    d.simulations += fit.evaluations;
+    const double bic = Bic(fit.channel_rss_after, fit.channel_count, names.size());
+    const bool at_lower = std::all_of(c.params.begin(), c.params.end(), [&](const std::string& p) {
+      const auto& [lo, hi] = fit.bounds.at(p);
+      const double v = fit.values.at(p);
+      return lo > 0.0 ? std::log(v / lo) < kAtBound * std::log(hi / lo) : v <= kAtBound * hi;
+    });
+    if (at_lower || !(bic - bic_baseline < -options.support_bic) || !(bic - bic_recal < options.confound_bic)) continue;
+    d.verdict = "confounded";
+    d.confounded_with = {"parameters_only", c.term};
+    d.separating_trial = Separate(data, recal.scenario, fit.scenario);
+    const SeparatingTrial& s = d.separating_trial;
+    std::string value;
+    for (const std::string& p : c.params)
+      value += (value.empty() ? "" : ", ") + p + " = " + FormatShort(fit.values.at(p), 3);
+    say("the robot's parameters re-fitted (" +
+        [&] {
+          std::string m;
+          for (const std::string& x : moved) m += (m.empty() ? "" : ", ") + x;
+          return m;
+        }() +
+        ") and " + c.term + " with them as the config rates them (" + value + ", delta BIC " +
+        FormatShort(bic - bic_recal) + " against the re-fit) explain these hops alike: a hop at " +
+        FormatShort(s.angle_deg) + " deg" +
+        (s.command_N != 0.0
+             ? " with a leg command of " + FormatShort(s.command_N, 3) + " N from " +
+                   FormatShort(s.command_start_s * 1e3, 3) + " to " + FormatShort(s.command_end_s * 1e3, 3) + " ms"
+             : "") +
+        " would separate them");
+    return;
+  }
 }
 
 }  // namespace
@@ -710,6 +816,7 @@ Diagnosis Diagnose(const Dataset& data, const Model& model, const DiagnosisOptio
       say("no term explains the residual, but it is not noise: missing physics, unexplained");
     } else if (d.delta_bic_recalibrated < -options.support_bic) {
       d.verdict = "parameters_only";
+      if (model.IsRobot()) RobotAlias(data, model, existing, recal, bic_baseline, options, d, say);
     } else {
       d.verdict = "consistent";
     }

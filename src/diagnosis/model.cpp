@@ -57,6 +57,9 @@ const std::vector<RobotParameterSpec>& RobotParameterTable() {
        [](RobotScenario& s) -> double& { return s.spring.stiffness_Nm_per_rad; }, true},
       {"robot.spring.stored_energy", "J", Interval{0.01, 1e3, true, false},
        [](RobotScenario& s) -> double& { return s.spring.stored_energy_J; }, true},
+      // A spring that returns less than it stores (see LegSpring): on a release alone the same as a weaker spring.
+      {"robot.spring.hysteresis", "-", Interval{0.0, 0.95, true, false},
+       [](RobotScenario& s) -> double& { return s.spring.hysteresis; }, false, "spring_hysteresis", 0.1},
       {"robot.stops.stiffness", "N m/rad", Interval{1.0, 1e6, true, false},
        [](RobotScenario& s) -> double& { return s.stops.stiffness_Nm_per_rad; }, false},
       {"robot.stops.damping", "N m s/rad", Interval{1e-4, 1e3, true, false},

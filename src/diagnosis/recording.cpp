@@ -204,9 +204,10 @@ std::vector<AlignedTrial> AlignHops(const HopRecording& r, double dt_s, std::siz
   Stream body = r.body_pose;
   ValidateStream(body, r.source, min_samples);
   UnwrapAngle(body);
-  std::optional<Stream> foot = r.foot_pose, wrench = r.foot_wrench;
+  std::optional<Stream> foot = r.foot_pose, wrench = r.foot_wrench, imu = r.imu;
   if (foot) ValidateStream(*foot, r.source, min_samples), UnwrapAngle(*foot);
   if (wrench) ValidateStream(*wrench, r.source, min_samples);
+  if (imu) ValidateStream(*imu, r.source, min_samples);
   ValidateStream(r.leg_command_N, r.source, 0);
   for (std::size_t k = 1; k < r.kickoffs.size(); ++k) {
     if (!(r.kickoffs[k].t_s > r.kickoffs[k - 1].t_s))
@@ -225,13 +226,14 @@ std::vector<AlignedTrial> AlignHops(const HopRecording& r, double dt_s, std::siz
     a.source = r.kickoffs.size() > 1 ? r.source + "#" + std::to_string(k + 1) : r.source;
     a.clock_offset_s = t0;
     double end = body.t_s.back();
+    std::string ends = body.topic;  // the stream that ends first, for the message
     if (k + 1 < r.kickoffs.size()) end = std::min(end, r.kickoffs[k + 1].t_s - 0.5 * dt_s);
-    for (const std::optional<Stream>* s : {&foot, &wrench}) {
+    for (const std::optional<Stream>* s : {&foot, &wrench, &imu}) {
       if (!*s) continue;
       if ((*s)->t_s.front() > t0)
         throw InvalidArgument(Where(r.source, (*s)->topic) + " starts at " + Stamp((*s)->t_s.front()) +
                               " s, after the release at " + Stamp(t0) + " s");
-      end = std::min(end, (*s)->t_s.back());
+      if ((*s)->t_s.back() < end) end = (*s)->t_s.back(), ends = (*s)->topic;
     }
     if (body.t_s.front() > t0)
       throw InvalidArgument(Where(r.source, body.topic) + " starts at " + Stamp(body.t_s.front()) +
@@ -240,7 +242,8 @@ std::vector<AlignedTrial> AlignHops(const HopRecording& r, double dt_s, std::siz
                             "kick-off");
     end = std::min(end, Touchdown(body, foot ? &*foot : nullptr, t0, end));
     if (!(end > t0))
-      throw InvalidArgument("'" + a.source + "': no pose recorded after the release at " + Stamp(t0) + " s");
+      throw InvalidArgument("'" + a.source + "': nothing recorded after the release at " + Stamp(t0) + " s (" + ends +
+                            " ends at " + Stamp(std::min(end, body.t_s.back())) + " s)");
     const auto n = static_cast<std::size_t>(std::floor((end - t0) / dt_s + 1e-9)) + 1;
     if (n < min_samples) {
       throw InvalidArgument("'" + a.source + "': only " + FormatNumber(end - t0) + " s recorded after the release, " +
@@ -264,6 +267,7 @@ std::vector<AlignedTrial> AlignHops(const HopRecording& r, double dt_s, std::siz
     h.body_x0_m = StandingX(body, t0);
     if (foot) h.foot = Resample(*foot, grid, r.source), h.foot_x0_m = StandingX(*foot, t0);
     if (wrench) h.foot_wrench = Resample(*wrench, grid, r.source);
+    if (imu) h.imu = Resample(*imu, grid, r.source);
     a.t_s.resize(n);
     for (std::size_t i = 0; i < n; ++i) a.t_s[i] = static_cast<double>(i) * dt_s;
     // The flight kept: up to max_flight_s after the take-off (never fewer than min_samples in all).
@@ -276,6 +280,7 @@ std::vector<AlignedTrial> AlignHops(const HopRecording& r, double dt_s, std::siz
         h.body.resize(keep);
         if (h.foot) h.foot->resize(keep);
         if (h.foot_wrench) h.foot_wrench->resize(keep);
+        if (h.imu) h.imu->resize(keep);
         h.command_t_s.erase(std::upper_bound(h.command_t_s.begin(), h.command_t_s.end(), a.t_s.back()),
                             h.command_t_s.end());
         h.command_N.resize(h.command_t_s.size());

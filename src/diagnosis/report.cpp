@@ -170,7 +170,9 @@ std::string DiagnosisJson(const Diagnosis& d, const Dataset& data) {
   if (d.verdict == "confounded") {
     const SeparatingTrial& s = d.separating_trial;
     j << "  \"separating_trial\": {\"angle_deg\": " << Num(s.angle_deg) << ", \"f_max_N\": " << Num(s.f_max_N)
-      << ", \"t_end_s\": " << Num(s.t_end_s) << ", \"depth_difference_m\": " << Num(s.depth_difference_m)
+      << ", \"t_end_s\": " << Num(s.t_end_s) << ", \"command_N\": " << Num(s.command_N)
+      << ", \"command_start_s\": " << Num(s.command_start_s) << ", \"command_end_s\": " << Num(s.command_end_s)
+      << ", \"depth_difference_m\": " << Num(s.depth_difference_m)
       << ", \"slip_difference_m\": " << Num(s.slip_difference_m) << ", \"noise_ratio\": " << Num(s.noise_ratio)
       << "},\n";
   }
@@ -338,11 +340,22 @@ std::string DiagnosisReport(const Diagnosis& d, const Dataset& data) {
     const SeparatingTrial& s = d.separating_trial;
     r << "\n## Confounded\n\n"
       << Join(d.confounded_with, [](const std::string& t) { return "`" + t + "`"; })
-      << " explain these trials equally well. A trial at " << Fixed(s.angle_deg, 0) << " deg with a "
-      << Fixed(s.f_max_N, 0) << " N half-sine drive over " << Fixed(s.t_end_s, 3)
-      << " s would separate them: their fitted models differ there by " << Fixed(s.depth_difference_m * 1e3, 2)
-      << " mm RMS in depth and " << Fixed(s.slip_difference_m * 1e3, 2) << " mm in slip"
-      << (s.noise_ratio > 0.0 ? " (" + Fixed(s.noise_ratio, 1) + " times the noise)" : "") << ".\n";
+      << " explain these trials equally well. ";
+    if (data.robot) {
+      r << "A hop at " << Fixed(s.angle_deg, 0) << " deg";
+      if (s.f_max_N > 0.0) r << " (a " << Fixed(s.f_max_N, 0) << " N drive over " << Fixed(s.t_end_s, 3) << " s)";
+      if (s.command_N != 0.0)
+        r << " with a leg command of " << Fixed(s.command_N, 0) << " N from " << Fixed(s.command_start_s * 1e3, 1)
+          << " to " << Fixed(s.command_end_s * 1e3, 1) << " ms after the release";
+      r << " would separate them: their fitted models differ there by " << Fixed(s.depth_difference_m * 1e3, 2)
+        << " mm RMS in the body's x and " << Fixed(s.slip_difference_m * 1e3, 2) << " mm in its height";
+    } else {
+      r << "A trial at " << Fixed(s.angle_deg, 0) << " deg with a " << Fixed(s.f_max_N, 0) << " N half-sine drive over "
+        << Fixed(s.t_end_s, 3) << " s would separate them: their fitted models differ there by "
+        << Fixed(s.depth_difference_m * 1e3, 2) << " mm RMS in depth and " << Fixed(s.slip_difference_m * 1e3, 2)
+        << " mm in slip";
+    }
+    r << (s.noise_ratio > 0.0 ? " (" + Fixed(s.noise_ratio, 1) + " times the noise)" : "") << ".\n";
   }
   r << "\n## How the verdict was reached\n\n";
   for (const std::string& line : d.reasoning) r << "- " << line << "\n";

@@ -216,6 +216,20 @@ HopSample SampleOf(const HopperDynamics& robot, RobotPhase phase) {
   return s;
 }
 
+Eigen::Vector3d FootWrenchOf(const HopSample& s) {
+  if (!s.contact.in_contact) return Eigen::Vector3d::Zero();
+  return {s.contact.f_friction_N, s.contact.n_N, s.contact.moment_So_Nm};
+}
+
+ImuReading ImuBetween(const HopSample& before, const HopSample& now, double gravity_mps2) {
+  const double dt = now.t_s - before.t_s;
+  const Vec2 a_W = dt > 0.0 ? Vec2((now.v_WBo_mps - before.v_WBo_mps) / dt) : Vec2::Zero();
+  ImuReading r;
+  r.f_B_mps2 = Rotate(-now.k.body.angle_rad, a_W + Vec2(0.0, gravity_mps2));
+  r.w_B_radps = now.w_B_radps;
+  return r;
+}
+
 HopSample Hop::Sample() const { return SampleOf(robot_, phase_); }
 
 HopSample Hop::FlightSample(double t_s) const {

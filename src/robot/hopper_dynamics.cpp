@@ -26,6 +26,13 @@ double LegSpring::Energy(double beta) const {
   return 0.5 * stiffness_Nm_per_rad * d * d;
 }
 
+double LegSpring::Torque(double beta, double betad) const {
+  const double d = beta - rest_angle_rad;
+  // Rate of the deflection's magnitude: negative while the spring relaxes.
+  const double relax = 0.5 * (1.0 - std::tanh((d >= 0.0 ? betad : -betad) / kJointFrictionRateRadps));
+  return -(1.0 - hysteresis * relax) * stiffness_Nm_per_rad * d;
+}
+
 double LegSpring::WoundAngle() const {
   return rest_angle_rad + std::sqrt(2.0 * stored_energy_J / stiffness_Nm_per_rad);
 }
@@ -36,6 +43,7 @@ void LegSpring::Validate() const {
   RequireIn("spring stiffness", stiffness_Nm_per_rad, Interval::OpenClosed(0.0, 1e4), "N m/rad");
   RequireIn("spring rest_angle", rest_angle_rad, Interval::Closed(-M_PI, M_PI), "rad");
   RequireIn("spring stored_energy", stored_energy_J, Interval::Closed(0.0, 1e4), "J");
+  RequireIn("spring hysteresis", hysteresis, Interval::Closed(0.0, 0.95), "");
 }
 
 void LegStops::Validate() const {
@@ -543,7 +551,7 @@ void HopperDynamics::Step() {
   double q_beta = 0.0;
   if (released_) {
     if (drive_ == LegDrive::kSpring) {
-      q_beta -= p_.spring.stiffness_Nm_per_rad * (beta - p_.spring.rest_angle_rad);
+      q_beta += p_.spring.Torque(beta, betad);
       leg_force_N_ = dl_dbeta != 0.0 ? q_beta / dl_dbeta : 0.0;
     } else {
       leg_force_N_ = profile_->Force(s_.t_s);

@@ -177,7 +177,7 @@ HopperSim::HopperSim(ros::NodeHandle nh, HopperSimOptions options, SimClock& clo
 void HopperSim::Advertise(ros::NodeHandle& nh, BagWriter* bag) {
   topics_ = std::make_unique<RobotTopics>(
       nh, MakeRobotFrameIds(robot_->params().model, options_.world_frame, options_.tf_prefix), robot_->params().model,
-      bag, robot_->bed() != nullptr);
+      bag, robot_->bed() != nullptr, robot_->params().gravity_mps2);
   if (options_.replay_bag.empty()) leg_sub_ = nh.subscribe("hopper/leg_command", 1000, &HopperSim::OnLegCommand, this);
 }
 

@@ -6,6 +6,7 @@
 #include <granular_hopper/LegCommand.h>
 #include <rosbag/bag.h>
 #include <rosbag/view.h>
+#include <sensor_msgs/Imu.h>
 #include <std_msgs/String.h>
 
 #include <Eigen/Geometry>
@@ -19,6 +20,7 @@
 namespace granular_hopper_ros {
 
 namespace diagnosis = granular_hopper::diagnosis;
+namespace robot = granular_hopper::robot;
 
 diagnosis::PlateRecording ReadPlateRecording(const std::string& bag_path) {
   rosbag::Bag bag;
@@ -139,6 +141,7 @@ const char* const kBodyPose = "/hopper/body_pose";
 const char* const kFootPose = "/hopper/foot_pose";
 const char* const kFootWrench = "/hopper/foot_wrench";
 const char* const kLegCommand = "/hopper/leg_command";
+const char* const kImu = "/hopper/imu";
 const char* const kKickoff = "/kickoff";
 const char* const kConfig = "/granular_hopper/config";
 
@@ -196,8 +199,8 @@ diagnosis::HopRecording ReadHopRecording(const std::string& bag_path) {
   r.source = bag_path;
   r.body_pose.topic = kBodyPose;
   r.leg_command_N.topic = kLegCommand;
-  diagnosis::Stream foot{kFootPose, {}, {}}, wrench{kFootWrench, {}, {}};
-  const std::vector<std::string> topics{kBodyPose, kFootPose, kFootWrench, kLegCommand, kKickoff, kConfig};
+  diagnosis::Stream foot{kFootPose, {}, {}}, wrench{kFootWrench, {}, {}}, imu{kImu, {}, {}};
+  const std::vector<std::string> topics{kBodyPose, kFootPose, kFootWrench, kImu, kLegCommand, kKickoff, kConfig};
   auto wrong = [&](const rosbag::MessageInstance& m, const char* expected) {
     return core::InvalidArgument("recording '" + bag_path + "': " + m.getTopic() + " (" + m.getDataType() +
                                  ", expected " + expected + ")");
@@ -220,6 +223,16 @@ diagnosis::HopRecording ReadHopRecording(const std::string& bag_path) {
       if (!c) throw wrong(m, "granular_hopper/LegCommand");
       r.leg_command_N.t_s.push_back(t_rec);
       r.leg_command_N.v.emplace_back(c->leg_force, 0.0, 0.0);
+    } else if (topic == kImu) {
+      auto u = m.instantiate<sensor_msgs::Imu>();
+      if (!u) throw wrong(m, "sensor_msgs/Imu");
+      imu.t_s.push_back(u->header.stamp.toSec());
+      try {
+        imu.v.push_back(FromImuMsg(*u).AsVector());
+      } catch (const core::InvalidArgument& e) {
+        throw core::InvalidArgument("recording '" + bag_path + "' " + kImu +
+                                    " at t = " + core::FormatShort(u->header.stamp.toSec(), 13) + " s: " + e.what());
+      }
     } else if (topic == kFootWrench) {
       auto w = m.instantiate<geometry_msgs::WrenchStamped>();
       if (!w) throw wrong(m, "geometry_msgs/WrenchStamped");
@@ -236,8 +249,8 @@ diagnosis::HopRecording ReadHopRecording(const std::string& bag_path) {
   }
   if (r.body_pose.t_s.empty()) {
     throw core::InvalidArgument("recording '" + bag_path + "' has no " + std::string(kBodyPose) +
-                                " (required for a robot hop; /kickoff too, /hopper/foot_pose, /hopper/foot_wrench "
-                                "and /hopper/leg_command optional)");
+                                " (required for a robot hop; /kickoff too, /hopper/foot_pose, /hopper/foot_wrench, "
+                                "/hopper/imu and /hopper/leg_command optional)");
   }
   if (r.kickoffs.empty()) {
     throw core::InvalidArgument("recording '" + bag_path + "' has no " + std::string(kKickoff) +
@@ -245,15 +258,17 @@ diagnosis::HopRecording ReadHopRecording(const std::string& bag_path) {
   }
   if (!foot.t_s.empty()) r.foot_pose = std::move(foot);
   if (!wrench.t_s.empty()) r.foot_wrench = std::move(wrench);
+  if (!imu.t_s.empty()) r.imu = std::move(imu);
   return r;
 }
 
-void WriteHopRecording(const std::string& bag_path, const diagnosis::HopRecording& r, const std::string& frame_id) {
+void WriteHopRecording(const std::string& bag_path, const diagnosis::HopRecording& r, const std::string& frame_id,
+                       const std::string& imu_frame_id) {
   diagnosis::Stream kicks{kKickoff, {}, {}};
   for (const auto& k : r.kickoffs) kicks.t_s.push_back(k.t_s);
   const diagnosis::Stream* k = &kicks;
   for (const diagnosis::Stream* s : {&r.body_pose, &r.leg_command_N, k, r.foot_pose ? &*r.foot_pose : nullptr,
-                                     r.foot_wrench ? &*r.foot_wrench : nullptr}) {
+                                     r.foot_wrench ? &*r.foot_wrench : nullptr, r.imu ? &*r.imu : nullptr}) {
     if (!s) continue;
     for (double t : s->t_s) StampOf(t, *s);
   }
@@ -299,6 +314,17 @@ void WriteHopRecording(const std::string& bag_path, const diagnosis::HopRecordin
       w.wrench.force.z = r.foot_wrench->v[i].y();
       w.wrench.torque.y = -r.foot_wrench->v[i].z();
       bag.Write(kFootWrench, w.header.stamp, w);
+    }
+  }
+  if (r.imu) {
+    for (std::size_t i = 0; i < r.imu->size(); ++i) {
+      std_msgs::Header h;
+      h.stamp = StampOf(r.imu->t_s[i], *r.imu);
+      h.frame_id = imu_frame_id;
+      robot::ImuReading u;
+      u.f_B_mps2 = robot::Vec2(r.imu->v[i].x(), r.imu->v[i].y());
+      u.w_B_radps = r.imu->v[i].z();
+      bag.Write(kImu, h.stamp, ToImuMsg(u, h));
     }
   }
   bag.Close();

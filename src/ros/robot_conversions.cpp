@@ -128,13 +128,33 @@ sensor_msgs::JointState ToJointStateMsg(const robot::HopSample& s, const robot::
   return m;
 }
 
+sensor_msgs::Imu ToImuMsg(const robot::ImuReading& r, const std_msgs::Header& header) {
+  sensor_msgs::Imu m;
+  m.header = header;
+  m.orientation.w = 1.0;
+  m.orientation_covariance[0] = -1.0;
+  m.linear_acceleration = XZ(r.f_B_mps2);
+  m.angular_velocity.y = -r.w_B_radps;  // counter-clockwise in x-z is a rotation about -y
+  return m;
+}
+
+robot::ImuReading FromImuMsg(const sensor_msgs::Imu& msg) {
+  robot::ImuReading r;
+  r.f_B_mps2 = Vec2(msg.linear_acceleration.x, msg.linear_acceleration.z);
+  r.w_B_radps = -msg.angular_velocity.y;
+  if (!(r.f_B_mps2.allFinite() && std::isfinite(r.w_B_radps)))
+    throw core::InvalidArgument("IMU reading (linear_acceleration x " + core::FormatNumber(r.f_B_mps2.x()) + ", z " +
+                                core::FormatNumber(r.f_B_mps2.y()) + " m/s^2, angular_velocity y " +
+                                core::FormatNumber(msg.angular_velocity.y) + " rad/s) is not finite");
+  return r;
+}
+
 geometry_msgs::WrenchStamped ToFootWrenchMsg(const robot::HopSample& s, const std_msgs::Header& header) {
   geometry_msgs::WrenchStamped m;
   m.header = header;
-  const Vec2 F(s.contact.in_contact ? s.contact.f_friction_N : 0.0, s.contact.in_contact ? s.contact.n_N : 0.0);
-  m.wrench.force = XZ(F);
-  // About the sole centre; counter-clockwise in x-z is a moment about -y.
-  if (s.contact.in_contact) m.wrench.torque.y = -s.contact.moment_So_Nm;
+  const Eigen::Vector3d w = robot::FootWrenchOf(s);
+  m.wrench.force = XZ(Vec2(w.x(), w.y()));
+  m.wrench.torque.y = -w.z();  // about the sole centre; counter-clockwise in x-z is a moment about -y
   return m;
 }
 

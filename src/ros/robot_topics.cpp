@@ -8,8 +8,9 @@
 namespace granular_hopper_ros {
 
 RobotTopics::RobotTopics(ros::NodeHandle& nh, RobotFrameIds frames, const robot::HopperModel& model, BagWriter* bag,
-                         bool with_grains)
-    : frames_(std::move(frames)), model_(model), bag_(bag) {
+                         bool with_grains, double gravity_mps2)
+    : frames_(std::move(frames)), model_(model), bag_(bag), gravity_mps2_(gravity_mps2) {
+  imu_pub_ = nh.advertise<sensor_msgs::Imu>("hopper/imu", 1000);
   tf_pub_ = nh.advertise<tf2_msgs::TFMessage>("/tf", 1000);
   joints_pub_ = nh.advertise<sensor_msgs::JointState>("joint_states", 1000);
   foot_wrench_pub_ = nh.advertise<geometry_msgs::WrenchStamped>("hopper/foot_wrench", 1000);
@@ -49,6 +50,12 @@ void RobotTopics::RecordLegCommand(const granular_hopper::LegCommand& msg, const
 void RobotTopics::PublishPose(const ros::Time& stamp, const robot::HopSample& s) {
   Send(tf_pub_, ToTfMsg(s, frames_, stamp), stamp);
   Send(joints_pub_, ToJointStateMsg(s, model_, stamp), stamp);
+  if (s.phase == robot::RobotPhase::kStanding || !imu_before_) imu_before_ = s;
+  std_msgs::Header h;
+  h.stamp = stamp;
+  h.frame_id = frames_.base;
+  Send(imu_pub_, ToImuMsg(robot::ImuBetween(*imu_before_, s, gravity_mps2_), h), stamp);
+  imu_before_ = s;
 }
 
 void RobotTopics::PublishSample(const ros::Time& stamp, const robot::HopSample& s, const robot::HopResult& result,

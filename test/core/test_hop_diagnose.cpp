@@ -21,12 +21,14 @@ const std::string kPlateConfig = std::string(GRANULAR_HOPPER_SOURCE_DIR) + "/con
 
 RobotScenario Robot() { return LoadRobotScenarioFile(kRobotConfig); }
 
-// A noise-free hop at 60 deg, standing 50 ms before its release at t = 12 s.
+// A noise-free hop at 60 deg with every stream (foot pose and wrench, IMU), standing 50 ms before its release at
+// t = 12 s.
 HopRecording CleanHop(const RobotScenario& sc, double angle_deg = 60.0, double offset_s = 12.0) {
   RecordOptions o;
   o.offset_s = offset_s;
   o.pre_samples = 50;
   o.with_terrain = true;
+  o.with_imu = true;
   return SimulateHopRecording(sc, {angle_deg, 0.0, 0.0}, o, "clean.bag");
 }
 
@@ -72,6 +74,7 @@ TEST(AlignHops, SplitsARecordingOfSeveralHopsAtTheirKickoffs) {
   }
   a.foot_pose.reset();
   a.foot_wrench.reset();
+  a.imu.reset();
   const std::vector<AlignedTrial> hops = AlignHops(a, 1e-3);
   ASSERT_EQ(hops.size(), 2u);
   EXPECT_EQ(hops[0].source, "clean.bag#1");
@@ -108,7 +111,7 @@ TEST(Resimulate, AHopRecordingOfTheModelItselfIsReproducedInEveryChannel) {
   const Dataset data = MakeDataset(AlignHops(CleanHop(sc), 1e-3));
   ASSERT_TRUE(data.robot);
   const TrialData& t = data.trials.front();
-  EXPECT_EQ(t.ids.size(), ChannelTable(true).size());  // body, foot and wrench: every channel
+  EXPECT_EQ(t.ids.size(), ChannelTable(true).size());  // body, foot, wrench and IMU: every channel
   const Resimulation sim = Resimulate(t, Model(sc));
   for (std::size_t c = 0; c < t.channels.size(); ++c) {
     const auto [lo, hi] = std::minmax_element(t.channels[c].begin(), t.channels[c].end());
@@ -233,15 +236,21 @@ TEST_P(ConcealedHopTest, IsDiagnosedRight) {
     EXPECT_TRUE(d.missing_physics.empty());
     EXPECT_TRUE(d.final_test.passes) << "a verdict that nothing is missing must pass the noise test";
   }
+  if (c.expected_verdict == "confounded") {
+    for (const std::string& t : c.confounded_terms)
+      EXPECT_NE(std::find(d.confounded_with.begin(), d.confounded_with.end(), t), d.confounded_with.end()) << t;
+    // The hop proposed to separate them is one the two readings predict apart by more than the noise.
+    EXPECT_GT(d.separating_trial.noise_ratio, 1.0);
+  }
 }
 
-// A robot case takes 30-60 s to diagnose on 2 cores: by default one of each group runs (a terrain law, a robot-side
-// effect, the null case with miscalibrated parameters, body motion only, one angle); GH_ALL_HOP_CASES=1 runs every
-// case of the table (scripts/prove_hops does too, and prints the README's table).
+// A robot case takes 20-170 s to diagnose on 2 cores: by default one of each group runs (a terrain law, a robot-side
+// effect, the null case with miscalibrated parameters, body motion and an IMU only, one angle, a confounded design);
+// GH_ALL_HOP_CASES=1 runs every case of the table (scripts/prove_hops does too, and prints the README's table).
 std::vector<std::string> CasesToRun() {
   if (const char* all = std::getenv("GH_ALL_HOP_CASES"); all && std::string(all) == "1") return HopCaseNames();
-  return {"robot_viscous_damping", "robot_linkage_friction", "robot_parameters_only", "robot_plastic_body_only",
-          "robot_one_angle"};
+  return {"robot_viscous_damping", "robot_linkage_friction", "robot_parameters_only",
+          "robot_added_mass_imu",  "robot_one_angle",        "robot_spring_hysteresis_confounded"};
 }
 
 INSTANTIATE_TEST_SUITE_P(Diagnosis, ConcealedHopTest, ::testing::ValuesIn(CasesToRun()),

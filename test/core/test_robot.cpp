@@ -217,6 +217,57 @@ TEST(HopperDynamics, LatchedRobotFallsFreely) {
   EXPECT_NEAR(robot.state().q[3], robot.params().spring.WoundAngle(), 0.0);
 }
 
+TEST(LegSpring, HysteresisReturnsItsShareLessOfWhatTheSpringStores) {
+  LegSpring spring;
+  spring.hysteresis = 0.25;
+  const double k = spring.stiffness_Nm_per_rad, b0 = 0.5, b1 = 1.0;
+  // Loaded (the deflection growing) at the full stiffness, relaxing at 0.75 of it, far from the smoothing's rate.
+  EXPECT_NEAR(spring.Torque(b1, 50.0), -k * b1, 1e-9 * k);
+  EXPECT_NEAR(spring.Torque(b1, -50.0), -0.75 * k * b1, 1e-9 * k);
+  // The same on the other side of rest (a deflection of the other sign growing is a load too).
+  EXPECT_NEAR(spring.Torque(-b1, -50.0), k * b1, 1e-9 * k);
+  EXPECT_NEAR(spring.Torque(-b1, 50.0), 0.75 * k * b1, 1e-9 * k);
+  // A loading stroke from b0 to b1 and back stores k (b1^2 - b0^2) / 2 and returns 0.75 of it (trapezoid rule).
+  double stored = 0.0, returned = 0.0;
+  const int n = 20000;
+  for (int i = 0; i < n; ++i) {
+    const double b = b0 + (b1 - b0) * (i + 0.5) / n, db = (b1 - b0) / n;
+    stored -= spring.Torque(b, 1.0 / n / 1e-6) * db;      // work done on the spring
+    returned += spring.Torque(b, -1.0 / n / 1e-6) * -db;  // work the spring does
+  }
+  EXPECT_NEAR(stored, 0.5 * k * (b1 * b1 - b0 * b0), 1e-6);
+  EXPECT_NEAR(returned / stored, 0.75, 1e-9);
+  spring.hysteresis = 1.0;
+  EXPECT_NE(ErrorOf([&] { spring.Validate(); }).find("spring hysteresis = 1 is out of range: expected [0, 0.95]"),
+            std::string::npos)
+      << ErrorOf([&] { spring.Validate(); });
+}
+
+TEST(LegSpring, OnAReleaseHysteresisIsAWeakerSpringWoundWithLess) {
+  // Released once, never loaded again in stance: a spring of hysteresis h reads as one (1 - h) as stiff wound with
+  // (1 - h) of the energy, to the take-off (the leg's bounce on its stop in flight loads it again: not compared).
+  RobotScenario h = Scenario(), w = Scenario();
+  h.spring.hysteresis = 0.2;
+  w.spring.stiffness_Nm_per_rad *= 0.8;
+  w.spring.stored_energy_J *= 0.8;
+  HopperDynamics rh(MakeHopperParams(h)), rw(MakeHopperParams(w));
+  rh.Stand(-M_PI / 6);
+  rw.Stand(-M_PI / 6);
+  rh.Release(LegDrive::kSpring);
+  rw.Release(LegDrive::kSpring);
+  HopperDynamics r0(MakeHopperParams(Scenario()));  // the spring without hysteresis
+  r0.Stand(-M_PI / 6);
+  r0.Release(LegDrive::kSpring);
+  const Vec4 q0 = rh.state().q;
+  for (int i = 0; i < 1000; ++i) rh.Step(), rw.Step(), r0.Step();  // 20 ms of the ~25 ms stance
+  // Alike but for the smoothing at the release, where the opening's rate passes through zero: 0.05 % of the stroke,
+  // against a difference of several per cent from the lossless spring.
+  const double stroke = (rh.state().q - q0).norm();
+  EXPECT_LT((rh.state().q - rw.state().q).norm(), 5e-4 * stroke);
+  EXPECT_GT((rh.state().q - r0.state().q).norm(), 2e-2 * stroke);
+  EXPECT_GT(rh.contact().n_N, 100.0);
+}
+
 TEST(HopperDynamics, TimeStepAboveTheContactLimitIsRefused) {
   RobotScenario sc = Scenario();
   sc.dt_s = 1e-3;
@@ -387,6 +438,27 @@ TEST(HopperFrames, TreePosesSitOnTheUrdfJointsAndJointPositionsRebuildThem) {
       EXPECT_NEAR((p - k.leg[i].p_m).norm(), 0.0, 1e-9) << joint->name;
     }
   }
+}
+
+TEST(Imu, ReadsGravityStandingNothingInFreeFallAndTurnsWithTheBody) {
+  HopSample a, b;
+  b.t_s = a.t_s = 0.0;
+  // Two samples at one instant: at rest, level: the specific force is +g up.
+  EXPECT_LT((ImuBetween(a, b, 9.81).f_B_mps2 - Vec2(0.0, 9.81)).norm(), 1e-12);
+  // Falling freely over 1 ms: nothing.
+  b.t_s = 1e-3;
+  a.v_WBo_mps = Vec2(0.3, 0.0);
+  b.v_WBo_mps = Vec2(0.3, -9.81e-3);
+  EXPECT_LT(ImuBetween(a, b, 9.81).f_B_mps2.norm(), 1e-9);
+  // At rest pitched nose-up by 30 deg: gravity's reaction in the body's axes, forward component positive.
+  a.v_WBo_mps = b.v_WBo_mps = Vec2::Zero();
+  b.k.body.angle_rad = M_PI / 6;
+  b.w_B_radps = 0.4;
+  const ImuReading r = ImuBetween(a, b, 9.81);
+  EXPECT_NEAR(r.f_B_mps2.x(), 9.81 * std::sin(M_PI / 6), 1e-12);
+  EXPECT_NEAR(r.f_B_mps2.y(), 9.81 * std::cos(M_PI / 6), 1e-12);
+  EXPECT_EQ(r.w_B_radps, 0.4);
+  EXPECT_EQ(r.AsVector(), Eigen::Vector3d(r.f_B_mps2.x(), r.f_B_mps2.y(), 0.4));
 }
 
 TEST(Hop, FlightKinematicsCarriesTheSettledRobotAlongTheParabolaToTouchdown) {

@@ -72,6 +72,52 @@ TEST(RecordingBag, AWrittenRecordingReadsBackExactly) {
   std::remove(path.c_str());
 }
 
+TEST(RecordingBag, AWrittenHopRecordingReadsBackWithEveryOptionalStream) {
+  namespace diagnosis = granular_hopper::diagnosis;
+  diagnosis::HopRecording r;
+  r.body_pose.topic = "/hopper/body_pose";
+  r.leg_command_N.topic = "/hopper/leg_command";
+  r.foot_pose = diagnosis::Stream{"/hopper/foot_pose", {}, {}};
+  r.foot_wrench = diagnosis::Stream{"/hopper/foot_wrench", {}, {}};
+  r.imu = diagnosis::Stream{"/hopper/imu", {}, {}};
+  r.config_yaml = "backend: rom\n";
+  diagnosis::HopKickoff k;
+  k.t_s = 1000.01;
+  k.angle_rad = 1.0;
+  k.drive = diagnosis::HopKickoff::Drive::kSpring;
+  r.kickoffs.push_back(k);
+  for (int i = 0; i < 40; ++i) {
+    const double t = 1000.0 + 1e-3 * i;
+    for (diagnosis::Stream* s : {&r.body_pose, &*r.foot_pose, &*r.foot_wrench, &*r.imu}) s->t_s.push_back(t);
+    r.body_pose.v.emplace_back(1e-3 * i, 0.2 + 1e-3 * i, 0.01 * i);  // pitch nose-up, inside (-pi, pi]
+    r.foot_pose->v.emplace_back(2e-4 * i, -1e-4 * i, -0.005 * i);
+    r.foot_wrench->v.emplace_back(-3.0 * i, 10.0 * i, 0.1 * i);
+    r.imu->v.emplace_back(0.5 * i, 9.81 + i, -0.2 * i);  // specific force x, z and pitch rate
+  }
+  r.leg_command_N.t_s = {1000.015, 1000.025};
+  r.leg_command_N.v = {{-300.0, 0.0, 0.0}, {0.0, 0.0, 0.0}};
+  const std::string path = TempBag("hop_round_trip");
+  WriteHopRecording(path, r);
+  ASSERT_TRUE(IsHopRecording(path));
+  const diagnosis::HopRecording back = ReadHopRecording(path);
+  EXPECT_EQ(back.config_yaml, r.config_yaml);
+  ASSERT_EQ(back.kickoffs.size(), 1u);
+  EXPECT_NEAR(back.kickoffs[0].t_s, k.t_s, 1e-9);
+  EXPECT_EQ(back.kickoffs[0].angle_rad, k.angle_rad);
+  ASSERT_TRUE(back.foot_pose && back.foot_wrench && back.imu);
+  for (const auto& [a, b] :
+       {std::make_pair(&r.body_pose, &back.body_pose), std::make_pair(&*r.foot_pose, &*back.foot_pose),
+        std::make_pair(&*r.foot_wrench, &*back.foot_wrench), std::make_pair(&*r.imu, &*back.imu),
+        std::make_pair(&r.leg_command_N, &back.leg_command_N)}) {
+    ASSERT_EQ(a->size(), b->size()) << a->topic;
+    for (std::size_t i = 0; i < a->size(); ++i) {
+      EXPECT_NEAR(a->t_s[i], b->t_s[i], 1e-9) << a->topic;
+      EXPECT_LT((a->v[i] - b->v[i]).norm(), 1e-12) << a->topic << " sample " << i;
+    }
+  }
+  std::remove(path.c_str());
+}
+
 TEST(RecordingBag, ANegativeStampIsRefusedAndLeavesNoBag) {
   granular_hopper::diagnosis::PlateRecording r;
   r.command_N = {"/plate/command", {-1.0, 0.0}, {Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()}};

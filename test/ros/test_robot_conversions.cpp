@@ -176,6 +176,25 @@ TEST(RobotConversions, FootWrenchStateAndMetricsCarryTheSample) {
   EXPECT_EQ(m.landing, granular_hopper::HopMetrics::LANDING_UNKNOWN);
 }
 
+TEST(RobotConversions, ImuRoundTripsWithTheRateAboutMinusYAndNoOrientation) {
+  robot::ImuReading r;
+  r.f_B_mps2 = Vec2(1.5, 9.0);
+  r.w_B_radps = 0.7;  // nose up
+  std_msgs::Header h;
+  h.frame_id = "base_link";
+  const sensor_msgs::Imu m = ToImuMsg(r, h);
+  EXPECT_EQ(m.header.frame_id, "base_link");
+  EXPECT_EQ(m.linear_acceleration.x, 1.5);
+  EXPECT_EQ(m.linear_acceleration.z, 9.0);
+  EXPECT_EQ(m.angular_velocity.y, -0.7);  // a nose-up rate turns about -y (REP 103)
+  EXPECT_EQ(m.orientation_covariance[0], -1.0);
+  const robot::ImuReading back = FromImuMsg(m);
+  EXPECT_EQ(back.AsVector(), r.AsVector());
+  sensor_msgs::Imu bad = m;
+  bad.linear_acceleration.z = std::nan("");
+  EXPECT_NE(ErrorOf([&] { FromImuMsg(bad); }).find("not finite"), std::string::npos);
+}
+
 TEST(RobotConversions, PlateMetricsLeaveEveryRobotFieldNaN) {
   const auto m = ToMsg(core::HopMetrics{}, 1, false, std_msgs::Header());
   for (double v :

@@ -16,11 +16,16 @@
 namespace granular_hopper::diagnosis {
 
 /// A plate trial to record: the half-sine drive F(t) = f_max sin(pi t / t_end) at angle_deg. A hop: kicked off at
-/// angle_deg by the robot's configured drive (the spring; a force profile is this half sine).
+/// angle_deg by the robot's configured drive (the spring; a force profile is this half sine), with a leg command of
+/// command_N held from command_start_s to command_end_s after the release (a rover controller's; negative pulls hip
+/// and foot together and loads the spring again).
 struct TrialDesign {
   double angle_deg = 90.0;
   double f_max_N = 500.0;
   double t_end_s = 0.1;
+  double command_N = 0.0;
+  double command_start_s = 0.0, command_end_s = 0.0;
+  bool has_command() const { return command_N != 0.0 && command_end_s > command_start_s; }
 };
 
 /// How a recording is written (the schema of README "Recordings").
@@ -42,6 +47,10 @@ struct RecordOptions {
   bool with_foot = true;
   double angle_sigma_rad = 0.0;
   double moment_sigma_Nm = 0.0;  // on the foot wrench's moment
+  // An IMU at the body origin (/hopper/imu, robot::ImuBetween), and its noise.
+  bool with_imu = false;
+  double imu_accel_sigma_mps2 = 0.0;
+  double imu_rate_sigma_radps = 0.0;
 };
 
 /// A scenario's trial (the "rig" of a concealed case, or a fitted model's prediction) as a recording, simulated at
@@ -84,7 +93,7 @@ std::vector<std::string> ConcealedCaseNames();
 /// the model, body motion only in some.
 std::vector<std::string> HopCaseNames();
 /// The names of one group (named, other_form, open_world, null, measurement, design, confounded; robot_named,
-/// robot_side, robot_null, robot_body_only, robot_design).
+/// robot_side, robot_confounded, robot_null, robot_body_only, robot_design).
 std::vector<std::string> ConcealedCaseNames(const std::string& group);
 bool IsHopCase(const std::string& name);
 /// The named case built on `base` (a ROM scenario of the case's kind: config/plate_rom.yaml, or

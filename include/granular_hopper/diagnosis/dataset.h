@@ -28,24 +28,23 @@ struct ChannelSpec {
 };
 /// Plate: depth (-z of the pose), slip (x), and the bed's normal (z) and tangential (x) force. Robot: the body's
 /// x (from release), height and pitch, the sole centre's slip (x from release) and sinkage (-z), and the bed's
-/// normal and tangential force and moment about the sole centre on the foot.
+/// normal and tangential force and moment about the sole centre on the foot, and an IMU's specific force (x, z of the
+/// body) and pitch rate.
 const std::vector<ChannelSpec>& ChannelTable(bool robot);
 /// Names of the plate channels: depth and slip, plus the terrain's two when the trial records its wrench.
 std::vector<std::string> ChannelNames(bool with_terrain);
 /// The plate channels of positions and (optionally) bed forces, in ChannelNames order.
 std::vector<std::vector<double>> Channels(const std::vector<Eigen::Vector3d>& position_m,
                                           const std::vector<Eigen::Vector3d>* terrain_N);
-/// The robot channels a hop records (table indices, ascending) and their series; body (x, z, pitch) per sample, the
-/// foot's pose and wrench when recorded. x channels count from where the body and the foot stood at the release.
-std::vector<std::size_t> HopChannelIds(bool with_foot, bool with_wrench);
+/// The robot channels a hop records (table indices, ascending) and their series: the body's (x, z, pitch) always;
+/// the sole centre's slip and sinkage, the foot wrench and the IMU's specific force and pitch rate when recorded.
+/// x channels count from where the body and the foot stood at the release (body_x0_m, foot_x0_m).
+std::vector<std::size_t> HopChannelIds(const AlignedHop& hop);
+std::vector<std::vector<double>> HopChannels(const AlignedHop& hop);
 /// A hop's phases from its body's motion alone (what every recording has): take-off where the body rises fastest
 /// (TakeoffIndex), a window of 5 ms either side, the flight up to the highest point, the landing after it (when the
 /// grid reaches past the highest point); all stance if it never rises. t uniform; body (x, z, pitch) per sample.
 std::vector<Phase> HopPhases(const std::vector<double>& t, const std::vector<Eigen::Vector3d>& body);
-std::vector<std::vector<double>> HopChannels(const std::vector<Eigen::Vector3d>& body,
-                                             const std::vector<Eigen::Vector3d>* foot,
-                                             const std::vector<Eigen::Vector3d>* wrench, double body_x0_m,
-                                             double foot_x0_m);
 
 /// Noise standard deviation of a uniformly sampled signal, from the median absolute third difference (robust to
 /// the few kinks of contact; a smooth signal's third difference is far below the noise at recording rates).

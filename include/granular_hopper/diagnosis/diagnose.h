@@ -105,6 +105,8 @@ struct MeasurementFault {
 /// A trial that would tell two confounded terms apart: the design on which their fitted models differ most.
 struct SeparatingTrial {
   double angle_deg = 0.0, f_max_N = 0.0, t_end_s = 0.0;  // a spring-released hop: the kick-off angle alone
+  // A hop may need a leg command from the rover's controller (a spring loaded again in stance): its force and window.
+  double command_N = 0.0, command_start_s = 0.0, command_end_s = 0.0;
   // RMS difference of the two models' predictions: of depth and slip; of a hop's body x and height.
   double depth_difference_m = 0.0, slip_difference_m = 0.0;
   double noise_ratio = 0.0;  // that difference over the recorded noise level (0 when no noise is measurable)

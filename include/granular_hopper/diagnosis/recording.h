@@ -62,7 +62,10 @@ struct HopRecording {
   Stream body_pose;                   // /hopper/body_pose: base_link
   std::optional<Stream> foot_pose;    // /hopper/foot_pose: the sole centre
   std::optional<Stream> foot_wrench;  // /hopper/foot_wrench: (F_x [N], F_z [N], moment about the sole centre [N m])
-  std::string config_yaml;            // the model it was simulated with, if it says
+  // /hopper/imu: (specific force along the body's x and z [m/s^2], pitch rate nose-up [rad/s]) of an IMU at the body
+  // origin with base_link's axes (robot::ImuBetween).
+  std::optional<Stream> imu;
+  std::string config_yaml;  // the model it was simulated with, if it says
 };
 
 /// One hop on its own uniform grid, t = 0 at its release; the grid ends at the recorded touch-down (or at the next
@@ -71,7 +74,7 @@ struct AlignedHop {
   HopKickoff kickoff;                          // its t_s is 0
   std::vector<double> command_t_s, command_N;  // leg commands since release (zero-order hold)
   std::vector<Eigen::Vector3d> body;           // per grid sample; pitch unwrapped
-  std::optional<std::vector<Eigen::Vector3d>> foot, foot_wrench;
+  std::optional<std::vector<Eigen::Vector3d>> foot, foot_wrench, imu;
   // Where the body and the sole centre stood at the release (x [m]): the mean over the standing samples of the
   // last 0.1 s before it, so that a single noisy sample does not offset the slip of the whole hop.
   double body_x0_m = 0.0, foot_x0_m = 0.0;

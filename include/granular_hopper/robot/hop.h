@@ -71,6 +71,22 @@ struct HopSample {
 /// The robot's current instant (standing, or any step of a hop) tagged with its phase.
 HopSample SampleOf(const HopperDynamics& robot, RobotPhase phase);
 
+/// The bed's wrench on the foot at a sample, as the robot's recordings carry it: (F_x [N], F_z [N], moment about the
+/// sole centre counter-clockwise in x-z [N m]), world axes; zero off the bed.
+Eigen::Vector3d FootWrenchOf(const HopSample& s);
+
+/// What an IMU at the body origin with the body's axes (base_link) reads at a sample: the specific force
+/// f_B = R_BW (a_WBo - g_W) averaged over the interval since the sample before (an accelerometer's output is the
+/// mean over its sample period, which also spares it the contact's step-to-step jitter), and the pitch rate
+/// (counter-clockwise in x-z, nose up). Two samples at one instant read as at rest in acceleration.
+struct ImuReading {
+  Vec2 f_B_mps2 = Vec2::Zero();  // x forward, z up, of the body
+  double w_B_radps = 0.0;
+  /// As the recordings carry it: (f_x [m/s^2], f_z [m/s^2], pitch rate [rad/s]).
+  Eigen::Vector3d AsVector() const { return {f_B_mps2.x(), f_B_mps2.y(), w_B_radps}; }
+};
+ImuReading ImuBetween(const HopSample& before, const HopSample& now, double gravity_mps2);
+
 /// Steps a hop one physics step at a time (the ROS node publishes between steps); SimulateHop runs it through.
 class Hop {
  public:

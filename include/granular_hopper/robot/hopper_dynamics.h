@@ -35,14 +35,21 @@ namespace granular_hopper::robot {
 using Vec4 = Eigen::Matrix<double, 4, 1>;
 
 /// Torsion spring at the hip on the leg's half-opening: U = k (beta - beta_rest)^2 / 2, wound to stored_energy.
+/// A spring with hysteresis h returns (1 - h) of what it stores: it pushes with (1 - h) k (beta - beta_rest) while it
+/// relaxes and with the full k while it is loaded (smoothed over kJointFrictionRateRadps of the deflection's rate).
+/// The loss shows only when the spring is loaded during a hop: on a release alone it is the same as a spring
+/// (1 - h) as stiff wound with (1 - h) of the energy.
 struct LegSpring {
   double stiffness_Nm_per_rad = 25.0;
   double rest_angle_rad = 0.0;
   double stored_energy_J = 20.0;
+  double hysteresis = 0.0;  // share of the stored energy the relaxing stroke does not return, [0, 0.95]
   double Energy(double beta_rad) const;
+  /// Its torque on the opening at beta moving at betad [N m].
+  double Torque(double beta_rad, double betad_radps) const;
   /// Half-opening at which the spring holds stored_energy_J (compressed side of rest).
   double WoundAngle() const;
-  /// Throws InvalidArgument naming the field (negative energy, non-positive stiffness).
+  /// Throws InvalidArgument naming the field (negative energy, non-positive stiffness, hysteresis out of range).
   void Validate() const;
 };
 

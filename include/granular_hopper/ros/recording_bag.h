@@ -23,13 +23,15 @@ void WritePlateRecording(const std::string& bag_path, const granular_hopper::dia
 bool IsHopRecording(const std::string& bag_path);
 
 /// Reads a robot recording (README "Recordings"): /hopper/body_pose required, /kickoff (each hop's release at its
-/// record time), /hopper/foot_pose, /hopper/foot_wrench, /hopper/leg_command (at their record times) and
-/// /granular_hopper/config optional. Poses become planar (x, z, pitch): the pitch is the angle of the pose's x axis
-/// in the x-z plane, so a small roll or yaw of a real rig's pose does not refuse it. Throws like ReadPlateRecording.
+/// record time), /hopper/foot_pose, /hopper/foot_wrench, /hopper/imu (sensor_msgs/Imu in base_link's axes),
+/// /hopper/leg_command (at their record times) and /granular_hopper/config optional. Poses become planar (x, z, pitch):
+/// the pitch is the angle of the pose's x axis in the x-z plane, so a small roll or yaw of a real rig's pose does not
+/// refuse it. Throws like ReadPlateRecording.
 granular_hopper::diagnosis::HopRecording ReadHopRecording(const std::string& bag_path);
 
-/// Writes a robot recording in the same schema (record time = header stamp, the release at the kick-off's time).
+/// Writes a robot recording in the same schema (record time = header stamp, the release at the kick-off's time):
+/// poses and the foot wrench in frame_id, the IMU in imu_frame_id.
 void WriteHopRecording(const std::string& bag_path, const granular_hopper::diagnosis::HopRecording& recording,
-                       const std::string& frame_id = "world");
+                       const std::string& frame_id = "world", const std::string& imu_frame_id = "base_link");
 
 }  // namespace granular_hopper_ros

@@ -15,6 +15,7 @@
 #include <granular_hopper/HopperState.h>
 #include <granular_hopper/KickoffProfile.h>
 #include <granular_hopper/LegCommand.h>
+#include <sensor_msgs/Imu.h>
 #include <sensor_msgs/JointState.h>
 #include <tf2_msgs/TFMessage.h>
 
@@ -55,6 +56,12 @@ tf2_msgs::TFMessage ToTfMsg(const robot::HopSample& s, const RobotFrameIds& fram
 /// The URDF joints of the leg's tree (positions only: the loop closures are not joints a tree can hold).
 sensor_msgs::JointState ToJointStateMsg(const robot::HopSample& s, const robot::HopperModel& model,
                                         const ros::Time& stamp);
+/// An IMU reading in the body's axes (header.frame_id: base_link): specific force in linear_acceleration (x, z), the
+/// pitch rate in angular_velocity (about y: a nose-up rate is negative), no orientation (covariance[0] = -1, REP 145).
+sensor_msgs::Imu ToImuMsg(const robot::ImuReading& r, const std_msgs::Header& header);
+/// The planar part of an IMU message (y of the force and x, z of the rate are out of the plane and not used). Throws
+/// core::InvalidArgument if it is not finite.
+robot::ImuReading FromImuMsg(const sensor_msgs::Imu& msg);
 /// Force the bed exerts on the foot, world axes, and its moment about the sole centre (header.frame_id: world).
 geometry_msgs::WrenchStamped ToFootWrenchMsg(const robot::HopSample& s, const std_msgs::Header& header);
 /// The same wrench in the sole frame (header.frame_id should be RobotFrameIds::sole): force in the foot's axes, so
