@@ -7,6 +7,7 @@
 #include "granular_hopper/core/errors.h"
 #include "granular_hopper/core/plate_trial.h"
 #include "granular_hopper/robot/hop.h"
+#include "granular_hopper/robot/hopper_frames.h"
 
 namespace granular_hopper::diagnosis {
 
@@ -127,6 +128,8 @@ Resimulation ResimulateHop(const TrialData& trial, const RobotScenario& sc, robo
   if (h.foot) m.foot.emplace();
   if (h.foot_wrench) m.foot_wrench.emplace();
   if (h.imu) m.imu.emplace();
+  if (h.leg_joint) m.leg_joint.emplace();
+  const robot::HopperModel& urdf = robot.params().model;
   Resimulation out;  // position_m: the sole centre, for the discovery's foot states
   std::optional<robot::HopSample> before;
   for (double t : trial.aligned.t_s) {
@@ -141,6 +144,12 @@ Resimulation ResimulateHop(const TrialData& trial, const RobotScenario& sc, robo
     if (m.foot) m.foot->emplace_back(s.k.p_W_sole_centre.x(), s.k.p_W_sole_centre.y(), s.k.sole_angle_rad);
     if (m.foot_wrench) m.foot_wrench->push_back(robot::FootWrenchOf(s));
     if (m.imu) m.imu->push_back(robot::ImuBetween(before ? *before : s, s, g).AsVector());
+    if (m.leg_joint) {
+      // As /joint_states carries it (wrapped to (-pi, pi]), unwrapped as the recording is.
+      double q = robot::JointPositions(urdf, s.k)[0];
+      if (!m.leg_joint->empty()) q += 2.0 * M_PI * std::round((m.leg_joint->back() - q) / (2.0 * M_PI));
+      m.leg_joint->push_back(q);
+    }
     out.position_m.emplace_back(s.k.p_W_sole_centre.x(), 0.0, s.k.p_W_sole_centre.y());
     before = s;
   }

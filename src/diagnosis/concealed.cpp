@@ -15,6 +15,7 @@
 #include "granular_hopper/diagnosis/recalibrate.h"
 #include "granular_hopper/diagnosis/report.h"
 #include "granular_hopper/robot/hop.h"
+#include "granular_hopper/robot/hopper_frames.h"
 
 namespace granular_hopper::diagnosis {
 
@@ -95,10 +96,13 @@ HopRecording SimulateHopRecording(const RobotScenario& scenario, const TrialDesi
   if (o.with_imu) r.imu = Stream{"/hopper/imu", {}, {}};
   core::RequireIn("IMU acceleration noise sigma", o.imu_accel_sigma_mps2, core::Interval::NonNegative(), "m/s^2");
   core::RequireIn("IMU rate noise sigma", o.imu_rate_sigma_radps, core::Interval::NonNegative(), "rad/s");
-  std::mt19937 rng(o.seed), imu_rng(o.seed + 7919u);
+  std::mt19937 rng(o.seed), onboard_rng(o.seed + 7919u);  // poses and wrench; IMU and joints
   std::normal_distribution<double> unit(0.0, 1.0);
   const double g = robot.params().gravity_mps2;
   std::optional<robot::HopSample> before;  // the IMU's previous sample
+  const robot::HopperModel& urdf = robot.params().model;
+  std::vector<std::string> joint_names;  // every joint of the leg's tree, as the simulator publishes them
+  if (o.with_joints) joint_names.assign(urdf.names.joints.begin(), urdf.names.joints.end());
   const auto delay = static_cast<std::size_t>(std::llround(o.pose_delay_s / o.period_s));
   std::vector<std::pair<Eigen::Vector3d, Eigen::Vector3d>> true_poses;  // body, foot, for the delayed pose streams
   auto record = [&](double t, const robot::HopSample& s) {
@@ -122,9 +126,16 @@ HopRecording SimulateHopRecording(const RobotScenario& scenario, const TrialDesi
                                                                           o.terrain_sigma_N * u[7],
                                                                           o.moment_sigma_Nm * u[8]));
     }
+    // The rover's own sensors draw from their own noise stream: recordings without them keep the noise they had.
+    const auto q = robot::JointPositions(urdf, s.k);
+    for (std::size_t j = 0; j < joint_names.size(); ++j) {
+      Stream& js = r.joints[joint_names[j]];
+      js.topic = "/joint_states";
+      js.t_s.push_back(t);
+      js.v.emplace_back(q[j] + o.joint_sigma_rad * unit(onboard_rng), 0.0, 0.0);
+    }
     if (r.imu) {
-      // Its own noise stream: recordings without an IMU keep the noise they had.
-      const double a = unit(imu_rng), b = unit(imu_rng), w = unit(imu_rng);
+      const double a = unit(onboard_rng), b = unit(onboard_rng), w = unit(onboard_rng);
       r.imu->t_s.push_back(t);
       r.imu->v.push_back(
           robot::ImuBetween(before ? *before : s, s, g).AsVector() +
@@ -695,6 +706,17 @@ const std::vector<CaseSpec>& CaseTable() {
          c.truth_values["added_mass.mass_per_depth"] = 8.0;
          HideLaw(c, "added_mass");
          WithImu(c);
+       },
+       true},
+      {"robot_linkage_damping_onboard", "robot_body_only",
+       [](ConcealedCase& c) {
+         HideRobotTerm(c, "robot.joint.damping", 0.05, "tau = -c dbeta/dt on the leg's opening, c = 0.05 N m s/rad");
+         WithImu(c);
+         c.record.with_joints = true;
+         c.record.joint_sigma_rad = 1.5e-3;
+         c.concealment[0] =
+             "a rover's own sensors: the body's pose, an IMU (0.2 m/s^2, 0.01 rad/s) and the leg's joint encoders "
+             "(/joint_states, 1.5 mrad), no foot pose or force";
        },
        true},
       {"robot_consistent_imu", "robot_body_only",

@@ -61,7 +61,8 @@ const std::vector<ChannelSpec>& ChannelTable(bool robot) {
                                             {"foot_moment", "N m", false},
                                             {"imu_accel_x", "m/s^2", false},
                                             {"imu_accel_z", "m/s^2", false},
-                                            {"imu_pitch_rate", "rad/s", false}};
+                                            {"imu_pitch_rate", "rad/s", false},
+                                            {"leg_joint", "rad", false}};
   return robot ? hop : plate;
 }
 
@@ -70,6 +71,7 @@ std::vector<std::size_t> HopChannelIds(const AlignedHop& h) {
   if (h.foot) ids.insert(ids.end(), {3, 4});
   if (h.foot_wrench) ids.insert(ids.end(), {5, 6, 7});
   if (h.imu) ids.insert(ids.end(), {8, 9, 10});
+  if (h.leg_joint) ids.push_back(11);
   return ids;
 }
 
@@ -93,6 +95,7 @@ std::vector<std::vector<double>> HopChannels(const AlignedHop& h) {
     if (h.imu) {
       for (int k = 0; k < 3; ++k) c[j++].push_back((*h.imu)[i][k]);
     }
+    if (h.leg_joint) c[j++].push_back((*h.leg_joint)[i]);
   }
   return c;
 }

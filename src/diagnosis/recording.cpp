@@ -72,12 +72,14 @@ std::vector<Eigen::Vector3d> Resample(const Stream& s, const std::vector<double>
       throw InvalidArgument(Where(source, s.topic) + ": t = " + Stamp(t) + " s is outside the recorded span [" +
                             Stamp(s.t_s.front()) + ", " + Stamp(s.t_s.back()) + "] s");
     }
-    while (k + 1 < s.size() && s.t_s[k + 1] < t) ++k;
-    if (k + 1 >= s.size() || s.t_s[k + 1] == s.t_s[k]) {
+    // Of samples at one stamp the last is the newest (the simulator publishes the standing robot and the released one
+    // at the release's stamp): k is the last sample at or before t.
+    while (k + 1 < s.size() && s.t_s[k + 1] <= t) ++k;
+    if (k + 1 >= s.size() || s.t_s[k] == t) {
       out.push_back(s.v[k]);
       continue;
     }
-    // t lies in [t_k, t_k+1] here.
+    // t lies in (t_k, t_k+1) here.
     const double a = (t - s.t_s[k]) / (s.t_s[k + 1] - s.t_s[k]);
     out.push_back((1.0 - a) * s.v[k] + a * s.v[k + 1]);
   }
@@ -127,11 +129,12 @@ namespace granular_hopper::diagnosis {
 namespace {
 
 // Planar angles read from quaternions wrap at +-pi; a body that turns past it in flight must not jump by 2 pi.
-void UnwrapAngle(Stream& s) {
+// Component k of each value is the angle.
+void UnwrapAngle(Stream& s, int k = 2) {
   for (std::size_t i = 1; i < s.size(); ++i) {
-    double d = s.v[i].z() - s.v[i - 1].z();
-    while (d > M_PI) d -= 2.0 * M_PI, s.v[i].z() -= 2.0 * M_PI;
-    while (d < -M_PI) d += 2.0 * M_PI, s.v[i].z() += 2.0 * M_PI;
+    double d = s.v[i][k] - s.v[i - 1][k];
+    while (d > M_PI) d -= 2.0 * M_PI, s.v[i][k] -= 2.0 * M_PI;
+    while (d < -M_PI) d += 2.0 * M_PI, s.v[i][k] += 2.0 * M_PI;
   }
 }
 
@@ -195,7 +198,8 @@ std::size_t TakeoffIndex(const std::vector<double>& t_s, const std::vector<Eigen
   return takeoff;
 }
 
-std::vector<AlignedTrial> AlignHops(const HopRecording& r, double dt_s, std::size_t min_samples, double max_flight_s) {
+std::vector<AlignedTrial> AlignHops(const HopRecording& r, double dt_s, std::size_t min_samples, double max_flight_s,
+                                    const std::string& leg_joint) {
   core::RequireIn("alignment grid step", dt_s, core::Interval::Positive(), "s");
   core::RequireIn("flight kept after take-off", max_flight_s,
                   core::Interval{0.0, std::numeric_limits<double>::infinity(), true, false}, "s");
@@ -208,6 +212,19 @@ std::vector<AlignedTrial> AlignHops(const HopRecording& r, double dt_s, std::siz
   if (foot) ValidateStream(*foot, r.source, min_samples), UnwrapAngle(*foot);
   if (wrench) ValidateStream(*wrench, r.source, min_samples);
   if (imu) ValidateStream(*imu, r.source, min_samples);
+  std::optional<Stream> joint;
+  if (!r.joints.empty()) {
+    const auto it = r.joints.find(leg_joint);
+    if (it == r.joints.end()) {
+      std::string names;
+      for (const auto& [name, s] : r.joints) names += (names.empty() ? "" : ", ") + name;
+      throw InvalidArgument("'" + r.source + "' /joint_states has no joint '" + leg_joint +
+                            "' (the model's first leg joint); it has " + names);
+    }
+    joint = it->second;
+    ValidateStream(*joint, r.source, min_samples);
+    UnwrapAngle(*joint, 0);
+  }
   ValidateStream(r.leg_command_N, r.source, 0);
   for (std::size_t k = 1; k < r.kickoffs.size(); ++k) {
     if (!(r.kickoffs[k].t_s > r.kickoffs[k - 1].t_s))
@@ -228,7 +245,7 @@ std::vector<AlignedTrial> AlignHops(const HopRecording& r, double dt_s, std::siz
     double end = body.t_s.back();
     std::string ends = body.topic;  // the stream that ends first, for the message
     if (k + 1 < r.kickoffs.size()) end = std::min(end, r.kickoffs[k + 1].t_s - 0.5 * dt_s);
-    for (const std::optional<Stream>* s : {&foot, &wrench, &imu}) {
+    for (const std::optional<Stream>* s : {&foot, &wrench, &imu, &joint}) {
       if (!*s) continue;
       if ((*s)->t_s.front() > t0)
         throw InvalidArgument(Where(r.source, (*s)->topic) + " starts at " + Stamp((*s)->t_s.front()) +
@@ -268,6 +285,10 @@ std::vector<AlignedTrial> AlignHops(const HopRecording& r, double dt_s, std::siz
     if (foot) h.foot = Resample(*foot, grid, r.source), h.foot_x0_m = StandingX(*foot, t0);
     if (wrench) h.foot_wrench = Resample(*wrench, grid, r.source);
     if (imu) h.imu = Resample(*imu, grid, r.source);
+    if (joint) {
+      h.leg_joint.emplace();
+      for (const Eigen::Vector3d& q : Resample(*joint, grid, r.source)) h.leg_joint->push_back(q.x());
+    }
     a.t_s.resize(n);
     for (std::size_t i = 0; i < n; ++i) a.t_s[i] = static_cast<double>(i) * dt_s;
     // The flight kept: up to max_flight_s after the take-off (never fewer than min_samples in all).
@@ -281,6 +302,7 @@ std::vector<AlignedTrial> AlignHops(const HopRecording& r, double dt_s, std::siz
         if (h.foot) h.foot->resize(keep);
         if (h.foot_wrench) h.foot_wrench->resize(keep);
         if (h.imu) h.imu->resize(keep);
+        if (h.leg_joint) h.leg_joint->resize(keep);
         h.command_t_s.erase(std::upper_bound(h.command_t_s.begin(), h.command_t_s.end(), a.t_s.back()),
                             h.command_t_s.end());
         h.command_N.resize(h.command_t_s.size());

@@ -7,6 +7,7 @@
 #include <rosbag/bag.h>
 #include <rosbag/view.h>
 #include <sensor_msgs/Imu.h>
+#include <sensor_msgs/JointState.h>
 #include <std_msgs/String.h>
 
 #include <Eigen/Geometry>
@@ -142,6 +143,7 @@ const char* const kFootPose = "/hopper/foot_pose";
 const char* const kFootWrench = "/hopper/foot_wrench";
 const char* const kLegCommand = "/hopper/leg_command";
 const char* const kImu = "/hopper/imu";
+const char* const kJointStates = "/joint_states";
 const char* const kKickoff = "/kickoff";
 const char* const kConfig = "/granular_hopper/config";
 
@@ -200,7 +202,8 @@ diagnosis::HopRecording ReadHopRecording(const std::string& bag_path) {
   r.body_pose.topic = kBodyPose;
   r.leg_command_N.topic = kLegCommand;
   diagnosis::Stream foot{kFootPose, {}, {}}, wrench{kFootWrench, {}, {}}, imu{kImu, {}, {}};
-  const std::vector<std::string> topics{kBodyPose, kFootPose, kFootWrench, kImu, kLegCommand, kKickoff, kConfig};
+  const std::vector<std::string> topics{kBodyPose,    kFootPose,   kFootWrench, kImu,
+                                        kJointStates, kLegCommand, kKickoff,    kConfig};
   auto wrong = [&](const rosbag::MessageInstance& m, const char* expected) {
     return core::InvalidArgument("recording '" + bag_path + "': " + m.getTopic() + " (" + m.getDataType() +
                                  ", expected " + expected + ")");
@@ -223,6 +226,20 @@ diagnosis::HopRecording ReadHopRecording(const std::string& bag_path) {
       if (!c) throw wrong(m, "granular_hopper/LegCommand");
       r.leg_command_N.t_s.push_back(t_rec);
       r.leg_command_N.v.emplace_back(c->leg_force, 0.0, 0.0);
+    } else if (topic == kJointStates) {
+      auto j = m.instantiate<sensor_msgs::JointState>();
+      if (!j) throw wrong(m, "sensor_msgs/JointState");
+      const double t = j->header.stamp.toSec();
+      if (j->position.size() != j->name.size())
+        throw core::InvalidArgument("recording '" + bag_path + "' " + kJointStates +
+                                    " at t = " + core::FormatShort(t, 13) + " s: " + std::to_string(j->name.size()) +
+                                    " names but " + std::to_string(j->position.size()) + " positions");
+      for (std::size_t i = 0; i < j->name.size(); ++i) {
+        diagnosis::Stream& js = r.joints[j->name[i]];
+        js.topic = std::string(kJointStates) + " " + j->name[i];
+        js.t_s.push_back(t);
+        js.v.emplace_back(j->position[i], 0.0, 0.0);
+      }
     } else if (topic == kImu) {
       auto u = m.instantiate<sensor_msgs::Imu>();
       if (!u) throw wrong(m, "sensor_msgs/Imu");
@@ -250,7 +267,7 @@ diagnosis::HopRecording ReadHopRecording(const std::string& bag_path) {
   if (r.body_pose.t_s.empty()) {
     throw core::InvalidArgument("recording '" + bag_path + "' has no " + std::string(kBodyPose) +
                                 " (required for a robot hop; /kickoff too, /hopper/foot_pose, /hopper/foot_wrench, "
-                                "/hopper/imu and /hopper/leg_command optional)");
+                                "/hopper/imu, /joint_states and /hopper/leg_command optional)");
   }
   if (r.kickoffs.empty()) {
     throw core::InvalidArgument("recording '" + bag_path + "' has no " + std::string(kKickoff) +
@@ -271,6 +288,9 @@ void WriteHopRecording(const std::string& bag_path, const diagnosis::HopRecordin
                                      r.foot_wrench ? &*r.foot_wrench : nullptr, r.imu ? &*r.imu : nullptr}) {
     if (!s) continue;
     for (double t : s->t_s) StampOf(t, *s);
+  }
+  for (const auto& [name, js] : r.joints) {
+    for (double t : js.t_s) StampOf(t, js);
   }
   BagWriter bag(bag_path);
   if (!r.config_yaml.empty() && !r.body_pose.t_s.empty()) {
@@ -314,6 +334,15 @@ void WriteHopRecording(const std::string& bag_path, const diagnosis::HopRecordin
       w.wrench.force.z = r.foot_wrench->v[i].y();
       w.wrench.torque.y = -r.foot_wrench->v[i].z();
       bag.Write(kFootWrench, w.header.stamp, w);
+    }
+  }
+  for (const auto& [name, js] : r.joints) {
+    for (std::size_t i = 0; i < js.size(); ++i) {
+      sensor_msgs::JointState m;
+      m.header.stamp = StampOf(js.t_s[i], js);
+      m.name = {name};
+      m.position = {js.v[i].x()};
+      bag.Write(kJointStates, m.header.stamp, m);
     }
   }
   if (r.imu) {

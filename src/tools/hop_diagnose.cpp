@@ -116,12 +116,13 @@ int Run(int argc, char** argv) {
     options.Validate();
 
     // Plate trials (one per bag) or robot hops (one per kick-off in each bag), by what the bags record.
+    // Hops are aligned once the model is known: it names the leg's joint a /joint_states is read for.
     std::string config_yaml;
+    std::vector<diagnosis::HopRecording> hops;
     for (const std::string& b : bags) {
       if (granular_hopper_ros::IsHopRecording(b)) {
-        const diagnosis::HopRecording r = granular_hopper_ros::ReadHopRecording(b);
-        for (auto& t : diagnosis::AlignHops(r, dt_s, 10, flight_s)) trials.push_back(std::move(t));
-        if (config_yaml.empty()) config_yaml = r.config_yaml;
+        hops.push_back(granular_hopper_ros::ReadHopRecording(b));
+        if (config_yaml.empty()) config_yaml = hops.back().config_yaml;
       } else {
         const diagnosis::PlateRecording r = granular_hopper_ros::ReadPlateRecording(b);
         trials.push_back(diagnosis::Align(r, dt_s));
@@ -142,6 +143,11 @@ int Run(int argc, char** argv) {
     if (model.backend() != "rom") {
       throw core::InvalidArgument("model '" + model_path + "' has backend: " + model.backend() +
                                   "; the diagnosis fits the reduced-order model, expected backend: rom");
+    }
+    for (const diagnosis::HopRecording& r : hops) {
+      const std::string joint =
+          model.IsRobot() ? model.robot_params().model.names.joints[0] : diagnosis::kDefaultLegJoint;
+      for (auto& t : diagnosis::AlignHops(r, dt_s, 10, flight_s, joint)) trials.push_back(std::move(t));
     }
     if (trials.front().hop.has_value() != model.IsRobot()) {
       throw core::InvalidArgument(

@@ -21,14 +21,15 @@ const std::string kPlateConfig = std::string(GRANULAR_HOPPER_SOURCE_DIR) + "/con
 
 RobotScenario Robot() { return LoadRobotScenarioFile(kRobotConfig); }
 
-// A noise-free hop at 60 deg with every stream (foot pose and wrench, IMU), standing 50 ms before its release at
-// t = 12 s.
+// A noise-free hop at 60 deg with every stream (foot pose and wrench, IMU, joints), standing 50 ms before its release
+// at t = 12 s.
 HopRecording CleanHop(const RobotScenario& sc, double angle_deg = 60.0, double offset_s = 12.0) {
   RecordOptions o;
   o.offset_s = offset_s;
   o.pre_samples = 50;
   o.with_terrain = true;
   o.with_imu = true;
+  o.with_joints = true;
   return SimulateHopRecording(sc, {angle_deg, 0.0, 0.0}, o, "clean.bag");
 }
 
@@ -75,6 +76,7 @@ TEST(AlignHops, SplitsARecordingOfSeveralHopsAtTheirKickoffs) {
   a.foot_pose.reset();
   a.foot_wrench.reset();
   a.imu.reset();
+  a.joints.clear();
   const std::vector<AlignedTrial> hops = AlignHops(a, 1e-3);
   ASSERT_EQ(hops.size(), 2u);
   EXPECT_EQ(hops[0].source, "clean.bag#1");
@@ -104,6 +106,14 @@ TEST(AlignHops, RefusesWhatCannotBeAligned) {
   HopRecording nan = r;
   nan.body_pose.v[60].y() = std::nan("");
   EXPECT_THROW(AlignHops(nan, 1e-3), core::InvalidArgument);
+  // Joints recorded, but not the one the model's leg turns at: named, with those there are.
+  try {
+    AlignHops(r, 1e-3, 10, kDefaultFlightS, "leg_pivot");
+    FAIL() << "joints without the model's leg joint must be refused";
+  } catch (const core::InvalidArgument& e) {
+    EXPECT_NE(std::string(e.what()).find("/joint_states has no joint 'leg_pivot'"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("hip"), std::string::npos) << e.what();
+  }
 }
 
 TEST(Resimulate, AHopRecordingOfTheModelItselfIsReproducedInEveryChannel) {
@@ -111,7 +121,7 @@ TEST(Resimulate, AHopRecordingOfTheModelItselfIsReproducedInEveryChannel) {
   const Dataset data = MakeDataset(AlignHops(CleanHop(sc), 1e-3));
   ASSERT_TRUE(data.robot);
   const TrialData& t = data.trials.front();
-  EXPECT_EQ(t.ids.size(), ChannelTable(true).size());  // body, foot, wrench and IMU: every channel
+  EXPECT_EQ(t.ids.size(), ChannelTable(true).size());  // body, foot, wrench, IMU and joint: every channel
   const Resimulation sim = Resimulate(t, Model(sc));
   for (std::size_t c = 0; c < t.channels.size(); ++c) {
     const auto [lo, hi] = std::minmax_element(t.channels[c].begin(), t.channels[c].end());

@@ -81,5 +81,16 @@ TEST(Recording, ResampleRefusesTimesOutsideTheRecording) {
   EXPECT_NE(ErrorOf([&] { Align(r, 0.0); }).find("alignment grid step = 0 s"), std::string::npos);
 }
 
+TEST(Recording, ResampleTakesTheNewestOfSamplesAtOneStamp) {
+  // A standing robot and the released one published at the release's stamp: the grid reads the released one.
+  const Stream s{"/joint_states hip", {0.0, 1.0, 1.0, 2.0}, {{5.0, 0, 0}, {6.0, 0, 0}, {8.0, 0, 0}, {10.0, 0, 0}}};
+  const std::vector<Eigen::Vector3d> v = Resample(s, {0.0, 0.5, 1.0, 1.5, 2.0}, "test");
+  EXPECT_EQ(v[0].x(), 5.0);
+  EXPECT_EQ(v[1].x(), 5.5);
+  EXPECT_EQ(v[2].x(), 8.0);
+  EXPECT_EQ(v[3].x(), 9.0);
+  EXPECT_EQ(v[4].x(), 10.0);
+}
+
 }  // namespace
 }  // namespace granular_hopper::diagnosis

@@ -38,10 +38,12 @@ class RobotDiagnoseSimBag(unittest.TestCase):
         self.assertEqual([t["kind"] for t in d["trials"]], ["hop", "hop"])
         self.assertAlmostEqual(d["trials"][0]["angle_deg"], 45.0, places=6)
         self.assertAlmostEqual(d["trials"][1]["angle_deg"], 70.0, places=6)
-        # The simulator's bag records the foot's pose and wrench and the body's IMU: every robot channel is diagnosed.
+        # The simulator's bag records the foot's pose and wrench, the body's IMU and the joints: every robot channel
+        # is diagnosed.
         self.assertIn("foot_moment", d["trials"][0]["channels"])
         self.assertIn("imu_accel_z", d["trials"][0]["channels"])
         self.assertIn("imu_pitch_rate", d["trials"][0]["channels"])
+        self.assertIn("leg_joint", d["trials"][0]["channels"])
         self.assertIn("robot.spring.stiffness", d["recalibrated"])
         # The model the tool writes is a robot config the simulator runs.
         p = subprocess.run(["roslaunch", "granular_hopper", "hop.launch", "robot:=true", "record:=false",

@@ -94,6 +94,11 @@ TEST(RecordingBag, AWrittenHopRecordingReadsBackWithEveryOptionalStream) {
     r.foot_wrench->v.emplace_back(-3.0 * i, 10.0 * i, 0.1 * i);
     r.imu->v.emplace_back(0.5 * i, 9.81 + i, -0.2 * i);  // specific force x, z and pitch rate
   }
+  for (const char* name : {"hip", "knee_joint"}) {
+    diagnosis::Stream& j = r.joints[name];
+    j.topic = "/joint_states";
+    for (int i = 0; i < 40; ++i) j.t_s.push_back(1000.0 + 1e-3 * i), j.v.emplace_back(0.3 - 0.01 * i, 0.0, 0.0);
+  }
   r.leg_command_N.t_s = {1000.015, 1000.025};
   r.leg_command_N.v = {{-300.0, 0.0, 0.0}, {0.0, 0.0, 0.0}};
   const std::string path = TempBag("hop_round_trip");
@@ -105,10 +110,13 @@ TEST(RecordingBag, AWrittenHopRecordingReadsBackWithEveryOptionalStream) {
   EXPECT_NEAR(back.kickoffs[0].t_s, k.t_s, 1e-9);
   EXPECT_EQ(back.kickoffs[0].angle_rad, k.angle_rad);
   ASSERT_TRUE(back.foot_pose && back.foot_wrench && back.imu);
+  ASSERT_EQ(back.joints.size(), 2u);
   for (const auto& [a, b] :
        {std::make_pair(&r.body_pose, &back.body_pose), std::make_pair(&*r.foot_pose, &*back.foot_pose),
         std::make_pair(&*r.foot_wrench, &*back.foot_wrench), std::make_pair(&*r.imu, &*back.imu),
-        std::make_pair(&r.leg_command_N, &back.leg_command_N)}) {
+        std::make_pair(&r.leg_command_N, &back.leg_command_N),
+        std::make_pair(&r.joints.at("hip"), &back.joints.at("hip")),
+        std::make_pair(&r.joints.at("knee_joint"), &back.joints.at("knee_joint"))}) {
     ASSERT_EQ(a->size(), b->size()) << a->topic;
     for (std::size_t i = 0; i < a->size(); ++i) {
       EXPECT_NEAR(a->t_s[i], b->t_s[i], 1e-9) << a->topic;

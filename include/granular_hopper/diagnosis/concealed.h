@@ -51,6 +51,9 @@ struct RecordOptions {
   bool with_imu = false;
   double imu_accel_sigma_mps2 = 0.0;
   double imu_rate_sigma_radps = 0.0;
+  // The leg's joint positions (/joint_states, every joint of the URDF tree), and their noise [rad].
+  bool with_joints = false;
+  double joint_sigma_rad = 0.0;
 };
 
 /// A scenario's trial (the "rig" of a concealed case, or a fitted model's prediction) as a recording, simulated at

@@ -28,8 +28,8 @@ struct ChannelSpec {
 };
 /// Plate: depth (-z of the pose), slip (x), and the bed's normal (z) and tangential (x) force. Robot: the body's
 /// x (from release), height and pitch, the sole centre's slip (x from release) and sinkage (-z), and the bed's
-/// normal and tangential force and moment about the sole centre on the foot, and an IMU's specific force (x, z of the
-/// body) and pitch rate.
+/// normal and tangential force and moment about the sole centre on the foot, an IMU's specific force (x, z of the
+/// body) and pitch rate, and the position of the leg's first joint (the hip, from /joint_states).
 const std::vector<ChannelSpec>& ChannelTable(bool robot);
 /// Names of the plate channels: depth and slip, plus the terrain's two when the trial records its wrench.
 std::vector<std::string> ChannelNames(bool with_terrain);
@@ -37,7 +37,8 @@ std::vector<std::string> ChannelNames(bool with_terrain);
 std::vector<std::vector<double>> Channels(const std::vector<Eigen::Vector3d>& position_m,
                                           const std::vector<Eigen::Vector3d>* terrain_N);
 /// The robot channels a hop records (table indices, ascending) and their series: the body's (x, z, pitch) always;
-/// the sole centre's slip and sinkage, the foot wrench and the IMU's specific force and pitch rate when recorded.
+/// the sole centre's slip and sinkage, the foot wrench, the IMU's specific force and pitch rate and the leg's joint
+/// when recorded.
 /// x channels count from where the body and the foot stood at the release (body_x0_m, foot_x0_m).
 std::vector<std::size_t> HopChannelIds(const AlignedHop& hop);
 std::vector<std::vector<double>> HopChannels(const AlignedHop& hop);

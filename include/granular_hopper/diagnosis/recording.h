@@ -8,6 +8,7 @@
 
 #include <Eigen/Core>
 #include <cstddef>
+#include <map>
 #include <optional>
 #include <string>
 #include <vector>
@@ -41,7 +42,8 @@ void ValidateStream(const Stream& s, const std::string& source, std::size_t min_
 /// (the recording starts after the onset).
 double DriveOnset(const Stream& command, const std::string& source, double threshold_fraction = 1e-3);
 
-/// Linear interpolation of s at the grid times; throws if a grid time lies outside the stream's span.
+/// Linear interpolation of s at the grid times (at a stamp several samples share, the last of them); throws if a grid
+/// time lies outside the stream's span.
 std::vector<Eigen::Vector3d> Resample(const Stream& s, const std::vector<double>& grid_s, const std::string& source);
 
 /// The kick-off of a recorded hop: when the drive was released and how (granular_hopper/KickoffProfile).
@@ -65,6 +67,8 @@ struct HopRecording {
   // /hopper/imu: (specific force along the body's x and z [m/s^2], pitch rate nose-up [rad/s]) of an IMU at the body
   // origin with base_link's axes (robot::ImuBetween).
   std::optional<Stream> imu;
+  // /joint_states: each named joint's position [rad] in x (y, z zero), as an encoder reads it.
+  std::map<std::string, Stream> joints;
   std::string config_yaml;  // the model it was simulated with, if it says
 };
 
@@ -75,6 +79,7 @@ struct AlignedHop {
   std::vector<double> command_t_s, command_N;  // leg commands since release (zero-order hold)
   std::vector<Eigen::Vector3d> body;           // per grid sample; pitch unwrapped
   std::optional<std::vector<Eigen::Vector3d>> foot, foot_wrench, imu;
+  std::optional<std::vector<double>> leg_joint;  // the leg's first joint (the hip), unwrapped
   // Where the body and the sole centre stood at the release (x [m]): the mean over the standing samples of the
   // last 0.1 s before it, so that a single noisy sample does not offset the slip of the whole hop.
   double body_x0_m = 0.0, foot_x0_m = 0.0;
@@ -105,11 +110,16 @@ std::size_t TakeoffIndex(const std::vector<double>& t_s, const std::vector<Eigen
 /// 0.1 % error in a fitted parameter outweighs every residual of the stance.
 constexpr double kDefaultFlightS = 0.1;
 
+/// The joint whose child is the leg's first link, as the shipped URDF names it (robot::HopperUrdfNames).
+inline const char* const kDefaultLegJoint = "hip";
+
 /// Each hop of a robot recording aligned on its release (a recording of n kick-offs gives n trials, named
-/// "SOURCE#k" when there are several), up to max_flight_s after its take-off (infinity: the whole flight). Throws
-/// core::InvalidArgument naming the recording, the topic and the stamp: no kick-off, a hop whose body pose does not
-/// cover its release, fewer than min_samples after it.
+/// "SOURCE#k" when there are several), up to max_flight_s after its take-off (infinity: the whole flight); of the
+/// recorded joints, leg_joint's (the model's first leg joint). Throws core::InvalidArgument naming the recording,
+/// the topic and the stamp: no kick-off, a hop whose body pose does not cover its release, fewer than min_samples
+/// after it, joints recorded without leg_joint.
 std::vector<AlignedTrial> AlignHops(const HopRecording& r, double dt_s, std::size_t min_samples = 10,
-                                    double max_flight_s = kDefaultFlightS);
+                                    double max_flight_s = kDefaultFlightS,
+                                    const std::string& leg_joint = kDefaultLegJoint);
 
 }  // namespace granular_hopper::diagnosis

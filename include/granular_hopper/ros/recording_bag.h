@@ -24,7 +24,8 @@ bool IsHopRecording(const std::string& bag_path);
 
 /// Reads a robot recording (README "Recordings"): /hopper/body_pose required, /kickoff (each hop's release at its
 /// record time), /hopper/foot_pose, /hopper/foot_wrench, /hopper/imu (sensor_msgs/Imu in base_link's axes),
-/// /hopper/leg_command (at their record times) and /granular_hopper/config optional. Poses become planar (x, z, pitch):
+/// /joint_states (each named joint's position), /hopper/leg_command (at their record times) and
+/// /granular_hopper/config optional. Poses become planar (x, z, pitch):
 /// the pitch is the angle of the pose's x axis in the x-z plane, so a small roll or yaw of a real rig's pose does not
 /// refuse it. Throws like ReadPlateRecording.
 granular_hopper::diagnosis::HopRecording ReadHopRecording(const std::string& bag_path);
