@@ -621,8 +621,10 @@ Diagnosis Diagnose(const Dataset& data, const Model& model, const DiagnosisOptio
       if (round == 0) d.discovery = found;
       if (!found.terms.empty()) {
         say("discovery: the residual beyond the existing parameters (NRMSE " + FormatShort(found.residual_nrmse, 3) +
-            "; the bed's force residual " + FormatShort(found.residual_rms_N, 3) + " N RMS, noise " +
-            FormatShort(found.sigma_N, 3) + " N) is explained by " + found.formula + " (" + found.name + ")");
+            (found.rows > 0 ? "; the bed's force residual " + FormatShort(found.residual_rms_N, 3) + " N RMS, noise " +
+                                  FormatShort(found.sigma_N, 3) + " N"
+                            : std::string()) +
+            ") is explained by " + found.formula + " (" + found.name + ")");
         discovered.push_back(DiscoveredTerm(found.name, found.terms));
       } else {
         say("discovery: " + found.why_not);

@@ -7,6 +7,7 @@
 #include <set>
 
 #include "granular_hopper/core/errors.h"
+#include "granular_hopper/diagnosis/compare.h"
 #include "granular_hopper/diagnosis/recalibrate.h"
 #include "granular_hopper/rom/rom_plate.h"
 #include "granular_hopper/rom/terrain_config.h"
@@ -257,6 +258,30 @@ std::vector<double> ModelAxisForce(const PlateScenario& model, double angle_rad,
 constexpr double kComplexityCost = 2.0;
 // A selected column is kept in the candidate when it carries at least this share of the strongest one's part.
 constexpr double kMinShare = 0.1;
+// A hop's foot force residual [N], from the recorded foot wrench against the model's (normal and tangential, every
+// sample of every hop that records it), and the pooled noise of those channels in *sigma_rms. Empty when no hop
+// records the wrench: the body's motion alone would need the leg's inertia to give the bed's force.
+std::vector<double> FootForceResidual(const Dataset& data, const Model& model, double* sigma_rms) {
+  std::vector<double> out;
+  double ss = 0.0, count = 0.0;
+  for (const TrialData& t : data.trials) {
+    std::vector<std::size_t> cols;
+    for (std::size_t c = 0; c < t.ids.size(); ++c) {
+      const std::string name = data.table()[t.ids[c]].name;
+      if (name == "foot_normal" || name == "foot_tangential") cols.push_back(c);
+    }
+    if (cols.empty()) continue;
+    const Resimulation sim = Resimulate(t, model);
+    for (std::size_t c : cols) {
+      for (std::size_t i = 0; i < t.samples(); ++i) out.push_back(t.channels[c][i] - sim.channels[c][i]);
+      ss += t.noise[c] * t.noise[c];
+      ++count;
+    }
+  }
+  *sigma_rms = count > 0.0 ? std::sqrt(ss / count) : 0.0;
+  return out;
+}
+
 // Relative step of the existing parameters' sensitivities (a hop's, coarser: see DiffOptions in recalibrate.cpp).
 constexpr double kSensitivityStep = 1e-3, kHopSensitivityStep = 1e-2;
 // A library column's probe force where its features are typical [N]: small against the bed's hundreds of newtons
@@ -567,10 +592,10 @@ Discovery Discover(const Dataset& data, const Model& model, const std::vector<st
     return d;
   }
   const std::vector<LibraryColumn> library = FeatureLibrary();
-  // The force estimate in newtons is the plate's axis equation; a hop's foot force is not estimated (the regression
-  // itself works in the recorded channels either way).
+  // The force residual in newtons, for the report: the plate's along its axis (recorded, or by inverse dynamics of
+  // the pose), a hop's from its foot wrench when recorded. The regression itself works in the recorded channels.
   const std::vector<double> force =
-      model.IsRobot() ? std::vector<double>{} : WeakForceResidual(data, model.plate(), &d.sigma_N);
+      model.IsRobot() ? FootForceResidual(data, model, &d.sigma_N) : WeakForceResidual(data, model.plate(), &d.sigma_N);
   double ss = 0.0;
   for (double f : force) ss += f * f;
   d.residual_rms_N = force.empty() ? 0.0 : std::sqrt(ss / static_cast<double>(force.size()));

@@ -294,11 +294,16 @@ std::string DiagnosisReport(const Diagnosis& d, const Dataset& data) {
   if (disc.terms.empty()) {
     r << "Nothing found: " << disc.why_not << ".\n";
   } else {
-    r << "The bed's force residual along the axis, estimated from the recordings against the model: "
-      << FormatShort(disc.residual_rms_N, 3) << " N RMS over " << disc.rows << " test functions (noise "
-      << FormatShort(disc.sigma_N, 3)
-      << " N). Regressed in the recorded channels, beyond what the existing "
-         "parameters can do (NRMSE "
+    if (disc.rows == 0) {
+      r << "The bed's force on the foot is not recorded (no foot wrench): it shows only through the motion. ";
+    } else {
+      r << (data.robot ? "The bed's force residual on the foot (normal and tangential), from the recorded foot wrench "
+                         "against the model: "
+                       : "The bed's force residual along the axis, estimated from the recordings against the model: ")
+        << FormatShort(disc.residual_rms_N, 3) << " N RMS over " << disc.rows
+        << (data.robot ? " samples" : " test functions") << " (noise " << FormatShort(disc.sigma_N, 3) << " N). ";
+    }
+    r << "Regressed in the recorded channels, beyond what the existing parameters can do (NRMSE "
       << FormatShort(disc.residual_nrmse, 3) << "), the candidate **" << disc.name << "**, `" << disc.formula
       << "`, explains " << FormatShort(disc.explained_nrmse, 3) << " of it.\n\n"
       << "| library column | inclusion probability (bagged over trials) |\n|---|---|\n";

@@ -11,6 +11,7 @@
 #include "granular_hopper/core/errors.h"
 #include "granular_hopper/diagnosis/concealed.h"
 #include "granular_hopper/diagnosis/diagnose.h"
+#include "granular_hopper/diagnosis/discovery.h"
 #include "granular_hopper/diagnosis/recalibrate.h"
 
 namespace granular_hopper::diagnosis {
@@ -147,6 +148,24 @@ TEST(HopPhases, FollowStanceTakeoffFlightLanding) {
     while (at < order.size() && order[at] != x) ++at;
     ASSERT_LT(at, order.size()) << PhaseName(x) << " out of order";
   }
+}
+
+TEST(Discovery, AHopsFootForceResidualComesFromItsFootWrench) {
+  const RobotScenario sc = Robot();
+  const Dataset data = MakeDataset(AlignHops(CleanHop(sc), 1e-3));
+  const std::size_t samples = data.trials.front().samples();
+  // Against its own model: no residual, in newtons, over both force components of every sample.
+  const Discovery same = Discover(data, Model(sc), {"robot.spring.stiffness"});
+  EXPECT_EQ(same.rows, 2 * samples);
+  EXPECT_LT(same.residual_rms_N, 1e-9);
+  // Against a bed with half the drag: a force residual of newtons.
+  RobotScenario soft = sc;
+  soft.terrain.inertial.drag_Ns2_per_m2 *= 0.5;
+  EXPECT_GT(Discover(data, Model(soft), {"robot.spring.stiffness"}).residual_rms_N, 1.0);
+  // Without the wrench the bed's force is not estimated.
+  HopRecording body = CleanHop(sc);
+  body.foot_wrench.reset();
+  EXPECT_EQ(Discover(MakeDataset(AlignHops(body, 1e-3)), Model(soft), {"robot.spring.stiffness"}).rows, 0u);
 }
 
 TEST(Resimulate, RefusesAModelOfTheOtherKind) {
