@@ -688,14 +688,19 @@ const std::vector<CaseSpec>& CaseTable() {
        },
        true},
       {"robot_consistent", "robot_null", [](ConcealedCase& c) { c.expected_verdict = "consistent"; }, true},
+      // On config/robot_rom.yaml's bed (a 350 N/m spring) an elastic unloading would give back ~3 N: the body alone
+      // cannot show it held out. A firmer bed (ten times the spring, truth and model alike) gives back what the
+      // plastic branch keeps.
       {"robot_plastic_body_only", "robot_body_only",
        [](ConcealedCase& c) {
+         c.truth.terrain().spring.stiffness_N_per_m *= 10.0;
          c.truth_values["plasticity.unloading_stiffness"] = c.truth.terrain().plasticity.unloading_stiffness_N_per_m;
          HideLaw(c, "plastic_deformation");
          c.record.with_foot = false;
          c.concealment[0] =
              "only the body's pose is recorded (no foot pose, no foot force): the foot's sinkage and "
              "slip show only through the body";
+         c.concealment.push_back("a firmer bed than config/robot_rom.yaml's: terrain spring 3500 N/m");
        },
        true},
       // A rover's own sensors instead of a foot tracker: the body's pose and an IMU on the body.

@@ -358,20 +358,27 @@ void RobotAlias(const Dataset& data, const Model& model, const std::vector<std::
   const double bic_recal = Bic(recal.channel_rss_after, recal.channel_count, existing.size());
   std::vector<std::string> moved, held;
   for (const std::string& p : existing) {
+    const double given = GetRomParameter(model, p), fitted = recal.values.at(p);
     if (!FindRobotParameter(p)) {
       held.push_back(p);
-    } else if (std::abs(recal.values.at(p) / GetRomParameter(model, p) - 1.0) > 0.01) {
-      moved.push_back(p + " x" + FormatShort(recal.values.at(p) / GetRomParameter(model, p), 3));
+    } else if (given == 0.0 ? fitted != 0.0 : std::abs(fitted / given - 1.0) > 0.01) {
+      moved.push_back(p + (given == 0.0 ? " = " + FormatShort(fitted, 3) : " x" + FormatShort(fitted / given, 3)));
     }
   }
   if (moved.empty()) return;
+  // The fit starts from the re-fit's other parameters (the term stands in for the robot's only) with the robot's
+  // back at the config's.
+  Model start = recal.scenario;
+  for (const std::string& p : existing) {
+    if (const RobotParameterSpec* r = FindRobotParameter(p)) r->slot(start.robot()) = GetRomParameter(model, p);
+  }
   for (const CandidateTerm& c : MissingTerms(model, data)) {
     if (!FindRobotTerm(c.term)) continue;
     std::vector<std::string> names = held;
     names.insert(names.end(), c.params.begin(), c.params.end());
     Recalibration fit;
     try {
-      fit = Recalibrate(data, WithTerm(model, c), names);
+      fit = Recalibrate(data, WithTerm(start, c), names);
     } catch (const std::exception&) {
       continue;
     }
