@@ -222,6 +222,14 @@ void HideRobotTerm(ConcealedCase& c, const std::string& parameter, double value,
   c.without = c.model;
 }
 
+// Grains moving with the robot's foot, 8 kg per metre of its depth, that the model leaves out.
+void HideRobotAddedMass(ConcealedCase& c) {
+  c.truth.terrain().added_mass.enabled = true;
+  c.truth.terrain().added_mass.mass_per_depth_kg_per_m = 8.0;
+  c.truth_values["added_mass.mass_per_depth"] = 8.0;
+  HideLaw(c, "added_mass");
+}
+
 // The body's pose and an IMU on the body (a MEMS unit: 0.2 m/s^2 and 0.01 rad/s of noise at 1 kHz), no foot pose.
 void WithImu(ConcealedCase& c) {
   c.record.with_foot = false;
@@ -604,14 +612,7 @@ const std::vector<CaseSpec>& CaseTable() {
          Miscalibrate(c, "spring.stiffness", 0.7);
        },
        true},
-      {"robot_added_mass", "robot_named",
-       [](ConcealedCase& c) {
-         c.truth.terrain().added_mass.enabled = true;
-         c.truth.terrain().added_mass.mass_per_depth_kg_per_m = 8.0;
-         c.truth_values["added_mass.mass_per_depth"] = 8.0;
-         HideLaw(c, "added_mass");
-       },
-       true},
+      {"robot_added_mass", "robot_named", [](ConcealedCase& c) { HideRobotAddedMass(c); }, true},
       {"robot_plastic_deformation", "robot_named",
        [](ConcealedCase& c) {
          c.truth_values["plasticity.unloading_stiffness"] = c.truth.terrain().plasticity.unloading_stiffness_N_per_m;
@@ -688,6 +689,17 @@ const std::vector<CaseSpec>& CaseTable() {
        },
        true},
       {"robot_consistent", "robot_null", [](ConcealedCase& c) { c.expected_verdict = "consistent"; }, true},
+      // A recording fault, not physics: the motion capture's poses stamped 6 ms late against the kick-off.
+      {"robot_pose_delay", "robot_measurement",
+       [](ConcealedCase& c) {
+         c.expected_verdict = "measurement";
+         c.fault_kind = "pose_delay";
+         c.fault_value = 0.006;
+         c.record.pose_delay_s = 0.006;
+         c.concealment.push_back("the body's and the foot's poses lag the kick-off by 6 ms (a motion-capture latency)");
+         Miscalibrate(c, "robot.spring.stiffness", 1.2);
+       },
+       true},
       // On config/robot_rom.yaml's bed (a 350 N/m spring) an elastic unloading would give back ~3 N: the body alone
       // cannot show it held out. A firmer bed (ten times the spring, truth and model alike) gives back what the
       // plastic branch keeps.
@@ -706,10 +718,7 @@ const std::vector<CaseSpec>& CaseTable() {
       // A rover's own sensors instead of a foot tracker: the body's pose and an IMU on the body.
       {"robot_added_mass_imu", "robot_body_only",
        [](ConcealedCase& c) {
-         c.truth.terrain().added_mass.enabled = true;
-         c.truth.terrain().added_mass.mass_per_depth_kg_per_m = 8.0;
-         c.truth_values["added_mass.mass_per_depth"] = 8.0;
-         HideLaw(c, "added_mass");
+         HideRobotAddedMass(c);
          WithImu(c);
        },
        true},

@@ -202,15 +202,15 @@ TEST(ConcealedHops, AreRobotCasesBuiltOnARobotScenario) {
   EXPECT_THROW(MakeConcealedCase("robot_consistent", Model(LoadPlateScenarioFile(kPlateConfig))),
                core::InvalidArgument);
   EXPECT_THROW(MakeConcealedCase("consistent", Model(Robot())), core::InvalidArgument);
-  // The hidden effect changes the robot's motion by more than the noise in at least one channel of the body; the
-  // null cases change nothing.
+  // The hidden effect (or the recording fault) changes the recorded motion by more than the noise in at least one
+  // channel of the body; the null cases change nothing.
   for (const std::string& n : HopCaseNames()) {
     const ConcealedCase c = MakeConcealedCase(n, Model(Robot()));
     const auto size = EffectSize(c);
     const double in_noise =
         std::max({size.at("body_x_m") / c.record.pose_sigma_m, size.at("body_z_m") / c.record.pose_sigma_m,
                   size.at("body_pitch_rad") / c.record.angle_sigma_rad});
-    if (c.expected_verdict == "missing_physics") {
+    if (!c.hidden_term.empty() || !c.fault_kind.empty()) {
       EXPECT_GT(in_noise, 1.0) << n;
     } else {
       EXPECT_EQ(in_noise, 0.0) << n;
@@ -265,6 +265,11 @@ TEST_P(ConcealedHopTest, IsDiagnosedRight) {
     EXPECT_TRUE(d.missing_physics.empty());
     EXPECT_TRUE(d.final_test.passes) << "a verdict that nothing is missing must pass the noise test";
   }
+  if (c.expected_verdict == "measurement") {
+    ASSERT_FALSE(d.measurement.empty());
+    EXPECT_EQ(d.measurement.front().kind, c.fault_kind);
+    EXPECT_NEAR(d.measurement.front().estimate, c.fault_value, 1e-3);
+  }
   if (c.expected_verdict == "confounded") {
     for (const std::string& t : c.confounded_terms)
       EXPECT_NE(std::find(d.confounded_with.begin(), d.confounded_with.end(), t), d.confounded_with.end()) << t;
@@ -273,13 +278,14 @@ TEST_P(ConcealedHopTest, IsDiagnosedRight) {
   }
 }
 
-// A robot case takes 20-170 s to diagnose on 2 cores: by default one of each group runs (a terrain law, a robot-side
-// effect, the null case with miscalibrated parameters, body motion and an IMU only, one angle, a confounded design);
-// GH_ALL_HOP_CASES=1 runs every case of the table (scripts/prove_hops does too, and prints the README's table).
+// A robot case takes 20-170 s to diagnose on 2 cores: by default one of each group runs but the recording fault's
+// (a terrain law, a robot-side effect, the null case with miscalibrated parameters, a rover's own sensors, one
+// angle, a confounded design); GH_ALL_HOP_CASES=1 runs every case of the table (scripts/prove_hops does too, and
+// prints the README's table).
 std::vector<std::string> CasesToRun() {
   if (const char* all = std::getenv("GH_ALL_HOP_CASES"); all && std::string(all) == "1") return HopCaseNames();
-  return {"robot_viscous_damping", "robot_linkage_friction", "robot_parameters_only",
-          "robot_added_mass_imu",  "robot_one_angle",        "robot_spring_hysteresis_confounded"};
+  return {"robot_viscous_damping",         "robot_linkage_friction", "robot_parameters_only",
+          "robot_linkage_damping_onboard", "robot_one_angle",        "robot_spring_hysteresis_confounded"};
 }
 
 INSTANTIATE_TEST_SUITE_P(Diagnosis, ConcealedHopTest, ::testing::ValuesIn(CasesToRun()),

@@ -96,7 +96,7 @@ std::vector<std::string> ConcealedCaseNames();
 /// the model, body motion only in some.
 std::vector<std::string> HopCaseNames();
 /// The names of one group (named, other_form, open_world, null, measurement, design, confounded; robot_named,
-/// robot_side, robot_confounded, robot_null, robot_body_only, robot_design).
+/// robot_side, robot_confounded, robot_null, robot_measurement, robot_body_only, robot_design).
 std::vector<std::string> ConcealedCaseNames(const std::string& group);
 bool IsHopCase(const std::string& name);
 /// The named case built on `base` (a ROM scenario of the case's kind: config/plate_rom.yaml, or
