@@ -278,14 +278,15 @@ TEST_P(ConcealedHopTest, IsDiagnosedRight) {
   }
 }
 
-// A robot case takes 20-170 s to diagnose on 2 cores: by default one of each group runs but the recording fault's
-// (a terrain law, a robot-side effect, the null case with miscalibrated parameters, a rover's own sensors, one
-// angle, a confounded design); GH_ALL_HOP_CASES=1 runs every case of the table (scripts/prove_hops does too, and
+// A robot case takes 20-170 s to diagnose on 2 cores, and the default test run must stay well under 20 min: by
+// default one case of each group runs but the recording fault's and the terrain laws' (robot_one_angle finds the
+// bed's damping): a robot-side effect, the null case with miscalibrated parameters, a rover's own sensors, one
+// angle, a confounded design. GH_ALL_HOP_CASES=1 runs every case of the table (scripts/prove_hops does too, and
 // prints the README's table).
 std::vector<std::string> CasesToRun() {
   if (const char* all = std::getenv("GH_ALL_HOP_CASES"); all && std::string(all) == "1") return HopCaseNames();
-  return {"robot_viscous_damping",         "robot_linkage_friction", "robot_parameters_only",
-          "robot_linkage_damping_onboard", "robot_one_angle",        "robot_spring_hysteresis_confounded"};
+  return {"robot_linkage_friction", "robot_parameters_only", "robot_linkage_damping_onboard", "robot_one_angle",
+          "robot_spring_hysteresis_confounded"};
 }
 
 INSTANTIATE_TEST_SUITE_P(Diagnosis, ConcealedHopTest, ::testing::ValuesIn(CasesToRun()),
