@@ -230,6 +230,7 @@ diagnosis::HopRecording ReadHopRecording(const std::string& bag_path) {
       auto j = m.instantiate<sensor_msgs::JointState>();
       if (!j) throw wrong(m, "sensor_msgs/JointState");
       const double t = j->header.stamp.toSec();
+      if (j->position.empty()) continue;  // velocities or efforts only: no position to read
       if (j->position.size() != j->name.size())
         throw core::InvalidArgument("recording '" + bag_path + "' " + kJointStates +
                                     " at t = " + core::FormatShort(t, 13) + " s: " + std::to_string(j->name.size()) +

@@ -4,7 +4,9 @@
 #include <unistd.h>
 
 #include <geometry_msgs/PoseStamped.h>
+#include <granular_hopper/KickoffProfile.h>
 #include <rosbag/bag.h>
+#include <sensor_msgs/JointState.h>
 #include <cstdio>
 
 #include "granular_hopper/core/errors.h"
@@ -122,6 +124,37 @@ TEST(RecordingBag, AWrittenHopRecordingReadsBackWithEveryOptionalStream) {
       EXPECT_NEAR(a->t_s[i], b->t_s[i], 1e-9) << a->topic;
       EXPECT_LT((a->v[i] - b->v[i]).norm(), 1e-12) << a->topic << " sample " << i;
     }
+  }
+  std::remove(path.c_str());
+}
+
+TEST(RecordingBag, JointStatesWithoutPositionsAreSkippedAndAMismatchIsNamed) {
+  const std::string path = TempBag("joint_states");
+  auto write = [&](std::vector<double> positions) {
+    rosbag::Bag bag(path, rosbag::bagmode::Write);
+    geometry_msgs::PoseStamped p;
+    p.header.stamp = ToRosTime(1000000000);
+    p.pose.orientation.w = 1.0;
+    bag.write("/hopper/body_pose", p.header.stamp, p);
+    granular_hopper::KickoffProfile k;
+    k.angle = 1.0;
+    bag.write("/kickoff", p.header.stamp, k);
+    sensor_msgs::JointState j;
+    j.header.stamp = p.header.stamp;
+    j.name = {"hip", "knee_joint"};
+    j.position = positions;
+    j.velocity = {0.1, 0.2};
+    bag.write("/joint_states", j.header.stamp, j);
+  };
+  write({});
+  EXPECT_TRUE(ReadHopRecording(path).joints.empty());
+  write({0.3});
+  try {
+    ReadHopRecording(path);
+    FAIL() << "two names and one position must be refused";
+  } catch (const core::InvalidArgument& e) {
+    EXPECT_NE(std::string(e.what()).find("/joint_states at t = 1 s: 2 names but 1 positions"), std::string::npos)
+        << e.what();
   }
   std::remove(path.c_str());
 }
