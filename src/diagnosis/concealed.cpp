@@ -3,6 +3,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <filesystem>
 #include <functional>
@@ -127,7 +128,7 @@ HopRecording SimulateHopRecording(const RobotScenario& scenario, const TrialDesi
                                                                           o.moment_sigma_Nm * u[8]));
     }
     // The rover's own sensors draw from their own noise stream: recordings without them keep the noise they had.
-    const auto q = robot::JointPositions(urdf, s.k);
+    const auto q = joint_names.empty() ? std::array<double, robot::kNumLegLinks>{} : robot::JointPositions(urdf, s.k);
     for (std::size_t j = 0; j < joint_names.size(); ++j) {
       Stream& js = r.joints[joint_names[j]];
       js.topic = "/joint_states";

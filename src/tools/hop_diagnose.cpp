@@ -144,9 +144,9 @@ int Run(int argc, char** argv) {
       throw core::InvalidArgument("model '" + model_path + "' has backend: " + model.backend() +
                                   "; the diagnosis fits the reduced-order model, expected backend: rom");
     }
+    const std::string joint =
+        model.IsRobot() ? model.robot_params().model.names.joints[0] : diagnosis::kDefaultLegJoint;
     for (const diagnosis::HopRecording& r : hops) {
-      const std::string joint =
-          model.IsRobot() ? model.robot_params().model.names.joints[0] : diagnosis::kDefaultLegJoint;
       for (auto& t : diagnosis::AlignHops(r, dt_s, 10, flight_s, joint)) trials.push_back(std::move(t));
     }
     if (trials.front().hop.has_value() != model.IsRobot()) {
