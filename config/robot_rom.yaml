@@ -27,6 +27,7 @@ robot:
     segments: 8                     # sole segments, each with its share of the terrain laws and its own crater
     tangential_stiffness: 2.0e5     # N/m, regularised stick (slip below 1 mm at the Coulomb cap of 200 N)
     tangential_damping: 100.0       # N s/m
+    pad_compliance: 0.0             # m/N, an elastic pad under the sole in series with the bed (0: rigid sole)
   kick_angle_deg: 60.0       # default thrust angle from the horizontal (the command's angle overrides it)
   drive: spring              # spring | profile (an actuator along the leg following the kick-off profile)
 

@@ -108,6 +108,7 @@ RobotScenario LoadRobotScenario(const YAML::Node& root, const std::string& sourc
             s.Number("tangential_stiffness", sc.foot.tangential_stiffness_N_per_m, any, "N/m");
         sc.foot.tangential_damping_Ns_per_m =
             s.Number("tangential_damping", sc.foot.tangential_damping_Ns_per_m, any, "N s/m");
+        sc.foot.pad_compliance_m_per_N = s.Number("pad_compliance", sc.foot.pad_compliance_m_per_N, any, "m/N");
         s.RejectUnknownKeys();
         UnderKey("robot.foot", [&] { sc.foot.Validate(); });
       }
@@ -185,6 +186,7 @@ YAML::Node ToYaml(const RobotScenario& sc) {
   rb["foot"]["segments"] = sc.foot.segments;
   rb["foot"]["tangential_stiffness"] = core::YamlNumber(sc.foot.tangential_stiffness_N_per_m);
   rb["foot"]["tangential_damping"] = core::YamlNumber(sc.foot.tangential_damping_Ns_per_m);
+  rb["foot"]["pad_compliance"] = core::YamlNumber(sc.foot.pad_compliance_m_per_N);
   rb["kick_angle_deg"] = core::YamlNumber(RadToDeg(sc.kick_angle_rad));
   rb["drive"] = sc.drive;
   root["terrain"] = ToYaml(sc.terrain);

@@ -1,6 +1,7 @@
 #include "granular_hopper/diagnosis/candidates.h"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <limits>
 
@@ -237,6 +238,8 @@ std::vector<TermFit> SearchTerms(const Dataset& data, const Model& base, const s
     TermFit f;
     f.term = terms[i].term;
     f.candidate = terms[i];
+    const auto started = std::chrono::steady_clock::now();
+    const int simulations_before = simulations ? *simulations : 0;
     try {
       const Model start = WithTerm(base, terms[i]);
       f.full = Recalibrate(data, start, names);
@@ -264,6 +267,14 @@ std::vector<TermFit> SearchTerms(const Dataset& data, const Model& base, const s
     f.delta_bic = f.bic - base_bic;
     // A fit that failed outright (every step refused) supports nothing; NaN must not reach the ordering.
     if (!std::isfinite(f.delta_bic)) f.delta_bic = std::numeric_limits<double>::infinity();
+    if (progress) {
+      // What each candidate costs, so that a user waiting on a long search sees where the time goes.
+      const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+      progress("  " + terms[i].term + ": delta BIC " + core::FormatShort(f.delta_bic) + " over " +
+               std::to_string(names.size()) + " parameters" +
+               (simulations ? ", " + std::to_string(*simulations - simulations_before) + " simulations" : "") + " in " +
+               core::FormatShort(seconds) + " s");
+    }
     out.push_back(f);
   }
   std::stable_sort(out.begin(), out.end(),

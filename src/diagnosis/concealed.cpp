@@ -648,6 +648,16 @@ const std::vector<CaseSpec>& CaseTable() {
                        "tau = -1 N m tanh(dbeta/dt / 0.2 rad/s) on the leg's opening (Coulomb friction)");
        },
        true},
+      // An elastic rubber sole, compressed ~1 mm by the stance's peak force: it gives back what it stores while the
+      // bed keeps its crater, and it spreads the bed's damping over the pad's compression. Hidden from a model whose
+      // sole is rigid.
+      {"robot_compliant_foot", "robot_side",
+       [](ConcealedCase& c) {
+         HideRobotTerm(c, "robot.foot.pad_compliance", 3e-6,
+                       "an elastic pad between sole and bed, compressed by 3e-6 m/N x the foot's normal force");
+         Miscalibrate(c, "spring.stiffness", 0.8);
+       },
+       true},
       // A spring that returns 75 % of what it stores. On releases alone it is a spring 0.75 as stiff wound with 0.75
       // of the energy: the hops cannot tell them apart, and the diagnosis must say so and name the hop that would.
       {"robot_spring_hysteresis_confounded", "robot_confounded",
@@ -702,18 +712,19 @@ const std::vector<CaseSpec>& CaseTable() {
        },
        true},
       // On config/robot_rom.yaml's bed (a 350 N/m spring) an elastic unloading would give back ~3 N: the body alone
-      // cannot show it held out. A firmer bed (ten times the spring, truth and model alike) gives back what the
-      // plastic branch keeps.
+      // cannot show it held out. A firmer bed (twenty times the spring, truth and model alike; at ten times the
+      // recalibration's damping and drag absorb it within the held-out spread) gives back what the plastic branch
+      // keeps.
       {"robot_plastic_body_only", "robot_body_only",
        [](ConcealedCase& c) {
-         c.truth.terrain().spring.stiffness_N_per_m *= 10.0;
+         c.truth.terrain().spring.stiffness_N_per_m *= 20.0;
          c.truth_values["plasticity.unloading_stiffness"] = c.truth.terrain().plasticity.unloading_stiffness_N_per_m;
          HideLaw(c, "plastic_deformation");
          c.record.with_foot = false;
          c.concealment[0] =
              "only the body's pose is recorded (no foot pose, no foot force): the foot's sinkage and "
              "slip show only through the body";
-         c.concealment.push_back("a firmer bed than config/robot_rom.yaml's: terrain spring 3500 N/m");
+         c.concealment.push_back("a firmer bed than config/robot_rom.yaml's: terrain spring 7000 N/m");
        },
        true},
       // A rover's own sensors instead of a foot tracker: the body's pose and an IMU on the body.

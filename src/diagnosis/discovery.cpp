@@ -258,27 +258,43 @@ std::vector<double> ModelAxisForce(const PlateScenario& model, double angle_rad,
 constexpr double kComplexityCost = 2.0;
 // A selected column is kept in the candidate when it carries at least this share of the strongest one's part.
 constexpr double kMinShare = 0.1;
-// A hop's foot force residual [N], from the recorded foot wrench against the model's (normal and tangential, every
-// sample of every hop that records it), and the pooled noise of those channels in *sigma_rms. Empty when no hop
-// records the wrench: the body's motion alone would need the leg's inertia to give the bed's force.
-std::vector<double> FootForceResidual(const Dataset& data, const Model& model, double* sigma_rms) {
+// A hop's foot force residual [N]: from the recorded foot wrench against the model's (normal and tangential, every
+// sample of every hop that records it), or, for a hop without it that records an IMU, by inverse dynamics of the body:
+// the robot's mass times the recorded acceleration less the model's (the leg's own inertia relative to the body
+// neglected: a few percent of the mass). The pooled noise of those rows goes to *sigma_rms. Empty when neither is
+// recorded: a pose differentiated twice is too noisy to give the bed's force over a stance of ~20 samples.
+std::vector<double> FootForceResidual(const Dataset& data, const Model& model, double* sigma_rms, std::string* source) {
   std::vector<double> out;
+  bool any_wrench = false, any_imu = false;
   double ss = 0.0, count = 0.0;
+  const double mass = model.robot_params().model.TotalMass();
   for (const TrialData& t : data.trials) {
-    std::vector<std::size_t> cols;
+    std::vector<std::size_t> wrench, imu;
     for (std::size_t c = 0; c < t.ids.size(); ++c) {
       const std::string name = data.table()[t.ids[c]].name;
-      if (name == "foot_normal" || name == "foot_tangential") cols.push_back(c);
+      if (name == "foot_normal" || name == "foot_tangential") wrench.push_back(c);
+      if (name == "imu_accel_x" || name == "imu_accel_z") imu.push_back(c);
     }
+    const bool by_wrench = !wrench.empty();
+    const std::vector<std::size_t>& cols = by_wrench ? wrench : imu;
     if (cols.empty()) continue;
+    (by_wrench ? any_wrench : any_imu) = true;
+    const double per = by_wrench ? 1.0 : mass;  // N per unit of the channel
     const Resimulation sim = Resimulate(t, model);
     for (std::size_t c : cols) {
-      for (std::size_t i = 0; i < t.samples(); ++i) out.push_back(t.channels[c][i] - sim.channels[c][i]);
-      ss += t.noise[c] * t.noise[c];
+      for (std::size_t i = 0; i < t.samples(); ++i) out.push_back(per * (t.channels[c][i] - sim.channels[c][i]));
+      ss += per * per * t.noise[c] * t.noise[c];
       ++count;
     }
   }
   *sigma_rms = count > 0.0 ? std::sqrt(ss / count) : 0.0;
+  const std::string imu =
+      "the robot's mass times the IMU's acceleration against the model's (the leg's inertia "
+      "relative to the body neglected)";
+  *source = any_wrench && any_imu ? "the recorded foot wrench, and " + imu + " where none is recorded"
+            : any_wrench          ? "the recorded foot wrench against the model's"
+            : any_imu             ? imu
+                                  : "";
   return out;
 }
 
@@ -298,10 +314,12 @@ namespace {
 // (m a - drive - m g), minus the model's force at the recorded (smoothed) states. Test functions whose support
 // leaves the bed or where the plate stops are dropped. Returns the residual per test function [N s] and sets the
 // noise the recordings' own noise would give it.
-std::vector<double> WeakForceResidual(const Dataset& data, const PlateScenario& model, double* sigma_rms) {
+std::vector<double> WeakForceResidual(const Dataset& data, const PlateScenario& model, double* sigma_rms,
+                                      std::string* source) {
   const double m = model.plate.mass_kg, g = model.simulation.gravity_mps2;
   std::vector<double> out;
   double ss = 0.0;
+  bool any_wrench = false, any_pose = false;
   for (const TrialData& t : data.trials) {
     const AlignedTrial& a = t.aligned;
     const double th = t.angle_rad, sin_a = std::sin(th), cos_a = std::cos(th);
@@ -316,6 +334,7 @@ std::vector<double> WeakForceResidual(const Dataset& data, const PlateScenario& 
     for (std::size_t i = 0; i < n; ++i) usable[i] = state[i].x * sin_a > 0.0 && std::abs(state[i].dx) > kMovingSpeed;
     const double sigma_s = std::hypot(t.noise[0] * sin_a, t.noise[1] * cos_a);
     const double sigma_f = t.has_terrain() ? std::hypot(t.noise[2] * sin_a, t.noise[3] * cos_a) : 0.0;
+    (t.has_terrain() ? any_wrench : any_pose) = true;
     const double w = kBumpHalfWidth;
     for (double tc = a.t_s.front() + w; tc + w <= a.t_s.back(); tc += kBumpSpacing) {
       bool ok = true;
@@ -344,6 +363,10 @@ std::vector<double> WeakForceResidual(const Dataset& data, const PlateScenario& 
     }
   }
   *sigma_rms = out.empty() ? 0.0 : std::sqrt(ss / static_cast<double>(out.size()));
+  const std::string pose = "inverse dynamics of the plate's pose (m a - drive - m g) against the model's force";
+  *source = any_wrench && any_pose ? "the recorded terrain wrench, and " + pose + " where none is recorded"
+            : any_wrench           ? "the recorded terrain wrench against the model's force"
+                                   : pose;
   return out;
 }
 
@@ -594,8 +617,9 @@ Discovery Discover(const Dataset& data, const Model& model, const std::vector<st
   const std::vector<LibraryColumn> library = FeatureLibrary();
   // The force residual in newtons, for the report: the plate's along its axis (recorded, or by inverse dynamics of
   // the pose), a hop's from its foot wrench when recorded. The regression itself works in the recorded channels.
-  const std::vector<double> force =
-      model.IsRobot() ? FootForceResidual(data, model, &d.sigma_N) : WeakForceResidual(data, model.plate(), &d.sigma_N);
+  const std::vector<double> force = model.IsRobot()
+                                        ? FootForceResidual(data, model, &d.sigma_N, &d.force_source)
+                                        : WeakForceResidual(data, model.plate(), &d.sigma_N, &d.force_source);
   double ss = 0.0;
   for (double f : force) ss += f * f;
   d.residual_rms_N = force.empty() ? 0.0 : std::sqrt(ss / static_cast<double>(force.size()));

@@ -73,6 +73,10 @@ const std::vector<RobotParameterSpec>& RobotParameterTable() {
        [](RobotScenario& s) -> double& { return s.foot.tangential_stiffness_N_per_m; }, false},
       {"robot.foot.tangential_damping", "N s/m", Interval{1e-2, 1e5, true, false},
        [](RobotScenario& s) -> double& { return s.foot.tangential_damping_Ns_per_m; }, false},
+      // A compliant sole: an elastic pad in series with the bed, which gives back what it stores while the bed keeps
+      // its crater. At 1e-4 m/N a 300 N stance would flatten it by 3 cm: no sole is softer.
+      {"robot.foot.pad_compliance", "m/N", Interval{0.0, 1e-4, true, false},
+       [](RobotScenario& s) -> double& { return s.foot.pad_compliance_m_per_N; }, false, "compliant_foot", 1e-5},
   };
   return table;
 }

@@ -1,6 +1,7 @@
 #include "granular_hopper/diagnosis/recalibrate.h"
 
 #include <ceres/ceres.h>
+#include <glog/logging.h>
 
 #include <algorithm>
 #include <cmath>
@@ -154,6 +155,17 @@ struct ModelResiduals {
     }
   }
 };
+
+// Ceres logs through glog each solve that ends on an evaluation the model refused (a fault's delay beyond the
+// recording, a step the integrator cannot take); the fit expects those and goes on, so they are no error for the
+// user. A program that set up glog itself keeps its own levels.
+void QuietSolverLog() {
+  static const bool quiet = [] {
+    if (!google::IsGoogleLoggingInitialized()) FLAGS_minloglevel = google::GLOG_FATAL;
+    return true;
+  }();
+  (void)quiet;
+}
 
 ceres::NumericDiffOptions DiffOptions(bool robot) {
   ceres::NumericDiffOptions o;
@@ -377,6 +389,7 @@ Recalibration Solve(const Dataset& data, const Model& model, const std::vector<s
                             std::exp(coordinates.c[k] + coordinates.h[k])};
   }
 
+  QuietSolverLog();
   auto* cost = new ceres::DynamicNumericDiffCostFunction<ModelResiduals, ceres::CENTRAL>(
       new ModelResiduals{&data, measurement, &offset, &model, &names, &coordinates, &out.evaluations},
       ceres::TAKE_OWNERSHIP, DiffOptions(model.IsRobot()));

@@ -10,6 +10,7 @@
 
 #include "granular_hopper/core/errors.h"
 #include "granular_hopper/core/yaml_reader.h"
+#include "granular_hopper/diagnosis/discovery.h"
 
 namespace granular_hopper::diagnosis {
 
@@ -121,7 +122,8 @@ std::string DiagnosisJson(const Diagnosis& d, const Dataset& data) {
             })
     << "]},\n";
   j << "  \"missing_physics\": [" << Join(d.missing_physics, [](const MissingTerm& t) {
-    return "{\"term\": " + Quote(t.term) + ", \"parameters\": " + ValueMap(t.parameters) + ", \"ci95\": {" +
+    return "{\"term\": " + Quote(t.term) + ", \"family\": " + Quote(FamilyOf(t.term)) +
+           ", \"parameters\": " + ValueMap(t.parameters) + ", \"ci95\": {" +
            Join(t.ci95,
                 [](const auto& kv) {
                   return Quote(kv.first) + ": [" + Num(kv.second.first) + ", " + Num(kv.second.second) + "]";
@@ -159,7 +161,7 @@ std::string DiagnosisJson(const Diagnosis& d, const Dataset& data) {
     << ", \"inclusion\": " << ValueMap(disc.inclusion) << ", \"residual_rms_N\": " << Num(disc.residual_rms_N)
     << ", \"noise_N\": " << Num(disc.sigma_N) << ", \"residual_nrmse\": " << Num(disc.residual_nrmse)
     << ", \"explained_nrmse\": " << Num(disc.explained_nrmse) << ", \"rows\": " << disc.rows
-    << ", \"why_not\": " << Quote(disc.why_not) << "},\n";
+    << ", \"force_source\": " << Quote(disc.force_source) << ", \"why_not\": " << Quote(disc.why_not) << "},\n";
   j << "  \"outputs\": {\"recalibrated\": \"recalibrated.yaml\", \"augmented\": \"augmented.yaml\"},\n";
   j << "  \"recalibrated\": " << ValueMap(d.recalibrated) << ",\n";
   j << "  \"not_fitted\": [" << Join(d.not_fitted, Quote) << "],\n";
@@ -295,12 +297,12 @@ std::string DiagnosisReport(const Diagnosis& d, const Dataset& data) {
     r << "Nothing found: " << disc.why_not << ".\n";
   } else {
     if (disc.rows == 0) {
-      r << "The bed's force on the foot is not recorded (no foot wrench): it shows only through the motion. ";
+      r << "The bed's force on the foot is neither recorded (no foot wrench) nor measured by an IMU: it shows only "
+           "through the motion. ";
     } else {
-      r << (data.robot ? "The bed's force residual on the foot (normal and tangential), from the recorded foot wrench "
-                         "against the model: "
-                       : "The bed's force residual along the axis, estimated from the recordings against the model: ")
-        << FormatShort(disc.residual_rms_N, 3) << " N RMS over " << disc.rows
+      r << (data.robot ? "The bed's force residual on the foot (normal and tangential), from "
+                       : "The bed's force residual along the axis, from ")
+        << disc.force_source << ": " << FormatShort(disc.residual_rms_N, 3) << " N RMS over " << disc.rows
         << (data.robot ? " samples" : " test functions") << " (noise " << FormatShort(disc.sigma_N, 3) << " N). ";
     }
     r << "Regressed in the recorded channels, beyond what the existing parameters can do (NRMSE "

@@ -1,8 +1,12 @@
 #include "granular_hopper/robot/hopper_dynamics.h"
 
 #include <Eigen/Dense>
+#include <algorithm>
 #include <cmath>
 #include <limits>
+#include <map>
+#include <memory>
+#include <mutex>
 
 #include "granular_hopper/core/errors.h"
 #include "granular_hopper/core/kickoff_profile.h"
@@ -66,6 +70,7 @@ void FootContactSpec::Validate() const {
   RequireIn("foot segments", segments, Interval::Closed(1, 1000));
   RequireIn("foot tangential_stiffness", tangential_stiffness_N_per_m, Interval::OpenClosed(0.0, 1e9), "N/m");
   RequireIn("foot tangential_damping", tangential_damping_Ns_per_m, Interval::Closed(0.0, 1e7), "N s/m");
+  RequireIn("foot pad_compliance", pad_compliance_m_per_N, Interval::Closed(0.0, 1e-2), "m/N");
 }
 
 HopperDynamics::HopperDynamics(HopperParams params, std::unique_ptr<FootBed> bed)
@@ -86,6 +91,11 @@ HopperDynamics::HopperDynamics(HopperParams params, std::unique_ptr<FootBed> bed
                           FormatShort(core::RadToDeg(p_.stops.compression_angle_rad)) +
                           " deg: expected stored energy <= " +
                           FormatShort(p_.spring.Energy(p_.stops.compression_angle_rad)) + " J at this stiffness");
+  }
+  if (bed_ && p_.foot.pad_compliance_m_per_N > 0.0) {
+    throw InvalidArgument("robot.foot.pad_compliance = " + FormatNumber(p_.foot.pad_compliance_m_per_N) +
+                          " m/N: the foot on a DEM bed is rigid (its grains touch the sole itself); expected 0 with "
+                          "the dem backend");
   }
   foot_laws_ = rom::MakeRomTerrainLaws(p_.terrain);
   segment_terrain_.assign(p_.foot.segments,
@@ -123,10 +133,14 @@ Vec2 HopperDynamics::SoleSegmentOffset(int k) const {
   return p_.model.p_F_sole_centre_m + Vec2(x * p_.model.sole_length_m, 0.0);
 }
 
-void HopperDynamics::SolveJets(double beta, Jets& j) const {
+bool HopperDynamics::SolveJets(double beta, Jets& j) const {
   const HopperModel& m = p_.model;
-  const LegPose poses[3] = {linkage_.SolveOrThrow(psi_, beta - kJetStep), linkage_.SolveOrThrow(psi_, beta),
-                            linkage_.SolveOrThrow(psi_, beta + kJetStep)};
+  LegPose poses[3];
+  for (int k = 0; k < 3; ++k) {
+    const std::optional<LegPose> pose = linkage_.Solve(psi_, beta + (k - 1) * kJetStep);
+    if (!pose) return false;
+    poses[k] = *pose;
+  }
   auto point_jet = [&](auto&& at) {
     const Vec2 a = at(poses[0]), b = at(poses[1]), c = at(poses[2]);
     return PointJet{b, (c - a) / (2.0 * kJetStep), (c - 2.0 * b + a) / (kJetStep * kJetStep)};
@@ -150,6 +164,31 @@ void HopperDynamics::SolveJets(double beta, Jets& j) const {
   }
   const Vec2 p_BA = m.geometry.p_BA;
   j.axis = point_jet([&](const LegPose& p) { return Vec2(p[f].p_m - p_BA); });
+  return true;
+}
+
+std::vector<double> HopperDynamics::JetInputs() const {
+  // SolveJets reads the linkage (its geometry, and the stops, whose middle picks its branches and whose ends set the
+  // table's range), psi, the links' centres of mass and frames, and the sole's segments: an input added there must
+  // be added here, or robots that differ in it would share a table.
+  const HopperModel& m = p_.model;
+  const LegGeometry& g = m.geometry;
+  std::vector<double> k{psi_,
+                        p_.stops.extension_angle_rad,
+                        p_.stops.compression_angle_rad,
+                        g.thigh_m,
+                        g.upper_rocker_m,
+                        g.shin_m,
+                        g.lower_rocker_m,
+                        g.knee_ratio,
+                        m.sole_length_m,
+                        static_cast<double>(p_.foot.segments)};
+  for (const Vec2& v : {g.p_BA, g.p_BD, g.p_KC, g.p_KE, g.p_KG0, g.p_FG, m.body.p_com_m, m.p_F_sole_centre_m}) {
+    k.push_back(v.x());
+    k.push_back(v.y());
+  }
+  for (const LinkInertia2& l : m.leg) k.insert(k.end(), {l.p_com_m.x(), l.p_com_m.y(), l.frame_from_bar_rad});
+  return k;
 }
 
 namespace {
@@ -159,51 +198,99 @@ T Hermite(const T& y0, const T& d0, const T& y1, const T& d1, double u) {
   const double u2 = u * u, u3 = u2 * u;
   return (2 * u3 - 3 * u2 + 1) * y0 + (u3 - 2 * u2 + u) * d0 + (-2 * u3 + 3 * u2) * y1 + (u3 - u2) * d1;
 }
+
+// The tables built so far, by their robots' JetInputs. A fit builds thousands of robots that differ only in
+// parameters the kinematics do not read; each would otherwise solve its linkage ~1000 times before its first step.
+// Cleared when full: a program that builds robots of ever new legs or angles keeps at most this many.
+constexpr std::size_t kMaxCachedTables = 64;
+std::mutex table_cache_mutex;
+std::map<std::vector<double>, std::shared_ptr<const void>> table_cache;
+
+// How far past the stops the table reaches while the leg can be assembled [rad]: the stops are penalties, and a
+// spring far stiffer than them (as a fit may try) drives the leg well beyond.
+constexpr double kTableReach = 1.0;
 }  // namespace
 
-void HopperDynamics::BuildJetTable() {
-  // Nodes every ~0.5 deg over the stroke and a margin past both stops (the stops are penalties, so beta overshoots
-  // them a little): Hermite interpolation then errs by ~h^4 |r''''| / 384, far below a micrometre.
+HopperDynamics::JetTable HopperDynamics::BuildJetTable() const {
+  // Nodes every ~0.5 deg over the stroke and a margin past both stops: Hermite interpolation then errs by
+  // ~h^4 |r''''| / 384, far below a micrometre. Beyond the margin, nodes at the same spacing up to kTableReach, while
+  // the leg can be assembled.
   const double margin = 0.1;
   const double lo = p_.stops.extension_angle_rad - margin, hi = p_.stops.compression_angle_rad + margin;
   const int n = std::max(16, static_cast<int>(std::ceil((hi - lo) / 0.01)));
-  table_.assign(n + 1, jets_);
-  table_beta0_ = lo;
-  table_h_ = (hi - lo) / n;
-  table_psi_ = std::numeric_limits<double>::quiet_NaN();
-  for (int i = 0; i <= n; ++i) SolveJets(lo + i * table_h_, table_[i]);
+  JetTable t;
+  t.h = (hi - lo) / n;
+  Jets j = jets_;
+  std::vector<Jets> below;
+  for (int i = 1; i * t.h <= kTableReach - margin && SolveJets(lo - i * t.h, j); ++i) below.push_back(j);
+  t.beta0 = lo - static_cast<double>(below.size()) * t.h;
+  t.nodes.assign(below.rbegin(), below.rend());
+  for (int i = 0; i <= n; ++i) {
+    const double beta = lo + i * t.h;
+    if (!SolveJets(beta, j)) linkage_.SolveOrThrow(psi_, beta);  // throws, naming why the stroke cannot be assembled
+    t.nodes.push_back(j);
+  }
+  for (int i = 1; i * t.h <= kTableReach - margin && SolveJets(hi + i * t.h, j); ++i) t.nodes.push_back(j);
+  for (std::size_t i = 0; i + 1 < t.nodes.size(); ++i) {
+    for (int k = 0; k < kNumLegLinks; ++k) {
+      LinkJet& a = t.nodes[i].leg[k];
+      a.next_angle = a.angle + std::remainder(t.nodes[i + 1].leg[k].angle - a.angle, 2 * M_PI);
+    }
+  }
+  return t;
+}
+
+void HopperDynamics::UseJetTable() {
+  const std::vector<double> key = JetInputs();
+  {
+    std::lock_guard<std::mutex> lock(table_cache_mutex);
+    const auto it = table_cache.find(key);
+    if (it != table_cache.end()) {
+      table_ = std::static_pointer_cast<const JetTable>(it->second);
+      table_psi_ = psi_;
+      return;
+    }
+  }
+  // Built outside the lock: robots at other angles build theirs meanwhile (two of the same build it twice, alike).
+  table_ = std::make_shared<const JetTable>(BuildJetTable());
   table_psi_ = psi_;
+  std::lock_guard<std::mutex> lock(table_cache_mutex);
+  if (table_cache.size() >= kMaxCachedTables) table_cache.clear();
+  table_cache.emplace(key, table_);
 }
 
 void HopperDynamics::ComputeJets(double beta, Jets& out) const {
-  const double x = (beta - table_beta0_) / table_h_;
-  const int n = static_cast<int>(table_.size()) - 1;
-  if (table_psi_ != psi_ || !(x >= 0.0) || x >= n) {
-    SolveJets(beta, out);  // outside the table (a leg driven past its stops): solve directly
-    return;
+  if (table_psi_ == psi_) {
+    const JetTable& t = *table_;
+    const double x = (beta - t.beta0) / t.h;
+    const int n = static_cast<int>(t.nodes.size()) - 1;
+    if (x >= 0.0 && x < n) {
+      const int i = std::min(static_cast<int>(x), n - 1);
+      const double u = x - i, h = t.h;
+      const Jets& a = t.nodes[i];
+      const Jets& b = t.nodes[i + 1];
+      auto point = [&](const PointJet& p, const PointJet& q) {
+        return PointJet{Hermite<Vec2>(p.r, h * p.dr, q.r, h * q.dr, u),
+                        Hermite<Vec2>(p.dr, h * p.ddr, q.dr, h * q.ddr, u), Vec2((1 - u) * p.ddr + u * q.ddr)};
+      };
+      auto link = [&](const LinkJet& p, const LinkJet& q) {
+        LinkJet l;
+        l.com = point(p.com, q.com);
+        l.angle = Hermite<double>(p.angle, h * p.dangle, p.next_angle, h * q.dangle, u);
+        l.dangle = Hermite<double>(p.dangle, h * p.ddangle, q.dangle, h * q.ddangle, u);
+        l.ddangle = (1 - u) * p.ddangle + u * q.ddangle;
+        return l;
+      };
+      out.body = a.body;
+      for (int k = 0; k < kNumLegLinks; ++k) out.leg[k] = link(a.leg[k], b.leg[k]);
+      out.sole.resize(a.sole.size());
+      for (std::size_t k = 0; k < a.sole.size(); ++k) out.sole[k] = point(a.sole[k], b.sole[k]);
+      out.axis = point(a.axis, b.axis);
+      return;
+    }
   }
-  const int i = std::min(static_cast<int>(x), n - 1);
-  const double u = x - i, h = table_h_;
-  const Jets& a = table_[i];
-  const Jets& b = table_[i + 1];
-  auto point = [&](const PointJet& p, const PointJet& q) {
-    return PointJet{Hermite<Vec2>(p.r, h * p.dr, q.r, h * q.dr, u), Hermite<Vec2>(p.dr, h * p.ddr, q.dr, h * q.ddr, u),
-                    Vec2((1 - u) * p.ddr + u * q.ddr)};
-  };
-  auto link = [&](const LinkJet& p, const LinkJet& q) {
-    LinkJet l;
-    l.com = point(p.com, q.com);
-    l.angle =
-        Hermite<double>(p.angle, h * p.dangle, p.angle + std::remainder(q.angle - p.angle, 2 * M_PI), h * q.dangle, u);
-    l.dangle = Hermite<double>(p.dangle, h * p.ddangle, q.dangle, h * q.ddangle, u);
-    l.ddangle = (1 - u) * p.ddangle + u * q.ddangle;
-    return l;
-  };
-  out.body = a.body;
-  for (int k = 0; k < kNumLegLinks; ++k) out.leg[k] = link(a.leg[k], b.leg[k]);
-  out.sole.resize(a.sole.size());
-  for (std::size_t k = 0; k < a.sole.size(); ++k) out.sole[k] = point(a.sole[k], b.sole[k]);
-  out.axis = point(a.axis, b.axis);
+  // Outside the table (a leg driven past its reach): solved directly, or refused naming why.
+  if (!SolveJets(beta, out)) linkage_.SolveOrThrow(psi_, beta);
 }
 
 Eigen::Matrix<double, 2, 4> HopperDynamics::PointJacobian(const PointJet& pj) const {
@@ -249,12 +336,13 @@ void HopperDynamics::Place(double psi_rad) {
   anchor_valid_ = false;
   step_ = 0;
   for (auto& t : segment_terrain_) t.Reset();
+  pad_m_.assign(p_.foot.segments, 0.0);
   const double beta0 = p_.spring.WoundAngle();
   s_ = HopperState{};
   s_.q[3] = beta0;
   cos_phi_ = 1.0;
   sin_phi_ = 0.0;
-  if (!(table_psi_ == psi_)) BuildJetTable();
+  if (!(table_psi_ == psi_)) UseJetTable();
   Jets j;
   ComputeJets(beta0, j);
   // Sole flat on the surface: the body origin sits above the sole by the leg's reach. The foot is parallel to the
@@ -277,9 +365,14 @@ void HopperDynamics::StandOnRom(const Jets& j) {
   // Static sinkage under the robot's weight on virgin loading: the spring law alone carries it.
   const double weight = TotalMass() * p_.gravity_mps2;
   if (foot_laws_.spring && foot_laws_.spring->stiffness_N_per_m() > 0.0) {
+    // Each segment's pad carries its share of the weight: it is compressed by the whole foot's compliance x weight.
+    const double pad = p_.foot.pad_compliance_m_per_N * weight;
     const double sink = weight / foot_laws_.spring->stiffness_N_per_m();
-    s_.q[1] -= sink;
-    for (int k = 0; k < p_.foot.segments; ++k) segment_terrain_[k].Update(-(s_.q[1] + j.sole[k].r.y()));
+    s_.q[1] -= sink + pad;
+    for (int k = 0; k < p_.foot.segments; ++k) {
+      segment_terrain_[k].Update(-(s_.q[1] + j.sole[k].r.y()) - pad);
+      pad_m_[k] = pad;
+    }
   }
   // The standing robot's contact, so that the state before the first step reports the foot on the bed.
   contact_ = FootContact{};
@@ -321,6 +414,40 @@ Vec2 HopperDynamics::BiasAcceleration(const PointJet& pj) const {
   return RotPhi(-phid * phid * pj.r + 2.0 * phid * betad * Perp(pj.dr) + betad * betad * pj.ddr);
 }
 
+namespace {
+// A pad's compression d under a sole at depth z, moving into the bed at v_in: the massless pad carries what the bed
+// pushes, d = c F(z - d, v_in - (d - d_last) / dt), the bed seeing the sole's depth and rate less the pad's. Implicit
+// in d (backward Euler in its rate): a pad and the bed's damper in series relax within c times the damping, far shorter
+// than a step. Newton's method from the last step's compression, kept inside a bisection bracket on [0, z]: the bed
+// pushes and never pulls, so g(d) = d - c F is <= 0 at d = 0.
+template <typename Force>
+double SolvePad(double z, double v_in, double c, double d_last, double dt, Force&& force) {
+  if (!(z > 0.0)) return 0.0;
+  auto g = [&](double d) { return d - c * force(z - d, v_in - (d - d_last) / dt); };
+  constexpr double kStep = 1e-9, kTol = 1e-12;  // m
+  double lo = 0.0, hi = z;
+  double d = std::clamp(d_last, lo, hi), gd = g(d);
+  double d_before = 0.0, g_before = 0.0;
+  for (int i = 0; i < 60; ++i) {
+    (gd > 0.0 ? hi : lo) = d;
+    if (hi - lo <= kTol) break;
+    // The slope by a probe at the start, then through the last two iterates (secant): one force per iteration.
+    const double slope = i == 0 ? (g(d + kStep) - gd) / kStep : (gd - g_before) / (d - d_before);
+    double next = slope > 0.0 ? d - gd / slope : 0.5 * (lo + hi);
+    if (!(next > lo && next < hi)) {
+      if (next >= hi && hi == z && g(z) <= 0.0) return z;  // even at its surface the bed pushes the pad flat
+      next = 0.5 * (lo + hi);
+    }
+    if (std::abs(next - d) < kTol) return next;
+    d_before = d;
+    g_before = gd;
+    d = next;
+    gd = g(d);
+  }
+  return d;
+}
+}  // namespace
+
 void HopperDynamics::ComputeAndApplyContact(const Jets& j, Eigen::Matrix4d& M, Vec4& Q) {
   co_moving_.clear();
   const Vec2 p_WBo = s_.p_WBo();
@@ -331,20 +458,31 @@ void HopperDynamics::ComputeAndApplyContact(const Jets& j, Eigen::Matrix4d& M, V
   const double thrust = M_PI / 2 + psi_;  // thrust direction from the horizontal, for a foot at rest
   const double rest_angle = std::min(thrust, M_PI - thrust);
   const bool extras = !foot_laws_.extra.empty();
+  // A segment's pad is 1/segments of the sole's: its compliance is segments times the whole pad's.
+  const double pad_segment = p_.foot.pad_compliance_m_per_N * p_.foot.segments;
   for (int k = 0; k < p_.foot.segments; ++k) {
     const PointJet& pj = j.sole[k];
     const Vec2 p_W = p_WBo + RotPhi(pj.r);
     const Vec2 v_W = PointVelocity(pj);
-    const double depth = -p_W.y();
-    deepest = std::max(deepest, depth);
+    deepest = std::max(deepest, -p_W.y());
     rom::RomTerrain& terrain = segment_terrain_[k];
+    // Only extra terms read the segment's intrusion angle; without them the step need not find it.
+    const double angle = extras ? core::IntrusionAngle(Eigen::Vector3d(v_W.x(), 0.0, v_W.y()), rest_angle) : rest_angle;
+    auto state_at = [&](double z, double v_in) {
+      return extras ? terrain.StateAt(z, v_in, v_W.x(), angle)
+                    : terrain.StateAt(z, v_in, v_W.x(), rest_angle, 1.0, 0.0);
+    };
+    double depth = -p_W.y(), v_in = -v_W.y();
+    if (pad_segment > 0.0) {
+      const double last = pad_m_[k];
+      pad_m_[k] = SolvePad(depth, v_in, pad_segment, last, p_.dt_s,
+                           [&](double z, double v) { return terrain.Normal(state_at(z, v)).total_N; });
+      depth -= pad_m_[k];
+      v_in -= (pad_m_[k] - last) / p_.dt_s;
+    }
     terrain.Update(depth);
     deepest_ever = std::max(deepest_ever, terrain.max_depth_m());
-    // Only extra terms read the segment's intrusion angle; without them the step need not find it.
-    const rom::NormalForce nf = terrain.Normal(
-        extras ? terrain.StateAt(depth, -v_W.y(), v_W.x(),
-                                 core::IntrusionAngle(Eigen::Vector3d(v_W.x(), 0.0, v_W.y()), rest_angle))
-               : terrain.StateAt(depth, -v_W.y(), v_W.x(), rest_angle, 1.0, 0.0));
+    const rom::NormalForce nf = terrain.Normal(state_at(depth, v_in));
     // Co-moving grains under the segment (the added-mass law: m_a = k z) move with it vertically, and the grains that
     // join them while it moves in take their momentum, k v_in^2, as on the plate.
     const auto& added = terrain.laws().added_mass;

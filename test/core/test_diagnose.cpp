@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <random>
 
+#include "../test_util.h"
 #include "granular_hopper/diagnosis/concealed.h"
 #include "granular_hopper/diagnosis/diagnose.h"
 #include "granular_hopper/diagnosis/report.h"
@@ -126,7 +127,17 @@ TEST_P(ConcealedCaseTest, IsDiagnosedRight) {
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(Diagnosis, ConcealedCaseTest, ::testing::ValuesIn(ConcealedCaseNames()),
+// A plate case takes 2-80 s to diagnose on 2 cores: by default one or two of each group run, the quicker ones that
+// still cover each path of the diagnosis (a named law, a discovered form, physics the ROM has no law for, both null
+// verdicts, confounding, both faults, the paper's one trial per angle).
+std::vector<std::string> CasesToRun() {
+  if (gh_test::AllConcealedCases()) return ConcealedCaseNames();
+  return {"plastic_deformation",         "angle_dependent_friction", "parameters_only", "consistent", "confounded",
+          "damping_growing_with_depth",  "bulldozing_linear",        "slip_viscous",    "pose_delay", "depth_gain",
+          "friction_one_trial_per_angle"};
+}
+
+INSTANTIATE_TEST_SUITE_P(Diagnosis, ConcealedCaseTest, ::testing::ValuesIn(CasesToRun()),
                          [](const auto& info) { return info.param; });
 
 }  // namespace

@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <cstdlib>
 
+#include "../test_util.h"
 #include "granular_hopper/core/errors.h"
 #include "granular_hopper/diagnosis/concealed.h"
 #include "granular_hopper/diagnosis/diagnose.h"
@@ -150,7 +151,7 @@ TEST(HopPhases, FollowStanceTakeoffFlightLanding) {
   }
 }
 
-TEST(Discovery, AHopsFootForceResidualComesFromItsFootWrench) {
+TEST(Discovery, AHopsFootForceResidualComesFromItsFootWrenchOrItsImu) {
   const RobotScenario sc = Robot();
   const Dataset data = MakeDataset(AlignHops(CleanHop(sc), 1e-3));
   const std::size_t samples = data.trials.front().samples();
@@ -162,9 +163,18 @@ TEST(Discovery, AHopsFootForceResidualComesFromItsFootWrench) {
   RobotScenario soft = sc;
   soft.terrain.inertial.drag_Ns2_per_m2 *= 0.5;
   EXPECT_GT(Discover(data, Model(soft), {"robot.spring.stiffness"}).residual_rms_N, 1.0);
-  // Without the wrench the bed's force is not estimated.
+  // Without the wrench, by inverse dynamics of the body from its IMU: the robot's mass times the acceleration
+  // residual, nothing against its own model and newtons against the softer bed.
   HopRecording body = CleanHop(sc);
   body.foot_wrench.reset();
+  const Dataset by_imu = MakeDataset(AlignHops(body, 1e-3));
+  const Discovery imu_same = Discover(by_imu, Model(sc), {"robot.spring.stiffness"});
+  EXPECT_EQ(imu_same.rows, 2 * samples);
+  EXPECT_LT(imu_same.residual_rms_N, 1e-9);
+  EXPECT_NE(imu_same.force_source.find("IMU"), std::string::npos) << imu_same.force_source;
+  EXPECT_GT(Discover(by_imu, Model(soft), {"robot.spring.stiffness"}).residual_rms_N, 1.0);
+  // With neither, the bed's force is not estimated: poses differentiated twice over a stance are mostly noise.
+  body.imu.reset();
   EXPECT_EQ(Discover(MakeDataset(AlignHops(body, 1e-3)), Model(soft), {"robot.spring.stiffness"}).rows, 0u);
 }
 
@@ -278,13 +288,11 @@ TEST_P(ConcealedHopTest, IsDiagnosedRight) {
   }
 }
 
-// A robot case takes 20-170 s to diagnose on 2 cores, and the default test run must stay well under 20 min: by
-// default one case of each group runs but the recording fault's and the terrain laws' (robot_one_angle finds the
-// bed's damping): a robot-side effect, the null case with miscalibrated parameters, a rover's own sensors, one
-// angle, a confounded design. GH_ALL_HOP_CASES=1 runs every case of the table (scripts/prove_hops does too, and
-// prints the README's table).
+// A robot case takes 20-170 s to diagnose on 2 cores: by default one case of each group runs but the recording
+// fault's and the terrain laws' (robot_one_angle finds the bed's damping): a robot-side effect, the null case with
+// miscalibrated parameters, a rover's own sensors, one angle, a confounded design.
 std::vector<std::string> CasesToRun() {
-  if (const char* all = std::getenv("GH_ALL_HOP_CASES"); all && std::string(all) == "1") return HopCaseNames();
+  if (gh_test::AllConcealedCases()) return HopCaseNames();
   return {"robot_linkage_friction", "robot_parameters_only", "robot_linkage_damping_onboard", "robot_one_angle",
           "robot_spring_hysteresis_confounded"};
 }

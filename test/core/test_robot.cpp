@@ -217,6 +217,44 @@ TEST(HopperDynamics, LatchedRobotFallsFreely) {
   EXPECT_NEAR(robot.state().q[3], robot.params().spring.WoundAngle(), 0.0);
 }
 
+TEST(HopperDynamics, ACompliantSoleStandsDeeperByItsPadWhileTheBedCarriesTheSameWeight) {
+  // On a linear bed of stiffness k the standing robot sinks W / k; a pad of compliance c in series takes up c W more.
+  // The first steps (before the robot starts to rock on its sole) must find the pad compressed by c W, carrying W.
+  RobotScenario sc = Scenario();
+  sc.terrain.plasticity.enabled = sc.terrain.inertial.enabled = false;
+  sc.terrain.spring.stiffness_N_per_m = 2e4;
+  RobotScenario padded = sc;
+  padded.foot.pad_compliance_m_per_N = 1e-4;
+  HopperDynamics rigid(MakeHopperParams(sc)), soft(MakeHopperParams(padded));
+  rigid.Stand(-M_PI / 6);
+  soft.Stand(-M_PI / 6);
+  const double weight = soft.TotalMass() * sc.gravity_mps2;
+  EXPECT_NEAR(rigid.state().q[1] - soft.state().q[1], 1e-4 * weight, 1e-12);
+  const double z0 = soft.state().q[1];
+  for (int i = 0; i < 10; ++i) soft.Step();
+  EXPECT_NEAR(soft.state().q[1], z0, 1e-8);
+  EXPECT_NEAR(soft.contact().n_N, weight, 1e-3 * weight);
+  // The sole's deepest point is the pad's compression below the bed's surface under it.
+  EXPECT_NEAR(soft.contact().max_depth_m, weight / 2e4 + 1e-4 * weight, 1e-7);
+  padded.foot.pad_compliance_m_per_N = 0.1;
+  EXPECT_NE(ErrorOf([&] { HopperDynamics d(MakeHopperParams(padded)); }).find("foot pad_compliance = 0.1"),
+            std::string::npos);
+}
+
+TEST(HopperDynamics, RobotsOfDifferentFeetDoNotShareTheirKinematicsTable) {
+  // Robots whose linkage solves alike share one table of the leg's kinematics; a foot 1 cm thicker must not be
+  // handed the thinner one's: it stands 1 cm higher, its sole where the exact kinematics put it.
+  HopperParams thin = MakeHopperParams(Scenario()), thick = thin;
+  thick.model.p_F_sole_centre_m.y() -= 0.01;
+  HopperDynamics a(thin), b(thick), c(thin);
+  a.Stand(-M_PI / 6);
+  b.Stand(-M_PI / 6);
+  c.Stand(-M_PI / 6);
+  EXPECT_NEAR(b.state().q[1] - a.state().q[1], 0.01, 1e-9);
+  EXPECT_NEAR(b.Kinematics().p_W_sole_centre.y(), a.Kinematics().p_W_sole_centre.y(), 1e-9);
+  EXPECT_EQ(c.state().q, a.state().q);  // the same robot again, from the shared table
+}
+
 TEST(LegSpring, HysteresisReturnsItsShareLessOfWhatTheSpringStores) {
   LegSpring spring;
   spring.hysteresis = 0.25;

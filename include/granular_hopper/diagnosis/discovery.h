@@ -65,7 +65,8 @@ struct Discovery {
   double residual_nrmse = 0.0, explained_nrmse = 0.0;  // the residual the regression sees (beyond the existing
                                                        // parameters), and what the terms explain of it
   double residual_rms_N = 0.0, sigma_N = 0.0;  // the bed's force residual estimated along the axis, and its noise
-  std::size_t rows = 0;                        // test functions of that estimate
+  std::size_t rows = 0;                        // test functions (a hop's: samples) of that estimate
+  std::string force_source;                    // what that estimate is from, in words
   std::string why_not;                         // when nothing is found
 };
 

@@ -78,6 +78,9 @@ struct FootContactSpec {
   int segments = 8;
   double tangential_stiffness_N_per_m = 2.0e5;
   double tangential_damping_Ns_per_m = 100.0;
+  // A compliant sole: an elastic pad between the foot and the bed, compressed by compliance x its normal force
+  // [m/N] (0: a rigid sole). The bed sees the sole's depth less the pad's compression, at the sole's rate.
+  double pad_compliance_m_per_N = 0.0;
   void Validate() const;
 };
 
@@ -198,6 +201,7 @@ class HopperDynamics {
   struct LinkJet {
     PointJet com;
     double angle = 0.0, dangle = 0.0, ddangle = 0.0;
+    double next_angle = 0.0;  // in a table: the next node's angle, unwrapped to lie within pi of this one's
   };
   struct Jets {
     LinkJet body;
@@ -205,11 +209,21 @@ class HopperDynamics {
     std::vector<PointJet> sole;  // segment centres
     PointJet axis;               // hip to ankle, for the leg axis drive
   };
-  /// Solves the linkage at beta and beta +- a small step (central differences).
-  void SolveJets(double beta, Jets& out) const;
-  /// From the table built by Stand() (cubic Hermite between nodes), or SolveJets outside it.
+  /// Kinematics tabulated in beta at one psi: the leg has one degree of freedom, so the linkage is solved once per
+  /// table instead of three times per step. Immutable once built, and shared by every robot whose leg solves alike.
+  struct JetTable {
+    std::vector<Jets> nodes;
+    double beta0 = 0.0, h = 0.0;
+  };
+  /// Solves the linkage at beta and beta +- a small step (central differences); false where it cannot be assembled.
+  bool SolveJets(double beta, Jets& out) const;
+  /// From the table (cubic Hermite between nodes), or SolveJets outside it.
   void ComputeJets(double beta, Jets& out) const;
-  void BuildJetTable();
+  /// Every input SolveJets reads: robots with equal inputs share a table.
+  std::vector<double> JetInputs() const;
+  JetTable BuildJetTable() const;
+  /// The table for the current psi: a robot's alike built before, or a new one.
+  void UseJetTable();
   /// The bed's forces on the foot into Q; its inertial extra terms (grains moving with the sole) into M, since their
   /// force depends on the acceleration being solved for.
   void ComputeAndApplyContact(const Jets& j, Eigen::Matrix4d& M, Vec4& Q);
@@ -232,10 +246,7 @@ class HopperDynamics {
 
   HopperParams p_;
   LegLinkage linkage_;
-  // Kinematics table in beta for the current psi: the leg has one degree of freedom, so the linkage is solved once
-  // per stand instead of three times per step.
-  std::vector<Jets> table_;
-  double table_beta0_ = 0.0, table_h_ = 0.0;
+  std::shared_ptr<const JetTable> table_;  // for table_psi_
   double table_psi_ = std::numeric_limits<double>::quiet_NaN();
   mutable Jets jets_;    // scratch of Step()
   struct CoMovingMass {  // an inertial extra term's mass at a sole segment, for the step's metrics
@@ -247,6 +258,7 @@ class HopperDynamics {
   double cos_phi_ = 1.0, sin_phi_ = 0.0;  // of the step's pitch, for the Jacobians
   rom::RomTerrainLaws foot_laws_;  // the whole foot's: friction and the tangential extra terms act once, at the CoP
   std::vector<rom::RomTerrain> segment_terrain_;
+  std::vector<double> pad_m_;  // each segment's pad compression at the last step [m]
   HopperState s_;
   FootContact contact_;
   double psi_ = 0.0;
