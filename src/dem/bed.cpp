@@ -39,11 +39,12 @@ void GrainSpec::Validate() const {
   RequireIn("grain radius", radius_m, Interval::Positive(), "m");
   RequireIn("grain radius_spread", radius_spread, Interval{0.0, 0.5, false, true});
   RequireIn("grain density", density_kg_m3, Interval::Positive(), "kg/m^3");
-  HertzNormal(youngs_modulus_Pa, poisson_ratio);
-  RestitutionDamping::AlphaForRestitution(restitution);
-  MindlinTangential(friction, 1.0);
-  MindlinTangential(wall_friction, 1.0);
-  SdsRolling(rolling_stiffness_N_per_m, rolling_damping_Ns_per_m, rolling_friction);
+  core::CheckAs("grain youngs_modulus/poisson_ratio", [&] { HertzNormal(youngs_modulus_Pa, poisson_ratio); });
+  core::CheckAs("grain restitution", [&] { RestitutionDamping::AlphaForRestitution(restitution); });
+  core::CheckAs("grain friction", [&] { MindlinTangential(friction, 1.0); });
+  core::CheckAs("grain wall_friction", [&] { MindlinTangential(wall_friction, 1.0); });
+  core::CheckAs("grain rolling_stiffness/rolling_damping/rolling_friction",
+                [&] { SdsRolling(rolling_stiffness_N_per_m, rolling_damping_Ns_per_m, rolling_friction); });
 }
 
 void BedSpec::Validate() const {
@@ -52,8 +53,10 @@ void BedSpec::Validate() const {
   RequireIn("bed grain count", static_cast<double>(count), Interval::Closed(1.0, 2.0e9));
   RequireIn("bed cloud_solid_fraction", cloud_solid_fraction, Interval{0.0, 0.36, true, false});
   RequireIn("bed packing_youngs_modulus", packing_youngs_modulus_Pa, Interval::Positive(), "Pa");
-  SdsRolling(grain.rolling_stiffness_N_per_m, grain.rolling_damping_Ns_per_m, packing_rolling_friction);
-  MindlinTangential(packing_friction, 1.0);
+  core::CheckAs("bed packing_rolling_friction", [&] {
+    SdsRolling(grain.rolling_stiffness_N_per_m, grain.rolling_damping_Ns_per_m, packing_rolling_friction);
+  });
+  core::CheckAs("bed packing_friction", [&] { MindlinTangential(packing_friction, 1.0); });
   RequireIn("bed packing_drag", packing_drag_per_s, Interval::NonNegative(), "1/s");
   RequireIn("bed stiffening_stages", stiffening_stages, Interval::Closed(0, 100));
   RequireIn("bed time_step_fraction", time_step_fraction, Interval::OpenClosed(0.0, 0.5));

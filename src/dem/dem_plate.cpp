@@ -14,7 +14,7 @@ void DemPlateConfig::Validate() const {
   bed.Validate();
   RequireIn("plate mass", plate_mass_kg, Interval::Positive(), "kg");
   for (int a = 0; a < 3; ++a) RequireIn("plate size", plate_size_m[a], Interval::Positive(), "m");
-  MindlinTangential(plate_friction, 1.0);
+  core::CheckAs("grain plate_friction", [&] { MindlinTangential(plate_friction, 1.0); });
   // Before where it starts: a plate wider than the box has no room to start anywhere.
   if (plate_size_m.x() >= bed.box_size_m.x() || plate_size_m.y() >= bed.box_size_m.y()) {
     throw core::InvalidArgument("plate " + FormatNumber(plate_size_m.x()) + " x " + FormatNumber(plate_size_m.y()) +

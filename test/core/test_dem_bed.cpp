@@ -32,6 +32,24 @@ BedSpec SmallBed() {
   return s;
 }
 
+TEST(DemBed, AContactLawsBadCoefficientIsReportedUnderItsKey) {
+  // The laws name themselves (MindlinTangential friction); a bed spec names the key the value came from.
+  auto error = [](auto&& change) {
+    BedSpec s = SmallBed();
+    change(s);
+    try {
+      s.Validate();
+    } catch (const core::InvalidArgument& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  EXPECT_NE(error([](BedSpec& s) { s.grain.wall_friction = 20.0; }).find("grain wall_friction: "), std::string::npos);
+  EXPECT_NE(error([](BedSpec& s) { s.grain.friction = -1.0; }).find("grain friction: "), std::string::npos);
+  EXPECT_NE(error([](BedSpec& s) { s.packing_friction = 11.0; }).find("bed packing_friction: "), std::string::npos);
+  EXPECT_NE(error([](BedSpec& s) { s.grain.restitution = 0.0; }).find("grain restitution: "), std::string::npos);
+}
+
 TEST(DemBed, RandomCloudHasNoOverlapAndStaysInTheBox) {
   const BedSpec s = SmallBed();
   const Particles p = RandomCloud(s);

@@ -55,4 +55,15 @@ std::string FormatShort(double value, int digits = 4);
 /// (finite or not) lies in the range. Infinite bounds reject infinities, so every check also rejects NaN and inf.
 void RequireIn(const std::string& name, double value, const Interval& range, const std::string& unit = "");
 
+/// Runs a check that reports under its own name (a contact law's "MindlinTangential friction") and rethrows its
+/// InvalidArgument under `key`, the name the caller's value goes by ("grain wall_friction"), the check's words after.
+template <typename F>
+void CheckAs(const std::string& key, F&& check) {
+  try {
+    check();
+  } catch (const InvalidArgument& e) {
+    throw InvalidArgument(key + ": " + e.what());
+  }
+}
+
 }  // namespace granular_hopper::core
