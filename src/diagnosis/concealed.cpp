@@ -223,6 +223,15 @@ void HideRobotTerm(ConcealedCase& c, const std::string& parameter, double value,
   c.without = c.model;
 }
 
+// A recording fault, not physics: the pose stream stamped delay_s late. The diagnosis must name it as such.
+void HidePoseDelay(ConcealedCase& c, double delay_s, const std::string& words) {
+  c.expected_verdict = "measurement";
+  c.fault_kind = "pose_delay";
+  c.fault_value = delay_s;
+  c.record.pose_delay_s = delay_s;
+  c.concealment.push_back(words);
+}
+
 // Grains moving with the robot's foot, 8 kg per metre of its depth, that the model leaves out.
 void HideRobotAddedMass(ConcealedCase& c) {
   c.truth.terrain().added_mass.enabled = true;
@@ -564,11 +573,7 @@ const std::vector<CaseSpec>& CaseTable() {
       // Recording faults.
       {"pose_delay", "measurement",
        [](ConcealedCase& c) {
-         c.expected_verdict = "measurement";
-         c.fault_kind = "pose_delay";
-         c.fault_value = 0.006;
-         c.record.pose_delay_s = 0.006;
-         c.concealment.push_back("the pose stream lags the command by 6 ms (a motion-capture latency)");
+         HidePoseDelay(c, 0.006, "the pose stream lags the command by 6 ms (a motion-capture latency)");
          Miscalibrate(c, "spring.stiffness", 1.2);
        }},
       {"depth_gain", "measurement",
@@ -703,11 +708,7 @@ const std::vector<CaseSpec>& CaseTable() {
       // A recording fault, not physics: the motion capture's poses stamped 6 ms late against the kick-off.
       {"robot_pose_delay", "robot_measurement",
        [](ConcealedCase& c) {
-         c.expected_verdict = "measurement";
-         c.fault_kind = "pose_delay";
-         c.fault_value = 0.006;
-         c.record.pose_delay_s = 0.006;
-         c.concealment.push_back("the body's and the foot's poses lag the kick-off by 6 ms (a motion-capture latency)");
+         HidePoseDelay(c, 0.006, "the body's and the foot's poses lag the kick-off by 6 ms (a motion-capture latency)");
          Miscalibrate(c, "robot.spring.stiffness", 1.2);
        },
        true},

@@ -258,6 +258,13 @@ std::vector<double> ModelAxisForce(const PlateScenario& model, double angle_rad,
 constexpr double kComplexityCost = 2.0;
 // A selected column is kept in the candidate when it carries at least this share of the strongest one's part.
 constexpr double kMinShare = 0.1;
+// In words, what a force residual is from: the recorded force where there is one, the estimate elsewhere.
+std::string ForceSource(bool any_recorded, const std::string& recorded, bool any_estimated,
+                        const std::string& estimated) {
+  if (any_recorded && any_estimated) return recorded + ", and " + estimated + " where none is recorded";
+  return any_recorded ? recorded : any_estimated ? estimated : "";
+}
+
 // A hop's foot force residual [N]: from the recorded foot wrench against the model's (normal and tangential, every
 // sample of every hop that records it), or, for a hop without it that records an IMU, by inverse dynamics of the body:
 // the robot's mass times the recorded acceleration less the model's (the leg's own inertia relative to the body
@@ -288,13 +295,9 @@ std::vector<double> FootForceResidual(const Dataset& data, const Model& model, d
     }
   }
   *sigma_rms = count > 0.0 ? std::sqrt(ss / count) : 0.0;
-  const std::string imu =
-      "the robot's mass times the IMU's acceleration against the model's (the leg's inertia "
-      "relative to the body neglected)";
-  *source = any_wrench && any_imu ? "the recorded foot wrench, and " + imu + " where none is recorded"
-            : any_wrench          ? "the recorded foot wrench against the model's"
-            : any_imu             ? imu
-                                  : "";
+  *source = ForceSource(any_wrench, "the recorded foot wrench against the model's", any_imu,
+                        "the robot's mass times the IMU's acceleration against the model's (the leg's inertia "
+                        "relative to the body neglected)");
   return out;
 }
 
@@ -363,10 +366,8 @@ std::vector<double> WeakForceResidual(const Dataset& data, const PlateScenario& 
     }
   }
   *sigma_rms = out.empty() ? 0.0 : std::sqrt(ss / static_cast<double>(out.size()));
-  const std::string pose = "inverse dynamics of the plate's pose (m a - drive - m g) against the model's force";
-  *source = any_wrench && any_pose ? "the recorded terrain wrench, and " + pose + " where none is recorded"
-            : any_wrench           ? "the recorded terrain wrench against the model's force"
-                                   : pose;
+  *source = ForceSource(any_wrench, "the recorded terrain wrench against the model's force", any_pose,
+                        "inverse dynamics of the plate's pose (m a - drive - m g) against the model's force");
   return out;
 }
 
@@ -616,7 +617,7 @@ Discovery Discover(const Dataset& data, const Model& model, const std::vector<st
   }
   const std::vector<LibraryColumn> library = FeatureLibrary();
   // The force residual in newtons, for the report: the plate's along its axis (recorded, or by inverse dynamics of
-  // the pose), a hop's from its foot wrench when recorded. The regression itself works in the recorded channels.
+  // the pose), a hop's from its foot wrench or its IMU. The regression itself works in the recorded channels.
   const std::vector<double> force = model.IsRobot()
                                         ? FootForceResidual(data, model, &d.sigma_N, &d.force_source)
                                         : WeakForceResidual(data, model.plate(), &d.sigma_N, &d.force_source);

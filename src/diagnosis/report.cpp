@@ -297,8 +297,10 @@ std::string DiagnosisReport(const Diagnosis& d, const Dataset& data) {
     r << "Nothing found: " << disc.why_not << ".\n";
   } else {
     if (disc.rows == 0) {
-      r << "The bed's force on the foot is neither recorded (no foot wrench) nor measured by an IMU: it shows only "
-           "through the motion. ";
+      r << (data.robot ? "The bed's force on the foot is neither recorded (no foot wrench) nor measured by an IMU: "
+                         "it shows only through the motion. "
+                       : "No stretch of the plate's motion was long and fast enough to estimate the bed's force "
+                         "from: it shows only through the motion. ");
     } else {
       r << (data.robot ? "The bed's force residual on the foot (normal and tangential), from "
                        : "The bed's force residual along the axis, from ")

@@ -199,12 +199,8 @@ T Hermite(const T& y0, const T& d0, const T& y1, const T& d1, double u) {
   return (2 * u3 - 3 * u2 + 1) * y0 + (u3 - 2 * u2 + u) * d0 + (-2 * u3 + 3 * u2) * y1 + (u3 - u2) * d1;
 }
 
-// The tables built so far, by their robots' JetInputs. A fit builds thousands of robots that differ only in
-// parameters the kinematics do not read; each would otherwise solve its linkage ~1000 times before its first step.
-// Cleared when full: a program that builds robots of ever new legs or angles keeps at most this many.
+// Kinematics tables kept at most (a program that builds robots of ever new legs or angles clears them when full).
 constexpr std::size_t kMaxCachedTables = 64;
-std::mutex table_cache_mutex;
-std::map<std::vector<double>, std::shared_ptr<const void>> table_cache;
 
 // How far past the stops the table reaches while the leg can be assembled [rad]: the stops are penalties, and a
 // spring far stiffer than them (as a fit may try) drives the leg well beyond.
@@ -241,12 +237,16 @@ HopperDynamics::JetTable HopperDynamics::BuildJetTable() const {
 }
 
 void HopperDynamics::UseJetTable() {
+  // The tables built so far, by their robots' JetInputs. A fit builds thousands of robots that differ only in
+  // parameters the kinematics do not read; each would otherwise solve its linkage ~1000 times before its first step.
+  static std::mutex table_cache_mutex;
+  static std::map<std::vector<double>, std::shared_ptr<const JetTable>> table_cache;
   const std::vector<double> key = JetInputs();
   {
     std::lock_guard<std::mutex> lock(table_cache_mutex);
     const auto it = table_cache.find(key);
     if (it != table_cache.end()) {
-      table_ = std::static_pointer_cast<const JetTable>(it->second);
+      table_ = it->second;
       table_psi_ = psi_;
       return;
     }
