@@ -53,6 +53,7 @@ add_library(granular_hopper_core
   src/core/plate_state.cpp
   src/core/hop_metrics.cpp
   src/core/plate_trial.cpp
+  src/core/stop.cpp
   src/rom/extra_term.cpp
   src/rom/terrain_law.cpp
   src/rom/terrain_config.cpp
@@ -184,7 +185,7 @@ if(CATKIN_ENABLE_TESTING)
   target_compile_definitions(test_core PRIVATE GRANULAR_HOPPER_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
   catkin_add_gtest(test_ros_adapters test/ros/test_conversions.cpp test/ros/test_robot_conversions.cpp
-    test/ros/test_bag_writer.cpp test/ros/test_recording_bag.cpp)
+    test/ros/test_bag_writer.cpp test/ros/test_recording_bag.cpp test/ros/test_message_fuzz.cpp)
   target_link_libraries(test_ros_adapters granular_hopper_ros gtest_main)
   target_compile_definitions(test_ros_adapters PRIVATE GRANULAR_HOPPER_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 

@@ -153,6 +153,7 @@ PlateScenario LoadPlateScenario(const YAML::Node& root, const std::string& sourc
       sim.post_drive_s = s.Number("post_drive_duration", sim.post_drive_s, Interval::Closed(0.0, 60.0), "s");
       sim.gravity_mps2 = s.Number("gravity", sim.gravity_mps2, Interval::Closed(0.0, 1000.0), "m/s^2");
       sim.publish_rate_hz = s.Number("publish_rate", sim.publish_rate_hz, Interval::OpenClosed(0.0, 1e6), "Hz");
+      sim.max_steps = s.Integer("max_steps", sim.max_steps, 1, 1000000000000LL);
       s.RejectUnknownKeys();
     }
     r.RejectUnknownKeys();
@@ -220,6 +221,7 @@ YAML::Node ToYaml(const PlateScenario& sc) {
   root["simulation"]["post_drive_duration"] = core::YamlNumber(sc.simulation.post_drive_s);
   root["simulation"]["gravity"] = core::YamlNumber(sc.simulation.gravity_mps2);
   root["simulation"]["publish_rate"] = core::YamlNumber(sc.simulation.publish_rate_hz);
+  root["simulation"]["max_steps"] = sc.simulation.max_steps;
   return root;
 }
 

@@ -128,6 +128,14 @@ RobotScenario LoadRobotScenario(const YAML::Node& root, const std::string& sourc
       sc.publish_rate_hz = s.Number("publish_rate", sc.publish_rate_hz, Interval::OpenClosed(0.0, 1e6), "Hz");
       sc.hop.max_stance_s = s.Number("max_stance_time", sc.hop.max_stance_s, Interval::OpenClosed(0.0, 60.0), "s");
       sc.hop.flight_settle_s = s.Number("flight_settle_time", sc.hop.flight_settle_s, Interval::Closed(0.0, 1.0), "s");
+      sc.hop.max_steps = s.Integer("max_steps", sc.hop.max_steps, 1, 1000000000000LL);
+      if (sc.backend == "rom" || sc.dt_given) {
+        try {
+          sc.hop.MaxIntegratedSteps(sc.dt_s);
+        } catch (const core::InvalidArgument& e) {
+          throw ConfigError("config '" + s.KeyPath("max_steps") + "': " + e.what());
+        }
+      }
       s.RejectUnknownKeys();
     }
     r.RejectUnknownKeys();
@@ -196,6 +204,7 @@ YAML::Node ToYaml(const RobotScenario& sc) {
   root["simulation"]["publish_rate"] = core::YamlNumber(sc.publish_rate_hz);
   root["simulation"]["max_stance_time"] = core::YamlNumber(sc.hop.max_stance_s);
   root["simulation"]["flight_settle_time"] = core::YamlNumber(sc.hop.flight_settle_s);
+  root["simulation"]["max_steps"] = sc.hop.max_steps;
   return root;
 }
 

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "granular_hopper/core/plate_backend.h"
+#include "granular_hopper/core/plate_trial.h"
 #include "granular_hopper/core/yaml_reader.h"
 #include "granular_hopper/dem/dem_plate.h"
 #include "granular_hopper/rom/rom_plate.h"
@@ -27,7 +28,8 @@ struct SimulationConfig {
   bool dt_given = false;
   double post_drive_s = 0.05;  // observation after the drive ends (rebound, rest)
   double gravity_mps2 = 9.81;
-  double publish_rate_hz = 1000.0;  // sim-time rate of the node's state messages
+  double publish_rate_hz = 1000.0;                       // sim-time rate of the node's state messages
+  std::int64_t max_steps = core::kDefaultMaxTrialSteps;  // a trial that would take more is refused
 };
 
 /// The DEM backend's settings (backend: dem); plate geometry and gravity come from the shared sections.

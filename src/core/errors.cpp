@@ -29,6 +29,11 @@ std::string FormatNumber(double value) {
   return buf;
 }
 
+std::string FormatCount(double count) {
+  if (!(std::abs(count) <= 1e15)) return FormatNumber(count);
+  return std::to_string(static_cast<long long>(std::llround(count)));
+}
+
 std::string FormatShort(double value, int digits) {
   char buf[32];
   std::snprintf(buf, sizeof(buf), "%.*g", digits, value);

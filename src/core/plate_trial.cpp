@@ -6,11 +6,25 @@
 
 namespace granular_hopper::core {
 
-PlateTrial::PlateTrial(PlateBackend& backend, KickoffProfile profile, double post_drive_s)
-    : backend_(backend), profile_(std::move(profile)), tracker_(profile_) {
+std::int64_t TrialSteps(const KickoffProfile& profile, double post_drive_s, double dt_s, std::int64_t max_steps) {
   RequireIn("post-drive duration", post_drive_s, Interval::NonNegative(), "s");
-  const double dt = backend_.TimeStep();
-  total_steps_ = static_cast<std::int64_t>(std::ceil((profile_.DriveEnd() + post_drive_s) / dt - 1e-9));
+  RequireIn("time step", dt_s, Interval::Positive(), "s");
+  const double duration = profile.DriveEnd() + post_drive_s;
+  const double steps = std::ceil(duration / dt_s - 1e-9);
+  if (!(steps <= static_cast<double>(max_steps))) {
+    throw InvalidArgument("a trial of " + FormatShort(profile.DriveEnd()) + " s of drive and " +
+                          FormatShort(post_drive_s) + " s after it takes " + FormatCount(steps) + " steps of " +
+                          FormatShort(dt_s) + " s, more than simulation.max_steps = " + std::to_string(max_steps) +
+                          ": shorten the drive or raise simulation.max_steps");
+  }
+  return static_cast<std::int64_t>(steps);
+}
+
+PlateTrial::PlateTrial(PlateBackend& backend, KickoffProfile profile, double post_drive_s, std::int64_t max_steps)
+    : backend_(backend),
+      profile_(std::move(profile)),
+      tracker_(profile_),
+      total_steps_(TrialSteps(profile_, post_drive_s, backend.TimeStep(), max_steps)) {
   backend_.Reset(profile_.angle_rad());
 }
 

@@ -6,16 +6,19 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <limits>
 #include <numeric>
 #include <random>
 #include <sstream>
 #include <unordered_map>
 
 #include "granular_hopper/core/errors.h"
+#include "granular_hopper/core/stop.h"
 
 namespace granular_hopper::dem {
 
 using core::FormatNumber;
+using core::FormatShort;
 using core::Interval;
 using core::InvalidArgument;
 using core::RequireIn;
@@ -35,10 +38,15 @@ std::uint64_t Fnv1a(const std::string& s) {
 }
 }  // namespace
 
+// Upper ends no granular bed reaches, so that a slip of a few orders of magnitude is refused rather than run: a
+// 10 cm grain is a boulder, osmium is 2.3e4 kg/m^3, diamond's modulus 1.2e12 Pa.
 void GrainSpec::Validate() const {
-  RequireIn("grain radius", radius_m, Interval::Positive(), "m");
+  RequireIn("grain radius", radius_m, Interval::OpenClosed(0.0, 0.1), "m");
   RequireIn("grain radius_spread", radius_spread, Interval{0.0, 0.5, false, true});
-  RequireIn("grain density", density_kg_m3, Interval::Positive(), "kg/m^3");
+  RequireIn("grain density", density_kg_m3, Interval::OpenClosed(0.0, 3e4), "kg/m^3");
+  RequireIn("grain youngs_modulus", youngs_modulus_Pa, Interval::OpenClosed(0.0, 2e12), "Pa");
+  RequireIn("grain rolling_stiffness", rolling_stiffness_N_per_m, Interval::Closed(0.0, 1e9), "N/m");
+  RequireIn("grain rolling_damping", rolling_damping_Ns_per_m, Interval::Closed(0.0, 1e6), "N s/m");
   core::CheckAs("grain youngs_modulus/poisson_ratio", [&] { HertzNormal(youngs_modulus_Pa, poisson_ratio); });
   core::CheckAs("grain restitution", [&] { RestitutionDamping::AlphaForRestitution(restitution); });
   core::CheckAs("grain friction", [&] { MindlinTangential(friction, 1.0); });
@@ -52,18 +60,19 @@ void BedSpec::Validate() const {
   for (int a = 0; a < 3; ++a) RequireIn("bed box size", box_size_m[a], Interval::Positive(), "m");
   RequireIn("bed grain count", static_cast<double>(count), Interval::Closed(1.0, 2.0e9));
   RequireIn("bed cloud_solid_fraction", cloud_solid_fraction, Interval{0.0, 0.36, true, false});
-  RequireIn("bed packing_youngs_modulus", packing_youngs_modulus_Pa, Interval::Positive(), "Pa");
+  RequireIn("bed packing_youngs_modulus", packing_youngs_modulus_Pa, Interval::OpenClosed(0.0, 2e12), "Pa");
   core::CheckAs("bed packing_rolling_friction", [&] {
     SdsRolling(grain.rolling_stiffness_N_per_m, grain.rolling_damping_Ns_per_m, packing_rolling_friction);
   });
   core::CheckAs("bed packing_friction", [&] { MindlinTangential(packing_friction, 1.0); });
-  RequireIn("bed packing_drag", packing_drag_per_s, Interval::NonNegative(), "1/s");
+  RequireIn("bed packing_drag", packing_drag_per_s, Interval::Closed(0.0, 1e4), "1/s");
   RequireIn("bed stiffening_stages", stiffening_stages, Interval::Closed(0, 100));
   RequireIn("bed time_step_fraction", time_step_fraction, Interval::OpenClosed(0.0, 0.5));
-  RequireIn("bed settle_time", settle_time_s, Interval::Positive(), "s");
-  RequireIn("bed stage_time", stage_time_s, Interval::NonNegative(), "s");
-  RequireIn("bed rest_kinetic_energy", rest_kinetic_energy_J, Interval::Positive(), "J");
-  RequireIn("bed final_relax_time", final_relax_time_s, Interval::NonNegative(), "s");
+  // A preparation of more than minutes of settling is a typo: the paper's bed settles in well under a second.
+  RequireIn("bed settle_time", settle_time_s, Interval::OpenClosed(0.0, 100.0), "s");
+  RequireIn("bed stage_time", stage_time_s, Interval::Closed(0.0, 10.0), "s");
+  RequireIn("bed rest_kinetic_energy", rest_kinetic_energy_J, Interval::OpenClosed(0.0, 1.0), "J");
+  RequireIn("bed final_relax_time", final_relax_time_s, Interval::Closed(0.0, 100.0), "s");
   RequireIn("bed threads", threads, Interval::Closed(1, 1024));
   RequireIn("bed gravity", gravity_mps2, Interval::Closed(0.1, 1000.0), "m/s^2");
 }
@@ -113,8 +122,95 @@ Container BedContainer(const BedSpec& spec) {
   return c;
 }
 
-Particles RandomCloud(const BedSpec& spec) {
+namespace {
+
+// Peak memory per grain of a preparation: 0.88 GB measured at 9 x 10^5 grains (the grains' state, the contact
+// histories and the neighbour lists), rounded up.
+constexpr double kBytesPerGrain = 1000.0;
+// The intrusion's measured rate on 2 threads, for the time estimate only.
+constexpr double kParticleStepsPerSecond = 1e7;
+
+double MemoryAvailableBytes() {
+  std::ifstream in("/proc/meminfo");
+  std::string key;
+  double kb = 0.0;
+  std::string unit;
+  while (in >> key >> kb >> unit) {
+    if (key == "MemAvailable:") return kb * 1024.0;
+  }
+  return std::numeric_limits<double>::infinity();  // unknown: not checked
+}
+
+std::string Bytes(double bytes) {
+  char s[32];
+  if (bytes < 1e9) {
+    std::snprintf(s, sizeof(s), "%.2g MB", bytes / 1e6);
+  } else {
+    std::snprintf(s, sizeof(s), bytes < 1e10 ? "%.2g GB" : "%.0f GB", bytes / 1e9);
+  }
+  return s;
+}
+
+}  // namespace
+
+BedEstimate EstimateBed(const BedSpec& spec) {
   spec.Validate();
+  const GrainSpec& g = spec.grain;
+  BedEstimate e;
+  const double n = static_cast<double>(spec.count);
+  e.bytes = n * kBytesPerGrain;
+  // Radii uniform in r (1 +- spread): the mean of (1 + s u)^3 over u in [-1, 1] is 1 + s^2.
+  const double volume = n * SphereVolume(g.radius_m) * (1.0 + g.radius_spread * g.radius_spread);
+  const double r_max = g.radius_m * (1.0 + g.radius_spread);
+  const double area = (spec.box_size_m.x() - 2.0 * r_max) * (spec.box_size_m.y() - 2.0 * r_max);
+  e.cloud_height_m =
+      area > 0.0 ? volume / (spec.cloud_solid_fraction * area) + 2.0 * r_max : std::numeric_limits<double>::infinity();
+  const double r_min = g.radius_m * (1.0 - g.radius_spread);
+  auto steps = [&](double t_s, double E) {
+    return t_s / (spec.time_step_fraction * RayleighTimeStep(r_min, g.density_kg_m3, HertzNormal(E, g.poisson_ratio)));
+  };
+  const double fall_time = std::sqrt(2.0 * spec.box_size_m.z() / spec.gravity_mps2);
+  double total = steps(std::max(spec.settle_time_s, fall_time), spec.packing_youngs_modulus_Pa);
+  const double E0 = spec.packing_youngs_modulus_Pa, E1 = g.youngs_modulus_Pa;
+  for (int s = 1; s <= spec.stiffening_stages; ++s)
+    total += steps(spec.stage_time_s, E0 * std::pow(E1 / E0, static_cast<double>(s) / spec.stiffening_stages));
+  total += steps(spec.final_relax_time_s, E1);
+  e.particle_steps = n * total;
+  return e;
+}
+
+std::string BedEstimate::Describe(std::int64_t count) const {
+  const double seconds = particle_steps / kParticleStepsPerSecond;
+  const std::string time = seconds < 120.0    ? FormatShort(seconds, 2) + " s"
+                           : seconds < 7200.0 ? FormatShort(seconds / 60.0, 2) + " min"
+                                              : FormatShort(seconds / 3600.0, 2) + " h";
+  return std::to_string(count) + " grains: about " + Bytes(bytes) + ", at most " + FormatShort(particle_steps, 2) +
+         " particle-steps (~" + time + " at " + FormatShort(kParticleStepsPerSecond) + " particle-steps/s)";
+}
+
+void RequireBedFits(const BedSpec& spec) {
+  const BedEstimate e = EstimateBed(spec);
+  const double r_max = spec.grain.radius_m * (1.0 + spec.grain.radius_spread);
+  if (!(spec.box_size_m.x() > 2.0 * r_max && spec.box_size_m.y() > 2.0 * r_max))
+    throw InvalidArgument("bed box " + FormatNumber(spec.box_size_m.x()) + " x " + FormatNumber(spec.box_size_m.y()) +
+                          " m is narrower than a grain");
+  // The open top has a ceiling one box height above the rim (DemWorld's escape check).
+  if (e.cloud_height_m > 1.9 * spec.box_size_m.z()) {
+    throw InvalidArgument("bed: " + std::to_string(spec.count) + " grains at solid fraction " +
+                          FormatNumber(spec.cloud_solid_fraction) + " need a cloud " + FormatShort(e.cloud_height_m) +
+                          " m high; the box is " + FormatNumber(spec.box_size_m.z()) +
+                          " m high (make it taller or wider, or use fewer grains)");
+  }
+  const double available = MemoryAvailableBytes();
+  if (e.bytes > available) {
+    throw InvalidArgument("bed: " + e.Describe(spec.count) + ", more memory than the " + Bytes(available) +
+                          " this machine has available: use fewer grains (dem.bed.count) or a machine with more "
+                          "memory");
+  }
+}
+
+Particles RandomCloud(const BedSpec& spec) {
+  RequireBedFits(spec);
   const GrainSpec& g = spec.grain;
   std::mt19937_64 rng(spec.seed);
   std::uniform_real_distribution<double> unit(0.0, 1.0);
@@ -126,17 +222,8 @@ Particles RandomCloud(const BedSpec& spec) {
   }
   const double r_max = g.radius_m * (1.0 + g.radius_spread);
   const Vec3 size = spec.box_size_m;
-  const double area = (size.x() - 2.0 * r_max) * (size.y() - 2.0 * r_max);
-  if (!(area > 0.0))
-    throw InvalidArgument("bed box " + FormatNumber(size.x()) + " x " + FormatNumber(size.y()) +
-                          " m is narrower than a grain");
+  const double area = (size.x() - 2.0 * r_max) * (size.y() - 2.0 * r_max);    // > 0: RequireBedFits
   double height = volume / (spec.cloud_solid_fraction * area) + 2.0 * r_max;  // grows if the tail needs a layer
-  // The open top has a ceiling one box height above the rim (DemWorld's escape check).
-  if (height > 1.9 * size.z()) {
-    throw InvalidArgument("bed: " + std::to_string(spec.count) + " grains at solid fraction " +
-                          FormatNumber(spec.cloud_solid_fraction) + " need a cloud " + FormatNumber(height) +
-                          " m high; the box is " + FormatNumber(size.z()) + " m high (make it taller or wider)");
-  }
   // Random sequential addition with a hash grid for the overlap checks.
   const double cell = 2.0 * r_max;
   const int nx = std::max(1, static_cast<int>(size.x() / cell)), ny = std::max(1, static_cast<int>(size.y() / cell));
@@ -182,6 +269,7 @@ Particles RandomCloud(const BedSpec& spec) {
   // into a layer on top at half the solid fraction, and again until every grain has a place.
   std::vector<std::size_t> left;
   for (std::size_t i = 0; i < radii.size(); ++i) {
+    if (i % 65536 == 0) core::ThrowIfStopRequested("bed preparation (random cloud)");
     if (!place(i, 0.0, height)) left.push_back(i);
   }
   while (!left.empty()) {
@@ -286,9 +374,14 @@ void RunUntilRest(DemWorld& w, double max_time_s, double min_time_s, double ke_p
   const std::int64_t min_steps = std::llround(min_time_s / w.settings().dt_s);
   const std::int64_t chunk = std::max<std::int64_t>(100, total / 100);
   const double n = static_cast<double>(w.particles().size());
+  // A stop request is seen within ~10^6 particle-steps (a tenth of a second at the measured rate), whatever the size.
+  const std::int64_t poll = std::max<std::int64_t>(1, static_cast<std::int64_t>(1e6 / std::max(n, 1.0)));
   for (std::int64_t done = 0; done < total;) {
     const std::int64_t steps = std::min(chunk, total - done);
-    w.Run(steps);
+    for (std::int64_t k = 0; k < steps; k += poll) {
+      core::ThrowIfStopRequested("bed preparation (" + phase + ")");
+      w.Run(std::min(poll, steps - k));
+    }
     done += steps;
     const double ke = w.KineticEnergy() / n;
     if (progress) progress(phase, static_cast<double>(done) / static_cast<double>(total), ke);
@@ -299,7 +392,8 @@ void RunUntilRest(DemWorld& w, double max_time_s, double min_time_s, double ke_p
 }  // namespace
 
 Particles PrepareBed(const BedSpec& spec, const BedProgress& progress, BedStats* stats) {
-  spec.Validate();
+  RequireBedFits(spec);
+  if (progress) progress("estimate: " + EstimateBed(spec).Describe(spec.count), 0.0, 0.0);
   const GrainSpec& g = spec.grain;
   const Container box = BedContainer(spec);
   const double r_min = g.radius_m * (1.0 - g.radius_spread);

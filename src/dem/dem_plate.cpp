@@ -22,12 +22,12 @@ void DemPlateConfig::Validate() const {
                                 FormatNumber(bed.box_size_m.y()) + " m");
   }
   const double room = 0.5 * (bed.box_size_m.x() - plate_size_m.x());
-  RequireIn("plate start_back", plate_start_back_m, Interval::Closed(-room, room), "m");
+  RequireIn("plate_start_back", plate_start_back_m, Interval::Closed(-room, room), "m");
   RequireIn("time_step_fraction", time_step_fraction, Interval::OpenClosed(0.0, 0.5));
   RequireIn("threads", threads, Interval::Closed(1, 1024));
   RequireIn("rest_time_max", rest_time_max_s, Interval::Closed(0.0, 10.0), "s");
   RequireIn("added_mass threshold", added_mass_threshold, Interval::Closed(0.0, 2.0));
-  RequireIn("added_mass reach", added_mass_reach_m, Interval::NonNegative(), "m");
+  RequireIn("added_mass reach", added_mass_reach_m, Interval::Closed(0.0, 10.0), "m");
   if (dt_override_s != 0.0 && !(dt_override_s > 0.0 && dt_override_s <= MaxTimeStep())) {
     throw core::InvalidArgument("time step dt = " + FormatNumber(dt_override_s) + " s is out of range: expected (0, " +
                                 FormatNumber(MaxTimeStep()) + "] s, half the Rayleigh critical step " +

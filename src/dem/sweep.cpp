@@ -9,6 +9,7 @@
 
 #include "granular_hopper/core/errors.h"
 #include "granular_hopper/core/plate_trial.h"
+#include "granular_hopper/core/stop.h"
 
 namespace granular_hopper::dem {
 
@@ -76,7 +77,7 @@ std::vector<SweepTrial> RunSweep(const DemPlateConfig& base, const SweepOptions&
     plate->SetPlateStartBack(t.start_back_m);
     t.profile = core::KickoffProfile::HalfSine(o.f_max_N, o.t_end_s, core::DegToRad(angle));
     const auto wall0 = std::chrono::steady_clock::now();
-    core::PlateTrial trial(*plate, t.profile, o.post_drive_s);
+    core::PlateTrial trial(*plate, t.profile, o.post_drive_s, o.max_steps);
     const std::int64_t every = std::max<std::int64_t>(1, std::llround(1.0 / (o.sample_rate_hz * trial.TimeStep())));
     const std::int64_t mid_step = std::llround(0.5 * o.t_end_s / trial.TimeStep());
     const std::int64_t end_step = std::llround(o.t_end_s / trial.TimeStep());
@@ -86,6 +87,7 @@ std::vector<SweepTrial> RunSweep(const DemPlateConfig& base, const SweepOptions&
       for (std::int64_t special : {mid_step, end_step}) {
         if (trial.StepIndex() < special && special < target) target = special;
       }
+      core::ThrowIfStopRequested("sweep at " + core::FormatShort(angle) + " deg");
       trial.StepUntil(target);
       t.samples.push_back({trial.State(), plate->added_mass(), trial.Metrics().phase});
       if (trial.StepIndex() == mid_step || trial.StepIndex() == end_step) {

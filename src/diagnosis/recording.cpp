@@ -20,7 +20,7 @@ std::string Stamp(double t_s) { return core::FormatShort(t_s, 13); }
 
 }  // namespace
 
-void ValidateStream(const Stream& s, const std::string& source, std::size_t min_samples) {
+void ValidateStream(const Stream& s, const std::string& source, std::size_t min_samples, const StreamLimits& limits) {
   if (s.v.size() != s.t_s.size()) {
     throw InvalidArgument(Where(source, s.topic) + ": " + std::to_string(s.t_s.size()) + " stamps but " +
                           std::to_string(s.v.size()) + " values");
@@ -37,6 +37,14 @@ void ValidateStream(const Stream& s, const std::string& source, std::size_t min_
       throw InvalidArgument(Where(source, s.topic) + " at t = " + Stamp(s.t_s[i]) + " s: value (" +
                             FormatNumber(s.v[i].x()) + ", " + FormatNumber(s.v[i].y()) + ", " +
                             FormatNumber(s.v[i].z()) + ") is not finite");
+    }
+    for (int c = 0; c < 3; ++c) {
+      if (std::abs(s.v[i][c]) > limits.max_abs[c]) {
+        throw InvalidArgument(Where(source, s.topic) + " at t = " + Stamp(s.t_s[i]) + " s: " + limits.name[c] + " = " +
+                              FormatNumber(s.v[i][c]) + " " + limits.unit[c] +
+                              " is beyond what a rig records (expected |" + limits.name[c] +
+                              "| <= " + FormatNumber(limits.max_abs[c]) + " " + limits.unit[c] + ")");
+      }
     }
     if (i > 0 && s.t_s[i] < s.t_s[i - 1]) {
       throw InvalidArgument(Where(source, s.topic) + " at t = " + Stamp(s.t_s[i]) +
@@ -88,9 +96,9 @@ std::vector<Eigen::Vector3d> Resample(const Stream& s, const std::vector<double>
 
 AlignedTrial Align(const PlateRecording& r, double dt_s, std::size_t min_samples) {
   core::RequireIn("alignment grid step", dt_s, core::Interval::Positive(), "s");
-  ValidateStream(r.command_N, r.source, min_samples);
-  ValidateStream(r.position_m, r.source, min_samples);
-  if (r.terrain_N) ValidateStream(*r.terrain_N, r.source, min_samples);
+  ValidateStream(r.command_N, r.source, min_samples, kForceLimits);
+  ValidateStream(r.position_m, r.source, min_samples, kPositionLimits);
+  if (r.terrain_N) ValidateStream(*r.terrain_N, r.source, min_samples, kForceLimits);
   AlignedTrial a;
   a.source = r.source;
   a.clock_offset_s = DriveOnset(r.command_N, r.source);
@@ -206,12 +214,12 @@ std::vector<AlignedTrial> AlignHops(const HopRecording& r, double dt_s, std::siz
   if (r.kickoffs.empty())
     throw InvalidArgument("'" + r.source + "' has no /kickoff: a hop is aligned on its release, which it records");
   Stream body = r.body_pose;
-  ValidateStream(body, r.source, min_samples);
+  ValidateStream(body, r.source, min_samples, kPlanarPoseLimits);
   UnwrapAngle(body);
   std::optional<Stream> foot = r.foot_pose, wrench = r.foot_wrench, imu = r.imu;
-  if (foot) ValidateStream(*foot, r.source, min_samples), UnwrapAngle(*foot);
-  if (wrench) ValidateStream(*wrench, r.source, min_samples);
-  if (imu) ValidateStream(*imu, r.source, min_samples);
+  if (foot) ValidateStream(*foot, r.source, min_samples, kPlanarPoseLimits), UnwrapAngle(*foot);
+  if (wrench) ValidateStream(*wrench, r.source, min_samples, kPlanarWrenchLimits);
+  if (imu) ValidateStream(*imu, r.source, min_samples, kPlanarImuLimits);
   std::optional<Stream> joint;
   if (!r.joints.empty()) {
     const auto it = r.joints.find(leg_joint);
@@ -222,10 +230,10 @@ std::vector<AlignedTrial> AlignHops(const HopRecording& r, double dt_s, std::siz
                             "' (the model's first leg joint); it has " + names);
     }
     joint = it->second;
-    ValidateStream(*joint, r.source, min_samples);
+    ValidateStream(*joint, r.source, min_samples, kJointLimits);
     UnwrapAngle(*joint, 0);
   }
-  ValidateStream(r.leg_command_N, r.source, 0);
+  ValidateStream(r.leg_command_N, r.source, 0, kLegCommandLimits);
   for (std::size_t k = 1; k < r.kickoffs.size(); ++k) {
     if (!(r.kickoffs[k].t_s > r.kickoffs[k - 1].t_s))
       throw InvalidArgument("'" + r.source + "' /kickoff at t = " + Stamp(r.kickoffs[k].t_s) +

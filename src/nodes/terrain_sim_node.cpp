@@ -4,6 +4,7 @@
 
 #include <ros/ros.h>
 
+#include "granular_hopper/core/stop.h"
 #include "granular_hopper/ros/hopper_sim.h"
 #include "granular_hopper/ros/launch_end.h"
 #include "granular_hopper/ros/terrain_sim.h"
@@ -57,6 +58,10 @@ int main(int argc, char** argv) {
       granular_hopper_ros::EndParentLaunch(&granular_hopper_ros::StopRequested);
     }
     return code;
+  } catch (const granular_hopper::core::Interrupted& e) {
+    // Ctrl-C while the bed was being prepared: a stop, not a failure; no half-made bed is cached.
+    ROS_WARN("terrain_sim: %s", e.what());
+    return 0;
   } catch (const std::exception& e) {
     ROS_ERROR("terrain_sim: %s", e.what());
     return 1;

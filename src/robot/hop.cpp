@@ -24,12 +24,26 @@ const char* RobotPhaseName(RobotPhase phase) {
   return "?";
 }
 
+std::int64_t HopOptions::MaxIntegratedSteps(double dt_s) const {
+  core::RequireIn("time step", dt_s, core::Interval::Positive(), "s");
+  const double steps = std::ceil((max_stance_s + flight_settle_s) / dt_s - 1e-9);
+  if (!(steps <= static_cast<double>(max_steps))) {
+    throw core::InvalidArgument("a hop's stance (up to " + core::FormatShort(max_stance_s) + " s) and settle (" +
+                                core::FormatShort(flight_settle_s) + " s) take up to " + core::FormatCount(steps) +
+                                " steps of " + core::FormatShort(dt_s) +
+                                " s, more than simulation.max_steps = " + std::to_string(max_steps) +
+                                ": shorten simulation.max_stance_time or raise simulation.max_steps");
+  }
+  return static_cast<std::int64_t>(steps);
+}
+
 Hop::Hop(HopperDynamics& robot, double kick_angle_rad, LegDrive drive,
          const std::optional<core::KickoffProfile>& profile, HopOptions options)
     : robot_(robot), options_(options) {
   core::RequireIn("kick-off angle", kick_angle_rad, core::Interval::OpenClosed(0.0, M_PI / 2), "rad");
   core::RequireIn("max stance time", options.max_stance_s, core::Interval::Positive(), "s");
   core::RequireIn("flight settle time", options.flight_settle_s, core::Interval::NonNegative(), "s");
+  options.MaxIntegratedSteps(robot.params().dt_s);
   robot_.Stand(kick_angle_rad - M_PI / 2);
   const HopperKinematics k = robot_.Kinematics();
   release_sole_x_m_ = k.p_W_sole_centre.x();

@@ -336,7 +336,7 @@ void HopperDynamics::Place(double psi_rad) {
   anchor_valid_ = false;
   step_ = 0;
   for (auto& t : segment_terrain_) t.Reset();
-  pad_m_.assign(p_.foot.segments, 0.0);
+  pads_.assign(p_.foot.segments, Pad{});
   const double beta0 = p_.spring.WoundAngle();
   s_ = HopperState{};
   s_.q[3] = beta0;
@@ -371,7 +371,7 @@ void HopperDynamics::StandOnRom(const Jets& j) {
     s_.q[1] -= sink + pad;
     for (int k = 0; k < p_.foot.segments; ++k) {
       segment_terrain_[k].Update(-(s_.q[1] + j.sole[k].r.y()) - pad);
-      pad_m_[k] = pad;
+      pads_[k] = {pad, pad, 0.0};
     }
   }
   // The standing robot's contact, so that the state before the first step reports the foot on the bed.
@@ -418,32 +418,35 @@ namespace {
 // A pad's compression d under a sole at depth z, moving into the bed at v_in: the massless pad carries what the bed
 // pushes, d = c F(z - d, v_in - (d - d_last) / dt), the bed seeing the sole's depth and rate less the pad's. Implicit
 // in d (backward Euler in its rate): a pad and the bed's damper in series relax within c times the damping, far shorter
-// than a step. Newton's method from the last step's compression, kept inside a bisection bracket on [0, z]: the bed
-// pushes and never pulls, so g(d) = d - c F is <= 0 at d = 0.
+// than a step. The bed pushes harder the deeper and faster it is pressed, so g(d) = d - c F has slope >= 1: |g(d)|
+// bounds d's error, g(0) <= 0, and secant steps from the last steps' trend, kept inside a bisection bracket on [0, z],
+// settle in two or three forces. *slope returns the last secant's slope (0: unknown, probed instead).
 template <typename Force>
-double SolvePad(double z, double v_in, double c, double d_last, double dt, Force&& force) {
+double SolvePad(double z, double v_in, double c, double d_last, double d_guess, double dt, double* slope,
+                Force&& force) {
   if (!(z > 0.0)) return 0.0;
   auto g = [&](double d) { return d - c * force(z - d, v_in - (d - d_last) / dt); };
   constexpr double kStep = 1e-9, kTol = 1e-12;  // m
   double lo = 0.0, hi = z;
-  double d = std::clamp(d_last, lo, hi), gd = g(d);
-  double d_before = 0.0, g_before = 0.0;
+  double d = std::clamp(d_guess, lo, hi), gd = g(d);
+  double d_before = d, g_before = gd;
+  double s = *slope > 0.0 ? *slope : (g(d + kStep) - gd) / kStep;
   for (int i = 0; i < 60; ++i) {
+    if (std::abs(gd) <= kTol) break;
     (gd > 0.0 ? hi : lo) = d;
     if (hi - lo <= kTol) break;
-    // The slope by a probe at the start, then through the last two iterates (secant): one force per iteration.
-    const double slope = i == 0 ? (g(d + kStep) - gd) / kStep : (gd - g_before) / (d - d_before);
-    double next = slope > 0.0 ? d - gd / slope : 0.5 * (lo + hi);
+    double next = s > 0.0 ? d - gd / s : 0.5 * (lo + hi);
     if (!(next > lo && next < hi)) {
       if (next >= hi && hi == z && g(z) <= 0.0) return z;  // even at its surface the bed pushes the pad flat
       next = 0.5 * (lo + hi);
     }
-    if (std::abs(next - d) < kTol) return next;
     d_before = d;
     g_before = gd;
     d = next;
     gd = g(d);
+    if (d != d_before) s = (gd - g_before) / (d - d_before);
   }
+  *slope = s > 0.0 ? s : 0.0;
   return d;
 }
 }  // namespace
@@ -474,11 +477,13 @@ void HopperDynamics::ComputeAndApplyContact(const Jets& j, Eigen::Matrix4d& M, V
     };
     double depth = -p_W.y(), v_in = -v_W.y();
     if (pad_segment > 0.0) {
-      const double last = pad_m_[k];
-      pad_m_[k] = SolvePad(depth, v_in, pad_segment, last, p_.dt_s,
-                           [&](double z, double v) { return terrain.Normal(state_at(z, v)).total_N; });
-      depth -= pad_m_[k];
-      v_in -= (pad_m_[k] - last) / p_.dt_s;
+      Pad& pad = pads_[k];
+      const double last = pad.d_m;
+      const double d = SolvePad(depth, v_in, pad_segment, last, 2.0 * last - pad.d_before_m, p_.dt_s, &pad.slope,
+                                [&](double z, double v) { return terrain.Normal(state_at(z, v)).total_N; });
+      pad = {d, last, pad.slope};
+      depth -= d;
+      v_in -= (d - last) / p_.dt_s;
     }
     terrain.Update(depth);
     deepest_ever = std::max(deepest_ever, terrain.max_depth_m());

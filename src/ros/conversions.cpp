@@ -40,8 +40,8 @@ core::KickoffProfile FromMsg(const granular_hopper::KickoffProfile& msg) {
     return core::KickoffProfile::HalfSine(msg.f_max, msg.t_end, msg.angle);
   }
   // The sampled shape replaces the half sine, but its scalar fields must still be sane numbers.
-  RequireIn("kick-off f_max", msg.f_max, Interval::NonNegative(), "N");
-  RequireIn("kick-off t_end", msg.t_end, Interval::NonNegative(), "s");
+  RequireIn("kick-off f_max", msg.f_max, Interval::Closed(0.0, core::kMaxKickForceN), "N");
+  RequireIn("kick-off t_end", msg.t_end, Interval::Closed(0.0, core::kMaxKickDurationS), "s");
   return core::KickoffProfile::Sampled(msg.times, msg.forces, msg.angle);
 }
 

@@ -5,9 +5,12 @@
 #include <set>
 
 #include <ros/callback_queue.h>
+#include <ros/master.h>
+#include <ros/network.h>
 #include <ros/package.h>
 #include <rosbag/bag.h>
 #include <rosbag/view.h>
+#include <xmlrpcpp/XmlRpcClient.h>
 #include <xmlrpcpp/XmlRpcValue.h>
 
 #include "granular_hopper/core/errors.h"
@@ -25,6 +28,35 @@ using core::Interval;
 namespace {
 
 constexpr int kMaxConsecutiveMisses = 3;  // lockstep: then the controller is taken as gone for the rest of the hop
+// Lockstep: an answer this late has the controller's node asked whether it still runs [s of wall time].
+constexpr double kLivenessCheckS = 0.1;
+
+// Whether a node the master lists as publishing `topic` still answers on its XML-RPC API. A killed process leaves
+// its registration behind, and roscpp keeps a dropped link (to retry it), so neither the master nor the subscriber
+// says that the publisher is gone; its API refuses the connection at once. True when the master cannot be asked.
+bool AnyPublisherAlive(const std::string& topic) {
+  XmlRpc::XmlRpcValue args, result, state;
+  args[0] = ros::this_node::getName();
+  if (!ros::master::execute("getSystemState", args, result, state, false)) return true;
+  XmlRpc::XmlRpcValue& publishers = state[0];
+  for (int i = 0; i < publishers.size(); ++i) {
+    if (static_cast<std::string>(publishers[i][0]) != topic) continue;
+    for (int j = 0; j < publishers[i][1].size(); ++j) {
+      XmlRpc::XmlRpcValue lookup, lookup_result, uri;
+      lookup[0] = ros::this_node::getName();
+      lookup[1] = publishers[i][1][j];
+      if (!ros::master::execute("lookupNode", lookup, lookup_result, uri, false)) continue;
+      std::string host;
+      std::uint32_t port = 0;
+      if (!ros::network::splitURI(static_cast<std::string>(uri), host, port)) continue;
+      XmlRpc::XmlRpcClient client(host.c_str(), static_cast<int>(port), "/");
+      XmlRpc::XmlRpcValue pid_args, pid;
+      pid_args[0] = ros::this_node::getName();
+      if (client.execute("getPid", pid_args, pid) && !client.isFault()) return true;
+    }
+  }
+  return false;
+}
 
 robot::LegDrive ConfiguredDrive(const granular_hopper::RobotScenario& sc) {
   return sc.drive == "profile" ? robot::LegDrive::kForceProfile : robot::LegDrive::kSpring;
@@ -86,7 +118,16 @@ std::vector<QueuedCommand> LoadRobotReplay(const HopperSimOptions& o, std::vecto
   rosbag::Bag in;
   in.open(o.replay_bag, rosbag::bagmode::Read);  // readable: ReadReplayBag has just read it
   for (const rosbag::MessageInstance& m : rosbag::View(in, rosbag::TopicQuery(std::string("/hopper/leg_command")))) {
-    if (const auto c = m.instantiate<granular_hopper::LegCommand>()) legs->push_back({ToNanoseconds(m.getTime()), *c});
+    const auto c = m.instantiate<granular_hopper::LegCommand>();
+    if (!c) continue;
+    // Checked as live commands are; a bad recorded one is skipped, not fatal.
+    try {
+      FromMsg(*c, o.max_leg_force_N);
+      legs->push_back({ToNanoseconds(m.getTime()), *c});
+    } catch (const core::InvalidArgument& e) {
+      ROS_ERROR("terrain_sim: skipping the recorded leg command at %.6f s in %s: %s", m.getTime().toSec(),
+                o.replay_bag.c_str(), e.what());
+    }
   }
   return std::move(log.commands);
 }
@@ -197,14 +238,7 @@ void HopperSim::ApplyRecordedLegCommands() {
 }
 
 std::string HopperSim::Check(const granular_hopper::KickoffProfile& msg) const {
-  const robot::LegDrive drive = RobotDriveOf(msg, ConfiguredDrive(options_.scenario));
-  // A spring release reads only the angle: the profile's fields are the actuator's.
-  if (drive == robot::LegDrive::kForceProfile) {
-    FromMsg(msg);
-  } else {
-    core::RequireKickoffAngle(msg.angle);
-  }
-  return DescribeKickoff(msg, drive);
+  return DescribeKickoff(msg, RobotKickoffFromMsg(msg, ConfiguredDrive(options_.scenario)).drive);
 }
 
 std::string HopperSim::ConfigYaml() const { return core::EmitYaml(granular_hopper::ToYaml(options_.scenario)); }
@@ -214,6 +248,7 @@ void HopperSim::PublishIdle(const ros::Time& stamp) {
 }
 
 void HopperSim::OnLegCommand(const granular_hopper::LegCommand::ConstPtr& msg) {
+  controller_gone_ = false;  // it (or another) is back
   try {
     const double force = FromMsg(*msg, options_.max_leg_force_N);
     // A late answer to an earlier hop (or to its flight) must not reach into this one.
@@ -248,9 +283,25 @@ void HopperSim::AwaitCommand(const ros::Time& tick) {
     ros::spinOnce();
     return;
   }
-  const ros::WallTime deadline = ros::WallTime::now() + ros::WallDuration(options_.command_timeout_s);
+  const ros::WallTime start = ros::WallTime::now();
+  const ros::WallTime deadline = start + ros::WallDuration(options_.command_timeout_s);
+  bool asked = false;
   while (!tick_answered_) {
     if (StopRequested() || !ros::ok()) return;
+    if (!asked &&
+        (ros::WallTime::now() - start).toSec() >= std::min(kLivenessCheckS, 0.5 * options_.command_timeout_s)) {
+      asked = true;
+      if (!AnyPublisherAlive(leg_sub_.getTopic())) {
+        // Killed: its link lingers. Remembered across hops until it (or another controller) publishes again.
+        gave_up_ = controller_gone_ = true;
+        gone_publishers_ = leg_sub_.getNumPublishers();
+        ROS_WARN(
+            "terrain_sim: lockstep: the controller's connection on %s is gone (its node no longer answers); running "
+            "on with the last command (%.1f N) until a controller publishes again",
+            topics_->LegCommandTopic().c_str(), held_command_N_);
+        return;
+      }
+    }
     if (leg_sub_.getNumPublishers() == 0) {
       // The controller went away while we waited: nobody will answer, now or later in this hop.
       gave_up_ = true;
@@ -294,13 +345,13 @@ void HopperSim::AwaitController() {
 
 TrialEnd HopperSim::Run(const granular_hopper::KickoffProfile& msg, std::uint32_t index,
                         const std::function<void()>& started) {
-  const robot::LegDrive drive = RobotDriveOf(msg, ConfiguredDrive(options_.scenario));
-  std::optional<core::KickoffProfile> profile;
-  if (drive == robot::LegDrive::kForceProfile) profile = FromMsg(msg);  // checked when it was accepted
+  // Checked when it was accepted.
+  const RobotKickoff kick = RobotKickoffFromMsg(msg, ConfiguredDrive(options_.scenario));
+  const robot::LegDrive drive = kick.drive;
   const double default_psi = options_.scenario.kick_angle_rad - M_PI / 2;
   std::optional<robot::Hop> hop;
   try {
-    hop.emplace(*robot_, msg.angle, drive, profile, options_.scenario.hop);
+    hop.emplace(*robot_, kick.angle_rad, drive, kick.profile, options_.scenario.hop);
   } catch (const core::InvalidArgument& e) {
     ROS_ERROR("terrain_sim: refused kick-off command: %s", e.what());
     robot_->Stand(default_psi);  // the refused stand may have moved it
@@ -313,8 +364,13 @@ TrialEnd HopperSim::Run(const granular_hopper::KickoffProfile& msg, std::uint32_
   awaited_tick_ = hop_start_;
   missed_ticks_ = 0;
   consecutive_misses_ = 0;
-  gave_up_ = false;
-  if (options_.lockstep) AwaitController();
+  // A controller found dead stays so until it publishes again or another one connects.
+  gave_up_ = controller_gone_ && leg_sub_.getNumPublishers() <= gone_publishers_;
+  if (options_.lockstep && gave_up_) {
+    ROS_WARN("terrain_sim: lockstep: the controller found gone earlier has not published again; hop %u runs on %.1f N",
+             index, held_command_N_);
+  }
+  if (options_.lockstep && !gave_up_) AwaitController();
   const double dt = robot_->dt_s();
   const std::int64_t control_every = std::max<std::int64_t>(1, std::llround(options_.control_period_s / dt));
   const std::int64_t publish_every =

@@ -4,6 +4,7 @@
 #include <geometry_msgs/WrenchStamped.h>
 #include <granular_hopper/KickoffProfile.h>
 #include <granular_hopper/LegCommand.h>
+#include <ros/exception.h>
 #include <rosbag/bag.h>
 #include <rosbag/view.h>
 #include <sensor_msgs/Imu.h>
@@ -23,6 +24,26 @@ namespace granular_hopper_ros {
 namespace diagnosis = granular_hopper::diagnosis;
 namespace robot = granular_hopper::robot;
 
+namespace {
+
+core::InvalidArgument WrongType(const std::string& bag_path, const rosbag::MessageInstance& m, const char* expected) {
+  return core::InvalidArgument("recording '" + bag_path + "': " + m.getTopic() + " (" + m.getDataType() +
+                               ", expected " + expected + ")");
+}
+
+// Each message on the topics, in record order. A bag cut short or corrupt inside a chunk (a crashed logger, a copy
+// that did not finish) is refused naming the bag, as one that cannot be opened is.
+template <typename F>
+void ForEachMessage(rosbag::Bag& bag, const std::string& bag_path, const std::vector<std::string>& topics, F&& f) {
+  try {
+    for (const rosbag::MessageInstance& m : rosbag::View(bag, rosbag::TopicQuery(topics))) f(m);
+  } catch (const ros::Exception& e) {  // rosbag's format errors and a message that overruns its record
+    throw std::runtime_error("cannot read recording bag '" + bag_path + "': " + e.what());
+  }
+}
+
+}  // namespace
+
 diagnosis::PlateRecording ReadPlateRecording(const std::string& bag_path) {
   rosbag::Bag bag;
   try {
@@ -36,44 +57,32 @@ diagnosis::PlateRecording ReadPlateRecording(const std::string& bag_path) {
   r.position_m.topic = "/plate/pose";
   diagnosis::Stream terrain;
   terrain.topic = "/plate/terrain_wrench";
-  bool wrong_type = false;
-  std::string wrong_topic;
   const std::vector<std::string> topics{r.command_N.topic, r.position_m.topic, terrain.topic,
                                         "/granular_hopper/config"};
-  for (const rosbag::MessageInstance& m : rosbag::View(bag, rosbag::TopicQuery(topics))) {
+  ForEachMessage(bag, bag_path, topics, [&](const rosbag::MessageInstance& m) {
     const std::string& topic = m.getTopic();
     if (topic == "/granular_hopper/config") {
       if (auto s = m.instantiate<std_msgs::String>(); s && r.config_yaml.empty()) r.config_yaml = s->data;
-      continue;
+      return;
     }
     if (topic == r.position_m.topic) {
       auto p = m.instantiate<geometry_msgs::PoseStamped>();
-      if (!p) {
-        wrong_type = true;
-        wrong_topic = topic + " (" + m.getDataType() + ", expected geometry_msgs/PoseStamped)";
-        break;
-      }
+      if (!p) throw WrongType(bag_path, m, "geometry_msgs/PoseStamped");
       r.position_m.t_s.push_back(p->header.stamp.toSec());
       r.position_m.v.emplace_back(p->pose.position.x, p->pose.position.y, p->pose.position.z);
-      continue;
+      return;
     }
     auto w = m.instantiate<geometry_msgs::WrenchStamped>();
-    if (!w) {
-      wrong_type = true;
-      wrong_topic = topic + " (" + m.getDataType() + ", expected geometry_msgs/WrenchStamped)";
-      break;
-    }
+    if (!w) throw WrongType(bag_path, m, "geometry_msgs/WrenchStamped");
     diagnosis::Stream& s = topic == r.command_N.topic ? r.command_N : terrain;
     s.t_s.push_back(w->header.stamp.toSec());
     s.v.push_back(FromVector3Msg(w->wrench.force));
-  }
-  if (wrong_type) throw core::InvalidArgument("recording '" + bag_path + "': " + wrong_topic);
+  });
   if (r.command_N.t_s.empty()) {
     rosbag::View hop(bag, rosbag::TopicQuery(std::vector<std::string>{"/hopper/foot_wrench", "/hopper/body_pose"}));
     if (hop.size() > 0) {
       throw core::InvalidArgument("recording '" + bag_path +
-                                  "' is a robot hop (/hopper/... topics), not a plate trial: read it with "
-                                  "ReadHopRecording");
+                                  "' is a robot hop (/hopper/... topics), not a plate trial");
     }
   }
   for (const diagnosis::Stream* s : {&r.command_N, &r.position_m}) {
@@ -161,8 +170,15 @@ rosbag::Bag OpenForReading(const std::string& path) {
 // towards z (a nose-up pitch, REP 103's negative rotation about y).
 Eigen::Vector3d PlanarPose(const geometry_msgs::Pose& p) {
   const Eigen::Quaterniond q(p.orientation.w, p.orientation.x, p.orientation.y, p.orientation.z);
+  // A logger normalises its quaternions; one far from unit length (all zeros: an orientation never filled in) is no
+  // rotation, and reading it as the identity would hide that.
   const double n = q.norm();
-  const Eigen::Vector3d x_axis = (n > 0.0 ? q.normalized() : Eigen::Quaterniond::Identity()) * Eigen::Vector3d::UnitX();
+  if (!(std::abs(n - 1.0) <= 0.01)) {
+    throw core::InvalidArgument("orientation (" + core::FormatNumber(q.w()) + ", " + core::FormatNumber(q.x()) + ", " +
+                                core::FormatNumber(q.y()) + ", " + core::FormatNumber(q.z()) + ") has norm " +
+                                core::FormatNumber(n) + ": expected a unit quaternion (norm within 1 +/- 0.01)");
+  }
+  const Eigen::Vector3d x_axis = q.normalized() * Eigen::Vector3d::UnitX();
   return {p.position.x, p.position.z, std::atan2(x_axis.z(), x_axis.x())};
 }
 
@@ -191,7 +207,9 @@ diagnosis::HopKickoff KickoffOf(const granular_hopper::KickoffProfile& msg, doub
 
 bool IsHopRecording(const std::string& bag_path) {
   rosbag::Bag bag = OpenForReading(bag_path);
-  rosbag::View hop(bag, rosbag::TopicQuery(std::vector<std::string>{kBodyPose}));
+  // Any robot topic: a hop bag that lacks the body's pose is then refused for that, not read as a plate trial.
+  rosbag::View hop(bag,
+                   rosbag::TopicQuery(std::vector<std::string>{kBodyPose, kFootPose, kFootWrench, kImu, kLegCommand}));
   return hop.size() > 0;
 }
 
@@ -204,11 +222,8 @@ diagnosis::HopRecording ReadHopRecording(const std::string& bag_path) {
   diagnosis::Stream foot{kFootPose, {}, {}}, wrench{kFootWrench, {}, {}}, imu{kImu, {}, {}};
   const std::vector<std::string> topics{kBodyPose,    kFootPose,   kFootWrench, kImu,
                                         kJointStates, kLegCommand, kKickoff,    kConfig};
-  auto wrong = [&](const rosbag::MessageInstance& m, const char* expected) {
-    return core::InvalidArgument("recording '" + bag_path + "': " + m.getTopic() + " (" + m.getDataType() +
-                                 ", expected " + expected + ")");
-  };
-  for (const rosbag::MessageInstance& m : rosbag::View(bag, rosbag::TopicQuery(topics))) {
+  auto wrong = [&](const rosbag::MessageInstance& m, const char* expected) { return WrongType(bag_path, m, expected); };
+  ForEachMessage(bag, bag_path, topics, [&](const rosbag::MessageInstance& m) {
     const std::string& topic = m.getTopic();
     const double t_rec = m.getTime().toSec();
     if (topic == kConfig) {
@@ -230,7 +245,7 @@ diagnosis::HopRecording ReadHopRecording(const std::string& bag_path) {
       auto j = m.instantiate<sensor_msgs::JointState>();
       if (!j) throw wrong(m, "sensor_msgs/JointState");
       const double t = j->header.stamp.toSec();
-      if (j->position.empty()) continue;  // velocities or efforts only: no position to read
+      if (j->position.empty()) return;  // velocities or efforts only: no position to read
       if (j->position.size() != j->name.size())
         throw core::InvalidArgument("recording '" + bag_path + "' " + kJointStates +
                                     " at t = " + core::FormatShort(t, 13) + " s: " + std::to_string(j->name.size()) +
@@ -262,9 +277,14 @@ diagnosis::HopRecording ReadHopRecording(const std::string& bag_path) {
       if (!p) throw wrong(m, "geometry_msgs/PoseStamped");
       diagnosis::Stream& s = topic == kBodyPose ? r.body_pose : foot;
       s.t_s.push_back(p->header.stamp.toSec());
-      s.v.push_back(PlanarPose(p->pose));
+      try {
+        s.v.push_back(PlanarPose(p->pose));
+      } catch (const core::InvalidArgument& e) {
+        throw core::InvalidArgument("recording '" + bag_path + "' " + topic +
+                                    " at t = " + core::FormatShort(p->header.stamp.toSec(), 13) + " s: " + e.what());
+      }
     }
-  }
+  });
   if (r.body_pose.t_s.empty()) {
     throw core::InvalidArgument("recording '" + bag_path + "' has no " + std::string(kBodyPose) +
                                 " (required for a robot hop; /kickoff too, /hopper/foot_pose, /hopper/foot_wrench, "
@@ -358,6 +378,25 @@ void WriteHopRecording(const std::string& bag_path, const diagnosis::HopRecordin
     }
   }
   bag.Close();
+}
+
+RecordingBags ReadRecordingBags(const std::vector<std::string>& bag_paths, double dt_s) {
+  RecordingBags out;
+  for (const std::string& b : bag_paths) {
+    if (IsHopRecording(b)) {
+      out.hops.push_back(ReadHopRecording(b));
+      if (out.config_yaml.empty()) out.config_yaml = out.hops.back().config_yaml;
+    } else {
+      const diagnosis::PlateRecording r = ReadPlateRecording(b);
+      out.plate_trials.push_back(diagnosis::Align(r, dt_s));
+      if (out.config_yaml.empty()) out.config_yaml = r.config_yaml;
+    }
+  }
+  if (!out.hops.empty() && !out.plate_trials.empty()) {
+    throw core::InvalidArgument("the bags mix robot hops and plate trials ('" + out.hops.front().source + "' and '" +
+                                out.plate_trials.front().source + "'): diagnose each kind on its own");
+  }
+  return out;
 }
 
 }  // namespace granular_hopper_ros

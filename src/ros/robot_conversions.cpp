@@ -4,6 +4,7 @@
 #include <limits>
 
 #include "granular_hopper/core/errors.h"
+#include "granular_hopper/ros/conversions.h"
 
 namespace granular_hopper_ros {
 
@@ -73,6 +74,15 @@ robot::LegDrive RobotDriveOf(const granular_hopper::KickoffProfile& msg, robot::
       throw core::InvalidArgument("kick-off drive = " + std::to_string(msg.drive) +
                                   " is out of range: expected 0 (default), 1 (force profile) or 2 (spring)");
   }
+}
+
+RobotKickoff RobotKickoffFromMsg(const granular_hopper::KickoffProfile& msg, robot::LegDrive configured) {
+  RobotKickoff k;
+  k.drive = RobotDriveOf(msg, configured);
+  core::RequireKickoffAngle(msg.angle);
+  k.angle_rad = msg.angle;
+  if (k.drive == robot::LegDrive::kForceProfile) k.profile = FromMsg(msg);
+  return k;
 }
 
 double FromMsg(const granular_hopper::LegCommand& msg, double max_force_N) {

@@ -1,23 +1,22 @@
 #include "granular_hopper/ros/sim_clock.h"
 
-#include <atomic>
-
 #include <rosgraph_msgs/Clock.h>
 
+#include "granular_hopper/core/stop.h"
 #include "granular_hopper/ros/conversions.h"
 
 namespace granular_hopper_ros {
 
 namespace {
 
-std::atomic<bool> stop_requested{false};
 constexpr double kIdleTickS = 0.01;          // sim time per idle tick, and its wall duration at rate 1
 constexpr double kIdlePublishPeriodS = 0.1;  // between publishes of the resting state while waiting for a command
 
 }  // namespace
 
-void RequestStop() { stop_requested = true; }
-bool StopRequested() { return stop_requested; }
+// One flag for the node and the core's long loops (a bed's preparation), so that one Ctrl-C stops either.
+void RequestStop() { core::RequestStop(); }
+bool StopRequested() { return core::StopRequested(); }
 
 SimClock::SimClock(ros::NodeHandle& nh, double rate, double start_time_s)
     : clock_pub_(nh.advertise<rosgraph_msgs::Clock>("/clock", 100)),

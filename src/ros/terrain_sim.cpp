@@ -98,7 +98,10 @@ void TerrainSim::Advertise(ros::NodeHandle& nh, BagWriter* bag) {
 }
 
 std::string TerrainSim::Check(const granular_hopper::KickoffProfile& msg) const {
-  return DescribeProfile(FromPlateMsg(msg));
+  const core::KickoffProfile profile = FromPlateMsg(msg);
+  const granular_hopper::SimulationConfig& sim = options_.scenario.simulation;
+  core::TrialSteps(profile, sim.post_drive_s, backend_->TimeStep(), sim.max_steps);
+  return DescribeProfile(profile);
 }
 
 std::string TerrainSim::ConfigYaml() const { return core::EmitYaml(granular_hopper::ToYaml(options_.scenario)); }
@@ -112,7 +115,7 @@ TrialEnd TerrainSim::Run(const granular_hopper::KickoffProfile& msg, std::uint32
   started();
 
   const granular_hopper::SimulationConfig& sim = options_.scenario.simulation;
-  core::PlateTrial trial(*backend_, profile, sim.post_drive_s);
+  core::PlateTrial trial(*backend_, profile, sim.post_drive_s, sim.max_steps);
   const Eigen::Vector3d axis_W = profile.Axis_W();
   const double dt = trial.TimeStep();
   const std::int64_t publish_every = std::max<std::int64_t>(1, std::llround(1.0 / (sim.publish_rate_hz * dt)));

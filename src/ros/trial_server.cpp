@@ -23,9 +23,12 @@ const std::set<std::string>& TrialServerParams() {
 
 std::function<void(const std::string&, double, double)> BedPreparationLog() {
   auto last_note = std::make_shared<ros::WallTime>(ros::WallTime::now());
-  return [last_note](const std::string& phase, double fraction, double ke_per_grain) {
-    if ((ros::WallTime::now() - *last_note).toSec() < 5.0) return;
+  auto last_phase = std::make_shared<std::string>();
+  // One line as each phase starts (the first is the estimate of memory and time), then one every 5 s.
+  return [last_note, last_phase](const std::string& phase, double fraction, double ke_per_grain) {
+    if (phase == *last_phase && (ros::WallTime::now() - *last_note).toSec() < 5.0) return;
     *last_note = ros::WallTime::now();
+    *last_phase = phase;
     ROS_INFO("terrain_sim: preparing the bed: %s %.0f%%, kinetic energy %.3g J per grain", phase.c_str(),
              100.0 * fraction, ke_per_grain);
   };

@@ -6,6 +6,7 @@
 #include <sys/stat.h>
 
 #include <chrono>
+#include <csignal>
 #include <cstdio>
 #include <cstdlib>
 #include <sstream>
@@ -14,6 +15,7 @@
 #include <ros/package.h>
 
 #include "granular_hopper/core/errors.h"
+#include "granular_hopper/core/stop.h"
 #include "granular_hopper/core/yaml_reader.h"
 #include "granular_hopper/dem/sweep.h"
 #include "granular_hopper/plate_scenario.h"
@@ -34,6 +36,9 @@ int Usage(const char* why) {
 
 int main(int argc, char** argv) {
   using namespace granular_hopper;
+  // Ctrl-C stops the bed's preparation or the sweep within a second; nothing half-made is cached or written.
+  std::signal(SIGINT, [](int) { core::RequestStop(); });
+  std::signal(SIGTERM, [](int) { core::RequestStop(); });
   std::string config_path, out_dir;
   dem::SweepOptions options;
   int threads = 0;
@@ -72,6 +77,7 @@ int main(int argc, char** argv) {
       throw core::ConfigError("'" + config_path + "' is a " + sc.backend + " scenario; dem_sweep needs backend: dem");
     if (threads > 0) sc.dem.threads = threads;
     options.post_drive_s = sc.simulation.post_drive_s;
+    options.max_steps = sc.simulation.max_steps;
     ::mkdir(out_dir.c_str(), 0755);
     struct stat st;
     if (::stat(out_dir.c_str(), &st) != 0 || !S_ISDIR(st.st_mode))
@@ -134,6 +140,9 @@ int main(int argc, char** argv) {
       if (std::system(cmd.c_str()) != 0) std::fprintf(stderr, "dem_sweep: plotting failed (%s)\n", cmd.c_str());
     }
     return 0;
+  } catch (const core::Interrupted& e) {
+    std::fprintf(stderr, "dem_sweep: %s (nothing was cached or written for it)\n", e.what());
+    return 130;  // as a shell reports a process ended by SIGINT
   } catch (const std::exception& e) {
     std::fprintf(stderr, "dem_sweep: %s\n", e.what());
     return 1;

@@ -117,18 +117,9 @@ int Run(int argc, char** argv) {
 
     // Plate trials (one per bag) or robot hops (one per kick-off in each bag), by what the bags record.
     // Hops are aligned once the model is known: it names the leg's joint a /joint_states is read for.
-    std::string config_yaml;
-    std::vector<diagnosis::HopRecording> hops;
-    for (const std::string& b : bags) {
-      if (granular_hopper_ros::IsHopRecording(b)) {
-        hops.push_back(granular_hopper_ros::ReadHopRecording(b));
-        if (config_yaml.empty()) config_yaml = hops.back().config_yaml;
-      } else {
-        const diagnosis::PlateRecording r = granular_hopper_ros::ReadPlateRecording(b);
-        trials.push_back(diagnosis::Align(r, dt_s));
-        if (config_yaml.empty()) config_yaml = r.config_yaml;
-      }
-    }
+    granular_hopper_ros::RecordingBags read = granular_hopper_ros::ReadRecordingBags(bags, dt_s);
+    trials = std::move(read.plate_trials);
+    const std::string& config_yaml = read.config_yaml;
     if (model_path.empty()) {
       if (config_yaml.empty())
         throw core::InvalidArgument("no --model given, and '" + bags.front() +
@@ -146,7 +137,7 @@ int Run(int argc, char** argv) {
     }
     const std::string joint =
         model.IsRobot() ? model.robot_params().model.names.joints[0] : diagnosis::kDefaultLegJoint;
-    for (const diagnosis::HopRecording& r : hops) {
+    for (const diagnosis::HopRecording& r : read.hops) {
       for (auto& t : diagnosis::AlignHops(r, dt_s, 10, flight_s, joint)) trials.push_back(std::move(t));
     }
     if (trials.front().hop.has_value() != model.IsRobot()) {

@@ -109,10 +109,12 @@ Counts Fuzz(const std::string& file, const std::function<void(const YAML::Node&)
 void LoadPlate(const YAML::Node& root) { LoadPlateScenario(root, "mutant"); }
 void LoadRobot(const YAML::Node& root) { LoadRobotScenario(root, "mutant", kSource + "/config"); }
 
-TEST(ConfigFuzz, RomConfigsRefuseEveryBadValueByItsKey) {
+TEST(ConfigFuzz, EveryShippedConfigRefusesEveryBadValueByItsKey) {
   for (const auto& [file, load] :
        {std::pair<std::string, void (*)(const YAML::Node&)>{"/config/plate_rom.yaml", LoadPlate},
-        {"/config/robot_rom.yaml", LoadRobot}}) {
+        {"/config/robot_rom.yaml", LoadRobot},
+        {"/config/dem_quick.yaml", LoadPlate},
+        {"/config/robot_dem.yaml", LoadRobot}}) {
     const Counts c = Fuzz(kSource + file, load);
     EXPECT_GT(c.tried, 100) << file;
     EXPECT_EQ(c.crashed, 0) << file;
@@ -123,19 +125,6 @@ TEST(ConfigFuzz, RomConfigsRefuseEveryBadValueByItsKey) {
       const std::string v = a.substr(a.find(" = ") + 3);
       EXPECT_TRUE(v == "0" || v == "-1") << file << ": accepted " << a;
     }
-  }
-}
-
-TEST(ConfigFuzz, DemConfigsNeverCrash) {
-  // The DEM grain and bed keys are checked by the laws they build, which do not know their key (the one field list
-  // for the DEM spec is still to come): those refusals are counted, not failed.
-  for (const auto& [file, load] :
-       {std::pair<std::string, void (*)(const YAML::Node&)>{"/config/dem_quick.yaml", LoadPlate},
-        {"/config/robot_dem.yaml", LoadRobot}}) {
-    const Counts c = Fuzz(kSource + file, load);
-    EXPECT_GT(c.tried, 100) << file;
-    EXPECT_EQ(c.crashed, 0) << file;
-    EXPECT_GT(c.refused_named + c.refused_unnamed, c.tried / 2) << file;
   }
 }
 

@@ -4,14 +4,18 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <atomic>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <random>
+#include <thread>
 #include <tuple>
 
 #include "granular_hopper/core/errors.h"
 #include "granular_hopper/core/kickoff_profile.h"
 #include "granular_hopper/core/plate_trial.h"
+#include "granular_hopper/core/stop.h"
 #include "granular_hopper/core/yaml_reader.h"
 #include "granular_hopper/dem/bed.h"
 #include "granular_hopper/dem/dem_plate.h"
@@ -48,6 +52,68 @@ TEST(DemBed, AContactLawsBadCoefficientIsReportedUnderItsKey) {
   EXPECT_NE(error([](BedSpec& s) { s.grain.friction = -1.0; }).find("grain friction: "), std::string::npos);
   EXPECT_NE(error([](BedSpec& s) { s.packing_friction = 11.0; }).find("bed packing_friction: "), std::string::npos);
   EXPECT_NE(error([](BedSpec& s) { s.grain.restitution = 0.0; }).find("grain restitution: "), std::string::npos);
+}
+
+TEST(DemBed, ABedTooBigForTheBoxOrTheMachineIsRefusedBeforeAnythingIsAllocated) {
+  // 10^9 grains: 8 GB of radii alone would be allocated before the old check; the estimate refuses at once.
+  BedSpec s = SmallBed();
+  s.count = 1000000000;
+  const BedEstimate e = EstimateBed(s);
+  EXPECT_DOUBLE_EQ(e.bytes, 1e12);
+  EXPECT_GT(e.particle_steps, 1e9 * 1e3);
+  try {
+    RandomCloud(s);
+    FAIL() << "a cloud of 10^9 grains in a 10 cm box was accepted";
+  } catch (const core::InvalidArgument& e) {
+    EXPECT_NE(std::string(e.what()).find("need a cloud"), std::string::npos) << e.what();
+  }
+  // A box that holds them, but no machine here has 1 TB of memory available.
+  s.box_size_m = Vec3(10.0, 10.0, 10.0);
+  try {
+    PrepareBed(s);
+    FAIL() << "a 1 TB bed was accepted";
+  } catch (const core::InvalidArgument& e) {
+    EXPECT_NE(std::string(e.what()).find("more memory than"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("1000 GB"), std::string::npos) << e.what();
+  }
+  // The estimate of a real bed, as the preparation's first progress line says it.
+  std::string first;
+  PrepareBed(SmallBed(), [&](const std::string& phase, double, double) {
+    if (first.empty()) first = phase;
+  });
+  EXPECT_EQ(first.rfind("estimate: 300 grains: about", 0), 0u) << first;
+}
+
+TEST(DemBed, AStopRequestEndsThePreparationWithinASecond) {
+  // The request comes from another thread while the grains settle, at a moment the loop does not choose (as Ctrl-C's
+  // handler would): the time from the request to the exception is the loop's polling latency.
+  core::ClearStopRequest();
+  BedSpec s = SmallBed();
+  s.count = 3000;
+  s.box_size_m = Vec3(0.20, 0.12, 0.20);
+  std::atomic<bool> settling{false};
+  std::chrono::steady_clock::time_point requested;
+  std::thread stopper([&] {
+    while (!settling) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    requested = std::chrono::steady_clock::now();
+    core::RequestStop();
+  });
+  try {
+    PrepareBed(s, [&](const std::string& phase, double, double) {
+      if (phase == "settle") settling = true;
+    });
+    stopper.join();
+    FAIL() << "the preparation ran on after a stop request";
+  } catch (const core::Interrupted& e) {
+    const auto caught = std::chrono::steady_clock::now();
+    stopper.join();
+    const double latency = std::chrono::duration<double>(caught - requested).count();
+    EXPECT_NE(std::string(e.what()).find("bed preparation (settle) interrupted"), std::string::npos) << e.what();
+    std::printf("[ measure  ] a stop request ended the preparation %.3f s after it was made\n", latency);
+    EXPECT_LT(latency, 1.0);
+  }
+  core::ClearStopRequest();
 }
 
 TEST(DemBed, RandomCloudHasNoOverlapAndStaysInTheBox) {

@@ -50,6 +50,27 @@ TEST(PlateTrial, LastsTheDrivePlusTheObservationWindow) {
   EXPECT_DOUBLE_EQ(trial.State().t_s, 100 * 1e-5);
 }
 
+TEST(PlateTrial, ATrialOfMoreStepsThanTheLimitIsRefusedBeforeItStarts) {
+  PlateScenario sc;
+  auto backend = MakePlateBackend(sc);
+  // 0.15 s at 1e-5 s is 15 000 steps.
+  EXPECT_EQ(TrialSteps(PaperProfile(DegToRad(90.0)), 0.05, 1e-5, 15000), 15000);
+  try {
+    PlateTrial trial(*backend, PaperProfile(DegToRad(90.0)), 0.05, 14999);
+    FAIL() << "a trial over the step limit was accepted";
+  } catch (const InvalidArgument& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find("15000 steps"), std::string::npos) << m;
+    EXPECT_NE(m.find("simulation.max_steps = 14999"), std::string::npos) << m;
+  }
+  // The config key reads, writes and refuses a limit below one step.
+  YAML::Node root = ToYaml(sc);
+  root["simulation"]["max_steps"] = 20000;
+  EXPECT_EQ(LoadPlateScenario(root, "test").simulation.max_steps, 20000);
+  root["simulation"]["max_steps"] = 0;
+  EXPECT_THROW(LoadPlateScenario(root, "test"), ConfigError);
+}
+
 TEST(PlateTrial, PassesThroughLoadingUnloadingAndRest) {
   const TrialRun r = RunPaperTrial(90.0);
   EXPECT_TRUE(r.phases.count(HopPhase::kLoading));

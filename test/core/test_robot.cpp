@@ -130,6 +130,23 @@ TEST(HopperConfig, BadSpringFrictionAndAngleAreRefusedWithTheirNames) {
   EXPECT_NE(e.find("beyond the compression stop"), std::string::npos) << e;
 }
 
+TEST(HopperConfig, AHopThatCouldTakeMoreStepsThanTheLimitIsRefused) {
+  // The shipped stance limit (0.5 s) and settle (5 ms) at dt 2e-5 s: up to 25 250 steps.
+  YAML::Node root = ToYaml(Scenario());
+  root["simulation"]["max_steps"] = 25000;
+  const std::string e = ErrorOf([&] { LoadRobotScenario(root, "test", kSource + "/config"); });
+  EXPECT_NE(e.find("config 'simulation.max_steps'"), std::string::npos) << e;
+  EXPECT_NE(e.find("25250 steps"), std::string::npos) << e;
+  root["simulation"]["max_steps"] = 25250;
+  EXPECT_EQ(LoadRobotScenario(root, "test", kSource + "/config").hop.max_steps, 25250);
+  // The hop itself checks the robot's step (a DEM robot's comes from its grains).
+  RobotScenario sc = Scenario();
+  sc.hop.max_steps = 100;
+  HopperDynamics d(MakeHopperParams(sc));
+  const std::string h = ErrorOf([&] { Hop hop(d, M_PI / 3, LegDrive::kSpring, std::nullopt, sc.hop); });
+  EXPECT_NE(h.find("simulation.max_steps = 100"), std::string::npos) << h;
+}
+
 TEST(HopperConfig, EffectiveConfigRoundTripsThroughYaml) {
   RobotScenario sc = Scenario();
   sc.spring.stored_energy_J = 12.5;

@@ -1,6 +1,6 @@
 #!/usr/bin/python3
 """SIGKILL in the middle of a trial: `rosbag reindex` recovers the config, the command and every message up to at
-most 0.1 s of sim time before the kill."""
+most 0.1 s of sim time before the kill (~robot: a hop of the robot simulator instead of a plate trial)."""
 import os
 import signal
 import subprocess
@@ -18,9 +18,13 @@ import gh_test_util as util
 
 class SigkillBag(unittest.TestCase):
     def test_a_killed_trial_leaves_a_recoverable_bag(self):
+        robot = rospy.get_param("~robot", False)
         path = util.temp_path("killed.bag")
-        # Slow motion (0.05 x real time): the 0.15 s trial would take 3 s of wall time.
-        proc = util.start_sim("sim_sigkill", {"bag": path, "rate": 0.05})
+        # Slow motion (0.05 x real time): the 0.15 s trial (a hop: ~0.5 s) would take 3 s (10 s) of wall time.
+        params = {"bag": path, "rate": 0.05}
+        if robot:
+            params["config"] = util.robot_config()
+        proc = util.start_sim("sim_sigkill", params)
         lock = threading.Lock()
         seen, clock = [], [0.0]
 
@@ -32,7 +36,7 @@ class SigkillBag(unittest.TestCase):
                 rospy.Subscriber("/clock", Clock, on_clock)]
         pub = rospy.Publisher("/kickoff", KickoffProfile, queue_size=1, latch=True)
         util.wait_for(lambda: pub.get_num_connections() > 0, 20, "the simulator to subscribe")
-        command = util.paper_command()
+        command = util.spring_command() if robot else util.paper_command()
         pub.publish(command)
         util.wait_for(lambda: len(seen) > 120, 30, "the trial to be 0.12 s under way")
         with lock:
@@ -51,6 +55,9 @@ class SigkillBag(unittest.TestCase):
             config = [m for _, m, _ in bag.read_messages(topics=["/granular_hopper/config"])]
             commands = [m for _, m, _ in bag.read_messages(topics=["/kickoff"])]
             stamps = [t.to_sec() for _, _, t in bag.read_messages(topics=["/hop/metrics"])]
+            poses = [m for _, m, _ in bag.read_messages(topics=["/hopper/body_pose"])]
+        if robot:
+            self.assertGreater(len(poses), 50, "the hop's body poses up to the kill")
         self.assertEqual(len(config), 1)
         self.assertIn("terrain", config[0].data)
         self.assertEqual(len(commands), 1)

@@ -50,6 +50,8 @@ struct Interval {
 std::string FormatNumber(double value);
 /// For people, not round trips: `digits` significant digits ("8.221e-06").
 std::string FormatShort(double value, int digits = 4);
+/// A count of things (steps, samples) in plain digits, as FormatNumber beyond 1e15 or if not finite.
+std::string FormatCount(double count);
 
 /// Throws InvalidArgument "<name> = <value> <unit> is out of range: expected <range> <unit>" unless the value
 /// (finite or not) lies in the range. Infinite bounds reject infinities, so every check also rejects NaN and inf.

@@ -12,10 +12,21 @@
 
 namespace granular_hopper::core {
 
+/// The steps a trial takes at most unless its config says otherwise (simulation.max_steps): 10^8 steps are minutes
+/// of a ROM trial and hours of a DEM one, far beyond the paper's 0.15 s.
+constexpr std::int64_t kDefaultMaxTrialSteps = 100000000;
+
+/// The steps a trial of the profile's drive plus post_drive_s takes at dt_s; throws InvalidArgument naming both
+/// durations, the step and simulation.max_steps if that is more than max_steps.
+std::int64_t TrialSteps(const KickoffProfile& profile, double post_drive_s, double dt_s,
+                        std::int64_t max_steps = kDefaultMaxTrialSteps);
+
 class PlateTrial {
  public:
-  /// Resets the backend for the profile's axis. The trial lasts the drive plus post_drive_s (>= 0) [s].
-  PlateTrial(PlateBackend& backend, KickoffProfile profile, double post_drive_s);
+  /// Resets the backend for the profile's axis. The trial lasts the drive plus post_drive_s (>= 0) [s], at most
+  /// max_steps steps (else InvalidArgument, before the backend is touched).
+  PlateTrial(PlateBackend& backend, KickoffProfile profile, double post_drive_s,
+             std::int64_t max_steps = kDefaultMaxTrialSteps);
 
   bool Done() const { return step_ >= total_steps_; }
   /// One physics step with the drive force at the current time. Does nothing once Done().

@@ -68,7 +68,21 @@ struct BedStats {
 /// the surface (the surface: mean of the highest grain tops in columns one diameter wide).
 BedStats MeasureBed(const Particles& p, const Container& box);
 
-/// Progress of a long preparation: phase name, fraction done [0, 1], kinetic energy per grain [J].
+/// What preparing a bed takes, known before anything is allocated.
+struct BedEstimate {
+  double bytes = 0.0;           // peak memory [B]
+  double particle_steps = 0.0;  // at most: every phase run to its time limit
+  double cloud_height_m = 0.0;  // of the random cloud the grains are poured from
+  /// "900000 grains: about 0.9 GB, at most 3.3e10 particle-steps (~55 min at 1e7 particle-steps/s)".
+  std::string Describe(std::int64_t count) const;
+};
+BedEstimate EstimateBed(const BedSpec& spec);
+/// Throws InvalidArgument, before anything is allocated, if the bed cannot be made here: its cloud does not fit the
+/// box, or it needs more memory than the machine has available (MemAvailable of /proc/meminfo, where readable).
+void RequireBedFits(const BedSpec& spec);
+
+/// Progress of a long preparation: phase name, fraction done [0, 1], kinetic energy per grain [J]. The first call's
+/// phase is "estimate: " and BedEstimate::Describe.
 using BedProgress = std::function<void(const std::string& phase, double fraction, double ke_per_grain)>;
 
 /// Pours and settles a bed as described by spec. The result is at rest with the production modulus and

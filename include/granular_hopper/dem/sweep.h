@@ -6,6 +6,7 @@
 
 #include "granular_hopper/core/hop_metrics.h"
 #include "granular_hopper/core/kickoff_profile.h"
+#include "granular_hopper/core/plate_trial.h"
 #include "granular_hopper/dem/dem_plate.h"
 
 namespace granular_hopper::dem {
@@ -49,6 +50,7 @@ struct SweepOptions {
   double f_max_N = 500.0;
   double t_end_s = 0.1;
   double post_drive_s = 0.02;
+  std::int64_t max_steps = core::kDefaultMaxTrialSteps;  // per angle, as simulation.max_steps
   double sample_rate_hz = 2000.0;
   /// The plate starts this fraction of the free room behind centre, times cos(angle), so it has room ahead.
   double start_back_fraction = 0.8;

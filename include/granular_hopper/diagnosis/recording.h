@@ -7,6 +7,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <array>
 #include <cstddef>
 #include <map>
 #include <optional>
@@ -33,9 +34,30 @@ struct PlateRecording {
   std::string config_yaml;          // the model the recording was simulated with, if it says
 };
 
+/// What a stream's three components hold, and the largest magnitude a real rig records in each: beyond it a value is
+/// a broken logger or a unit slip, not a trial (a component a stream leaves at zero has the limit 0).
+struct StreamLimits {
+  std::array<const char*, 3> name;
+  std::array<double, 3> max_abs;
+  std::array<const char*, 3> unit;
+};
+// Positions up to 1e7 m: a rig logging in UTM has northings that large.
+inline constexpr StreamLimits kPositionLimits{{"x", "y", "z"}, {1e7, 1e7, 1e7}, {"m", "m", "m"}};
+inline constexpr StreamLimits kPlanarPoseLimits{{"x", "z", "pitch"}, {1e7, 1e7, 1e4}, {"m", "m", "rad"}};
+// Forces 10 x the largest kick-off (core::kMaxKickForceN), so that a sensor's spike still passes.
+inline constexpr StreamLimits kForceLimits{{"F_x", "F_y", "F_z"}, {1e5, 1e5, 1e5}, {"N", "N", "N"}};
+inline constexpr StreamLimits kPlanarWrenchLimits{{"F_x", "F_z", "moment"}, {1e5, 1e5, 1e4}, {"N", "N", "N m"}};
+// Beyond any MEMS IMU's range (a few hundred g, a few thousand deg/s).
+inline constexpr StreamLimits kPlanarImuLimits{
+    {"specific force x", "specific force z", "pitch rate"}, {1e4, 1e4, 1e3}, {"m/s^2", "m/s^2", "rad/s"}};
+// Joint angles are not wrapped: a multi-turn encoder may count turns.
+inline constexpr StreamLimits kJointLimits{{"position", "y", "z"}, {1e4, 0.0, 0.0}, {"rad", "", ""}};
+inline constexpr StreamLimits kLegCommandLimits{{"leg_force", "y", "z"}, {1e5, 0.0, 0.0}, {"N", "", ""}};
+
 /// Throws core::InvalidArgument naming source, topic and the stamp: fewer than min_samples samples, a stamp or value
-/// that is not finite, or a stamp earlier than the one before it.
-void ValidateStream(const Stream& s, const std::string& source, std::size_t min_samples);
+/// that is not finite, a value beyond its limits (naming the component, its value and the limit), or a stamp earlier
+/// than the one before it.
+void ValidateStream(const Stream& s, const std::string& source, std::size_t min_samples, const StreamLimits& limits);
 
 /// Stamp of the drive's onset: the last sample at or below threshold_fraction of the peak force magnitude before
 /// the force first rises above it. Throws if the force never rises, or is already above it at the first sample

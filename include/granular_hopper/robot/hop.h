@@ -2,6 +2,7 @@
 #pragma once
 
 #include <cmath>
+#include <cstdint>
 #include <limits>
 #include <optional>
 #include <string>
@@ -16,6 +17,11 @@ const char* RobotPhaseName(RobotPhase phase);
 struct HopOptions {
   double max_stance_s = 0.5;       // no take-off by then: the robot is stuck (efficiency 0)
   double flight_settle_s = 0.005;  // integrated after take-off (leg hitting its stop) before the ballistic flight
+  // A hop whose stance and settle could take more steps is refused (simulation.max_steps); as the plate's trials.
+  std::int64_t max_steps = 100000000;
+  /// The steps stance and settle take at most at dt_s; throws InvalidArgument naming simulation.max_steps if that is
+  /// more than max_steps.
+  std::int64_t MaxIntegratedSteps(double dt_s) const;
 };
 
 /// Figures of one hop. Efficiency = kinetic energy of the centre of mass after take-off / energy the drive used

@@ -258,7 +258,12 @@ class HopperDynamics {
   double cos_phi_ = 1.0, sin_phi_ = 0.0;  // of the step's pitch, for the Jacobians
   rom::RomTerrainLaws foot_laws_;  // the whole foot's: friction and the tangential extra terms act once, at the CoP
   std::vector<rom::RomTerrain> segment_terrain_;
-  std::vector<double> pad_m_;  // each segment's pad compression at the last step [m]
+  // A segment's pad: its compression at the last two steps [m], which predict this step's, and the slope of the
+  // pad's equation there [-], which starts this step's solve without a probe.
+  struct Pad {
+    double d_m = 0.0, d_before_m = 0.0, slope = 0.0;
+  };
+  std::vector<Pad> pads_;
   HopperState s_;
   FootContact contact_;
   double psi_ = 0.0;

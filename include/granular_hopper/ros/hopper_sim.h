@@ -89,6 +89,8 @@ class HopperSim final : public TrialRunner {
   ros::Time hop_start_, awaited_tick_;
   bool tick_answered_ = false, gave_up_ = false, warned_stamp_ = false;
   std::uint32_t missed_ticks_ = 0, consecutive_misses_ = 0;
+  bool controller_gone_ = false;       // lockstep: its node died (its link lingers), until a command arrives
+  std::uint32_t gone_publishers_ = 0;  // publishers counted when it was found dead: one more is a new controller
 };
 
 }  // namespace granular_hopper_ros

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <string>
+#include <vector>
 
 #include "granular_hopper/diagnosis/recording.h"
 
@@ -18,7 +19,7 @@ granular_hopper::diagnosis::PlateRecording ReadPlateRecording(const std::string&
 void WritePlateRecording(const std::string& bag_path, const granular_hopper::diagnosis::PlateRecording& recording,
                          const std::string& frame_id = "world");
 
-/// Whether the bag holds a robot recording (/hopper/body_pose) rather than a plate trial. Throws std::runtime_error
+/// Whether the bag holds a robot recording (any /hopper/ topic) rather than a plate trial. Throws std::runtime_error
 /// for a bag that cannot be read.
 bool IsHopRecording(const std::string& bag_path);
 
@@ -34,5 +35,15 @@ granular_hopper::diagnosis::HopRecording ReadHopRecording(const std::string& bag
 /// poses and the foot wrench in frame_id, the IMU in imu_frame_id.
 void WriteHopRecording(const std::string& bag_path, const granular_hopper::diagnosis::HopRecording& recording,
                        const std::string& frame_id = "world", const std::string& imu_frame_id = "base_link");
+
+/// What a set of recording bags holds, as hop_diagnose reads them: plate trials (one per bag, aligned on dt_s) or
+/// robot sessions (aligned once the model names the leg's joint), and the first recorded config ("" if none).
+struct RecordingBags {
+  std::vector<granular_hopper::diagnosis::AlignedTrial> plate_trials;
+  std::vector<granular_hopper::diagnosis::HopRecording> hops;
+  std::string config_yaml;
+};
+/// Throws as the readers and Align do; a bag that holds neither kind is refused naming what it lacks.
+RecordingBags ReadRecordingBags(const std::vector<std::string>& bag_paths, double dt_s);
 
 }  // namespace granular_hopper_ros

@@ -6,6 +6,7 @@
 
 #include <array>
 #include <cstdint>
+#include <optional>
 #include <string>
 
 #include <geometry_msgs/Pose.h>
@@ -36,6 +37,16 @@ robot::LinkPose2 FromPoseMsg(const geometry_msgs::Pose& pose);
 /// The drive a kick-off command asks for: DRIVE_DEFAULT is `configured`. Throws core::InvalidArgument naming an
 /// unknown value.
 robot::LegDrive RobotDriveOf(const granular_hopper::KickoffProfile& msg, robot::LegDrive configured);
+
+/// A robot's kick-off command, validated as the simulator runs it: the drive, and for the leg actuator its profile
+/// (a spring release reads only the angle; the profile's fields are the actuator's).
+struct RobotKickoff {
+  robot::LegDrive drive = robot::LegDrive::kSpring;
+  double angle_rad = 0.0;
+  std::optional<core::KickoffProfile> profile;  // set for kForceProfile
+};
+/// Throws core::InvalidArgument naming the field, its value and the allowed range.
+RobotKickoff RobotKickoffFromMsg(const granular_hopper::KickoffProfile& msg, robot::LegDrive configured);
 
 /// Validates a LegCommand: finite and |leg_force| <= max_force_N; throws core::InvalidArgument naming the value.
 double FromMsg(const granular_hopper::LegCommand& msg, double max_force_N);
