@@ -785,7 +785,9 @@ Diagnosis Diagnose(const Dataset& data, const Model& model, const DiagnosisOptio
       }
     }
     d.final_model = fault->fit.scenario;
-    d.augmented = {fault->fit.nrmse_after, std::numeric_limits<double>::quiet_NaN()};
+    d.augmented = {fault->fit.nrmse_after, std::numeric_limits<double>::quiet_NaN(),
+                   "not computed for a recording fault: it is estimated on all trials at once and corrects the "
+                   "recordings, not the model; the recalibrated model's held-out score is the one to compare"};
     d.heldout_final = recal_out.models;
     d.final_test = fault_test;
     d.suspect = Suspects(data, fault->fit, model, options.suspect_factor, options.support_bic, &d.simulations, fault);

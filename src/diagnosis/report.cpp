@@ -55,8 +55,9 @@ std::string Score(const FitScore& s, std::size_t trials) {
   std::string out = "{\"train_nrmse\": " + Num(s.train_nrmse) + ", \"heldout_nrmse\": " + Num(s.heldout_nrmse);
   if (!std::isfinite(s.heldout_nrmse)) {
     out += ", \"heldout_note\": " +
-           Quote(trials < 2 ? "not computed: with one trial there is none to hold out; record two or more"
-                            : "not computed: the held-out trials could not be re-simulated with this model");
+           Quote(!s.heldout_note.empty() ? s.heldout_note
+                 : trials < 2            ? "not computed: with one trial there is none to hold out; record two or more"
+                              : "not computed: the held-out trials could not be re-simulated with this model");
   }
   return out + "}";
 }

@@ -107,6 +107,8 @@ TEST_P(ConcealedCaseTest, IsDiagnosedRight) {
   }
   if (c.expected_verdict == "measurement") {
     ASSERT_FALSE(d.measurement.empty());
+    // No held-out score for a recording fault, and the JSON says why rather than a bare null.
+    EXPECT_NE(d.augmented.heldout_note.find("recording fault"), std::string::npos) << d.augmented.heldout_note;
     bool found = false;
     for (const MeasurementFault& m : d.measurement) {
       EXPECT_EQ(m.kind, c.fault_kind);

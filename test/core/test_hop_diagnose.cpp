@@ -279,6 +279,8 @@ TEST_P(ConcealedHopTest, IsDiagnosedRight) {
     ASSERT_FALSE(d.measurement.empty());
     EXPECT_EQ(d.measurement.front().kind, c.fault_kind);
     EXPECT_NEAR(d.measurement.front().estimate, c.fault_value, 1e-3);
+    // No held-out score for a recording fault, and the JSON says why rather than a bare null.
+    EXPECT_NE(d.augmented.heldout_note.find("recording fault"), std::string::npos) << d.augmented.heldout_note;
   }
   if (c.expected_verdict == "confounded") {
     for (const std::string& t : c.confounded_terms)

@@ -45,6 +45,7 @@ struct DiagnosisOptions {
 struct FitScore {
   double train_nrmse = std::numeric_limits<double>::quiet_NaN();
   double heldout_nrmse = std::numeric_limits<double>::quiet_NaN();
+  std::string heldout_note;  // why heldout_nrmse was not computed, where that is by design
 };
 
 /// Where the mismatch concentrates: the channel and phase with the largest share of the squared residual, its
