@@ -33,7 +33,8 @@ constexpr double kLivenessCheckS = 0.1;
 
 // Whether a node the master lists as publishing `topic` still answers on its XML-RPC API. A killed process leaves
 // its registration behind, and roscpp keeps a dropped link (to retry it), so neither the master nor the subscriber
-// says that the publisher is gone; its API refuses the connection at once. True when the master cannot be asked.
+// says that the publisher is gone; its API refuses the connection at once. True when the master cannot be asked, or
+// a publisher runs on another machine.
 bool AnyPublisherAlive(const std::string& topic) {
   XmlRpc::XmlRpcValue args, result, state;
   args[0] = ros::this_node::getName();
@@ -49,6 +50,9 @@ bool AnyPublisherAlive(const std::string& topic) {
       std::string host;
       std::uint32_t port = 0;
       if (!ros::network::splitURI(static_cast<std::string>(uri), host, port)) continue;
+      // Only a node on this machine is asked: its dead port refuses at once, where an unreachable host would block
+      // the hop for a TCP timeout. One elsewhere is taken as alive.
+      if (host != "localhost" && host.rfind("127.", 0) != 0 && host != ros::network::getHost()) return true;
       XmlRpc::XmlRpcClient client(host.c_str(), static_cast<int>(port), "/");
       XmlRpc::XmlRpcValue pid_args, pid;
       pid_args[0] = ros::this_node::getName();
