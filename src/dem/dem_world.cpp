@@ -469,12 +469,9 @@ void DemWorld::Pack(std::int64_t i) {
 void DemWorld::ComputeForces(bool packed) {
   const std::int64_t n = static_cast<std::int64_t>(p_.size());
   const int nt = settings_.threads;
-  const double dt = settings_.dt_s;
-  const Container& box = container_;
-  const int nw = box.NumWalls();
   const bool has_plate = plate_.has_value();
-  const Plate plate = has_plate ? *plate_ : Plate{};
-  const double cos_p = std::cos(plate.pitch_rad), sin_p = std::sin(plate.pitch_rad);
+  const double cos_p = has_plate ? std::cos(plate_->pitch_rad) : 1.0;
+  const double sin_p = has_plate ? std::sin(plate_->pitch_rad) : 0.0;
 
   if (!packed) {
     ForEachBlock(nt, n, [&](int, std::int64_t lo, std::int64_t hi) {
@@ -488,157 +485,171 @@ void DemWorld::ComputeForces(bool packed) {
     std::fill(acc + block_lo_[tid], acc + block_hi_[tid], Accum{});
     PlateLoads& loads = plate_loads_thread_[tid];
     loads = PlateLoads{};
-    ContactInput c;
-    ContactOutput o;
-    BoxSphereHit hit;
-    auto add = [acc](std::int64_t k, const Vec3& f, const Vec3& t) {
-      for (int a = 0; a < 3; ++a) {
-        acc[k].f[a] += f[a];
-        acc[k].t[a] += t[a];
-      }
-    };
-    // Grain-grain pairs of this block's rows, a batch at a time.
-    PairBatch b;  // on the stack: ~40 KB, no initialisation needed
-    int nc = 0, no = 0;
-    auto flush = [&]() {
-      for (int q = 0; q < no; ++q) nl_hist_[b.open[q]].Clear();
-      for (int q = 0; q < nc; ++q) {
-        const PosR& pi = pos_r_[b.i[q]];
-        const PosR& pj = pos_r_[b.j[q]];
-        const Motion& mi = motion_[b.i[q]];
-        const Motion& mj = motion_[b.j[q]];
-        const ContactHistory& h = nl_hist_[b.k[q]];
-        b.dx[q] = pi.x - pj.x;
-        b.dy[q] = pi.y - pj.y;
-        b.dz[q] = pi.z - pj.z;
-        b.ri[q] = pi.r;
-        b.rj[q] = pj.r;
-        b.mi[q] = mi.m;
-        b.mj[q] = mj.m;
-        for (int a = 0; a < 3; ++a) {
-          b.vi[a][q] = mi.v[a];
-          b.vj[a][q] = mj.v[a];
-          b.wi[a][q] = mi.w[a];
-          b.wj[a][q] = mj.w[a];
-          b.ht[a][q] = h.tangential[a];
-          b.hr[a][q] = h.rolling[a];
-        }
-      }
-      RunPairLaw(grain_grain_, dt, nc, b);
-      for (int q = 0; q < nc; ++q) {
-        ContactHistory& h = nl_hist_[b.k[q]];
-        Accum& ai = acc[b.i[q]];
-        Accum& aj = acc[b.j[q]];
-        for (int a = 0; a < 3; ++a) {
-          h.tangential[a] = b.ht[a][q];
-          h.rolling[a] = b.hr[a][q];
-          ai.f[a] += b.f[a][q];
-          ai.t[a] += b.ti[a][q];
-          aj.f[a] -= b.f[a][q];
-          aj.t[a] += b.tj[a][q];
-        }
-      }
-      nc = no = 0;
-    };
-    // Partners are scattered over a few megabytes: ask for their data well before it is read (the list entry
-    // kAhead places on for positions; for a touching pair, its motion and force buffer before the batch runs).
-    constexpr std::int32_t kAhead = 16;
-    const std::int32_t last_k = nl_start_[hi_i] - 1;
-    std::uint8_t* touched = nl_touch_.data();
+    GrainGrainPass(lo_i, hi_i, acc);
     for (std::int64_t i = lo_i; i < hi_i; ++i) {
-      const PosR pi = pos_r_[i];
-      for (std::int32_t k = nl_start_[i]; k < nl_start_[i + 1]; ++k) {
-        const std::int32_t j = nl_j_[k];
-        __builtin_prefetch(&pos_r_[nl_j_[std::min(k + kAhead, last_k)]]);
-        __builtin_prefetch(&motion_[j]);
-        __builtin_prefetch(&acc[j], 1);
-        const PosR& pj = pos_r_[j];
-        const double dx = pi.x - pj.x, dy = pi.y - pj.y, dz = pi.z - pj.z;
-        const double rsum = pi.r + pj.r;
-        // Branch-free sorting into touching and open pairs (whether a pair touches is a coin flip to the CPU).
-        const bool touch = dx * dx + dy * dy + dz * dz < rsum * rsum;
-        // Only a pair that touched last step and no longer does has a history to clear.
-        const bool was = touched[k];
-        touched[k] = touch;
-        b.k[nc] = k;
-        b.i[nc] = static_cast<std::int32_t>(i);
-        b.j[nc] = j;
-        b.open[no] = k;
-        nc += touch;
-        no += was && !touch;
-        if (nc == kBatch || no == kBatch) flush();
-      }
-    }
-    flush();
-
-    for (std::int64_t i = lo_i; i < hi_i; ++i) {
-      const PosR pi = pos_r_[i];
-      const Vec3 xi(pi.x, pi.y, pi.z);
-      const double ri = pi.r;
-      const Motion& mo_i = motion_[i];
-      const double mi = mo_i.m;
-      const Vec3 vi(mo_i.v[0], mo_i.v[1], mo_i.v[2]);
-      const Vec3 wi(mo_i.w[0], mo_i.w[1], mo_i.w[2]);
+      const PosR& pr = pos_r_[i];
+      const Motion& mo = motion_[i];
+      const GrainAt g{Vec3(pr.x, pr.y, pr.z), Vec3(mo.v[0], mo.v[1], mo.v[2]), Vec3(mo.w[0], mo.w[1], mo.w[2]), pr.r,
+                      mo.m};
+      // Walls, then the plate, summed per grain before it joins the buffer.
       Vec3 f_i = Vec3::Zero(), t_i = Vec3::Zero();
-
-      // Walls: planes with inward normals; the wall is at rest with infinite radius and mass. Only grains that
-      // were within a skin of a wall at the last rebuild can touch one now.
-      const std::int32_t slot = wall_slot_[i];
-      for (int w = 0; slot >= 0 && w < nw; ++w) {
-        const int axis = w < 2 ? 0 : (w < 4 ? 1 : 2);
-        const bool low = (w % 2) == 0;
-        const double gap = low ? xi[axis] - box.lo[axis] : box.hi[axis] - xi[axis];
-        ContactHistory& h = wall_hist_[slot * nw + w];
-        if (gap >= ri) {
-          h.Clear();
-          continue;
-        }
-        c.n = Vec3::Zero();
-        c.n[axis] = low ? 1.0 : -1.0;
-        c.delta = ri - gap;
-        c.R_eff = ri;
-        c.m_eff = mi;
-        c.v_rel = vi - (ri * wi).cross(c.n);
-        c.w_rel = wi;
-        EvaluateContact(grain_wall_, c, dt, h, o);
-        f_i += o.force_i;
-        t_i += -ri * c.n.cross(o.tangential) + o.roll_torque_i;
+      WallContacts(i, g, &f_i, &t_i);
+      if (has_plate) PlateContact(i, g, cos_p, sin_p, &loads, &f_i, &t_i);
+      for (int a = 0; a < 3; ++a) {
+        acc[i].f[a] += f_i[a];
+        acc[i].t[a] += t_i[a];
       }
-
-      if (has_plate) {
-        ContactHistory& h = plate_hist_[i];
-        if (!BoxSphereContact(plate.center, plate.half_extents, cos_p, sin_p, xi, ri, &hit)) {
-          // Almost every grain, every step: only one that just left the plate has a history to clear.
-          if (plate_touch_[i]) {
-            h.Clear();
-            plate_touch_[i] = 0;
-          }
-        } else {
-          plate_touch_[i] = 1;
-          c.n = hit.normal;
-          c.delta = hit.delta;
-          c.R_eff = ri;
-          c.m_eff = mi * plate.mass_kg / (mi + plate.mass_kg);
-          c.v_rel = vi - plate.PointVelocity(hit.arm) - (ri * wi).cross(c.n);
-          c.w_rel = wi + Vec3(0.0, plate.pitch_rate_radps, 0.0);  // the box turns at -pitch rate about +y
-          EvaluateContact(*grain_plate_, c, dt, h, o);
-          f_i += o.force_i;
-          t_i += -ri * c.n.cross(o.tangential) + o.roll_torque_i;
-          const Vec3 on_plate = -o.force_i;
-          const Vec3 face_normal = TurnXZ(cos_p, sin_p, kFaceNormals[hit.face]);
-          const Vec3 fn = on_plate.dot(face_normal) * face_normal;
-          loads.normal[hit.face] += fn;
-          loads.tangential[hit.face] += on_plate - fn;
-          loads.total += on_plate;
-          loads.moment += hit.arm.cross(on_plate) - o.roll_torque_i;
-          ++loads.contacts;
-        }
-      }
-      add(i, f_i, t_i);
     }
   });
+  ReduceForces();
+}
 
-  // Deterministic reduction: always thread 0, 1, ... in that order.
+void DemWorld::GrainGrainPass(std::int64_t lo_i, std::int64_t hi_i, Accum* acc) {
+  const double dt = settings_.dt_s;
+  // A batch at a time: the law runs over arrays of pairs.
+  PairBatch b;  // on the stack: ~40 KB, no initialisation needed
+  int nc = 0, no = 0;
+  auto flush = [&]() {
+    for (int q = 0; q < no; ++q) nl_hist_[b.open[q]].Clear();
+    for (int q = 0; q < nc; ++q) {
+      const PosR& pi = pos_r_[b.i[q]];
+      const PosR& pj = pos_r_[b.j[q]];
+      const Motion& mi = motion_[b.i[q]];
+      const Motion& mj = motion_[b.j[q]];
+      const ContactHistory& h = nl_hist_[b.k[q]];
+      b.dx[q] = pi.x - pj.x;
+      b.dy[q] = pi.y - pj.y;
+      b.dz[q] = pi.z - pj.z;
+      b.ri[q] = pi.r;
+      b.rj[q] = pj.r;
+      b.mi[q] = mi.m;
+      b.mj[q] = mj.m;
+      for (int a = 0; a < 3; ++a) {
+        b.vi[a][q] = mi.v[a];
+        b.vj[a][q] = mj.v[a];
+        b.wi[a][q] = mi.w[a];
+        b.wj[a][q] = mj.w[a];
+        b.ht[a][q] = h.tangential[a];
+        b.hr[a][q] = h.rolling[a];
+      }
+    }
+    RunPairLaw(grain_grain_, dt, nc, b);
+    for (int q = 0; q < nc; ++q) {
+      ContactHistory& h = nl_hist_[b.k[q]];
+      Accum& ai = acc[b.i[q]];
+      Accum& aj = acc[b.j[q]];
+      for (int a = 0; a < 3; ++a) {
+        h.tangential[a] = b.ht[a][q];
+        h.rolling[a] = b.hr[a][q];
+        ai.f[a] += b.f[a][q];
+        ai.t[a] += b.ti[a][q];
+        aj.f[a] -= b.f[a][q];
+        aj.t[a] += b.tj[a][q];
+      }
+    }
+    nc = no = 0;
+  };
+  // Partners are scattered over a few megabytes: ask for their data well before it is read (the list entry
+  // kAhead places on for positions; for a touching pair, its motion and force buffer before the batch runs).
+  constexpr std::int32_t kAhead = 16;
+  const std::int32_t last_k = nl_start_[hi_i] - 1;
+  std::uint8_t* touched = nl_touch_.data();
+  for (std::int64_t i = lo_i; i < hi_i; ++i) {
+    const PosR pi = pos_r_[i];
+    for (std::int32_t k = nl_start_[i]; k < nl_start_[i + 1]; ++k) {
+      const std::int32_t j = nl_j_[k];
+      __builtin_prefetch(&pos_r_[nl_j_[std::min(k + kAhead, last_k)]]);
+      __builtin_prefetch(&motion_[j]);
+      __builtin_prefetch(&acc[j], 1);
+      const PosR& pj = pos_r_[j];
+      const double dx = pi.x - pj.x, dy = pi.y - pj.y, dz = pi.z - pj.z;
+      const double rsum = pi.r + pj.r;
+      // Branch-free sorting into touching and open pairs (whether a pair touches is a coin flip to the CPU).
+      const bool touch = dx * dx + dy * dy + dz * dz < rsum * rsum;
+      // Only a pair that touched last step and no longer does has a history to clear.
+      const bool was = touched[k];
+      touched[k] = touch;
+      b.k[nc] = k;
+      b.i[nc] = static_cast<std::int32_t>(i);
+      b.j[nc] = j;
+      b.open[no] = k;
+      nc += touch;
+      no += was && !touch;
+      if (nc == kBatch || no == kBatch) flush();
+    }
+  }
+  flush();
+}
+
+void DemWorld::WallContacts(std::int64_t i, const GrainAt& g, Vec3* f_i, Vec3* t_i) {
+  // Only grains that were within a skin of a wall at the last rebuild can touch one now.
+  const std::int32_t slot = wall_slot_[i];
+  if (slot < 0) return;
+  const Container& box = container_;
+  const int nw = box.NumWalls();
+  ContactInput c;
+  ContactOutput o;
+  for (int w = 0; w < nw; ++w) {
+    // Planes with inward normals, in order: x min, x max, y min, y max, the floor (and the lid).
+    const int axis = w < 2 ? 0 : (w < 4 ? 1 : 2);
+    const bool low = (w % 2) == 0;
+    const double gap = low ? g.x[axis] - box.lo[axis] : box.hi[axis] - g.x[axis];
+    ContactHistory& h = wall_hist_[slot * nw + w];
+    if (gap >= g.r) {
+      h.Clear();
+      continue;
+    }
+    c.n = Vec3::Zero();
+    c.n[axis] = low ? 1.0 : -1.0;
+    c.delta = g.r - gap;
+    c.R_eff = g.r;
+    c.m_eff = g.m;
+    c.v_rel = g.v - (g.r * g.w).cross(c.n);
+    c.w_rel = g.w;
+    EvaluateContact(grain_wall_, c, settings_.dt_s, h, o);
+    *f_i += o.force_i;
+    *t_i += -g.r * c.n.cross(o.tangential) + o.roll_torque_i;
+  }
+}
+
+void DemWorld::PlateContact(std::int64_t i, const GrainAt& g, double cos_p, double sin_p, PlateLoads* loads, Vec3* f_i,
+                            Vec3* t_i) {
+  const Plate& plate = *plate_;
+  ContactHistory& h = plate_hist_[i];
+  BoxSphereHit hit;
+  if (!BoxSphereContact(plate.center, plate.half_extents, cos_p, sin_p, g.x, g.r, &hit)) {
+    // Almost every grain, every step: only one that just left the plate has a history to clear.
+    if (plate_touch_[i]) {
+      h.Clear();
+      plate_touch_[i] = 0;
+    }
+    return;
+  }
+  plate_touch_[i] = 1;
+  ContactInput c;
+  ContactOutput o;
+  c.n = hit.normal;
+  c.delta = hit.delta;
+  c.R_eff = g.r;
+  c.m_eff = g.m * plate.mass_kg / (g.m + plate.mass_kg);
+  c.v_rel = g.v - plate.PointVelocity(hit.arm) - (g.r * g.w).cross(c.n);
+  c.w_rel = g.w + Vec3(0.0, plate.pitch_rate_radps, 0.0);  // the box turns at -pitch rate about +y
+  EvaluateContact(*grain_plate_, c, settings_.dt_s, h, o);
+  *f_i += o.force_i;
+  *t_i += -g.r * c.n.cross(o.tangential) + o.roll_torque_i;
+  const Vec3 on_plate = -o.force_i;
+  const Vec3 face_normal = TurnXZ(cos_p, sin_p, kFaceNormals[hit.face]);
+  const Vec3 fn = on_plate.dot(face_normal) * face_normal;
+  loads->normal[hit.face] += fn;
+  loads->tangential[hit.face] += on_plate - fn;
+  loads->total += on_plate;
+  loads->moment += hit.arm.cross(on_plate) - o.roll_torque_i;
+  ++loads->contacts;
+}
+
+void DemWorld::ReduceForces() {
+  const std::int64_t n = static_cast<std::int64_t>(p_.size());
+  const int nt = settings_.threads;
   const double drag = settings_.viscous_drag;
   const Vec3 g = settings_.gravity;
   ForEachBlock(nt, n, [&](int, std::int64_t lo_i, std::int64_t hi_i) {

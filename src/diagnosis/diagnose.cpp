@@ -763,7 +763,7 @@ Diagnosis Diagnose(const Dataset& data, const Model& model, const DiagnosisOptio
     current_fit = best.full;
     names = with;
     current_bic = best.bic;
-    current_score = {best.nrmse, out.nrmse};
+    current_score = {best.nrmse, out.nrmse, ""};
     current_out = out;
     current_heldout = out.models;
     current_test = TestResiduals(data, SimulateAll(data, current), options.residual_test);

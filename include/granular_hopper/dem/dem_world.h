@@ -153,8 +153,25 @@ class DemWorld {
 
  private:
   void BuildNeighbors();
-  /// packed: pos_r_ and motion_ are already current (Step packs them while it drifts).
+  struct Accum;
+  /// One grain's state as the contact passes read it.
+  struct GrainAt {
+    Vec3 x, v, w;
+    double r, m;
+  };
+  /// packed: pos_r_ and motion_ are already current (Step packs them while it drifts). The grain-grain, wall and
+  /// plate passes per thread block, then the deterministic reduction.
   void ComputeForces(bool packed = false);
+  /// Grain-grain contacts of rows [lo_i, hi_i) of the neighbour list, into one block's buffer (both partners).
+  void GrainGrainPass(std::int64_t lo_i, std::int64_t hi_i, Accum* acc);
+  /// Grain i against the container's walls (planes at rest, of infinite radius and mass), added to f_i and t_i.
+  void WallContacts(std::int64_t i, const GrainAt& g, Vec3* f_i, Vec3* t_i);
+  /// Grain i against the plate (cos_p, sin_p of its pitch), added to f_i and t_i; its force on the plate to loads.
+  void PlateContact(std::int64_t i, const GrainAt& g, double cos_p, double sin_p, PlateLoads* loads, Vec3* f_i,
+                    Vec3* t_i);
+  /// Sums the blocks' buffers in block order (so the result does not depend on the threads' timing), adds gravity,
+  /// drag and external forces, and sums the blocks' plate loads.
+  void ReduceForces();
   void Pack(std::int64_t i);
   [[noreturn]] void ReportBadParticle(std::int64_t i) const;
 
