@@ -13,24 +13,36 @@ using core::Interval;
 using core::UnderKey;
 using core::YamlReader;
 
+namespace {
+
+// Each field of a DEM spec's list, read under its key with its range (the error names the key path).
+template <typename Spec>
+void ReadFields(YamlReader& r, const std::vector<dem::SpecField<Spec>>& fields, Spec* s) {
+  for (const dem::SpecField<Spec>& f : fields) {
+    if (f.integer) {
+      f.set(*s, static_cast<double>(
+                    r.Integer(f.key, std::llround(f.get(*s)), std::llround(f.range.lo), std::llround(f.range.hi))));
+    } else {
+      f.set(*s, r.Number(f.key, f.get(*s), f.range, f.unit));
+    }
+  }
+}
+
+template <typename Spec>
+void WriteFields(const Spec& s, const std::vector<dem::SpecField<Spec>>& fields, YAML::Node node) {
+  for (const dem::SpecField<Spec>& f : fields) node[f.key] = core::YamlNumber(f.get(s));
+}
+
+}  // namespace
+
 DemConfig ReadDemConfig(YamlReader r) {
   DemConfig c;
   const Interval any = Interval::Any();
   {
     YamlReader g = r.Child("grain");
-    dem::GrainSpec& s = c.grain;
-    s.radius_m = g.Number("radius", s.radius_m, any, "m");
-    s.radius_spread = g.Number("radius_spread", s.radius_spread, any, "");
-    s.density_kg_m3 = g.Number("density", s.density_kg_m3, any, "kg/m^3");
-    s.youngs_modulus_Pa = g.Number("youngs_modulus", s.youngs_modulus_Pa, any, "Pa");
-    s.poisson_ratio = g.Number("poisson_ratio", s.poisson_ratio, any, "");
-    s.restitution = g.Number("restitution", s.restitution, any, "");
-    s.friction = g.Number("friction", s.friction, any, "");
-    s.wall_friction = g.Number("wall_friction", s.wall_friction, any, "");
-    c.plate_friction = g.Number("plate_friction", c.plate_friction, any, "");
-    s.rolling_friction = g.Number("rolling_friction", s.rolling_friction, any, "");
-    s.rolling_stiffness_N_per_m = g.Number("rolling_stiffness", s.rolling_stiffness_N_per_m, any, "N/m");
-    s.rolling_damping_Ns_per_m = g.Number("rolling_damping", s.rolling_damping_Ns_per_m, any, "N s/m");
+    ReadFields(g, dem::GrainSpecFields(), &c.grain);
+    // The plate's grain friction belongs to the plate's contact, not to the bed it is prepared in.
+    c.plate_friction = g.Number("plate_friction", c.plate_friction, Interval::Closed(0.0, 10.0), "");
     g.RejectUnknownKeys();
   }
   {
@@ -46,19 +58,7 @@ DemConfig ReadDemConfig(YamlReader r) {
     } else {
       b.Child("box");
     }
-    s.count = b.Integer("count", s.count, 1, 2000000000);
-    s.seed = static_cast<std::uint32_t>(b.Integer("seed", s.seed, 0, 4294967295LL));
-    s.cloud_solid_fraction = b.Number("cloud_solid_fraction", s.cloud_solid_fraction, any, "");
-    s.packing_youngs_modulus_Pa = b.Number("packing_youngs_modulus", s.packing_youngs_modulus_Pa, any, "Pa");
-    s.packing_rolling_friction = b.Number("packing_rolling_friction", s.packing_rolling_friction, any, "");
-    s.packing_friction = b.Number("packing_friction", s.packing_friction, any, "");
-    s.packing_drag_per_s = b.Number("packing_drag", s.packing_drag_per_s, any, "1/s");
-    s.stiffening_stages = static_cast<int>(b.Integer("stiffening_stages", s.stiffening_stages, 0, 100));
-    s.time_step_fraction = b.Number("time_step_fraction", s.time_step_fraction, any, "");
-    s.settle_time_s = b.Number("settle_time", s.settle_time_s, any, "s");
-    s.stage_time_s = b.Number("stage_time", s.stage_time_s, any, "s");
-    s.final_relax_time_s = b.Number("final_relax_time", s.final_relax_time_s, any, "s");
-    s.rest_kinetic_energy_J = b.Number("rest_kinetic_energy", s.rest_kinetic_energy_J, any, "J");
+    ReadFields(b, dem::BedSpecFields(), &s);
     b.RejectUnknownKeys();
   }
   c.plate_start_back_m = r.Number("plate_start_back", c.plate_start_back_m, any, "m");
@@ -171,33 +171,11 @@ PlateScenario LoadPlateScenarioFile(const std::string& path) {
 YAML::Node ToYaml(const DemConfig& d) {
   YAML::Node dem;
   const dem::GrainSpec& g = d.grain;
-  dem["grain"]["radius"] = core::YamlNumber(g.radius_m);
-  dem["grain"]["radius_spread"] = core::YamlNumber(g.radius_spread);
-  dem["grain"]["density"] = core::YamlNumber(g.density_kg_m3);
-  dem["grain"]["youngs_modulus"] = core::YamlNumber(g.youngs_modulus_Pa);
-  dem["grain"]["poisson_ratio"] = core::YamlNumber(g.poisson_ratio);
-  dem["grain"]["restitution"] = core::YamlNumber(g.restitution);
-  dem["grain"]["friction"] = core::YamlNumber(g.friction);
-  dem["grain"]["wall_friction"] = core::YamlNumber(g.wall_friction);
+  WriteFields(g, dem::GrainSpecFields(), dem["grain"]);
   dem["grain"]["plate_friction"] = core::YamlNumber(d.plate_friction);
-  dem["grain"]["rolling_friction"] = core::YamlNumber(g.rolling_friction);
-  dem["grain"]["rolling_stiffness"] = core::YamlNumber(g.rolling_stiffness_N_per_m);
-  dem["grain"]["rolling_damping"] = core::YamlNumber(g.rolling_damping_Ns_per_m);
   const dem::BedSpec& b = d.bed;
   dem["bed"]["box"] = core::YamlNumberList({b.box_size_m.x(), b.box_size_m.y(), b.box_size_m.z()});
-  dem["bed"]["count"] = core::YamlNumber(static_cast<double>(b.count));
-  dem["bed"]["seed"] = core::YamlNumber(b.seed);
-  dem["bed"]["cloud_solid_fraction"] = core::YamlNumber(b.cloud_solid_fraction);
-  dem["bed"]["packing_youngs_modulus"] = core::YamlNumber(b.packing_youngs_modulus_Pa);
-  dem["bed"]["packing_rolling_friction"] = core::YamlNumber(b.packing_rolling_friction);
-  dem["bed"]["packing_friction"] = core::YamlNumber(b.packing_friction);
-  dem["bed"]["packing_drag"] = core::YamlNumber(b.packing_drag_per_s);
-  dem["bed"]["stiffening_stages"] = core::YamlNumber(b.stiffening_stages);
-  dem["bed"]["time_step_fraction"] = core::YamlNumber(b.time_step_fraction);
-  dem["bed"]["settle_time"] = core::YamlNumber(b.settle_time_s);
-  dem["bed"]["stage_time"] = core::YamlNumber(b.stage_time_s);
-  dem["bed"]["final_relax_time"] = core::YamlNumber(b.final_relax_time_s);
-  dem["bed"]["rest_kinetic_energy"] = core::YamlNumber(b.rest_kinetic_energy_J);
+  WriteFields(b, dem::BedSpecFields(), dem["bed"]);
   dem["plate_start_back"] = core::YamlNumber(d.plate_start_back_m);
   dem["time_step_fraction"] = core::YamlNumber(d.time_step_fraction);
   dem["rest_time_max"] = core::YamlNumber(d.rest_time_max_s);

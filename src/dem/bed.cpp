@@ -38,15 +38,99 @@ std::uint64_t Fnv1a(const std::string& s) {
 }
 }  // namespace
 
+namespace {
+
+// A field's accessors from its member pointer, as plain functions the tables can hold.
+template <typename>
+struct MemberOf;
+template <typename S, typename T>
+struct MemberOf<T S::*> {
+  using Spec = S;
+  using Type = T;
+};
+template <auto M>
+double Get(const typename MemberOf<decltype(M)>::Spec& s) {
+  return static_cast<double>(s.*M);
+}
+template <auto M>
+void Set(typename MemberOf<decltype(M)>::Spec& s, double v) {
+  s.*M = static_cast<typename MemberOf<decltype(M)>::Type>(v);
+}
+
+}  // namespace
+
 // Upper ends no granular bed reaches, so that a slip of a few orders of magnitude is refused rather than run: a
-// 10 cm grain is a boulder, osmium is 2.3e4 kg/m^3, diamond's modulus 1.2e12 Pa.
+// 10 cm grain is a boulder, osmium is 2.3e4 kg/m^3, diamond's modulus 1.2e12 Pa; a preparation of more than minutes
+// of settling is a typo (the paper's bed settles in well under a second). The contact laws' own ranges (Poisson
+// ratio, restitution, friction) are repeated so that the key is named before a law is built.
+const std::vector<SpecField<GrainSpec>>& GrainSpecFields() {
+  static const std::vector<SpecField<GrainSpec>> fields{
+      {"radius", "m", Interval::OpenClosed(0.0, 0.1), false, "r", Get<&GrainSpec::radius_m>, Set<&GrainSpec::radius_m>},
+      {"radius_spread", "", Interval{0.0, 0.5, false, true}, false, "spread", Get<&GrainSpec::radius_spread>,
+       Set<&GrainSpec::radius_spread>},
+      {"density", "kg/m^3", Interval::OpenClosed(0.0, 3e4), false, "rho", Get<&GrainSpec::density_kg_m3>,
+       Set<&GrainSpec::density_kg_m3>},
+      {"youngs_modulus", "Pa", Interval::OpenClosed(0.0, 2e12), false, "E", Get<&GrainSpec::youngs_modulus_Pa>,
+       Set<&GrainSpec::youngs_modulus_Pa>},
+      {"poisson_ratio", "", Interval{-1.0, 0.5, true, true}, false, "nu", Get<&GrainSpec::poisson_ratio>,
+       Set<&GrainSpec::poisson_ratio>},
+      {"restitution", "", Interval::Closed(0.01, 1.0), false, "e", Get<&GrainSpec::restitution>,
+       Set<&GrainSpec::restitution>},
+      {"friction", "", Interval::Closed(0.0, 10.0), false, "mu", Get<&GrainSpec::friction>, Set<&GrainSpec::friction>},
+      {"wall_friction", "", Interval::Closed(0.0, 10.0), false, "mu_wall", Get<&GrainSpec::wall_friction>,
+       Set<&GrainSpec::wall_friction>},
+      {"rolling_friction", "", Interval::Closed(0.0, 10.0), false, "mu_r", Get<&GrainSpec::rolling_friction>,
+       Set<&GrainSpec::rolling_friction>},
+      {"rolling_stiffness", "N/m", Interval::OpenClosed(0.0, 1e9), false, "k_r",
+       Get<&GrainSpec::rolling_stiffness_N_per_m>, Set<&GrainSpec::rolling_stiffness_N_per_m>},
+      {"rolling_damping", "N s/m", Interval::Closed(0.0, 1e6), false, "g_r", Get<&GrainSpec::rolling_damping_Ns_per_m>,
+       Set<&GrainSpec::rolling_damping_Ns_per_m>},
+  };
+  return fields;
+}
+
+const std::vector<SpecField<BedSpec>>& BedSpecFields() {
+  static const std::vector<SpecField<BedSpec>> fields{
+      {"count", "", Interval::Closed(1.0, 2.0e9), true, "N", Get<&BedSpec::count>, Set<&BedSpec::count>},
+      {"seed", "", Interval::Closed(0.0, 4294967295.0), true, "seed", Get<&BedSpec::seed>, Set<&BedSpec::seed>},
+      {"cloud_solid_fraction", "", Interval{0.0, 0.36, true, false}, false, "phi0", Get<&BedSpec::cloud_solid_fraction>,
+       Set<&BedSpec::cloud_solid_fraction>},
+      {"packing_youngs_modulus", "Pa", Interval::OpenClosed(0.0, 2e12), false, "E_pack",
+       Get<&BedSpec::packing_youngs_modulus_Pa>, Set<&BedSpec::packing_youngs_modulus_Pa>},
+      {"packing_rolling_friction", "", Interval::Closed(0.0, 10.0), false, "mu_r_pack",
+       Get<&BedSpec::packing_rolling_friction>, Set<&BedSpec::packing_rolling_friction>},
+      {"packing_friction", "", Interval::Closed(0.0, 10.0), false, "mu_pack", Get<&BedSpec::packing_friction>,
+       Set<&BedSpec::packing_friction>},
+      {"packing_drag", "1/s", Interval::Closed(0.0, 1e4), false, "drag", Get<&BedSpec::packing_drag_per_s>,
+       Set<&BedSpec::packing_drag_per_s>},
+      {"stiffening_stages", "", Interval::Closed(0.0, 100.0), true, "stages", Get<&BedSpec::stiffening_stages>,
+       Set<&BedSpec::stiffening_stages>},
+      {"time_step_fraction", "", Interval::OpenClosed(0.0, 0.5), false, "dt_frac", Get<&BedSpec::time_step_fraction>,
+       Set<&BedSpec::time_step_fraction>},
+      {"settle_time", "s", Interval::OpenClosed(0.0, 100.0), false, "t_settle", Get<&BedSpec::settle_time_s>,
+       Set<&BedSpec::settle_time_s>},
+      {"stage_time", "s", Interval::Closed(0.0, 10.0), false, "t_stage", Get<&BedSpec::stage_time_s>,
+       Set<&BedSpec::stage_time_s>},
+      {"rest_kinetic_energy", "J", Interval::OpenClosed(0.0, 1.0), false, "ke_rest",
+       Get<&BedSpec::rest_kinetic_energy_J>, Set<&BedSpec::rest_kinetic_energy_J>},
+      {"final_relax_time", "s", Interval::Closed(0.0, 100.0), false, "t_relax", Get<&BedSpec::final_relax_time_s>,
+       Set<&BedSpec::final_relax_time_s>},
+  };
+  return fields;
+}
+
+namespace {
+
+template <typename Spec>
+void ValidateFields(const Spec& s, const std::vector<SpecField<Spec>>& fields, const std::string& section) {
+  for (const SpecField<Spec>& f : fields) RequireIn(section + " " + f.key, f.get(s), f.range, f.unit);
+}
+
+}  // namespace
+
 void GrainSpec::Validate() const {
-  RequireIn("grain radius", radius_m, Interval::OpenClosed(0.0, 0.1), "m");
-  RequireIn("grain radius_spread", radius_spread, Interval{0.0, 0.5, false, true});
-  RequireIn("grain density", density_kg_m3, Interval::OpenClosed(0.0, 3e4), "kg/m^3");
-  RequireIn("grain youngs_modulus", youngs_modulus_Pa, Interval::OpenClosed(0.0, 2e12), "Pa");
-  RequireIn("grain rolling_stiffness", rolling_stiffness_N_per_m, Interval::Closed(0.0, 1e9), "N/m");
-  RequireIn("grain rolling_damping", rolling_damping_Ns_per_m, Interval::Closed(0.0, 1e6), "N s/m");
+  ValidateFields(*this, GrainSpecFields(), "grain");
+  // The laws' own checks, under the keys their coefficients come from.
   core::CheckAs("grain youngs_modulus/poisson_ratio", [&] { HertzNormal(youngs_modulus_Pa, poisson_ratio); });
   core::CheckAs("grain restitution", [&] { RestitutionDamping::AlphaForRestitution(restitution); });
   core::CheckAs("grain friction", [&] { MindlinTangential(friction, 1.0); });
@@ -58,21 +142,11 @@ void GrainSpec::Validate() const {
 void BedSpec::Validate() const {
   grain.Validate();
   for (int a = 0; a < 3; ++a) RequireIn("bed box size", box_size_m[a], Interval::Positive(), "m");
-  RequireIn("bed grain count", static_cast<double>(count), Interval::Closed(1.0, 2.0e9));
-  RequireIn("bed cloud_solid_fraction", cloud_solid_fraction, Interval{0.0, 0.36, true, false});
-  RequireIn("bed packing_youngs_modulus", packing_youngs_modulus_Pa, Interval::OpenClosed(0.0, 2e12), "Pa");
+  ValidateFields(*this, BedSpecFields(), "bed");
   core::CheckAs("bed packing_rolling_friction", [&] {
     SdsRolling(grain.rolling_stiffness_N_per_m, grain.rolling_damping_Ns_per_m, packing_rolling_friction);
   });
   core::CheckAs("bed packing_friction", [&] { MindlinTangential(packing_friction, 1.0); });
-  RequireIn("bed packing_drag", packing_drag_per_s, Interval::Closed(0.0, 1e4), "1/s");
-  RequireIn("bed stiffening_stages", stiffening_stages, Interval::Closed(0, 100));
-  RequireIn("bed time_step_fraction", time_step_fraction, Interval::OpenClosed(0.0, 0.5));
-  // A preparation of more than minutes of settling is a typo: the paper's bed settles in well under a second.
-  RequireIn("bed settle_time", settle_time_s, Interval::OpenClosed(0.0, 100.0), "s");
-  RequireIn("bed stage_time", stage_time_s, Interval::Closed(0.0, 10.0), "s");
-  RequireIn("bed rest_kinetic_energy", rest_kinetic_energy_J, Interval::OpenClosed(0.0, 1.0), "J");
-  RequireIn("bed final_relax_time", final_relax_time_s, Interval::Closed(0.0, 100.0), "s");
   RequireIn("bed threads", threads, Interval::Closed(1, 1024));
   RequireIn("bed gravity", gravity_mps2, Interval::Closed(0.1, 1000.0), "m/s^2");
 }
@@ -81,33 +155,11 @@ std::string BedSpec::CacheKey() const {
   std::ostringstream k;
   auto f = [&k](const char* name, double v) { k << name << '=' << FormatNumber(v) << ';'; };
   k << kPrepVersion << ';';
-  f("r", grain.radius_m);
-  f("spread", grain.radius_spread);
-  f("rho", grain.density_kg_m3);
-  f("E", grain.youngs_modulus_Pa);
-  f("nu", grain.poisson_ratio);
-  f("e", grain.restitution);
-  f("mu", grain.friction);
-  f("mu_wall", grain.wall_friction);
-  f("mu_r", grain.rolling_friction);
-  f("k_r", grain.rolling_stiffness_N_per_m);
-  f("g_r", grain.rolling_damping_Ns_per_m);
+  for (const SpecField<GrainSpec>& g : GrainSpecFields()) f(g.cache_token, g.get(grain));
   f("Lx", box_size_m.x());
   f("Ly", box_size_m.y());
   f("Lz", box_size_m.z());
-  f("N", static_cast<double>(count));
-  f("seed", seed);
-  f("phi0", cloud_solid_fraction);
-  f("E_pack", packing_youngs_modulus_Pa);
-  f("mu_r_pack", packing_rolling_friction);
-  f("mu_pack", packing_friction);
-  f("drag", packing_drag_per_s);
-  f("stages", stiffening_stages);
-  f("dt_frac", time_step_fraction);
-  f("t_settle", settle_time_s);
-  f("t_stage", stage_time_s);
-  f("ke_rest", rest_kinetic_energy_J);
-  f("t_relax", final_relax_time_s);
+  for (const SpecField<BedSpec>& b : BedSpecFields()) f(b.cache_token, b.get(*this));
   // The thread count changes rounding, hence the bed.
   f("threads", threads);
   f("g", gravity_mps2);

@@ -48,10 +48,12 @@ TEST(DemBed, AContactLawsBadCoefficientIsReportedUnderItsKey) {
     }
     return std::string();
   };
-  EXPECT_NE(error([](BedSpec& s) { s.grain.wall_friction = 20.0; }).find("grain wall_friction: "), std::string::npos);
-  EXPECT_NE(error([](BedSpec& s) { s.grain.friction = -1.0; }).find("grain friction: "), std::string::npos);
-  EXPECT_NE(error([](BedSpec& s) { s.packing_friction = 11.0; }).find("bed packing_friction: "), std::string::npos);
-  EXPECT_NE(error([](BedSpec& s) { s.grain.restitution = 0.0; }).find("grain restitution: "), std::string::npos);
+  // The spec's field list repeats the laws' ranges, so the key is named before a law is built.
+  EXPECT_NE(error([](BedSpec& s) { s.grain.wall_friction = 20.0; }).find("grain wall_friction = 20"),
+            std::string::npos);
+  EXPECT_NE(error([](BedSpec& s) { s.grain.friction = -1.0; }).find("grain friction = -1"), std::string::npos);
+  EXPECT_NE(error([](BedSpec& s) { s.packing_friction = 11.0; }).find("bed packing_friction = 11"), std::string::npos);
+  EXPECT_NE(error([](BedSpec& s) { s.grain.restitution = 0.0; }).find("grain restitution = 0"), std::string::npos);
 }
 
 TEST(DemBed, ABedTooBigForTheBoxOrTheMachineIsRefusedBeforeAnythingIsAllocated) {
@@ -114,6 +116,48 @@ TEST(DemBed, AStopRequestEndsThePreparationWithinASecond) {
     EXPECT_LT(latency, 1.0);
   }
   core::ClearStopRequest();
+}
+
+// A value of the field's range other than v: an integer one more, a number 10 % less (or half way into the range).
+template <typename Spec>
+double OtherValue(const SpecField<Spec>& f, double v) {
+  if (f.integer) return v + 1.0;
+  const double w = v != 0.0 ? 0.9 * v : 0.5 * (f.range.lo + std::min(f.range.hi, 1.0));
+  EXPECT_TRUE(f.range.Contains(w)) << f.key << " = " << w;
+  return w;
+}
+
+TEST(DemSpec, EveryFieldIsInTheBedsCacheKeyAndRoundTripsThroughTheConfig) {
+  const PlateScenario sc = LoadPlateScenarioFile(kTinyConfig);
+  const BedSpec base = MakeDemPlateConfig(sc).bed;
+  int fields = 0;
+  for (const SpecField<GrainSpec>& f : GrainSpecFields()) {
+    const double w = OtherValue(f, f.get(sc.dem.grain));
+    PlateScenario changed = sc;
+    f.set(changed.dem.grain, w);
+    // A bed made with another value is another bed: a field left out of the key would reuse a stale one.
+    EXPECT_NE(MakeDemPlateConfig(changed).bed.CacheKey(), base.CacheKey()) << "grain " << f.key;
+    EXPECT_EQ(f.get(LoadPlateScenario(ToYaml(changed), "round trip").dem.grain), w) << "grain " << f.key;
+    ++fields;
+  }
+  for (const SpecField<BedSpec>& f : BedSpecFields()) {
+    const double w = OtherValue(f, f.get(sc.dem.bed));
+    PlateScenario changed = sc;
+    f.set(changed.dem.bed, w);
+    EXPECT_NE(MakeDemPlateConfig(changed).bed.CacheKey(), base.CacheKey()) << "bed " << f.key;
+    EXPECT_EQ(f.get(LoadPlateScenario(ToYaml(changed), "round trip").dem.bed), w) << "bed " << f.key;
+    ++fields;
+  }
+  EXPECT_EQ(fields, 24);
+  // A value out of a field's range is refused under its key path when the config is read.
+  YAML::Node root = ToYaml(sc);
+  root["dem"]["grain"]["density"] = 1e5;
+  try {
+    LoadPlateScenario(root, "test");
+    FAIL() << "a density of 1e5 kg/m^3 was accepted";
+  } catch (const core::ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("dem.grain.density"), std::string::npos) << e.what();
+  }
 }
 
 TEST(DemBed, RandomCloudHasNoOverlapAndStaysInTheBox) {

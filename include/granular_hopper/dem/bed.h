@@ -5,7 +5,9 @@
 #include <cstdint>
 #include <functional>
 #include <string>
+#include <vector>
 
+#include "granular_hopper/core/errors.h"
 #include "granular_hopper/dem/dem_world.h"
 
 namespace granular_hopper::dem {
@@ -48,6 +50,24 @@ struct BedSpec {
   /// Stable text of every field: the cache key of the prepared bed.
   std::string CacheKey() const;
 };
+
+/// One scalar of a spec (GrainSpec or BedSpec), written once: its YAML key (under dem.grain or dem.bed), unit,
+/// range, whether it is an integer, and its token in the bed's cache key. Reading (the key named in every range
+/// error), writing, validation and the cache key all iterate these lists, so a field cannot be read and then left
+/// out of the cache key (which would silently reuse a bed made without it).
+template <typename Spec>
+struct SpecField {
+  const char* key;
+  const char* unit;
+  core::Interval range;
+  bool integer;
+  const char* cache_token;
+  double (*get)(const Spec&);
+  void (*set)(Spec&, double);
+};
+/// In cache-key order. The box (three numbers), the thread count and gravity are the bed's too, outside the lists.
+const std::vector<SpecField<GrainSpec>>& GrainSpecFields();
+const std::vector<SpecField<BedSpec>>& BedSpecFields();
 
 /// Random grain positions without overlap, filling the container from the floor at cloud_solid_fraction.
 Particles RandomCloud(const BedSpec& spec);
