@@ -131,23 +131,23 @@ TEST(DemSpec, EveryFieldIsInTheBedsCacheKeyAndRoundTripsThroughTheConfig) {
   const PlateScenario sc = LoadPlateScenarioFile(kTinyConfig);
   const BedSpec base = MakeDemPlateConfig(sc).bed;
   int fields = 0;
-  for (const SpecField<GrainSpec>& f : GrainSpecFields()) {
-    const double w = OtherValue(f, f.get(sc.dem.grain));
-    PlateScenario changed = sc;
-    f.set(changed.dem.grain, w);
-    // A bed made with another value is another bed: a field left out of the key would reuse a stale one.
-    EXPECT_NE(MakeDemPlateConfig(changed).bed.CacheKey(), base.CacheKey()) << "grain " << f.key;
-    EXPECT_EQ(f.get(LoadPlateScenario(ToYaml(changed), "round trip").dem.grain), w) << "grain " << f.key;
-    ++fields;
-  }
-  for (const SpecField<BedSpec>& f : BedSpecFields()) {
-    const double w = OtherValue(f, f.get(sc.dem.bed));
-    PlateScenario changed = sc;
-    f.set(changed.dem.bed, w);
-    EXPECT_NE(MakeDemPlateConfig(changed).bed.CacheKey(), base.CacheKey()) << "bed " << f.key;
-    EXPECT_EQ(f.get(LoadPlateScenario(ToYaml(changed), "round trip").dem.bed), w) << "bed " << f.key;
-    ++fields;
-  }
+  // Each field of a list, changed in a copy of the scenario (spec_of picks the grain's or the bed's spec).
+  auto check = [&](const auto& list, const char* section, auto spec_of) {
+    for (const auto& f : list) {
+      const double w = OtherValue(f, f.get(spec_of(sc)));
+      PlateScenario changed = sc;
+      f.set(spec_of(changed), w);
+      // A bed made with another value is another bed: a field left out of the key would reuse a stale one.
+      EXPECT_NE(MakeDemPlateConfig(changed).bed.CacheKey(), base.CacheKey()) << section << " " << f.key;
+      PlateScenario back = LoadPlateScenario(ToYaml(changed), "round trip");
+      EXPECT_EQ(f.get(spec_of(back)), w) << section << " " << f.key;
+      ++fields;
+    }
+  };
+  check(
+      GrainSpecFields(), "grain", [](auto& s) -> auto& { return s.dem.grain; });
+  check(
+      BedSpecFields(), "bed", [](auto& s) -> auto& { return s.dem.bed; });
   EXPECT_EQ(fields, 24);
   // A value out of a field's range is refused under its key path when the config is read.
   YAML::Node root = ToYaml(sc);
