@@ -42,7 +42,7 @@ DemConfig ReadDemConfig(YamlReader r) {
     YamlReader g = r.Child("grain");
     ReadFields(g, dem::GrainSpecFields(), &c.grain);
     // The plate's grain friction belongs to the plate's contact, not to the bed it is prepared in.
-    c.plate_friction = g.Number("plate_friction", c.plate_friction, Interval::Closed(0.0, 10.0), "");
+    c.plate_friction = g.Number("plate_friction", c.plate_friction, any, "");  // the grain-plate law checks it
     g.RejectUnknownKeys();
   }
   {

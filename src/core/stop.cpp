@@ -13,8 +13,4 @@ void RequestStop() { stop_requested = true; }
 bool StopRequested() { return stop_requested; }
 void ClearStopRequest() { stop_requested = false; }
 
-void ThrowIfStopRequested(const std::string& what) {
-  if (stop_requested) throw Interrupted(what + " interrupted");
-}
-
 }  // namespace granular_hopper::core

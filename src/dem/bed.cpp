@@ -61,8 +61,10 @@ void Set(typename MemberOf<decltype(M)>::Spec& s, double v) {
 
 // Upper ends no granular bed reaches, so that a slip of a few orders of magnitude is refused rather than run: a
 // 10 cm grain is a boulder, osmium is 2.3e4 kg/m^3, diamond's modulus 1.2e12 Pa; a preparation of more than minutes
-// of settling is a typo (the paper's bed settles in well under a second). The contact laws' own ranges (Poisson
-// ratio, restitution, friction) are repeated so that the key is named before a law is built.
+// of settling is a typo (the paper's bed settles in well under a second). A field a contact law checks (Poisson
+// ratio, restitution, friction) has no range of its own: the law's is the one, reported by Validate under the key.
+const Interval kLaw = Interval::Any();
+
 const std::vector<SpecField<GrainSpec>>& GrainSpecFields() {
   static const std::vector<SpecField<GrainSpec>> fields{
       {"radius", "m", Interval::OpenClosed(0.0, 0.1), false, "r", Get<&GrainSpec::radius_m>, Set<&GrainSpec::radius_m>},
@@ -72,14 +74,11 @@ const std::vector<SpecField<GrainSpec>>& GrainSpecFields() {
        Set<&GrainSpec::density_kg_m3>},
       {"youngs_modulus", "Pa", Interval::OpenClosed(0.0, 2e12), false, "E", Get<&GrainSpec::youngs_modulus_Pa>,
        Set<&GrainSpec::youngs_modulus_Pa>},
-      {"poisson_ratio", "", Interval{-1.0, 0.5, true, true}, false, "nu", Get<&GrainSpec::poisson_ratio>,
-       Set<&GrainSpec::poisson_ratio>},
-      {"restitution", "", Interval::Closed(0.01, 1.0), false, "e", Get<&GrainSpec::restitution>,
-       Set<&GrainSpec::restitution>},
-      {"friction", "", Interval::Closed(0.0, 10.0), false, "mu", Get<&GrainSpec::friction>, Set<&GrainSpec::friction>},
-      {"wall_friction", "", Interval::Closed(0.0, 10.0), false, "mu_wall", Get<&GrainSpec::wall_friction>,
-       Set<&GrainSpec::wall_friction>},
-      {"rolling_friction", "", Interval::Closed(0.0, 10.0), false, "mu_r", Get<&GrainSpec::rolling_friction>,
+      {"poisson_ratio", "", kLaw, false, "nu", Get<&GrainSpec::poisson_ratio>, Set<&GrainSpec::poisson_ratio>},
+      {"restitution", "", kLaw, false, "e", Get<&GrainSpec::restitution>, Set<&GrainSpec::restitution>},
+      {"friction", "", kLaw, false, "mu", Get<&GrainSpec::friction>, Set<&GrainSpec::friction>},
+      {"wall_friction", "", kLaw, false, "mu_wall", Get<&GrainSpec::wall_friction>, Set<&GrainSpec::wall_friction>},
+      {"rolling_friction", "", kLaw, false, "mu_r", Get<&GrainSpec::rolling_friction>,
        Set<&GrainSpec::rolling_friction>},
       {"rolling_stiffness", "N/m", Interval::OpenClosed(0.0, 1e9), false, "k_r",
        Get<&GrainSpec::rolling_stiffness_N_per_m>, Set<&GrainSpec::rolling_stiffness_N_per_m>},
@@ -97,9 +96,9 @@ const std::vector<SpecField<BedSpec>>& BedSpecFields() {
        Set<&BedSpec::cloud_solid_fraction>},
       {"packing_youngs_modulus", "Pa", Interval::OpenClosed(0.0, 2e12), false, "E_pack",
        Get<&BedSpec::packing_youngs_modulus_Pa>, Set<&BedSpec::packing_youngs_modulus_Pa>},
-      {"packing_rolling_friction", "", Interval::Closed(0.0, 10.0), false, "mu_r_pack",
-       Get<&BedSpec::packing_rolling_friction>, Set<&BedSpec::packing_rolling_friction>},
-      {"packing_friction", "", Interval::Closed(0.0, 10.0), false, "mu_pack", Get<&BedSpec::packing_friction>,
+      {"packing_rolling_friction", "", kLaw, false, "mu_r_pack", Get<&BedSpec::packing_rolling_friction>,
+       Set<&BedSpec::packing_rolling_friction>},
+      {"packing_friction", "", kLaw, false, "mu_pack", Get<&BedSpec::packing_friction>,
        Set<&BedSpec::packing_friction>},
       {"packing_drag", "1/s", Interval::Closed(0.0, 1e4), false, "drag", Get<&BedSpec::packing_drag_per_s>,
        Set<&BedSpec::packing_drag_per_s>},
@@ -179,8 +178,10 @@ namespace {
 // Peak memory per grain of a preparation: 0.88 GB measured at 9 x 10^5 grains (the grains' state, the contact
 // histories and the neighbour lists), rounded up.
 constexpr double kBytesPerGrain = 1000.0;
-// The intrusion's measured rate on 2 threads, for the time estimate only.
+// The intrusion's measured rate on 2 threads, for the time estimate only [particle-steps/s].
 constexpr double kParticleStepsPerSecond = 1e7;
+// The random cloud places this many grains between stop checks (a few milliseconds of work).
+constexpr std::size_t kCloudPollGrains = 65536;
 
 double MemoryAvailableBytes() {
   std::ifstream in("/proc/meminfo");
@@ -196,7 +197,7 @@ double MemoryAvailableBytes() {
 std::string Bytes(double bytes) {
   char s[32];
   if (bytes < 1e9) {
-    std::snprintf(s, sizeof(s), "%.2g MB", bytes / 1e6);
+    std::snprintf(s, sizeof(s), "%.3g MB", bytes / 1e6);
   } else {
     std::snprintf(s, sizeof(s), bytes < 1e10 ? "%.2g GB" : "%.0f GB", bytes / 1e9);
   }
@@ -233,14 +234,14 @@ BedEstimate EstimateBed(const BedSpec& spec) {
 
 std::string BedEstimate::Describe(std::int64_t count) const {
   const double seconds = particle_steps / kParticleStepsPerSecond;
-  const std::string time = seconds < 120.0    ? FormatShort(seconds, 2) + " s"
-                           : seconds < 7200.0 ? FormatShort(seconds / 60.0, 2) + " min"
-                                              : FormatShort(seconds / 3600.0, 2) + " h";
+  const std::string time = seconds < 120.0    ? FormatShort(seconds, 3) + " s"
+                           : seconds < 7200.0 ? FormatShort(seconds / 60.0, 3) + " min"
+                                              : FormatShort(seconds / 3600.0, 3) + " h";
   return std::to_string(count) + " grains: about " + Bytes(bytes) + ", at most " + FormatShort(particle_steps, 2) +
          " particle-steps (~" + time + " at " + FormatShort(kParticleStepsPerSecond) + " particle-steps/s)";
 }
 
-void RequireBedFits(const BedSpec& spec) {
+BedEstimate RequireBedFits(const BedSpec& spec) {
   const BedEstimate e = EstimateBed(spec);
   const double r_max = spec.grain.radius_m * (1.0 + spec.grain.radius_spread);
   if (!(spec.box_size_m.x() > 2.0 * r_max && spec.box_size_m.y() > 2.0 * r_max))
@@ -259,6 +260,7 @@ void RequireBedFits(const BedSpec& spec) {
                           " this machine has available: use fewer grains (dem.bed.count) or a machine with more "
                           "memory");
   }
+  return e;
 }
 
 Particles RandomCloud(const BedSpec& spec) {
@@ -321,7 +323,8 @@ Particles RandomCloud(const BedSpec& spec) {
   // into a layer on top at half the solid fraction, and again until every grain has a place.
   std::vector<std::size_t> left;
   for (std::size_t i = 0; i < radii.size(); ++i) {
-    if (i % 65536 == 0) core::ThrowIfStopRequested("bed preparation (random cloud)");
+    if (i % kCloudPollGrains == 0 && core::StopRequested())
+      throw core::Interrupted("bed preparation (random cloud) interrupted");
     if (!place(i, 0.0, height)) left.push_back(i);
   }
   while (!left.empty()) {
@@ -431,7 +434,7 @@ void RunUntilRest(DemWorld& w, double max_time_s, double min_time_s, double ke_p
   for (std::int64_t done = 0; done < total;) {
     const std::int64_t steps = std::min(chunk, total - done);
     for (std::int64_t k = 0; k < steps; k += poll) {
-      core::ThrowIfStopRequested("bed preparation (" + phase + ")");
+      if (core::StopRequested()) throw core::Interrupted("bed preparation (" + phase + ") interrupted");
       w.Run(std::min(poll, steps - k));
     }
     done += steps;
@@ -444,8 +447,8 @@ void RunUntilRest(DemWorld& w, double max_time_s, double min_time_s, double ke_p
 }  // namespace
 
 Particles PrepareBed(const BedSpec& spec, const BedProgress& progress, BedStats* stats) {
-  RequireBedFits(spec);
-  if (progress) progress("estimate: " + EstimateBed(spec).Describe(spec.count), 0.0, 0.0);
+  const BedEstimate estimate = RequireBedFits(spec);
+  if (progress) progress("estimate: " + estimate.Describe(spec.count), 0.0, 0.0);
   const GrainSpec& g = spec.grain;
   const Container box = BedContainer(spec);
   const double r_min = g.radius_m * (1.0 - g.radius_spread);

@@ -87,7 +87,7 @@ std::vector<SweepTrial> RunSweep(const DemPlateConfig& base, const SweepOptions&
       for (std::int64_t special : {mid_step, end_step}) {
         if (trial.StepIndex() < special && special < target) target = special;
       }
-      core::ThrowIfStopRequested("sweep at " + core::FormatShort(angle) + " deg");
+      if (core::StopRequested()) throw core::Interrupted("sweep at " + core::FormatShort(angle) + " deg interrupted");
       trial.StepUntil(target);
       t.samples.push_back({trial.State(), plate->added_mass(), trial.Metrics().phase});
       if (trial.StepIndex() == mid_step || trial.StepIndex() == end_step) {

@@ -46,16 +46,16 @@ int Simulate(ros::NodeHandle& nh, const ros::NodeHandle& pnh, bool* end_launch) 
 int main(int argc, char** argv) {
   // Own signal handling, so Ctrl-C finishes the current message and closes the bag properly.
   ros::init(argc, argv, "terrain_sim", ros::init_options::NoSigintHandler);
-  std::signal(SIGINT, [](int) { granular_hopper_ros::RequestStop(); });
-  std::signal(SIGTERM, [](int) { granular_hopper_ros::RequestStop(); });
+  std::signal(SIGINT, [](int) { granular_hopper::core::RequestStop(); });
+  std::signal(SIGTERM, [](int) { granular_hopper::core::RequestStop(); });
   // Held for the whole run: when the last NodeHandle dies roscpp shuts down, logging included.
   ros::NodeHandle nh, pnh("~");
   try {
     bool end_launch = false;
     const int code = Simulate(nh, pnh, &end_launch);
     // A normal end closes the launch as Ctrl-C would; a failure keeps roslaunch's alarm.
-    if (code == 0 && end_launch && !granular_hopper_ros::StopRequested()) {
-      granular_hopper_ros::EndParentLaunch(&granular_hopper_ros::StopRequested);
+    if (code == 0 && end_launch && !granular_hopper::core::StopRequested()) {
+      granular_hopper_ros::EndParentLaunch(&granular_hopper::core::StopRequested);
     }
     return code;
   } catch (const granular_hopper::core::Interrupted& e) {

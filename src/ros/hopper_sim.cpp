@@ -1,4 +1,5 @@
 #include "granular_hopper/ros/hopper_sim.h"
+#include "granular_hopper/core/stop.h"
 
 #include <algorithm>
 #include <cmath>
@@ -291,7 +292,7 @@ void HopperSim::AwaitCommand(const ros::Time& tick) {
   const ros::WallTime deadline = start + ros::WallDuration(options_.command_timeout_s);
   bool asked = false;
   while (!tick_answered_) {
-    if (StopRequested() || !ros::ok()) return;
+    if (core::StopRequested() || !ros::ok()) return;
     if (!asked &&
         (ros::WallTime::now() - start).toSec() >= std::min(kLivenessCheckS, 0.5 * options_.command_timeout_s)) {
       asked = true;
@@ -342,7 +343,7 @@ void HopperSim::AwaitController() {
   // that the first control period is not lost to the race.
   const ros::WallTime deadline = ros::WallTime::now() + ros::WallDuration(options_.command_timeout_s);
   while ((topics_->StateSubscribers() == 0 || leg_sub_.getNumPublishers() == 0) && ros::WallTime::now() < deadline &&
-         !StopRequested() && ros::ok()) {
+         !core::StopRequested() && ros::ok()) {
     ros::getGlobalCallbackQueue()->callAvailable(ros::WallDuration(0.001));
   }
 }
@@ -392,7 +393,7 @@ TrialEnd HopperSim::Run(const granular_hopper::KickoffProfile& msg, std::uint32_
   clock_.StartPacing();
   std::int64_t n = 0, ticks = 0;
   try {
-    while (!hop->Done() && !StopRequested() && ros::ok()) {
+    while (!hop->Done() && !core::StopRequested() && ros::ok()) {
       const bool control = n % control_every == 0, publish = n % publish_every == 0;
       if (control || publish) {
         // Stamps from the step count, rounded once, as for the plate.
@@ -433,7 +434,8 @@ TrialEnd HopperSim::Run(const granular_hopper::KickoffProfile& msg, std::uint32_
   robot::HopSample last = hop->Sample();
   if (hop->HasFlight()) {
     const double period = 1.0 / options_.scenario.publish_rate_hz;
-    for (double t = hop->FlightStart() + period; t < hop->Touchdown() && !StopRequested() && ros::ok(); t += period) {
+    for (double t = hop->FlightStart() + period; t < hop->Touchdown() && !core::StopRequested() && ros::ok();
+         t += period) {
       clock_.PaceTo(stamp_at(t));
       clock_.Set(stamp_at(t));
       const robot::HopSample s = hop->FlightSample(t);

@@ -26,6 +26,32 @@ namespace robot = granular_hopper::robot;
 
 namespace {
 
+const char* const kBodyPose = "/hopper/body_pose";
+const char* const kFootPose = "/hopper/foot_pose";
+const char* const kFootWrench = "/hopper/foot_wrench";
+const char* const kLegCommand = "/hopper/leg_command";
+const char* const kImu = "/hopper/imu";
+const char* const kJointStates = "/joint_states";
+const char* const kKickoff = "/kickoff";
+const char* const kConfig = "/granular_hopper/config";
+
+rosbag::Bag OpenForReading(const std::string& path) {
+  rosbag::Bag bag;
+  try {
+    bag.open(path, rosbag::bagmode::Read);
+  } catch (const rosbag::BagException& e) {
+    throw std::runtime_error("cannot read recording bag '" + path + "': " + e.what());
+  }
+  return bag;
+}
+
+// A bag with any of these is a robot recording (one without its body pose is refused for that, not read as a plate).
+bool HasHopTopics(rosbag::Bag& bag) {
+  return rosbag::View(
+             bag, rosbag::TopicQuery(std::vector<std::string>{kBodyPose, kFootPose, kFootWrench, kImu, kLegCommand}))
+             .size() > 0;
+}
+
 core::InvalidArgument WrongType(const std::string& bag_path, const rosbag::MessageInstance& m, const char* expected) {
   return core::InvalidArgument("recording '" + bag_path + "': " + m.getTopic() + " (" + m.getDataType() +
                                ", expected " + expected + ")");
@@ -45,12 +71,7 @@ void ForEachMessage(rosbag::Bag& bag, const std::string& bag_path, const std::ve
 }  // namespace
 
 diagnosis::PlateRecording ReadPlateRecording(const std::string& bag_path) {
-  rosbag::Bag bag;
-  try {
-    bag.open(bag_path, rosbag::bagmode::Read);
-  } catch (const rosbag::BagException& e) {
-    throw std::runtime_error("cannot read recording bag '" + bag_path + "': " + e.what());
-  }
+  rosbag::Bag bag = OpenForReading(bag_path);
   diagnosis::PlateRecording r;
   r.source = bag_path;
   r.command_N.topic = "/plate/command";
@@ -78,12 +99,8 @@ diagnosis::PlateRecording ReadPlateRecording(const std::string& bag_path) {
     s.t_s.push_back(w->header.stamp.toSec());
     s.v.push_back(FromVector3Msg(w->wrench.force));
   });
-  if (r.command_N.t_s.empty()) {
-    rosbag::View hop(bag, rosbag::TopicQuery(std::vector<std::string>{"/hopper/foot_wrench", "/hopper/body_pose"}));
-    if (hop.size() > 0) {
-      throw core::InvalidArgument("recording '" + bag_path +
-                                  "' is a robot hop (/hopper/... topics), not a plate trial");
-    }
+  if (r.command_N.t_s.empty() && HasHopTopics(bag)) {
+    throw core::InvalidArgument("recording '" + bag_path + "' is a robot hop (/hopper/... topics), not a plate trial");
   }
   for (const diagnosis::Stream* s : {&r.command_N, &r.position_m}) {
     if (s->t_s.empty()) {
@@ -147,25 +164,6 @@ void WritePlateRecording(const std::string& bag_path, const diagnosis::PlateReco
 
 namespace {
 
-const char* const kBodyPose = "/hopper/body_pose";
-const char* const kFootPose = "/hopper/foot_pose";
-const char* const kFootWrench = "/hopper/foot_wrench";
-const char* const kLegCommand = "/hopper/leg_command";
-const char* const kImu = "/hopper/imu";
-const char* const kJointStates = "/joint_states";
-const char* const kKickoff = "/kickoff";
-const char* const kConfig = "/granular_hopper/config";
-
-rosbag::Bag OpenForReading(const std::string& path) {
-  rosbag::Bag bag;
-  try {
-    bag.open(path, rosbag::bagmode::Read);
-  } catch (const rosbag::BagException& e) {
-    throw std::runtime_error("cannot read recording bag '" + path + "': " + e.what());
-  }
-  return bag;
-}
-
 // (x, z, pitch): the pose's x axis projected on the x-z plane gives the planar angle, counter-clockwise from x
 // towards z (a nose-up pitch, REP 103's negative rotation about y).
 Eigen::Vector3d PlanarPose(const geometry_msgs::Pose& p) {
@@ -207,10 +205,7 @@ diagnosis::HopKickoff KickoffOf(const granular_hopper::KickoffProfile& msg, doub
 
 bool IsHopRecording(const std::string& bag_path) {
   rosbag::Bag bag = OpenForReading(bag_path);
-  // Any robot topic: a hop bag that lacks the body's pose is then refused for that, not read as a plate trial.
-  rosbag::View hop(bag,
-                   rosbag::TopicQuery(std::vector<std::string>{kBodyPose, kFootPose, kFootWrench, kImu, kLegCommand}));
-  return hop.size() > 0;
+  return HasHopTopics(bag);
 }
 
 diagnosis::HopRecording ReadHopRecording(const std::string& bag_path) {

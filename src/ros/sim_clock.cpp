@@ -14,10 +14,6 @@ constexpr double kIdlePublishPeriodS = 0.1;  // between publishes of the resting
 
 }  // namespace
 
-// One flag for the node and the core's long loops (a bed's preparation), so that one Ctrl-C stops either.
-void RequestStop() { core::RequestStop(); }
-bool StopRequested() { return core::StopRequested(); }
-
 SimClock::SimClock(ros::NodeHandle& nh, double rate, double start_time_s)
     : clock_pub_(nh.advertise<rosgraph_msgs::Clock>("/clock", 100)),
       rate_(rate),
@@ -58,7 +54,7 @@ bool SimClock::IdleTick() {
 
 void LetPublishersDrain(double wall_s) {
   const ros::WallTime end = ros::WallTime::now() + ros::WallDuration(wall_s);
-  while (ros::ok() && !StopRequested() && ros::WallTime::now() < end) {
+  while (ros::ok() && !core::StopRequested() && ros::WallTime::now() < end) {
     ros::spinOnce();
     ros::WallDuration(0.01).sleep();
   }

@@ -1,4 +1,5 @@
 #include "granular_hopper/ros/terrain_sim.h"
+#include "granular_hopper/core/stop.h"
 
 #include <cmath>
 #include <set>
@@ -138,7 +139,7 @@ TrialEnd TerrainSim::Run(const granular_hopper::KickoffProfile& msg, std::uint32
   };
   publish(false);
   try {
-    while (!trial.Done() && !StopRequested()) {
+    while (!trial.Done() && !core::StopRequested()) {
       trial.StepUntil(trial.StepIndex() + publish_every);
       // Stamps from the step count, rounded once, so a replay reproduces them exactly.
       const std::int64_t now_ns = start_ns + std::llround(static_cast<double>(trial.StepIndex()) * dt * 1e9);

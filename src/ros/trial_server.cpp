@@ -1,4 +1,5 @@
 #include "granular_hopper/ros/trial_server.h"
+#include "granular_hopper/core/stop.h"
 
 #include <ros/master.h>
 #include <rosbag/bag.h>
@@ -193,7 +194,7 @@ int TrialServer::Serve(TrialRunner& runner) {
   }
   bool restarted = false;
   last_master_check_ = ros::WallTime::now();
-  while (!StopRequested() && ros::ok()) {
+  while (!core::StopRequested() && ros::ok()) {
     ros::spinOnce();
     if (!queue_.empty()) {
       QueuedCommand next = std::move(queue_.front());

@@ -48,12 +48,10 @@ TEST(DemBed, AContactLawsBadCoefficientIsReportedUnderItsKey) {
     }
     return std::string();
   };
-  // The spec's field list repeats the laws' ranges, so the key is named before a law is built.
-  EXPECT_NE(error([](BedSpec& s) { s.grain.wall_friction = 20.0; }).find("grain wall_friction = 20"),
-            std::string::npos);
-  EXPECT_NE(error([](BedSpec& s) { s.grain.friction = -1.0; }).find("grain friction = -1"), std::string::npos);
-  EXPECT_NE(error([](BedSpec& s) { s.packing_friction = 11.0; }).find("bed packing_friction = 11"), std::string::npos);
-  EXPECT_NE(error([](BedSpec& s) { s.grain.restitution = 0.0; }).find("grain restitution = 0"), std::string::npos);
+  EXPECT_NE(error([](BedSpec& s) { s.grain.wall_friction = 20.0; }).find("grain wall_friction: "), std::string::npos);
+  EXPECT_NE(error([](BedSpec& s) { s.grain.friction = -1.0; }).find("grain friction: "), std::string::npos);
+  EXPECT_NE(error([](BedSpec& s) { s.packing_friction = 11.0; }).find("bed packing_friction: "), std::string::npos);
+  EXPECT_NE(error([](BedSpec& s) { s.grain.restitution = 0.0; }).find("grain restitution: "), std::string::npos);
 }
 
 TEST(DemBed, ABedTooBigForTheBoxOrTheMachineIsRefusedBeforeAnythingIsAllocated) {

@@ -2,6 +2,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <cstdint>
 #include <vector>
 
 namespace granular_hopper::core {
@@ -10,6 +11,9 @@ namespace granular_hopper::core {
 // actuator or spring comes near 10 kN or kicks for 10 s. Beyond these a command is refused, not run into garbage.
 constexpr double kMaxKickForceN = 1.0e4;
 constexpr double kMaxKickDurationS = 10.0;
+/// The steps a plate trial or a robot hop takes at most unless its config says otherwise (simulation.max_steps):
+/// 10^8 steps are minutes of a ROM trial and hours of a DEM one, far beyond the paper's 0.15 s.
+constexpr std::int64_t kDefaultMaxTrialSteps = 100000000;
 
 /// Throws InvalidArgument unless angle_rad, a kick-off's axis from the horizontal, is in (0, pi/2].
 void RequireKickoffAngle(double angle_rad);

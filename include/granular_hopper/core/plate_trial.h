@@ -12,10 +12,6 @@
 
 namespace granular_hopper::core {
 
-/// The steps a trial takes at most unless its config says otherwise (simulation.max_steps): 10^8 steps are minutes
-/// of a ROM trial and hours of a DEM one, far beyond the paper's 0.15 s.
-constexpr std::int64_t kDefaultMaxTrialSteps = 100000000;
-
 /// The steps a trial of the profile's drive plus post_drive_s takes at dt_s; throws InvalidArgument naming both
 /// durations, the step and simulation.max_steps if that is more than max_steps.
 std::int64_t TrialSteps(const KickoffProfile& profile, double post_drive_s, double dt_s,

@@ -13,13 +13,11 @@ bool StopRequested();
 /// Withdraws the request: for a process that serves on after an interrupted job, and for tests.
 void ClearStopRequest();
 
-/// Thrown by a long loop that saw a stop request; what() names what was stopped and where it had got to.
+/// Thrown by a long loop that saw a stop request (`if (StopRequested()) throw Interrupted(...)`: the message is built
+/// only then); what() names what was stopped.
 class Interrupted : public std::runtime_error {
  public:
   using std::runtime_error::runtime_error;
 };
-
-/// Throws Interrupted("<what> interrupted") if a stop was requested.
-void ThrowIfStopRequested(const std::string& what);
 
 }  // namespace granular_hopper::core

@@ -93,13 +93,14 @@ struct BedEstimate {
   double bytes = 0.0;           // peak memory [B]
   double particle_steps = 0.0;  // at most: every phase run to its time limit
   double cloud_height_m = 0.0;  // of the random cloud the grains are poured from
-  /// "900000 grains: about 0.9 GB, at most 3.3e10 particle-steps (~55 min at 1e7 particle-steps/s)".
+  /// "900000 grains: about 900 MB, at most 7.6e+10 particle-steps (~2.11 h at 1e+07 particle-steps/s)".
   std::string Describe(std::int64_t count) const;
 };
 BedEstimate EstimateBed(const BedSpec& spec);
 /// Throws InvalidArgument, before anything is allocated, if the bed cannot be made here: its cloud does not fit the
 /// box, or it needs more memory than the machine has available (MemAvailable of /proc/meminfo, where readable).
-void RequireBedFits(const BedSpec& spec);
+/// Returns the estimate it checked.
+BedEstimate RequireBedFits(const BedSpec& spec);
 
 /// Progress of a long preparation: phase name, fraction done [0, 1], kinetic energy per grain [J]. The first call's
 /// phase is "estimate: " and BedEstimate::Describe.

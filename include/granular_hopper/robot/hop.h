@@ -18,7 +18,7 @@ struct HopOptions {
   double max_stance_s = 0.5;       // no take-off by then: the robot is stuck (efficiency 0)
   double flight_settle_s = 0.005;  // integrated after take-off (leg hitting its stop) before the ballistic flight
   // A hop whose stance and settle could take more steps is refused (simulation.max_steps); as the plate's trials.
-  std::int64_t max_steps = 100000000;
+  std::int64_t max_steps = core::kDefaultMaxTrialSteps;
   /// The steps stance and settle take at most at dt_s; throws InvalidArgument naming simulation.max_steps if that is
   /// more than max_steps.
   std::int64_t MaxIntegratedSteps(double dt_s) const;

@@ -1,5 +1,5 @@
 // Sim time of the simulator node: integer nanoseconds published on /clock, paced against the wall clock at a
-// real-time factor, idle ticks while no trial runs, and the process-wide stop request of SIGINT/SIGTERM.
+// real-time factor and idle ticks while no trial runs (a stop request is the core's, core/stop.h).
 #pragma once
 
 #include <cstdint>
@@ -7,10 +7,6 @@
 #include <ros/ros.h>
 
 namespace granular_hopper_ros {
-
-/// Async-signal-safe: asks the running simulator to finish the current publish, close its bag and return.
-void RequestStop();
-bool StopRequested();
 
 /// Spins for wall_s seconds (or until a stop request) so that messages still queued on outgoing connections reach
 /// their subscribers: roscpp drops them if the process exits first, e.g. the final hop metrics after max_trials.

@@ -85,9 +85,9 @@ class TrialServer {
   /// Instead of serving /kickoff: run these commands at their recorded start times, then stop.
   void Replay(std::vector<QueuedCommand> commands, const std::string& source);
   /// Opens the bag (throws std::runtime_error if it cannot be written), has the runner advertise, and serves trials
-  /// until max_trials, the end of a replay, or RequestStop(); closes the bag. Returns the process exit status: 1 if a
-  /// trial failed, kMasterRestartedExit if the ROS master was restarted (a new master does not know this node, so
-  /// nobody could reach its topics: it exits so that respawn="true" brings it back registered).
+  /// until max_trials, the end of a replay, or core::RequestStop() (SIGINT); closes the bag. Returns the process exit
+  /// status: 1 if a trial failed, kMasterRestartedExit if the ROS master was restarted (a new master does not know this
+  /// node, so nobody could reach its topics: it exits so that respawn="true" brings it back registered).
   int Serve(TrialRunner& runner);
   static constexpr int kMasterRestartedExit = 2;
 
