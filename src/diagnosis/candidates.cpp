@@ -50,7 +50,8 @@ std::size_t MinTrialsPerAngle(const Dataset& data, const std::vector<double>& no
 
 // A term with one coefficient is also fitted from where a global derivative-free search (NLopt's DIRECT-L, the
 // others held) over four decades around its default fits best: from the default alone, a fit can stall in a
-// minimum the existing parameters make for it.
+// minimum the existing parameters make for it. 40 points place it within ~10 % (15 left a hop's joint damping
+// seen by an IMU alone in a minimum where the bed's spring had halved); each costs one simulation of the trials.
 struct ScanData {
   const Dataset* data;
   const Model* start;
@@ -80,7 +81,7 @@ Model ScannedStart(const Dataset& dataset, const Model& start, const CandidateTe
   opt.set_lower_bounds(std::vector<double>{-2.0});
   opt.set_upper_bounds(std::vector<double>{2.0});
   opt.set_min_objective(ScanCost, &data);
-  opt.set_maxeval(15);
+  opt.set_maxeval(40);
   std::vector<double> e{0.0};
   double cost = 0.0;
   try {

@@ -125,6 +125,7 @@ Resimulation ResimulateHop(const TrialData& trial, const RobotScenario& sc, robo
   std::size_t next_command = 0;
   // The model's hop on the recording's grid, with the streams the recording has.
   AlignedHop m;
+  m.body_recorded = h.body_recorded;
   if (h.foot) m.foot.emplace();
   if (h.foot_wrench) m.foot_wrench.emplace();
   if (h.imu) m.imu.emplace();

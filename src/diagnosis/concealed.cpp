@@ -91,7 +91,9 @@ HopRecording SimulateHopRecording(const RobotScenario& scenario, const TrialDesi
   r.source = source;
   r.kickoffs.push_back(kick);
   r.leg_command_N.topic = "/hopper/leg_command";
-  r.body_pose.topic = "/hopper/body_pose";
+  if (!o.with_body && !o.with_imu)
+    throw core::InvalidArgument("a hop recording needs the body's pose or an IMU (with_body or with_imu)");
+  if (o.with_body) r.body_pose = Stream{"/hopper/body_pose", {}, {}};
   if (o.with_foot) r.foot_pose = Stream{"/hopper/foot_pose", {}, {}};
   if (o.with_terrain) r.foot_wrench = Stream{"/hopper/foot_wrench", {}, {}};
   if (o.with_imu) r.imu = Stream{"/hopper/imu", {}, {}};
@@ -113,9 +115,11 @@ HopRecording SimulateHopRecording(const RobotScenario& scenario, const TrialDesi
     true_poses.push_back({{s.k.body.p_m.x(), s.k.body.p_m.y(), s.k.body.angle_rad},
                           {s.k.p_W_sole_centre.x(), s.k.p_W_sole_centre.y(), s.k.sole_angle_rad}});
     const auto& [body, foot] = true_poses[true_poses.size() > delay ? true_poses.size() - 1 - delay : 0];
-    r.body_pose.t_s.push_back(t);
-    r.body_pose.v.push_back(body +
-                            Eigen::Vector3d(o.pose_sigma_m * u[0], o.pose_sigma_m * u[1], o.angle_sigma_rad * u[2]));
+    if (r.body_pose) {
+      r.body_pose->t_s.push_back(t);
+      r.body_pose->v.push_back(body +
+                               Eigen::Vector3d(o.pose_sigma_m * u[0], o.pose_sigma_m * u[1], o.angle_sigma_rad * u[2]));
+    }
     if (r.foot_pose) {
       r.foot_pose->t_s.push_back(t);
       r.foot_pose->v.push_back(foot +
@@ -248,6 +252,18 @@ void WithImu(ConcealedCase& c) {
   c.record.imu_rate_sigma_radps = 0.01;
   c.concealment[0] =
       "the body's pose and an IMU on the body (/hopper/imu, noise 0.2 m/s^2 and 0.01 rad/s), no foot pose or force";
+}
+
+// A rover with nothing but its IMU (no motion capture): the body's path is in the IMU's channels alone.
+void WithImuOnly(ConcealedCase& c) {
+  WithImu(c);
+  c.record.with_body = false;
+  c.concealment.erase(std::remove_if(c.concealment.begin(), c.concealment.end(),
+                                     [](const std::string& line) { return line.rfind("pose noise", 0) == 0; }),
+                      c.concealment.end());
+  c.concealment[0] =
+      "only an IMU on the body is recorded (/hopper/imu, noise 0.2 m/s^2 and 0.01 rad/s): no pose of the body or "
+      "the foot, no foot force";
 }
 
 // Hops whose controller pulls the leg in for a while in stance, harder than the spring pushes it (~270 N at the
@@ -750,6 +766,24 @@ const std::vector<CaseSpec>& CaseTable() {
        [](ConcealedCase& c) {
          c.expected_verdict = "consistent";
          WithImu(c);
+       },
+       true},
+      {"robot_added_mass_imu_only", "robot_imu_only",
+       [](ConcealedCase& c) {
+         HideRobotAddedMass(c);
+         WithImuOnly(c);
+       },
+       true},
+      {"robot_linkage_damping_imu_only", "robot_imu_only",
+       [](ConcealedCase& c) {
+         HideRobotTerm(c, "robot.joint.damping", 0.05, "tau = -c dbeta/dt on the leg's opening, c = 0.05 N m s/rad");
+         WithImuOnly(c);
+       },
+       true},
+      {"robot_consistent_imu_only", "robot_imu_only",
+       [](ConcealedCase& c) {
+         c.expected_verdict = "consistent";
+         WithImuOnly(c);
        },
        true},
       {"robot_consistent_body_only", "robot_body_only",

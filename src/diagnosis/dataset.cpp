@@ -67,7 +67,8 @@ const std::vector<ChannelSpec>& ChannelTable(bool robot) {
 }
 
 std::vector<std::size_t> HopChannelIds(const AlignedHop& h) {
-  std::vector<std::size_t> ids{0, 1, 2};
+  std::vector<std::size_t> ids;
+  if (h.body_recorded) ids.insert(ids.end(), {0, 1, 2});
   if (h.foot) ids.insert(ids.end(), {3, 4});
   if (h.foot_wrench) ids.insert(ids.end(), {5, 6, 7});
   if (h.imu) ids.insert(ids.end(), {8, 9, 10});
@@ -80,9 +81,11 @@ std::vector<std::vector<double>> HopChannels(const AlignedHop& h) {
   for (auto& x : c) x.reserve(h.body.size());
   for (std::size_t i = 0; i < h.body.size(); ++i) {
     std::size_t j = 0;
-    c[j++].push_back(h.body[i].x() - h.body_x0_m);
-    c[j++].push_back(h.body[i].y());
-    c[j++].push_back(h.body[i].z());
+    if (h.body_recorded) {
+      c[j++].push_back(h.body[i].x() - h.body_x0_m);
+      c[j++].push_back(h.body[i].y());
+      c[j++].push_back(h.body[i].z());
+    }
     if (h.foot) {
       c[j++].push_back((*h.foot)[i].x() - h.foot_x0_m);
       c[j++].push_back(-(*h.foot)[i].y());

@@ -206,6 +206,41 @@ std::size_t TakeoffIndex(const std::vector<double>& t_s, const std::vector<Eigen
   return takeoff;
 }
 
+Stream DeadReckonBody(const Stream& imu, double t0_s, const std::string& source, double standing_s) {
+  std::size_t i0 = 0;
+  while (i0 + 1 < imu.size() && imu.t_s[i0 + 1] <= t0_s) ++i0;
+  if (imu.size() == 0 || imu.t_s[i0] > t0_s) {
+    throw InvalidArgument(Where(source, imu.topic) + " has no sample at or before the release at " + Stamp(t0_s) +
+                          " s: without a body pose, the IMU must record the robot standing before it (its gravity "
+                          "gives the start pitch)");
+  }
+  Eigen::Vector2d f_stand = Eigen::Vector2d::Zero();
+  int n = 0;
+  for (std::size_t i = i0 + 1; i-- > 0 && imu.t_s[i] >= t0_s - standing_s;) f_stand += imu.v[i].head<2>(), ++n;
+  if (n == 0) f_stand = imu.v[i0].head<2>(), n = 1;
+  f_stand /= n;
+  const double g = f_stand.norm();
+  if (!(g > 0.0))
+    throw InvalidArgument(Where(source, imu.topic) + ": no specific force while standing before " + Stamp(t0_s) +
+                          " s (expected gravity, > 0 m/s^2)");
+  // Standing, the IMU reads gravity turned into the body: f_B = (g sin(pitch), g cos(pitch)).
+  double pitch = std::atan2(f_stand.x(), f_stand.y());
+  Eigen::Vector2d p_W = Eigen::Vector2d::Zero(), v_W = Eigen::Vector2d::Zero();
+  Stream path{imu.topic + " (dead-reckoned)", {imu.t_s[i0]}, {Eigen::Vector3d(0.0, 0.0, pitch)}};
+  for (std::size_t i = i0 + 1; i < imu.size(); ++i) {
+    const double dt = imu.t_s[i] - imu.t_s[i - 1];
+    // Each sample is the mean over the interval before it (as an IMU's filter, and robot::ImuBetween, give it).
+    pitch += 0.5 * (imu.v[i - 1].z() + imu.v[i].z()) * dt;
+    const double c = std::cos(pitch), s = std::sin(pitch);
+    const Eigen::Vector2d f_W(c * imu.v[i].x() - s * imu.v[i].y(), s * imu.v[i].x() + c * imu.v[i].y());
+    v_W += (f_W - Eigen::Vector2d(0.0, g)) * dt;
+    p_W += v_W * dt;
+    path.t_s.push_back(imu.t_s[i]);
+    path.v.emplace_back(p_W.x(), p_W.y(), pitch);
+  }
+  return path;
+}
+
 std::vector<AlignedTrial> AlignHops(const HopRecording& r, double dt_s, std::size_t min_samples, double max_flight_s,
                                     const std::string& leg_joint) {
   core::RequireIn("alignment grid step", dt_s, core::Interval::Positive(), "s");
@@ -213,9 +248,13 @@ std::vector<AlignedTrial> AlignHops(const HopRecording& r, double dt_s, std::siz
                   core::Interval{0.0, std::numeric_limits<double>::infinity(), true, false}, "s");
   if (r.kickoffs.empty())
     throw InvalidArgument("'" + r.source + "' has no /kickoff: a hop is aligned on its release, which it records");
-  Stream body = r.body_pose;
-  ValidateStream(body, r.source, min_samples, kPlanarPoseLimits);
-  UnwrapAngle(body);
+  if (!r.body_pose && !r.imu) {
+    throw InvalidArgument("'" + r.source +
+                          "' records neither /hopper/body_pose nor /hopper/imu: a hop's motion needs the body's pose "
+                          "or an IMU on the body");
+  }
+  std::optional<Stream> body = r.body_pose;
+  if (body) ValidateStream(*body, r.source, min_samples, kPlanarPoseLimits), UnwrapAngle(*body);
   std::optional<Stream> foot = r.foot_pose, wrench = r.foot_wrench, imu = r.imu;
   if (foot) ValidateStream(*foot, r.source, min_samples, kPlanarPoseLimits), UnwrapAngle(*foot);
   if (wrench) ValidateStream(*wrench, r.source, min_samples, kPlanarWrenchLimits);
@@ -250,25 +289,23 @@ std::vector<AlignedTrial> AlignHops(const HopRecording& r, double dt_s, std::siz
     AlignedTrial a;
     a.source = r.kickoffs.size() > 1 ? r.source + "#" + std::to_string(k + 1) : r.source;
     a.clock_offset_s = t0;
-    double end = body.t_s.back();
-    std::string ends = body.topic;  // the stream that ends first, for the message
-    if (k + 1 < r.kickoffs.size()) end = std::min(end, r.kickoffs[k + 1].t_s - 0.5 * dt_s);
-    for (const std::optional<Stream>* s : {&foot, &wrench, &imu, &joint}) {
+    double end = HUGE_VAL;
+    std::string ends;  // the stream that ends first, for the message
+    if (k + 1 < r.kickoffs.size()) end = r.kickoffs[k + 1].t_s - 0.5 * dt_s, ends = "the next /kickoff";
+    for (const std::optional<Stream>* s : {&body, &foot, &wrench, &imu, &joint}) {
       if (!*s) continue;
       if ((*s)->t_s.front() > t0)
         throw InvalidArgument(Where(r.source, (*s)->topic) + " starts at " + Stamp((*s)->t_s.front()) +
                               " s, after the release at " + Stamp(t0) + " s");
       if ((*s)->t_s.back() < end) end = (*s)->t_s.back(), ends = (*s)->topic;
     }
-    if (body.t_s.front() > t0)
-      throw InvalidArgument(Where(r.source, body.topic) + " starts at " + Stamp(body.t_s.front()) +
-                            " s, after the release at " + Stamp(t0) +
-                            " s: the recording must start before the "
-                            "kick-off");
-    end = std::min(end, Touchdown(body, foot ? &*foot : nullptr, t0, end));
+    // Without a body pose, the body's path from the IMU: it places the take-off and the touch-down.
+    const Stream path = body ? *body : DeadReckonBody(*imu, t0, r.source, kStandingS);
+    const double last = end;
+    end = std::min(end, Touchdown(path, foot ? &*foot : nullptr, t0, end));
     if (!(end > t0))
       throw InvalidArgument("'" + a.source + "': nothing recorded after the release at " + Stamp(t0) + " s (" + ends +
-                            " ends at " + Stamp(std::min(end, body.t_s.back())) + " s)");
+                            " ends at " + Stamp(last) + " s)");
     const auto n = static_cast<std::size_t>(std::floor((end - t0) / dt_s + 1e-9)) + 1;
     if (n < min_samples) {
       throw InvalidArgument("'" + a.source + "': only " + FormatNumber(end - t0) + " s recorded after the release, " +
@@ -288,8 +325,9 @@ std::vector<AlignedTrial> AlignHops(const HopRecording& r, double dt_s, std::siz
         h.command_N.push_back(r.leg_command_N.v[i].x());
       }
     }
-    h.body = Resample(body, grid, r.source);
-    h.body_x0_m = StandingX(body, t0);
+    h.body = Resample(path, grid, r.source);
+    h.body_recorded = body.has_value();
+    h.body_x0_m = body ? StandingX(*body, t0) : 0.0;
     if (foot) h.foot = Resample(*foot, grid, r.source), h.foot_x0_m = StandingX(*foot, t0);
     if (wrench) h.foot_wrench = Resample(*wrench, grid, r.source);
     if (imu) h.imu = Resample(*imu, grid, r.source);

@@ -239,7 +239,15 @@ std::string DiagnosisReport(const Diagnosis& d, const Dataset& data) {
     r << "\n";
   }
   r << "\n![residuals](residuals.png)\n\n";
-  if (data.robot) r << "The hops' paths, recorded and re-simulated as given and after:\n\n![hops](trajectory.png)\n\n";
+  if (data.robot) {
+    const bool poses = std::all_of(data.trials.begin(), data.trials.end(),
+                                   [](const TrialData& t) { return t.aligned.hop && t.aligned.hop->body_recorded; });
+    if (poses)
+      r << "The hops' paths, recorded and re-simulated as given and after:\n\n![hops](trajectory.png)\n\n";
+    else
+      r << "Not every hop records the body's pose: their motion is compared in the IMU's channels above, and their "
+           "phases come from the path dead-reckoned from the IMU (from rest before the release).\n\n";
+  }
   r << "## Fits\n\nNRMSE: root mean square of the residuals, each channel divided by its largest recorded range. "
        "Held out: each trial predicted by the model fitted to the others.\n\n";
   r << "| model | train NRMSE | held-out NRMSE |\n|---|---|---|\n";

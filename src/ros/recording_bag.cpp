@@ -45,7 +45,8 @@ rosbag::Bag OpenForReading(const std::string& path) {
   return bag;
 }
 
-// A bag with any of these is a robot recording (one without its body pose is refused for that, not read as a plate).
+// A bag with any of these is a robot recording (one without its body pose or IMU is refused for that, not read as a
+// plate).
 bool HasHopTopics(rosbag::Bag& bag) {
   return rosbag::View(
              bag, rosbag::TopicQuery(std::vector<std::string>{kBodyPose, kFootPose, kFootWrench, kImu, kLegCommand}))
@@ -212,9 +213,8 @@ diagnosis::HopRecording ReadHopRecording(const std::string& bag_path) {
   rosbag::Bag bag = OpenForReading(bag_path);
   diagnosis::HopRecording r;
   r.source = bag_path;
-  r.body_pose.topic = kBodyPose;
   r.leg_command_N.topic = kLegCommand;
-  diagnosis::Stream foot{kFootPose, {}, {}}, wrench{kFootWrench, {}, {}}, imu{kImu, {}, {}};
+  diagnosis::Stream body{kBodyPose, {}, {}}, foot{kFootPose, {}, {}}, wrench{kFootWrench, {}, {}}, imu{kImu, {}, {}};
   const std::vector<std::string> topics{kBodyPose,    kFootPose,   kFootWrench, kImu,
                                         kJointStates, kLegCommand, kKickoff,    kConfig};
   auto wrong = [&](const rosbag::MessageInstance& m, const char* expected) { return WrongType(bag_path, m, expected); };
@@ -270,7 +270,7 @@ diagnosis::HopRecording ReadHopRecording(const std::string& bag_path) {
     } else {
       auto p = m.instantiate<geometry_msgs::PoseStamped>();
       if (!p) throw wrong(m, "geometry_msgs/PoseStamped");
-      diagnosis::Stream& s = topic == kBodyPose ? r.body_pose : foot;
+      diagnosis::Stream& s = topic == kBodyPose ? body : foot;
       s.t_s.push_back(p->header.stamp.toSec());
       try {
         s.v.push_back(PlanarPose(p->pose));
@@ -280,15 +280,16 @@ diagnosis::HopRecording ReadHopRecording(const std::string& bag_path) {
       }
     }
   });
-  if (r.body_pose.t_s.empty()) {
-    throw core::InvalidArgument("recording '" + bag_path + "' has no " + std::string(kBodyPose) +
-                                " (required for a robot hop; /kickoff too, /hopper/foot_pose, /hopper/foot_wrench, "
-                                "/hopper/imu, /joint_states and /hopper/leg_command optional)");
+  if (body.t_s.empty() && imu.t_s.empty()) {
+    throw core::InvalidArgument("recording '" + bag_path + "' has neither " + std::string(kBodyPose) + " nor " + kImu +
+                                " (one of them is required for a robot hop, and /kickoff; /hopper/foot_pose, "
+                                "/hopper/foot_wrench, /joint_states and /hopper/leg_command are optional)");
   }
   if (r.kickoffs.empty()) {
     throw core::InvalidArgument("recording '" + bag_path + "' has no " + std::string(kKickoff) +
                                 ": a hop is aligned on its release, the kick-off command's record time");
   }
+  if (!body.t_s.empty()) r.body_pose = std::move(body);
   if (!foot.t_s.empty()) r.foot_pose = std::move(foot);
   if (!wrench.t_s.empty()) r.foot_wrench = std::move(wrench);
   if (!imu.t_s.empty()) r.imu = std::move(imu);
@@ -300,8 +301,9 @@ void WriteHopRecording(const std::string& bag_path, const diagnosis::HopRecordin
   diagnosis::Stream kicks{kKickoff, {}, {}};
   for (const auto& k : r.kickoffs) kicks.t_s.push_back(k.t_s);
   const diagnosis::Stream* k = &kicks;
-  for (const diagnosis::Stream* s : {&r.body_pose, &r.leg_command_N, k, r.foot_pose ? &*r.foot_pose : nullptr,
-                                     r.foot_wrench ? &*r.foot_wrench : nullptr, r.imu ? &*r.imu : nullptr}) {
+  for (const diagnosis::Stream* s :
+       {r.body_pose ? &*r.body_pose : nullptr, &r.leg_command_N, k, r.foot_pose ? &*r.foot_pose : nullptr,
+        r.foot_wrench ? &*r.foot_wrench : nullptr, r.imu ? &*r.imu : nullptr}) {
     if (!s) continue;
     for (double t : s->t_s) StampOf(t, *s);
   }
@@ -309,10 +311,12 @@ void WriteHopRecording(const std::string& bag_path, const diagnosis::HopRecordin
     for (double t : js.t_s) StampOf(t, js);
   }
   BagWriter bag(bag_path);
-  if (!r.config_yaml.empty() && !r.body_pose.t_s.empty()) {
+  // The model's config first, at the earliest stamp of the motion's streams.
+  const diagnosis::Stream* first = r.body_pose ? &*r.body_pose : r.imu ? &*r.imu : nullptr;
+  if (!r.config_yaml.empty() && first && first->size() > 0) {
     std_msgs::String config;
     config.data = r.config_yaml;
-    bag.Write(kConfig, StampOf(r.body_pose.t_s.front(), r.body_pose), config);
+    bag.Write(kConfig, StampOf(first->t_s.front(), *first), config);
   }
   for (const diagnosis::HopKickoff& k : r.kickoffs) {
     std_msgs::Header h;
@@ -339,7 +343,7 @@ void WriteHopRecording(const std::string& bag_path, const diagnosis::HopRecordin
       bag.Write(s.topic, p.header.stamp, p);
     }
   };
-  poses(r.body_pose);
+  if (r.body_pose) poses(*r.body_pose);
   if (r.foot_pose) poses(*r.foot_pose);
   if (r.foot_wrench) {
     for (std::size_t i = 0; i < r.foot_wrench->size(); ++i) {

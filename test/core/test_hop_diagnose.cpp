@@ -44,9 +44,9 @@ TEST(AlignHops, PutsTheReleaseAtZeroAndEndsAtTouchdown) {
   EXPECT_NEAR(a.clock_offset_s, 12.0, 1e-12);
   EXPECT_EQ(a.t_s.front(), 0.0);
   // The recording ends at touch-down: the grid does not run past it.
-  EXPECT_LE(a.t_s.back(), r.body_pose.t_s.back() - 12.0 + 1e-9);
-  EXPECT_GT(a.t_s.back(), 0.2);                                     // a hop of several hundred ms
-  EXPECT_NEAR(a.hop->body_x0_m, r.body_pose.v.front().x(), 1e-12);  // stood still before the release
+  EXPECT_LE(a.t_s.back(), r.body_pose->t_s.back() - 12.0 + 1e-9);
+  EXPECT_GT(a.t_s.back(), 0.2);                                      // a hop of several hundred ms
+  EXPECT_NEAR(a.hop->body_x0_m, r.body_pose->v.front().x(), 1e-12);  // stood still before the release
   EXPECT_TRUE(a.hop->foot && a.hop->foot_wrench);
 }
 
@@ -71,9 +71,9 @@ TEST(AlignHops, SplitsARecordingOfSeveralHopsAtTheirKickoffs) {
   HopRecording a = CleanHop(sc, 60.0, 12.0);
   const HopRecording b = CleanHop(sc, 45.0, 20.0);
   a.kickoffs.push_back(b.kickoffs.front());
-  for (std::size_t i = 0; i < b.body_pose.size(); ++i) {
-    a.body_pose.t_s.push_back(b.body_pose.t_s[i]);
-    a.body_pose.v.push_back(b.body_pose.v[i]);
+  for (std::size_t i = 0; i < b.body_pose->size(); ++i) {
+    a.body_pose->t_s.push_back(b.body_pose->t_s[i]);
+    a.body_pose->v.push_back(b.body_pose->v[i]);
   }
   a.foot_pose.reset();
   a.foot_wrench.reset();
@@ -95,7 +95,7 @@ TEST(AlignHops, RefusesWhatCannotBeAligned) {
   none.kickoffs.clear();
   EXPECT_THROW(AlignHops(none, 1e-3), core::InvalidArgument);
   HopRecording late = r;
-  late.kickoffs.front().t_s = r.body_pose.t_s.front() - 1.0;  // released before the pose was recorded
+  late.kickoffs.front().t_s = r.body_pose->t_s.front() - 1.0;  // released before the pose was recorded
   try {
     AlignHops(late, 1e-3);
     FAIL() << "a release before the pose starts must be refused";
@@ -106,7 +106,7 @@ TEST(AlignHops, RefusesWhatCannotBeAligned) {
   twice.kickoffs.push_back(r.kickoffs.front());
   EXPECT_THROW(AlignHops(twice, 1e-3), core::InvalidArgument);
   HopRecording nan = r;
-  nan.body_pose.v[60].y() = std::nan("");
+  nan.body_pose->v[60].y() = std::nan("");
   EXPECT_THROW(AlignHops(nan, 1e-3), core::InvalidArgument);
   // Joints recorded, but not the one the model's leg turns at: named, with those there are.
   try {
@@ -116,6 +116,81 @@ TEST(AlignHops, RefusesWhatCannotBeAligned) {
     EXPECT_NE(std::string(e.what()).find("/joint_states has no joint 'leg_pivot'"), std::string::npos) << e.what();
     EXPECT_NE(std::string(e.what()).find("hip"), std::string::npos) << e.what();
   }
+}
+
+TEST(DeadReckonBody, ARobotStandingTiltedOnAnotherPlanetStaysWhereItStood) {
+  // Mars' gravity, the body pitched 0.2 rad nose-up: the IMU reads (g sin, g cos) and no rate, for 0.3 s.
+  const double g = 3.71, pitch = 0.2;
+  Stream imu{"/hopper/imu", {}, {}};
+  for (int i = 0; i <= 300; ++i)
+    imu.t_s.push_back(5.0 + 1e-3 * i), imu.v.emplace_back(g * std::sin(pitch), g * std::cos(pitch), 0.0);
+  const Stream path = DeadReckonBody(imu, 5.1, "still.bag");
+  ASSERT_EQ(path.size(), 201u);  // from the release's sample on
+  EXPECT_NEAR(path.t_s.front(), 5.1, 1e-12);
+  for (const Eigen::Vector3d& p : path.v) {
+    EXPECT_NEAR(p.x(), 0.0, 1e-12);
+    EXPECT_NEAR(p.y(), 0.0, 1e-12);
+    EXPECT_NEAR(p.z(), pitch, 1e-12);
+  }
+  // An IMU that starts after the release has not seen the robot stand: refused, naming the stream.
+  const std::string e = gh_test::ErrorOf([&] { DeadReckonBody(imu, 4.9, "still.bag"); });
+  EXPECT_NE(e.find("/hopper/imu"), std::string::npos) << e;
+  EXPECT_NE(e.find("no sample at or before the release"), std::string::npos) << e;
+}
+
+TEST(DeadReckonBody, FollowsTheSimulatedBodyThroughAHopFromItsImuAlone) {
+  const HopRecording r = CleanHop(Robot());
+  const double t0 = r.kickoffs.front().t_s;
+  const Stream path = DeadReckonBody(*r.imu, t0, r.source);
+  const Stream& body = *r.body_pose;
+  std::size_t i0 = 0;
+  while (body.t_s[i0] < t0 - 1e-12) ++i0;
+  ASSERT_EQ(path.size(), body.size() - i0);
+  double worst_xz = 0.0, worst_pitch = 0.0;
+  for (std::size_t i = 0; i < path.size(); ++i) {
+    const Eigen::Vector3d d = body.v[i0 + i] - body.v[i0];
+    worst_xz = std::max({worst_xz, std::abs(path.v[i].x() - d.x()), std::abs(path.v[i].y() - d.y())});
+    worst_pitch = std::max(worst_pitch, std::abs(path.v[i].z() - body.v[i0 + i].z()));
+  }
+  std::printf("[ measure  ] IMU dead-reckoned over %.3f s: largest error %.3g m in x or z, %.3g rad in pitch\n",
+              path.t_s.back() - t0, worst_xz, worst_pitch);
+  // A hop of ~0.3 s and ~0.1 m: the 1 ms IMU's own quadrature leaves a few millimetres at most.
+  EXPECT_LT(worst_xz, 5e-3);
+  EXPECT_LT(worst_pitch, 5e-3);
+}
+
+TEST(AlignHops, AnImuAloneGivesTheHopsPhasesAndOnlyItsOwnChannels) {
+  const HopRecording r = CleanHop(Robot());
+  HopRecording imu_only = r;
+  imu_only.body_pose.reset();
+  imu_only.foot_pose.reset();
+  imu_only.foot_wrench.reset();
+  imu_only.joints.clear();
+  const AlignedTrial with_pose = AlignHops(r, 1e-3).front();
+  const AlignedTrial a = AlignHops(imu_only, 1e-3).front();
+  ASSERT_TRUE(a.hop && a.hop->imu);
+  EXPECT_FALSE(a.hop->body_recorded);
+  // The take-off from the IMU's path is the recorded body's, to a sample or two.
+  const std::size_t k_pose = TakeoffIndex(with_pose.t_s, with_pose.hop->body);
+  const std::size_t k_imu = TakeoffIndex(a.t_s, a.hop->body);
+  EXPECT_LE(std::max(k_pose, k_imu) - std::min(k_pose, k_imu), 2u);
+  const TrialData t = MakeDataset({a}).trials.front();
+  ASSERT_EQ(t.ids.size(), 3u);
+  for (std::size_t k = 0; k < 3; ++k) EXPECT_EQ(std::string(ChannelTable(true)[t.ids[k]].name).rfind("imu_", 0), 0u);
+  // The model's re-simulation of its own IMU-only recording reproduces it.
+  const Resimulation sim = Resimulate(t, Model(Robot()));
+  ASSERT_EQ(sim.channels.size(), 3u);
+  for (std::size_t c = 0; c < 3; ++c) {
+    const auto [lo, hi] = std::minmax_element(t.channels[c].begin(), t.channels[c].end());
+    double worst = 0.0;
+    for (std::size_t i = 0; i < t.channels[c].size(); ++i)
+      worst = std::max(worst, std::abs(t.channels[c][i] - sim.channels[c][i]));
+    EXPECT_LE(worst, 1e-9 * std::max(1.0, *hi - *lo)) << ChannelTable(true)[t.ids[c]].name;
+  }
+  // Neither a pose nor an IMU: no motion, and the refusal names both.
+  imu_only.imu.reset();
+  const std::string e = gh_test::ErrorOf([&] { AlignHops(imu_only, 1e-3); });
+  EXPECT_NE(e.find("neither /hopper/body_pose nor /hopper/imu"), std::string::npos) << e;
 }
 
 TEST(Resimulate, AHopRecordingOfTheModelItselfIsReproducedInEveryChannel) {

@@ -294,12 +294,15 @@ BagMutant Field(const std::string& topic, const std::string& field, double v, vo
           }};
 }
 
-BagMutant Drop(const std::string& topic, bool may_accept, const std::vector<std::string>& names) {
-  return {"without " + topic, names,
+BagMutant Drop(const std::vector<std::string>& topics, bool may_accept, const std::vector<std::string>& names) {
+  std::string name;
+  for (const std::string& t : topics) name += (name.empty() ? "without " : " and ") + t;
+  return {name, names,
           [=](const std::string& in, const std::string& out) {
             rosbag::Bag src(in, rosbag::bagmode::Read), dst(out, rosbag::bagmode::Write);
             for (const rosbag::MessageInstance& m : rosbag::View(src)) {
-              if (m.getTopic() != topic) dst.write(m.getTopic(), m.getTime(), m);
+              if (std::find(topics.begin(), topics.end(), m.getTopic()) == topics.end())
+                dst.write(m.getTopic(), m.getTime(), m);
             }
           },
           may_accept};
@@ -373,11 +376,12 @@ std::vector<BagMutant> HopBagMutants() {
       "/kickoff", "drive", 0.0, [](Msg& m, double) { m.drive = 9; }, 0));
   out.push_back(Field<sensor_msgs::JointState>("/joint_states", "names", 0.0,
                                                [](sensor_msgs::JointState& m, double) { m.name.push_back("extra"); }));
-  out.push_back(Drop("/hopper/body_pose", false, {"/hopper/body_pose"}));
-  out.push_back(Drop("/kickoff", false, {"/kickoff"}));
-  for (const char* optional : {"/hopper/foot_pose", "/hopper/foot_wrench", "/hopper/imu", "/joint_states",
-                               "/hopper/leg_command", "/granular_hopper/config"}) {
-    out.push_back(Drop(optional, true, {}));
+  // The body's motion from either its pose or its IMU; without both a hop has none.
+  out.push_back(Drop({"/hopper/body_pose", "/hopper/imu"}, false, {"/hopper/body_pose", "/hopper/imu"}));
+  out.push_back(Drop({"/kickoff"}, false, {"/kickoff"}));
+  for (const char* optional : {"/hopper/body_pose", "/hopper/foot_pose", "/hopper/foot_wrench", "/hopper/imu",
+                               "/joint_states", "/hopper/leg_command", "/granular_hopper/config"}) {
+    out.push_back(Drop({optional}, true, {}));
   }
   out.push_back(WrongType("/hopper/foot_wrench"));
   out.push_back(WrongType("/hopper/imu"));
@@ -398,9 +402,9 @@ std::vector<BagMutant> PlateBagMutants() {
         Field<Wrench>("/plate/terrain_wrench", "force.x", v, [](Wrench& m, double x) { m.wrench.force.x = x; }));
   }
   out.push_back(Field<Pose>("/plate/pose", "stamp", 0.0, SetStampBackwards<Pose>, 20));
-  out.push_back(Drop("/plate/pose", false, {"/plate/pose"}));
-  out.push_back(Drop("/plate/command", false, {"/plate/command"}));
-  out.push_back(Drop("/plate/terrain_wrench", true, {}));
+  out.push_back(Drop({"/plate/pose"}, false, {"/plate/pose"}));
+  out.push_back(Drop({"/plate/command"}, false, {"/plate/command"}));
+  out.push_back(Drop({"/plate/terrain_wrench"}, true, {}));
   out.push_back(WrongType("/plate/pose"));
   out.push_back(WrongType("/plate/command"));
   for (double f : {0.3, 0.95}) out.push_back(Truncated(f));

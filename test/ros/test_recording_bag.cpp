@@ -77,7 +77,7 @@ TEST(RecordingBag, AWrittenRecordingReadsBackExactly) {
 TEST(RecordingBag, AWrittenHopRecordingReadsBackWithEveryOptionalStream) {
   namespace diagnosis = granular_hopper::diagnosis;
   diagnosis::HopRecording r;
-  r.body_pose.topic = "/hopper/body_pose";
+  r.body_pose = diagnosis::Stream{"/hopper/body_pose", {}, {}};
   r.leg_command_N.topic = "/hopper/leg_command";
   r.foot_pose = diagnosis::Stream{"/hopper/foot_pose", {}, {}};
   r.foot_wrench = diagnosis::Stream{"/hopper/foot_wrench", {}, {}};
@@ -90,8 +90,8 @@ TEST(RecordingBag, AWrittenHopRecordingReadsBackWithEveryOptionalStream) {
   r.kickoffs.push_back(k);
   for (int i = 0; i < 40; ++i) {
     const double t = 1000.0 + 1e-3 * i;
-    for (diagnosis::Stream* s : {&r.body_pose, &*r.foot_pose, &*r.foot_wrench, &*r.imu}) s->t_s.push_back(t);
-    r.body_pose.v.emplace_back(1e-3 * i, 0.2 + 1e-3 * i, 0.01 * i);  // pitch nose-up, inside (-pi, pi]
+    for (diagnosis::Stream* s : {&*r.body_pose, &*r.foot_pose, &*r.foot_wrench, &*r.imu}) s->t_s.push_back(t);
+    r.body_pose->v.emplace_back(1e-3 * i, 0.2 + 1e-3 * i, 0.01 * i);  // pitch nose-up, inside (-pi, pi]
     r.foot_pose->v.emplace_back(2e-4 * i, -1e-4 * i, -0.005 * i);
     r.foot_wrench->v.emplace_back(-3.0 * i, 10.0 * i, 0.1 * i);
     r.imu->v.emplace_back(0.5 * i, 9.81 + i, -0.2 * i);  // specific force x, z and pitch rate
@@ -111,10 +111,10 @@ TEST(RecordingBag, AWrittenHopRecordingReadsBackWithEveryOptionalStream) {
   ASSERT_EQ(back.kickoffs.size(), 1u);
   EXPECT_NEAR(back.kickoffs[0].t_s, k.t_s, 1e-9);
   EXPECT_EQ(back.kickoffs[0].angle_rad, k.angle_rad);
-  ASSERT_TRUE(back.foot_pose && back.foot_wrench && back.imu);
+  ASSERT_TRUE(back.body_pose && back.foot_pose && back.foot_wrench && back.imu);
   ASSERT_EQ(back.joints.size(), 2u);
   for (const auto& [a, b] :
-       {std::make_pair(&r.body_pose, &back.body_pose), std::make_pair(&*r.foot_pose, &*back.foot_pose),
+       {std::make_pair(&*r.body_pose, &*back.body_pose), std::make_pair(&*r.foot_pose, &*back.foot_pose),
         std::make_pair(&*r.foot_wrench, &*back.foot_wrench), std::make_pair(&*r.imu, &*back.imu),
         std::make_pair(&r.leg_command_N, &back.leg_command_N),
         std::make_pair(&r.joints.at("hip"), &back.joints.at("hip")),
@@ -124,6 +124,24 @@ TEST(RecordingBag, AWrittenHopRecordingReadsBackWithEveryOptionalStream) {
       EXPECT_NEAR(a->t_s[i], b->t_s[i], 1e-9) << a->topic;
       EXPECT_LT((a->v[i] - b->v[i]).norm(), 1e-12) << a->topic << " sample " << i;
     }
+  }
+  // A rover with its IMU alone: no body pose written, none read back, and the IMU is all there is of the motion.
+  r.body_pose.reset();
+  r.foot_pose.reset();
+  WriteHopRecording(path, r);
+  const diagnosis::HopRecording imu_only = ReadHopRecording(path);
+  EXPECT_FALSE(imu_only.body_pose || imu_only.foot_pose);
+  ASSERT_TRUE(imu_only.imu);
+  EXPECT_EQ(imu_only.imu->size(), r.imu->size());
+  EXPECT_EQ(imu_only.config_yaml, r.config_yaml);  // written at the IMU's first stamp
+  // Without the IMU too, the refusal names both streams that could have carried the motion.
+  r.imu.reset();
+  WriteHopRecording(path, r);
+  try {
+    ReadHopRecording(path);
+    ADD_FAILURE() << "a hop bag with neither the body's pose nor an IMU must be refused";
+  } catch (const granular_hopper::core::InvalidArgument& e) {
+    EXPECT_NE(std::string(e.what()).find("neither /hopper/body_pose nor /hopper/imu"), std::string::npos) << e.what();
   }
   std::remove(path.c_str());
 }

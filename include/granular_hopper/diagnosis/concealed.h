@@ -42,8 +42,9 @@ struct RecordOptions {
   // recorded at t is the plate's at t - delay), and the recorded depth this many times the true one.
   double pose_delay_s = 0.0;
   double depth_gain = 1.0;
-  // Hops: the body's pose is always recorded; the sole centre's (/hopper/foot_pose) and the foot wrench
+  // Hops: the body's pose (/hopper/body_pose, with_body), the sole centre's (/hopper/foot_pose) and the foot wrench
   // (/hopper/foot_wrench, with_terrain) when asked. The pitch of either pose gets this noise [rad].
+  bool with_body = true;
   bool with_foot = true;
   double angle_sigma_rad = 0.0;
   double moment_sigma_Nm = 0.0;  // on the foot wrench's moment
@@ -96,7 +97,7 @@ std::vector<std::string> ConcealedCaseNames();
 /// the model, body motion only in some.
 std::vector<std::string> HopCaseNames();
 /// The names of one group (named, other_form, open_world, null, measurement, design, confounded; robot_named,
-/// robot_side, robot_confounded, robot_null, robot_measurement, robot_body_only, robot_design).
+/// robot_side, robot_confounded, robot_null, robot_measurement, robot_body_only, robot_imu_only, robot_design).
 std::vector<std::string> ConcealedCaseNames(const std::string& group);
 bool IsHopCase(const std::string& name);
 /// The named case built on `base` (a ROM scenario of the case's kind: config/plate_rom.yaml, or

@@ -77,13 +77,14 @@ struct HopKickoff {
   std::optional<core::KickoffProfile> profile;  // the force profile, for any drive but the spring's
 };
 
-/// A recorded robot session, one or more hops (README "Recordings"): the body's pose required, the rest optional.
-/// Poses are (x, z, planar angle counter-clockwise from x towards z, i.e. nose-up positive) in the world.
+/// A recorded robot session, one or more hops (README "Recordings"): the body's pose or an IMU on the body required
+/// (either determines the motion from the robot's standing start), the rest optional. Poses are (x, z, planar angle
+/// counter-clockwise from x towards z, i.e. nose-up positive) in the world.
 struct HopRecording {
   std::string source;
   std::vector<HopKickoff> kickoffs;   // /kickoff, one hop each
   Stream leg_command_N;               // /hopper/leg_command: x = leg force, at the times they were applied
-  Stream body_pose;                   // /hopper/body_pose: base_link
+  std::optional<Stream> body_pose;    // /hopper/body_pose: base_link
   std::optional<Stream> foot_pose;    // /hopper/foot_pose: the sole centre
   std::optional<Stream> foot_wrench;  // /hopper/foot_wrench: (F_x [N], F_z [N], moment about the sole centre [N m])
   // /hopper/imu: (specific force along the body's x and z [m/s^2], pitch rate nose-up [rad/s]) of an IMU at the body
@@ -99,7 +100,10 @@ struct HopRecording {
 struct AlignedHop {
   HopKickoff kickoff;                          // its t_s is 0
   std::vector<double> command_t_s, command_N;  // leg commands since release (zero-order hold)
-  std::vector<Eigen::Vector3d> body;           // per grid sample; pitch unwrapped
+  // The body's pose per grid sample, pitch unwrapped: recorded, or, for a recording with an IMU but no body pose,
+  // dead-reckoned from the IMU (body_recorded false), which then places the phases but is no channel of its own.
+  std::vector<Eigen::Vector3d> body;
+  bool body_recorded = true;
   std::optional<std::vector<Eigen::Vector3d>> foot, foot_wrench, imu;
   std::optional<std::vector<double>> leg_joint;  // the leg's first joint (the hip), unwrapped
   // Where the body and the sole centre stood at the release (x [m]): the mean over the standing samples of the
@@ -126,6 +130,13 @@ AlignedTrial Align(const PlateRecording& r, double dt_s, std::size_t min_samples
 /// leaves the ground), before its highest point; 0 for a hop that never rises (n >= 3; body (x, z, pitch)).
 std::size_t TakeoffIndex(const std::vector<double>& t_s, const std::vector<Eigen::Vector3d>& body);
 
+/// The body's path (x, z, pitch) dead-reckoned from an IMU's planar samples (specific force along the body's x and z,
+/// pitch rate) from the release at t0_s, relative to where the body stood: at rest before it, its pitch and gravity
+/// read from the mean specific force of the samples in the standing_s before t0_s (so a rover on another planet
+/// needs no gravity given). One sample per IMU sample from the last one at or before t0_s; topic "IMU (dead-reckoned)".
+/// Throws core::InvalidArgument naming the stream if no sample lies at or before t0_s or the standing force is zero.
+Stream DeadReckonBody(const Stream& imu, double t0_s, const std::string& source, double standing_s = 0.1);
+
 /// The flight kept by default after take-off [s]. The flight is ballistic: the take-off state sets all of it, and
 /// its first 0.1 s measure that state to well below the pose noise. Later samples add nothing the model can learn
 /// about the bed or the robot, but they multiply an error in the take-off's pitch rate by the flight time, until a
@@ -138,8 +149,9 @@ inline const char* const kDefaultLegJoint = "hip";
 /// Each hop of a robot recording aligned on its release (a recording of n kick-offs gives n trials, named
 /// "SOURCE#k" when there are several), up to max_flight_s after its take-off (infinity: the whole flight); of the
 /// recorded joints, leg_joint's (the model's first leg joint). Throws core::InvalidArgument naming the recording,
-/// the topic and the stamp: no kick-off, a hop whose body pose does not cover its release, fewer than min_samples
-/// after it, joints recorded without leg_joint.
+/// the topic and the stamp: no kick-off, neither a body pose nor an IMU, a hop whose streams do not cover its release
+/// (an IMU without a body pose must also record the robot standing before it: its gravity gives the start pitch),
+/// fewer than min_samples after it, joints recorded without leg_joint.
 std::vector<AlignedTrial> AlignHops(const HopRecording& r, double dt_s, std::size_t min_samples = 10,
                                     double max_flight_s = kDefaultFlightS,
                                     const std::string& leg_joint = kDefaultLegJoint);

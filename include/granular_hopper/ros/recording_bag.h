@@ -23,9 +23,9 @@ void WritePlateRecording(const std::string& bag_path, const granular_hopper::dia
 /// for a bag that cannot be read.
 bool IsHopRecording(const std::string& bag_path);
 
-/// Reads a robot recording (README "Recordings"): /hopper/body_pose required, /kickoff (each hop's release at its
-/// record time), /hopper/foot_pose, /hopper/foot_wrench, /hopper/imu (sensor_msgs/Imu in base_link's axes),
-/// /joint_states (each named joint's position), /hopper/leg_command (at their record times) and
+/// Reads a robot recording (README "Recordings"): /kickoff (each hop's release at its record time) and at least one of
+/// /hopper/body_pose and /hopper/imu (sensor_msgs/Imu in base_link's axes) required; /hopper/foot_pose,
+/// /hopper/foot_wrench, /joint_states (each named joint's position), /hopper/leg_command (at their record times) and
 /// /granular_hopper/config optional. Poses become planar (x, z, pitch):
 /// the pitch is the angle of the pose's x axis in the x-z plane, so a small roll or yaw of a real rig's pose does not
 /// refuse it. Throws like ReadPlateRecording.
