@@ -65,6 +65,7 @@ add_library(granular_hopper_core
   src/dem/dem_plate.cpp
   src/dem/dem_foot.cpp
   src/dem/sweep.cpp
+  src/dem/lammps_engine.cpp
   src/robot/leg_linkage.cpp
   src/robot/robot_model.cpp
   src/robot/hopper_dynamics.cpp
@@ -170,6 +171,7 @@ if(CATKIN_ENABLE_TESTING)
     test/core/test_dem_contact.cpp
     test/core/test_dem_bed.cpp
     test/core/test_dem_sweep.cpp
+    test/core/test_lammps_engine.cpp
     test/core/test_robot.cpp
     test/core/test_robot_dem.cpp
     test/core/test_config_fuzz.cpp

@@ -37,6 +37,9 @@
   <exec_depend>rosbash</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
+  <!-- dem_sweep's distributed engine (engine lammps, over MPI); its tests run a tiny bed on 1 and 2 ranks. -->
+  <exec_depend>lammps</exec_depend>
+  <exec_depend>openmpi-bin</exec_depend>
   <!-- Optional, not installed by default (a GUI stack): rviz for `hop.launch rviz:=true`, xvfb for headless
        screenshots; the setup script's rviz option installs both (scripts/setup, see its header). -->
 

@@ -116,6 +116,8 @@ std::string Vec(const Vec3& v) {
 static const Vec3 kFaceNormals[kNumFaces] = {Vec3(0, 0, -1), Vec3(0, 0, 1), Vec3(1, 0, 0),
                                              Vec3(-1, 0, 0), Vec3(0, 1, 0), Vec3(0, -1, 0)};
 
+Vec3 PlateFaceNormal(int face) { return kFaceNormals[face]; }
+
 Vec3 Plate::ToWorld(const Vec3& r) const { return TurnXZ(std::cos(pitch_rad), std::sin(pitch_rad), r); }
 
 Vec3 Plate::BottomCenter() const { return center + ToWorld(Vec3(0.0, 0.0, -half_extents.z())); }

@@ -33,7 +33,9 @@ FieldSlice TakeSlice(const DemPlate& plate, double t_s) {
   return s;
 }
 
-void Summarize(SweepTrial& t) {
+}  // namespace
+
+void SummarizeSweepTrial(SweepTrial& t) {
   double peak = 0.0;
   for (const auto& s : t.samples) peak = std::max(peak, s.state.v_axis_mps);
   t.peak_speed_mps = peak;
@@ -58,8 +60,6 @@ void Summarize(SweepTrial& t) {
   t.added_mass_thickness_m = count ? thick / count : nan;
   t.added_mass_offset_m = count ? off / count : nan;
 }
-
-}  // namespace
 
 std::vector<SweepTrial> RunSweep(const DemPlateConfig& base, const SweepOptions& o, const SweepProgress& progress,
                                  const DemProgress& bed_progress) {
@@ -101,7 +101,7 @@ std::vector<SweepTrial> RunSweep(const DemPlateConfig& base, const SweepOptions&
     t.metrics = trial.Metrics();
     t.bed = plate->bed_stats();
     t.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
-    Summarize(t);
+    SummarizeSweepTrial(t);
     out.push_back(std::move(t));
   }
   return out;

@@ -67,12 +67,17 @@ const std::vector<ChannelSpec>& ChannelTable(bool robot) {
 }
 
 std::vector<std::size_t> HopChannelIds(const AlignedHop& h) {
+  // Each stream's channels in ChannelTable(true) order, when the hop records it.
+  const std::pair<bool, std::vector<std::size_t>> streams[] = {{h.body_recorded, {0, 1, 2}},
+                                                               {h.foot.has_value(), {3, 4}},
+                                                               {h.foot_wrench.has_value(), {5, 6, 7}},
+                                                               {h.imu.has_value(), {8, 9, 10}},
+                                                               {h.leg_joint.has_value(), {11}}};
   std::vector<std::size_t> ids;
-  if (h.body_recorded) ids.insert(ids.end(), {0, 1, 2});
-  if (h.foot) ids.insert(ids.end(), {3, 4});
-  if (h.foot_wrench) ids.insert(ids.end(), {5, 6, 7});
-  if (h.imu) ids.insert(ids.end(), {8, 9, 10});
-  if (h.leg_joint) ids.push_back(11);
+  for (const auto& [recorded, channels] : streams) {
+    if (recorded)
+      for (std::size_t c : channels) ids.push_back(c);
+  }
   return ids;
 }
 

@@ -24,6 +24,7 @@
 #include "granular_hopper/core/kickoff_profile.h"
 #include "granular_hopper/dem/contact_laws.h"
 #include "granular_hopper/dem/dem_plate.h"
+#include "granular_hopper/dem/lammps_engine.h"
 
 namespace {
 
@@ -55,21 +56,6 @@ dem::DemPlateConfig Scenario(std::int64_t n, int threads, const std::string& cac
   return c;
 }
 
-// The restitution to give LAMMPS' `damping tsuji`, whose polynomial fit of alpha(e) differs from the exact
-// alpha this project uses, so that both engines apply the same damping coefficient.
-double LammpsRestitution(double alpha) {
-  auto poly = [](double e) {
-    return 1.2728 - 4.2783 * e + 11.087 * e * e - 22.348 * std::pow(e, 3) + 27.467 * std::pow(e, 4) -
-           18.022 * std::pow(e, 5) + 4.8218 * std::pow(e, 6);
-  };
-  double lo = 1e-3, hi = 1.0;  // poly falls from 1.27 to ~0 over (0, 1]
-  for (int i = 0; i < 100; ++i) {
-    const double mid = 0.5 * (lo + hi);
-    (poly(mid) > alpha ? lo : hi) = mid;
-  }
-  return 0.5 * (lo + hi);
-}
-
 // How the plate appears in the LAMMPS deck. LAMMPS has no force-driven box, so either
 //  - kFlat: a block region whose faces are granular walls (fix wall/gran/region), moved each step to follow a
 //    proxy particle that carries the plate's mass and integrates F(t) - M g - (force of the plate on the bed);
@@ -88,19 +74,11 @@ struct LammpsPlateExport {
 void WriteLammpsDeck(const dem::DemPlateConfig& c, const LammpsPlateExport& plate, const std::string& data_file,
                      const std::string& path) {
   const dem::GrainSpec& g = c.bed.grain;
-  const double e = LammpsRestitution(dem::RestitutionDamping::AlphaForRestitution(g.restitution));
+  const double e = dem::LammpsRestitution(dem::RestitutionDamping::AlphaForRestitution(g.restitution));
   const auto profile = core::PaperProfile(core::DegToRad(90.0));
   const double gz = c.bed.gravity_mps2;
   const bool flat = plate.kind == LammpsPlate::kFlat;
-  char law[512];
-  auto model = [&](double mu) {
-    std::snprintf(law, sizeof(law),
-                  "hertz/material %.9g %.9g %.9g tangential mindlin NULL 1.0 %.9g rolling sds %.9g %.9g %.9g "
-                  "damping tsuji limit_damping",
-                  g.youngs_modulus_Pa, e, g.poisson_ratio, mu, g.rolling_stiffness_N_per_m, g.rolling_damping_Ns_per_m,
-                  g.rolling_friction);
-    return std::string(law);
-  };
+  auto model = [&](double mu) { return dem::LammpsGranularModel(g, mu); };
   // With a flat plate the container walls report their per-grain forces (`contacts`) for the plate's balance.
   const std::string report = flat ? " contacts" : "";
   std::ofstream f(path);

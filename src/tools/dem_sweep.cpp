@@ -1,8 +1,10 @@
 // dem_sweep: the paper's DEM study in one command. Runs the kick at 90/60/30 deg (or --angles) on one
 // prepared bed and writes the figures' data, the sweep table, the ROM friction table and a recording bag per
-// trial, then draws the figures (scripts/plot_dem_sweep.py).
+// trial, then draws the figures (scripts/plot_dem_sweep.py). With --engine lammps each intrusion runs in LAMMPS over
+// MPI (dem::RunLammpsSweep) and is read back into the same outputs.
 //   rosrun granular_hopper dem_sweep --config CONFIG.yaml --out DIR [--angles 90,60,30] [--fmax 500]
 //                                    [--tend 0.1] [--threads N] [--no-plots]
+//                                    [--engine builtin|lammps] [--ranks N] [--mpirun CMD] [--lmp PATH]
 #include <sys/stat.h>
 
 #include <chrono>
@@ -17,6 +19,7 @@
 #include "granular_hopper/core/errors.h"
 #include "granular_hopper/core/stop.h"
 #include "granular_hopper/core/yaml_reader.h"
+#include "granular_hopper/dem/lammps_engine.h"
 #include "granular_hopper/dem/sweep.h"
 #include "granular_hopper/plate_scenario.h"
 #include "granular_hopper/ros/trial_bag.h"
@@ -26,9 +29,17 @@ namespace {
 
 int Usage(const char* why) {
   if (why) std::fprintf(stderr, "dem_sweep: %s\n", why);
-  std::fprintf(stderr,
-               "usage: dem_sweep --config CONFIG.yaml --out DIR [--angles 90,60,30] [--fmax 500] [--tend 0.1]\n"
-               "                 [--threads N] [--no-plots]\n");
+  std::fprintf(
+      stderr,
+      "usage: dem_sweep --config CONFIG.yaml --out DIR [--angles 90,60,30] [--fmax 500] [--tend 0.1]\n"
+      "                 [--threads N] [--no-plots] [--engine builtin|lammps] [--ranks N] [--mpirun CMD]\n"
+      "                 [--lmp PATH]\n"
+      "  --engine lammps  each angle's intrusion in LAMMPS over MPI (the bed prepared or cached and the plate\n"
+      "                   rested here); its decks, logs and dumps go to OUT/lammps\n"
+      "  --ranks N        MPI ranks for LAMMPS (default 1)\n"
+      "  --mpirun CMD     launcher before the LAMMPS binary, {ranks} replaced (default\n"
+      "                   'mpirun --allow-run-as-root --oversubscribe -np {ranks}'; 'srun -n {ranks}' on Slurm)\n"
+      "  --lmp PATH       the LAMMPS binary (default lmp, Debian's lammps package)\n");
   return 2;
 }
 
@@ -43,6 +54,8 @@ int main(int argc, char** argv) {
   dem::SweepOptions options;
   int threads = 0;
   bool plots = true;
+  std::string engine = "builtin";
+  dem::LammpsOptions lammps;
   try {
     for (int i = 1; i < argc; ++i) {
       const std::string a = argv[i];
@@ -60,6 +73,14 @@ int main(int argc, char** argv) {
         threads = static_cast<int>(tools::ParseNumber(a, value()));
       else if (a == "--no-plots")
         plots = false;
+      else if (a == "--engine")
+        engine = value();
+      else if (a == "--ranks")
+        lammps.ranks = static_cast<int>(tools::ParseNumber(a, value()));
+      else if (a == "--mpirun")
+        lammps.mpirun = value();
+      else if (a == "--lmp")
+        lammps.lmp = value();
       else if (a == "--angles") {
         options.angles_deg.clear();
         std::stringstream ss(value());
@@ -72,6 +93,9 @@ int main(int argc, char** argv) {
       }
     }
     if (config_path.empty() || out_dir.empty()) return Usage("--config and --out are required");
+    if (engine != "builtin" && engine != "lammps")
+      return Usage(("--engine '" + engine + "': expected builtin or lammps").c_str());
+    if (lammps.ranks < 1) return Usage(("--ranks " + std::to_string(lammps.ranks) + ": expected at least 1").c_str());
     PlateScenario sc = LoadPlateScenarioFile(config_path);
     if (sc.backend != "dem")
       throw core::ConfigError("'" + config_path + "' is a " + sc.backend + " scenario; dem_sweep needs backend: dem");
@@ -84,38 +108,42 @@ int main(int argc, char** argv) {
       throw std::runtime_error("cannot create '" + out_dir + "'");
 
     const dem::DemPlateConfig config = MakeDemPlateConfig(sc);
-    std::printf("dem_sweep: %s, %lld grains, dt %s s, %d thread(s), angles", config_path.c_str(),
-                static_cast<long long>(config.bed.count), core::FormatShort(config.TimeStep()).c_str(), config.threads);
+    const bool on_lammps = engine == "lammps";
+    lammps.work_dir = out_dir + "/lammps";
+    const std::string where = on_lammps ? "LAMMPS on " + std::to_string(lammps.ranks) + " MPI rank(s)"
+                                        : std::to_string(config.threads) + " thread(s)";
+    std::printf("dem_sweep: %s, %lld grains, dt %s s, %s, angles", config_path.c_str(),
+                static_cast<long long>(config.bed.count), core::FormatShort(config.TimeStep()).c_str(), where.c_str());
     for (double a : options.angles_deg) std::printf(" %g", a);
     std::printf(" deg\n");
     std::fflush(stdout);
     double last = -10.0, last_angle = -1.0;
-    const auto sweep = dem::RunSweep(
-        config, options,
-        [&last, &last_angle](double angle, double fraction, double wall_s) {
-          if (angle != last_angle) last = -10.0, last_angle = angle;  // a new trial's clock starts at 0
-          if (wall_s - last < 5.0 && fraction < 1.0) return;
-          last = wall_s;
-          std::printf("  %4g deg: %3.0f%%  %.0f s, ETA %.0f s\n", angle, 100.0 * fraction, wall_s,
-                      wall_s * (1.0 - fraction) / std::max(fraction, 1e-9));
-          std::fflush(stdout);
-        },
-        [](const std::string& phase, double fraction, double ke) {
-          // One line per phase start and then every 10 s of wall time.
-          static std::string shown_phase;
-          static auto shown_at = std::chrono::steady_clock::now();
-          const auto now = std::chrono::steady_clock::now();
-          if (phase == shown_phase && std::chrono::duration<double>(now - shown_at).count() < 10.0) return;
-          shown_phase = phase;
-          shown_at = now;
-          std::printf("  preparing the bed: %s %.0f%% (kinetic energy %.3g J per grain)\n", phase.c_str(),
-                      100.0 * fraction, ke);
-          std::fflush(stdout);
-        });
+    const dem::SweepProgress trial_progress = [&last, &last_angle](double angle, double fraction, double wall_s) {
+      if (angle != last_angle) last = -10.0, last_angle = angle;  // a new trial's clock starts at 0
+      if (wall_s - last < 5.0 && fraction < 1.0) return;
+      last = wall_s;
+      std::printf("  %4g deg: %3.0f%%  %.0f s, ETA %.0f s\n", angle, 100.0 * fraction, wall_s,
+                  wall_s * (1.0 - fraction) / std::max(fraction, 1e-9));
+      std::fflush(stdout);
+    };
+    const dem::DemProgress prepare_progress = [](const std::string& phase, double fraction, double ke) {
+      // One line per phase start and then every 10 s of wall time.
+      static std::string shown_phase;
+      static auto shown_at = std::chrono::steady_clock::now();
+      const auto now = std::chrono::steady_clock::now();
+      if (phase == shown_phase && std::chrono::duration<double>(now - shown_at).count() < 10.0) return;
+      shown_phase = phase;
+      shown_at = now;
+      std::printf("  preparing the bed: %s %.0f%% (kinetic energy %.3g J per grain)\n", phase.c_str(), 100.0 * fraction,
+                  ke);
+      std::fflush(stdout);
+    };
+    const auto sweep = on_lammps ? dem::RunLammpsSweep(config, options, lammps, trial_progress, prepare_progress)
+                                 : dem::RunSweep(config, options, trial_progress, prepare_progress);
     const dem::BedStats& bed = sweep.front().bed;
     std::printf("  bed: porosity %.4f in the core (%lld grains), surface %.1f mm above the floor\n", bed.porosity,
                 static_cast<long long>(bed.core_grains), 1e3 * bed.surface_z_m);
-    dem::WriteSweep(sweep, out_dir, "'" + config_path + "'");
+    dem::WriteSweep(sweep, out_dir, "'" + config_path + "'" + (on_lammps ? " (" + where + ")" : ""));
     const std::string yaml = core::EmitYaml(ToYaml(sc));
     for (const auto& t : sweep) {
       std::vector<core::PlateState> states;

@@ -78,6 +78,8 @@ bool BoxSphereContact(const Vec3& c, const Vec3& h, double cos_p, double sin_p, 
 
 /// Faces in the plate frame: bottom (-z), top (+z), front (+x), back (-x), left (+y), right (-y).
 constexpr int kNumFaces = 6;
+/// Outward normal of a face in the box frame (the order of kNumFaces: bottom, top, front, back, left, right).
+Vec3 PlateFaceNormal(int face);
 
 /// Forces the grains exert on the plate in the last step, per face, split along the face normal and in its plane.
 struct PlateLoads {

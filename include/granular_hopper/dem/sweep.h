@@ -59,6 +59,10 @@ struct SweepOptions {
 /// Progress: angle, fraction of that trial done, wall seconds so far.
 using SweepProgress = std::function<void(double angle_deg, double fraction, double wall_s)>;
 
+/// Fills a trial's summary from its samples: peak speed, the depth at the drive's end, and the means over the stable
+/// phase (steady mu_eff, the added-mass region where it was measured).
+void SummarizeSweepTrial(SweepTrial& trial);
+
 /// Runs every angle on a fresh copy of one prepared bed.
 std::vector<SweepTrial> RunSweep(const DemPlateConfig& config, const SweepOptions& options,
                                  const SweepProgress& progress = nullptr, const DemProgress& bed_progress = nullptr);

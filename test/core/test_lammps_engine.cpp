@@ -1,0 +1,136 @@
+// LAMMPS as the DEM engine: the deck carries every grain field, and a sweep of the tiny bed run in LAMMPS on 1 and 2
+// MPI ranks gives the built-in engine's depth, speed and friction within the tolerances below. Needs Debian's lammps
+// and openmpi-bin (scripts/setup installs them).
+#include <gtest/gtest.h>
+
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <memory>
+#include <sstream>
+
+#include "granular_hopper/dem/lammps_engine.h"
+#include "granular_hopper/plate_scenario.h"
+
+namespace granular_hopper::dem {
+namespace {
+
+std::string Slurp(const std::string& path) {
+  std::ifstream f(path);
+  std::stringstream ss;
+  ss << f.rdbuf();
+  return ss.str();
+}
+
+DemPlateConfig TinyConfig() {
+  return MakeDemPlateConfig(
+      LoadPlateScenarioFile(std::string(GRANULAR_HOPPER_SOURCE_DIR) + "/test/config/dem_tiny.yaml"));
+}
+
+std::string TempDir(const std::string& name) {
+  const std::string dir = "/tmp/granular_hopper_" + name + "_" + std::to_string(::getpid());
+  EXPECT_EQ(std::system(("rm -rf '" + dir + "' && mkdir -p '" + dir + "'").c_str()), 0);
+  return dir;
+}
+
+// The tiny bed, prepared once for the suite, with the plate rested at 90 deg.
+DemPlate& TinyPlate() {
+  static std::unique_ptr<DemPlate> plate = [] {
+    auto p = std::make_unique<DemPlate>(TinyConfig());
+    p->Reset(core::DegToRad(90.0));
+    return p;
+  }();
+  return *plate;
+}
+
+TEST(LammpsEngine, EveryGrainFieldHasAPlaceInTheRunAndEachCoefficientReachesTheDeck) {
+  const auto& fields = GrainSpecFields();
+  const auto& use = LammpsGrainFieldUse();
+  ASSERT_EQ(use.size(), fields.size()) << "a grain field without a LAMMPS use (or a use without a field)";
+  const DemPlate& plate = TinyPlate();
+  LammpsTrialDeck d;
+  d.steps = 100;
+  const std::string dir = TempDir("lammps_deck");
+  WriteLammpsTrial(plate.config(), plate.world(), d, dir);
+  const std::string base = Slurp(dir + "/trial.in");
+  for (std::size_t i = 0; i < fields.size(); ++i) {
+    EXPECT_STREQ(use[i].first, fields[i].key);
+    // Radius, spread and density reach LAMMPS through the prepared grains (the bed's cache key holds them); every
+    // law coefficient must change the deck.
+    if (std::string(use[i].second).rfind("data file", 0) == 0) continue;
+    DemPlateConfig changed = plate.config();
+    const double v = fields[i].get(changed.bed.grain);
+    fields[i].set(changed.bed.grain, v > 0.0 ? 0.9 * v : 0.1);
+    WriteLammpsTrial(changed, plate.world(), d, dir);
+    EXPECT_NE(Slurp(dir + "/trial.in"), base) << fields[i].key << " does not reach the LAMMPS deck";
+  }
+  // The data file: every grain and the plate's proxy, with the velocities the rested world has.
+  const std::string data = Slurp(dir + "/bed.data");
+  EXPECT_NE(data.find(std::to_string(plate.world().particles().size() + 1) + " atoms"), std::string::npos);
+  EXPECT_NE(data.find("Velocities"), std::string::npos);
+  std::system(("rm -rf '" + dir + "'").c_str());
+}
+
+TEST(LammpsEngine, CommandFillsTheRanksIntoTheLauncher) {
+  LammpsOptions o;
+  o.ranks = 3;
+  o.mpirun = "srun -n {ranks} --exclusive";
+  EXPECT_EQ(LammpsCommand(o, "trial.in", "log.lammps"),
+            "srun -n 3 --exclusive lmp -nocite -in 'trial.in' -log 'log.lammps'");
+  o.ranks = 0;
+  EXPECT_THROW(LammpsCommand(o, "trial.in", "log"), core::InvalidArgument);
+}
+
+// What the comparison allows: the same bed, laws and drive, but LAMMPS starts without the tangential springs the
+// rested contacts hold, sums forces in another order (and across ranks), and its wall is of infinite mass; on ~800
+// grains of 5 mm those differences grow over a trial.
+constexpr double kDepthTolerance = 0.10;  // relative: depth at the drive's end, peak speed, added mass
+constexpr double kMuTolerance = 0.06;     // absolute, steady mu_eff
+
+TEST(LammpsEngine, ATinySweepOnOneAndTwoRanksAgreesWithTheBuiltInEngine) {
+  ASSERT_EQ(std::system("command -v lmp >/dev/null && command -v mpirun >/dev/null"), 0)
+      << "lmp or mpirun not found: scripts/setup installs Debian's lammps and openmpi-bin";
+  SweepOptions o;
+  o.angles_deg = {90.0, 45.0};
+  o.f_max_N = 60.0;
+  o.t_end_s = 0.03;
+  o.post_drive_s = 0.005;
+  const DemPlateConfig config = TinyConfig();
+  const std::vector<SweepTrial> ours = RunSweep(config, o);
+  for (int ranks : {1, 2}) {
+    LammpsOptions l;
+    l.ranks = ranks;
+    l.work_dir = TempDir("lammps_sweep_" + std::to_string(ranks));
+    const std::vector<SweepTrial> theirs = RunLammpsSweep(config, o, l);
+    ASSERT_EQ(theirs.size(), ours.size());
+    for (std::size_t k = 0; k < ours.size(); ++k) {
+      const SweepTrial &a = ours[k], &b = theirs[k];
+      std::printf(
+          "[ measure  ] %g deg, %d rank(s): depth %.3f / %.3f mm, peak speed %.4f / %.4f m/s, mu_eff %.4f / %.4f, "
+          "added mass %.4f / %.4f kg (built-in / LAMMPS)\n",
+          a.angle_deg, ranks, 1e3 * a.final_depth_m, 1e3 * b.final_depth_m, a.peak_speed_mps, b.peak_speed_mps,
+          a.mu_eff_steady, b.mu_eff_steady, a.added_mass_kg, b.added_mass_kg);
+      EXPECT_EQ(b.angle_deg, a.angle_deg);
+      EXPECT_NEAR(b.final_depth_m, a.final_depth_m, kDepthTolerance * a.final_depth_m);
+      EXPECT_NEAR(b.peak_speed_mps, a.peak_speed_mps, kDepthTolerance * a.peak_speed_mps);
+      EXPECT_NEAR(b.mu_eff_steady, a.mu_eff_steady, kMuTolerance);
+      EXPECT_EQ(b.slices.size(), a.slices.size());
+      EXPECT_NEAR(b.added_mass_kg, a.added_mass_kg, kDepthTolerance * a.added_mass_kg);
+    }
+    // The same outputs as the built-in engine's.
+    const std::string out = TempDir("lammps_out_" + std::to_string(ranks));
+    WriteSweep(theirs, out, "test (LAMMPS)");
+    const std::string table = Slurp(out + "/sweep.csv");
+    EXPECT_EQ(std::count(table.begin(), table.end(), '\n'), 3);
+    EXPECT_NE(Slurp(out + "/friction_table.yaml").find("mu: ["), std::string::npos);
+    EXPECT_NE(Slurp(out + "/trial_45.csv").find("t,F_drive,s_axis,v_axis"), std::string::npos);
+    EXPECT_NE(Slurp(out + "/field_45_t15ms.csv").find("x,z,radius,v_norm"), std::string::npos);
+    std::system(("rm -rf '" + out + "' '" + l.work_dir + "'").c_str());
+  }
+}
+
+}  // namespace
+}  // namespace granular_hopper::dem
