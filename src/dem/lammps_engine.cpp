@@ -1,6 +1,7 @@
 #include "granular_hopper/dem/lammps_engine.h"
 
 #include <sys/stat.h>
+#include <sys/wait.h>
 
 #include <algorithm>
 #include <chrono>
@@ -402,6 +403,14 @@ std::vector<SweepTrial> RunLammpsSweep(const DemPlateConfig& base, const SweepOp
   if (lammps.work_dir.empty()) throw core::InvalidArgument("the LAMMPS engine needs a work directory");
   core::RequireIn("samples between added-mass dumps", lammps.added_mass_every_samples, core::Interval::Closed(1, 1e6),
                   "");
+  // Before the (long) preparation: the launcher and the binary must exist.
+  for (const std::string& program : {lammps.mpirun.substr(0, lammps.mpirun.find(' ')), lammps.lmp}) {
+    if (program.empty()) continue;
+    if (std::system(("command -v '" + program + "' >/dev/null 2>&1").c_str()) != 0) {
+      throw core::InvalidArgument("the LAMMPS engine needs '" + program +
+                                  "', which is not found (Debian: apt install lammps openmpi-bin, or scripts/setup)");
+    }
+  }
   ::mkdir(lammps.work_dir.c_str(), 0755);
   DemPlate plate(base, bed_progress);
   const double room = 0.5 * (base.bed.box_size_m.x() - base.plate_size_m.x());
@@ -442,7 +451,8 @@ std::vector<SweepTrial> RunLammpsSweep(const DemPlateConfig& base, const SweepOp
                  std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count());
       }
     }
-    const int rc = ::pclose(pipe);
+    const int status = ::pclose(pipe);
+    const int rc = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + (WIFSIGNALED(status) ? WTERMSIG(status) : 0);
     if (core::StopRequested())
       throw core::Interrupted("LAMMPS sweep at " + core::FormatShort(angle) + " deg interrupted");
     if (rc != 0) {

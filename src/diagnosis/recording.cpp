@@ -300,7 +300,9 @@ std::vector<AlignedTrial> AlignHops(const HopRecording& r, double dt_s, std::siz
       if ((*s)->t_s.back() < end) end = (*s)->t_s.back(), ends = (*s)->topic;
     }
     // Without a body pose, the body's path from the IMU: it places the take-off and the touch-down.
-    const Stream path = body ? *body : DeadReckonBody(*imu, t0, r.source, kStandingS);
+    std::optional<Stream> reckoned;
+    if (!body) reckoned = DeadReckonBody(*imu, t0, r.source, kStandingS);
+    const Stream& path = body ? *body : *reckoned;
     const double last = end;
     end = std::min(end, Touchdown(path, foot ? &*foot : nullptr, t0, end));
     if (!(end > t0))

@@ -51,6 +51,11 @@ class DemSweepLammps(unittest.TestCase):
         p = sweep("--config", config, "--out", out, "--engine", "lammps", "--ranks", "0")
         self.assertEqual(p.returncode, 2, p.stdout)
         self.assertIn("--ranks 0", p.stdout)
+        # A missing LAMMPS binary is named before the bed is prepared.
+        p = sweep("--config", config, "--out", out, "--engine", "lammps", "--lmp", "/nonexistent/lmp")
+        self.assertEqual(p.returncode, 1, p.stdout)
+        self.assertIn("'/nonexistent/lmp', which is not found", p.stdout)
+        self.assertNotIn("preparing the bed", p.stdout)
 
 
 if __name__ == "__main__":
