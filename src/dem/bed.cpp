@@ -3,11 +3,15 @@
 #include <sys/stat.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <fstream>
+#include <functional>
 #include <limits>
 #include <numeric>
+#include <optional>
 #include <random>
 #include <sstream>
 #include <unordered_map>
@@ -422,16 +426,19 @@ BedStats MeasureBed(const Particles& p, const Container& box) {
 
 namespace {
 
-// Runs until the kinetic energy per grain falls below the threshold (checked every chunk) or max_time passes.
+// Runs until the kinetic energy per grain falls below the threshold (checked every chunk) or max_time passes,
+// starting `done` steps into the phase (a resumed checkpoint). After each chunk that does not end the phase,
+// at_chunk(done) may write a checkpoint: the loop continues from there exactly as it would have.
 void RunUntilRest(DemWorld& w, double max_time_s, double min_time_s, double ke_per_grain, const std::string& phase,
-                  const BedProgress& progress) {
+                  const BedProgress& progress, std::int64_t done = 0,
+                  const std::function<void(std::int64_t)>& at_chunk = nullptr) {
   const std::int64_t total = std::max<std::int64_t>(1, std::llround(max_time_s / w.settings().dt_s));
   const std::int64_t min_steps = std::llround(min_time_s / w.settings().dt_s);
   const std::int64_t chunk = std::max<std::int64_t>(100, total / 100);
   const double n = static_cast<double>(w.particles().size());
   // A stop request is seen within ~10^6 particle-steps (a tenth of a second at the measured rate), whatever the size.
   const std::int64_t poll = std::max<std::int64_t>(1, static_cast<std::int64_t>(1e6 / std::max(n, 1.0)));
-  for (std::int64_t done = 0; done < total;) {
+  while (done < total) {
     const std::int64_t steps = std::min(chunk, total - done);
     for (std::int64_t k = 0; k < steps; k += poll) {
       if (core::StopRequested()) throw core::Interrupted("bed preparation (" + phase + ") interrupted");
@@ -441,48 +448,136 @@ void RunUntilRest(DemWorld& w, double max_time_s, double min_time_s, double ke_p
     const double ke = w.KineticEnergy() / n;
     if (progress) progress(phase, static_cast<double>(done) / static_cast<double>(total), ke);
     if (done >= min_steps && ke < ke_per_grain) break;
+    if (at_chunk && done < total) at_chunk(done);
+  }
+}
+
+constexpr char kCheckpointMagic[8] = {'G', 'H', 'B', 'E', 'D', 'C', 'K', '1'};
+
+struct BedCheckpoint {
+  int phase = 0;          // 0 settle, 1..stages stiffening, stages + 1 relax
+  std::int64_t done = 0;  // steps into it
+};
+
+void WriteBedCheckpoint(const std::string& path, const std::string& key, const BedCheckpoint& at, const DemWorld& w) {
+  const std::string tmp = path + ".tmp";
+  {
+    std::ofstream out(tmp, std::ios::binary);
+    if (!out) throw std::runtime_error("cannot write checkpoint '" + tmp + "'");
+    const std::uint64_t key_size = key.size();
+    out.write(kCheckpointMagic, sizeof(kCheckpointMagic));
+    out.write(reinterpret_cast<const char*>(&key_size), sizeof(key_size));
+    out.write(key.data(), static_cast<std::streamsize>(key.size()));
+    out.write(reinterpret_cast<const char*>(&at.phase), sizeof(at.phase));
+    out.write(reinterpret_cast<const char*>(&at.done), sizeof(at.done));
+    w.Save(out);
+    out.flush();
+    if (!out) throw std::runtime_error("cannot write checkpoint '" + tmp + "'");
+  }
+  // Atomic: a run killed while writing leaves the previous checkpoint whole.
+  if (std::rename(tmp.c_str(), path.c_str()) != 0) throw std::runtime_error("cannot move checkpoint to '" + path + "'");
+}
+
+std::optional<DemWorld> ReadBedCheckpoint(const std::string& path, const std::string& key, BedCheckpoint* at) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return std::nullopt;
+  char magic[sizeof(kCheckpointMagic)];
+  std::uint64_t key_size = 0;
+  in.read(magic, sizeof(magic));
+  in.read(reinterpret_cast<char*>(&key_size), sizeof(key_size));
+  if (!in || std::memcmp(magic, kCheckpointMagic, sizeof(magic)) != 0 || key_size > 100000)
+    throw std::runtime_error("'" + path + "' is not a granular_hopper bed checkpoint");
+  std::string written(key_size, '\0');
+  in.read(written.data(), static_cast<std::streamsize>(key_size));
+  if (written != key) {
+    throw InvalidArgument("checkpoint '" + path + "' is of another bed (" + written + "), not of this one (" + key +
+                          "): delete it, or resume with the config that wrote it");
+  }
+  in.read(reinterpret_cast<char*>(&at->phase), sizeof(at->phase));
+  in.read(reinterpret_cast<char*>(&at->done), sizeof(at->done));
+  if (!in) throw std::runtime_error("checkpoint '" + path + "' is truncated");
+  try {
+    return DemWorld::Load(in);
+  } catch (const std::runtime_error& e) {
+    throw std::runtime_error("checkpoint '" + path + "': " + e.what());
   }
 }
 
 }  // namespace
 
-Particles PrepareBed(const BedSpec& spec, const BedProgress& progress, BedStats* stats) {
+Particles PrepareBed(const BedSpec& spec, const BedProgress& progress, BedStats* stats, const Checkpointing& ckpt) {
   const BedEstimate estimate = RequireBedFits(spec);
   if (progress) progress("estimate: " + estimate.Describe(spec.count), 0.0, 0.0);
+  RequireIn("checkpoint interval", ckpt.every_s, Interval::NonNegative(), "s");
   const GrainSpec& g = spec.grain;
   const Container box = BedContainer(spec);
   const double r_min = g.radius_m * (1.0 - g.radius_spread);
   auto dt_for = [&](double E) {
     return spec.time_step_fraction * RayleighTimeStep(r_min, g.density_kg_m3, HertzNormal(E, g.poisson_ratio));
   };
-  DemSettings settings;
-  settings.dt_s = dt_for(spec.packing_youngs_modulus_Pa);
-  settings.threads = spec.threads;
-  settings.viscous_drag = spec.packing_drag_per_s;
-  settings.gravity = Vec3(0.0, 0.0, -spec.gravity_mps2);
   GrainSpec packing = g;  // settling grains: packing sliding and rolling friction
   packing.friction = spec.packing_friction;
-  DemWorld w(RandomCloud(spec), box,
-             GrainGrainModel(packing, spec.packing_youngs_modulus_Pa, spec.packing_rolling_friction),
-             GrainWallModel(packing, spec.packing_youngs_modulus_Pa, spec.packing_rolling_friction), settings);
+  const std::string key = spec.CacheKey();
+  BedCheckpoint at;
+  std::optional<DemWorld> resumed;
+  if (ckpt.resume && !ckpt.path.empty()) resumed = ReadBedCheckpoint(ckpt.path, key, &at);
+  if (resumed && progress) progress("resumed from '" + ckpt.path + "'", 0.0, 0.0);
+  const bool resuming = resumed.has_value();
+  DemWorld w = resuming ? std::move(*resumed) : [&] {
+    DemSettings settings;
+    settings.dt_s = dt_for(spec.packing_youngs_modulus_Pa);
+    settings.threads = spec.threads;
+    settings.viscous_drag = spec.packing_drag_per_s;
+    settings.gravity = Vec3(0.0, 0.0, -spec.gravity_mps2);
+    return DemWorld(RandomCloud(spec), box,
+                    GrainGrainModel(packing, spec.packing_youngs_modulus_Pa, spec.packing_rolling_friction),
+                    GrainWallModel(packing, spec.packing_youngs_modulus_Pa, spec.packing_rolling_friction), settings);
+  }();
+  auto last_write = std::chrono::steady_clock::now();
+  // At most every ckpt.every_s of wall time, between chunks.
+  auto checkpoint_in = [&](int phase) {
+    return [&, phase](std::int64_t done) {
+      if (ckpt.path.empty()) return;
+      const auto now = std::chrono::steady_clock::now();
+      if (std::chrono::duration<double>(now - last_write).count() < ckpt.every_s) return;
+      WriteBedCheckpoint(ckpt.path, key, {phase, done}, w);
+      last_write = std::chrono::steady_clock::now();
+    };
+  };
+  // The phase a checkpoint was written in starts `done` steps in, with its laws and step already in the world.
+  auto start = [&](int phase) { return resuming && phase == at.phase ? at.done : std::int64_t{0}; };
+  auto skip = [&](int phase) { return resuming && phase < at.phase; };
+  auto enter = [&](int phase) { return !(resuming && phase == at.phase); };
 
   // 1. Pour and settle soft, with high rolling resistance (the grains must at least have time to fall).
   const double fall_time = std::sqrt(2.0 * spec.box_size_m.z() / spec.gravity_mps2);
-  RunUntilRest(w, std::max(spec.settle_time_s, fall_time), fall_time, spec.rest_kinetic_energy_J, "settle", progress);
+  if (!skip(0)) {
+    RunUntilRest(w, std::max(spec.settle_time_s, fall_time), fall_time, spec.rest_kinetic_energy_J, "settle", progress,
+                 start(0), checkpoint_in(0));
+  }
   // 2. Stiffen to the production modulus in geometric stages.
   const double E0 = spec.packing_youngs_modulus_Pa, E1 = g.youngs_modulus_Pa;
   for (int s = 1; s <= spec.stiffening_stages; ++s) {
-    const double E = E0 * std::pow(E1 / E0, static_cast<double>(s) / spec.stiffening_stages);
-    w.SetGrainGrainModel(GrainGrainModel(packing, E, spec.packing_rolling_friction));
-    w.SetGrainWallModel(GrainWallModel(packing, E, spec.packing_rolling_friction));
-    w.SetTimeStep(dt_for(E));
-    RunUntilRest(w, spec.stage_time_s, spec.stage_time_s, 0.0, "stiffen " + std::to_string(s), progress);
+    if (skip(s)) continue;
+    if (enter(s)) {
+      const double E = E0 * std::pow(E1 / E0, static_cast<double>(s) / spec.stiffening_stages);
+      w.SetGrainGrainModel(GrainGrainModel(packing, E, spec.packing_rolling_friction));
+      w.SetGrainWallModel(GrainWallModel(packing, E, spec.packing_rolling_friction));
+      w.SetTimeStep(dt_for(E));
+    }
+    RunUntilRest(w, spec.stage_time_s, spec.stage_time_s, 0.0, "stiffen " + std::to_string(s), progress, start(s),
+                 checkpoint_in(s));
   }
   // 3. Back to the production rolling resistance (the paper resets it before the intrusion), and relax.
-  w.SetGrainGrainModel(GrainGrainModel(g, E1, g.rolling_friction));
-  w.SetGrainWallModel(GrainWallModel(g, E1, g.rolling_friction));
-  w.SetTimeStep(dt_for(E1));
-  RunUntilRest(w, spec.final_relax_time_s, 0.0, spec.rest_kinetic_energy_J, "relax", progress);
+  const int relax = spec.stiffening_stages + 1;
+  if (enter(relax)) {
+    w.SetGrainGrainModel(GrainGrainModel(g, E1, g.rolling_friction));
+    w.SetGrainWallModel(GrainWallModel(g, E1, g.rolling_friction));
+    w.SetTimeStep(dt_for(E1));
+  }
+  RunUntilRest(w, spec.final_relax_time_s, 0.0, spec.rest_kinetic_energy_J, "relax", progress, start(relax),
+               checkpoint_in(relax));
+  if (!ckpt.path.empty()) std::remove(ckpt.path.c_str());
 
   Particles out = w.particles();
   std::fill(out.v.begin(), out.v.end(), Vec3::Zero());
@@ -586,9 +681,9 @@ Particles LoadParticles(const std::string& path) {
 }
 
 Particles PrepareBedCached(const BedSpec& spec, const std::string& cache_dir, const BedProgress& progress,
-                           BedStats* stats, bool* from_cache) {
+                           BedStats* stats, bool* from_cache, const Checkpointing& checkpoint) {
   if (from_cache) *from_cache = false;
-  if (cache_dir.empty()) return PrepareBed(spec, progress, stats);
+  if (cache_dir.empty()) return PrepareBed(spec, progress, stats, checkpoint);
   const std::string key = spec.CacheKey();
   char name[64];
   std::snprintf(name, sizeof(name), "/bed_%016llx.bin", static_cast<unsigned long long>(Fnv1a(key)));
@@ -600,7 +695,7 @@ Particles PrepareBedCached(const BedSpec& spec, const std::string& cache_dir, co
     if (from_cache) *from_cache = true;
     return p;
   }
-  Particles p = PrepareBed(spec, progress, stats);
+  Particles p = PrepareBed(spec, progress, stats, checkpoint);
   // mkdir -p, one level at a time.
   for (std::size_t pos = 1; pos != std::string::npos;) {
     pos = cache_dir.find('/', pos + 1);

@@ -47,7 +47,7 @@ double DemPlateConfig::TimeStep() const {
 
 Particles PrepareSortedBed(const DemPlateConfig& config, const DemProgress& progress, BedStats* stats,
                            bool* from_cache) {
-  Particles bed = PrepareBedCached(config.bed, config.cache_dir, progress, stats, from_cache);
+  Particles bed = PrepareBedCached(config.bed, config.cache_dir, progress, stats, from_cache, config.checkpoint);
   // Cells of one neighbour-list cell (two diameters): neighbours end up within a few cache lines.
   double max_r = 0.0;
   for (double r : bed.radius) max_r = std::max(max_r, r);

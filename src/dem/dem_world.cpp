@@ -232,15 +232,19 @@ DemWorld::DemWorld(Particles particles, Container container, ContactModel grain_
                             " m is outside the container " + Vec(container_.lo) + " to " + Vec(container_.hi) + " m");
     }
   }
+  AllocateScratch();
+  force_.assign(p_.size(), Vec3::Zero());
+  torque_.assign(p_.size(), Vec3::Zero());
+  BuildNeighbors();
+  ComputeForces();
+}
+
+void DemWorld::AllocateScratch() {
   const int nt = settings_.threads;
   acc_.assign(nt, std::vector<Accum>(p_.size()));
   pos_r_.resize(p_.size());
   motion_.resize(p_.size());
   plate_loads_thread_.assign(nt, PlateLoads{});
-  force_.assign(p_.size(), Vec3::Zero());
-  torque_.assign(p_.size(), Vec3::Zero());
-  BuildNeighbors();
-  ComputeForces();
 }
 
 void DemWorld::SetExternalForce(std::size_t i, const Vec3& force_N) {

@@ -5,6 +5,7 @@
 //   rosrun granular_hopper dem_sweep --config CONFIG.yaml --out DIR [--angles 90,60,30] [--fmax 500]
 //                                    [--tend 0.1] [--threads N] [--no-plots]
 //                                    [--engine builtin|lammps] [--ranks N] [--mpirun CMD] [--lmp PATH]
+//                                    [--resume] [--checkpoint-every S]
 #include <sys/stat.h>
 
 #include <chrono>
@@ -17,6 +18,7 @@
 #include <ros/package.h>
 
 #include "granular_hopper/core/errors.h"
+#include "granular_hopper/core/plate_trial.h"
 #include "granular_hopper/core/stop.h"
 #include "granular_hopper/core/yaml_reader.h"
 #include "granular_hopper/dem/lammps_engine.h"
@@ -33,13 +35,16 @@ int Usage(const char* why) {
       stderr,
       "usage: dem_sweep --config CONFIG.yaml --out DIR [--angles 90,60,30] [--fmax 500] [--tend 0.1]\n"
       "                 [--threads N] [--no-plots] [--engine builtin|lammps] [--ranks N] [--mpirun CMD]\n"
-      "                 [--lmp PATH]\n"
+      "                 [--lmp PATH] [--resume] [--checkpoint-every S]\n"
       "  --engine lammps  each angle's intrusion in LAMMPS over MPI (the bed prepared or cached and the plate\n"
       "                   rested here); its decks, logs and dumps go to OUT/lammps\n"
       "  --ranks N        MPI ranks for LAMMPS (default 1)\n"
       "  --mpirun CMD     launcher before the LAMMPS binary, {ranks} replaced (default\n"
       "                   'mpirun --allow-run-as-root --oversubscribe -np {ranks}'; 'srun -n {ranks}' on Slurm)\n"
-      "  --lmp PATH       the LAMMPS binary (default lmp, Debian's lammps package)\n");
+      "  --lmp PATH       the LAMMPS binary (default lmp, Debian's lammps package)\n"
+      "  --checkpoint-every S  the bed's preparation saves its state to OUT/bed.ckpt at most every S s of wall\n"
+      "                   time (default 600; 0: after every chunk)\n"
+      "  --resume         continue the preparation from OUT/bed.ckpt (bit-identical to a run never stopped)\n");
   return 2;
 }
 
@@ -56,6 +61,8 @@ int main(int argc, char** argv) {
   bool plots = true;
   std::string engine = "builtin";
   dem::LammpsOptions lammps;
+  bool resume = false;
+  double checkpoint_every_s = 600.0;
   try {
     for (int i = 1; i < argc; ++i) {
       const std::string a = argv[i];
@@ -81,6 +88,10 @@ int main(int argc, char** argv) {
         lammps.mpirun = value();
       else if (a == "--lmp")
         lammps.lmp = value();
+      else if (a == "--resume")
+        resume = true;
+      else if (a == "--checkpoint-every")
+        checkpoint_every_s = tools::ParseNumber(a, value());
       else if (a == "--angles") {
         options.angles_deg.clear();
         std::stringstream ss(value());
@@ -107,7 +118,16 @@ int main(int argc, char** argv) {
     if (::stat(out_dir.c_str(), &st) != 0 || !S_ISDIR(st.st_mode))
       throw std::runtime_error("cannot create '" + out_dir + "'");
 
-    const dem::DemPlateConfig config = MakeDemPlateConfig(sc);
+    dem::DemPlateConfig config = MakeDemPlateConfig(sc);
+    config.checkpoint = {out_dir + "/bed.ckpt", checkpoint_every_s, resume};
+    if (resume && ::stat(config.checkpoint.path.c_str(), &st) != 0)
+      std::printf(
+          "dem_sweep: --resume: no checkpoint at %s, the bed is prepared from the start (or read from the "
+          "cache)\n",
+          config.checkpoint.path.c_str());
+    if (!resume && ::stat(config.checkpoint.path.c_str(), &st) == 0)
+      std::printf("dem_sweep: %s holds a stopped preparation; it is started afresh (--resume continues it)\n",
+                  config.checkpoint.path.c_str());
     const bool on_lammps = engine == "lammps";
     lammps.work_dir = out_dir + "/lammps";
     const std::string where = on_lammps ? "LAMMPS on " + std::to_string(lammps.ranks) + " MPI rank(s)"
@@ -118,24 +138,36 @@ int main(int argc, char** argv) {
     std::printf(" deg\n");
     std::fflush(stdout);
     double last = -10.0, last_angle = -1.0;
-    const dem::SweepProgress trial_progress = [&last, &last_angle](double angle, double fraction, double wall_s) {
+    // The rate counts from the trial's start, the plate's rest on the bed included.
+    const double grains = static_cast<double>(config.bed.count);
+    const dem::SweepProgress trial_progress = [&](double angle, double fraction, double wall_s) {
       if (angle != last_angle) last = -10.0, last_angle = angle;  // a new trial's clock starts at 0
       if (wall_s - last < 5.0 && fraction < 1.0) return;
       last = wall_s;
-      std::printf("  %4g deg: %3.0f%%  %.0f s, ETA %.0f s\n", angle, 100.0 * fraction, wall_s,
+      const double steps =
+          core::TrialSteps(core::KickoffProfile::HalfSine(options.f_max_N, options.t_end_s, core::DegToRad(angle)),
+                           options.post_drive_s, config.TimeStep(), options.max_steps);
+      std::printf("  %4g deg: %3.0f%%  %.0f s, %.3g particle-steps/s, ETA %.0f s\n", angle, 100.0 * fraction, wall_s,
+                  fraction * steps * grains / std::max(wall_s, 1e-9),
                   wall_s * (1.0 - fraction) / std::max(fraction, 1e-9));
       std::fflush(stdout);
     };
     const dem::DemProgress prepare_progress = [](const std::string& phase, double fraction, double ke) {
-      // One line per phase start and then every 10 s of wall time.
-      static std::string shown_phase;
-      static auto shown_at = std::chrono::steady_clock::now();
+      // One line per phase start and then every 10 s of wall time; a phase's ETA is to its time limit (it ends
+      // sooner once the grains are at rest).
+      static std::string shown_phase, phase_now;
+      static auto shown_at = std::chrono::steady_clock::now(), phase_start = shown_at;
       const auto now = std::chrono::steady_clock::now();
+      if (phase != phase_now) phase_now = phase, phase_start = now;
       if (phase == shown_phase && std::chrono::duration<double>(now - shown_at).count() < 10.0) return;
       shown_phase = phase;
       shown_at = now;
-      std::printf("  preparing the bed: %s %.0f%% (kinetic energy %.3g J per grain)\n", phase.c_str(), 100.0 * fraction,
+      const double in_phase = std::chrono::duration<double>(now - phase_start).count();
+      std::printf("  preparing the bed: %s %.0f%% (kinetic energy %.3g J per grain", phase.c_str(), 100.0 * fraction,
                   ke);
+      if (fraction > 0.0 && in_phase > 1.0)
+        std::printf(", %.0f s in this phase, ETA at most %.0f s", in_phase, in_phase * (1.0 - fraction) / fraction);
+      std::printf(")\n");
       std::fflush(stdout);
     };
     const auto sweep = on_lammps ? dem::RunLammpsSweep(config, options, lammps, trial_progress, prepare_progress)

@@ -12,6 +12,7 @@
 #include <thread>
 #include <tuple>
 
+#include "../test_util.h"
 #include "granular_hopper/core/errors.h"
 #include "granular_hopper/core/kickoff_profile.h"
 #include "granular_hopper/core/plate_trial.h"
@@ -82,6 +83,68 @@ TEST(DemBed, ABedTooBigForTheBoxOrTheMachineIsRefusedBeforeAnythingIsAllocated) 
     if (first.empty()) first = phase;
   });
   EXPECT_EQ(first.rfind("estimate: 300 grains: about", 0), 0u) << first;
+}
+
+bool SameGrains(const Particles& a, const Particles& b) {
+  if (a.size() != b.size()) return false;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    if (a.x[i] != b.x[i] || a.v[i] != b.v[i] || a.w[i] != b.w[i] || a.radius[i] != b.radius[i]) return false;
+  }
+  return true;
+}
+
+TEST(DemBed, APreparationStoppedInAnyPhaseResumesFromItsCheckpointBitIdentically) {
+  core::ClearStopRequest();
+  BedSpec s = SmallBed();
+  s.rest_kinetic_energy_J = 1e-30;  // every phase runs to its time limit: a relaxation long enough to stop in
+  const Particles whole = PrepareBed(s);
+  const std::string path = "/tmp/granular_hopper_bed_" + std::to_string(::getpid()) + ".ckpt";
+  // Stopped a few chunks into the settling, into a stiffening stage and into the relaxation, each resumed.
+  for (const std::string stop_in : {"settle", "stiffen 3", "relax"}) {
+    Checkpointing ckpt{path, 0.0, false};  // a checkpoint after every chunk
+    int chunks = 0;
+    try {
+      PrepareBed(
+          s,
+          [&](const std::string& phase, double, double) {
+            if (phase == stop_in && ++chunks == 3) core::RequestStop();
+          },
+          nullptr, ckpt);
+      ADD_FAILURE() << "the preparation was not stopped in " << stop_in;
+    } catch (const core::Interrupted&) {
+    }
+    core::ClearStopRequest();
+    ASSERT_EQ(::access(path.c_str(), F_OK), 0) << "no checkpoint after stopping in " << stop_in;
+    std::vector<std::string> phases;
+    ckpt.resume = true;
+    const Particles resumed = PrepareBed(
+        s, [&](const std::string& phase, double, double) { phases.push_back(phase); }, nullptr, ckpt);
+    EXPECT_TRUE(SameGrains(resumed, whole)) << "stopped in " << stop_in;
+    ASSERT_FALSE(phases.size() < 2);
+    EXPECT_EQ(phases[1].rfind("resumed from", 0), 0u) << phases[1];
+    EXPECT_NE(::access(path.c_str(), F_OK), 0) << "the checkpoint outlived the preparation";
+  }
+  // A checkpoint of another bed is refused, naming both.
+  {
+    Checkpointing ckpt{path, 0.0, false};
+    try {
+      PrepareBed(
+          s,
+          [&](const std::string& phase, double, double) {
+            if (phase == "settle") core::RequestStop();
+          },
+          nullptr, ckpt);
+    } catch (const core::Interrupted&) {
+    }
+    core::ClearStopRequest();
+    BedSpec other = s;
+    other.seed = 7;
+    ckpt.resume = true;
+    const std::string e = gh_test::ErrorOf([&] { PrepareBed(other, nullptr, nullptr, ckpt); });
+    EXPECT_NE(e.find("is of another bed"), std::string::npos) << e;
+    EXPECT_NE(e.find("seed=7"), std::string::npos) << e;
+    std::remove(path.c_str());
+  }
 }
 
 TEST(DemBed, AStopRequestEndsThePreparationWithinASecond) {

@@ -106,14 +106,24 @@ BedEstimate RequireBedFits(const BedSpec& spec);
 /// phase is "estimate: " and BedEstimate::Describe.
 using BedProgress = std::function<void(const std::string& phase, double fraction, double ke_per_grain)>;
 
+/// Where a long preparation saves its whole state, how often, and whether it continues from what is there.
+struct Checkpointing {
+  std::string path;        // empty: no checkpoints
+  double every_s = 600.0;  // wall time between checkpoints, at most (written between chunks; 0: after every one)
+  bool resume = false;     // continue from path if it holds a checkpoint (of the same spec: else InvalidArgument)
+};
+
 /// Pours and settles a bed as described by spec. The result is at rest with the production modulus and
-/// rolling friction. Throws SimulationError if the bed does not settle.
-Particles PrepareBed(const BedSpec& spec, const BedProgress& progress = nullptr, BedStats* stats = nullptr);
+/// rolling friction. Throws SimulationError if the bed does not settle. With checkpoint.path set it writes its state
+/// there (atomically, at most every checkpoint.every_s of wall time) and removes it when done; with
+/// checkpoint.resume a run continues from that state bit-identically to one never interrupted.
+Particles PrepareBed(const BedSpec& spec, const BedProgress& progress = nullptr, BedStats* stats = nullptr,
+                     const Checkpointing& checkpoint = {});
 
 /// PrepareBed with a disk cache in cache_dir keyed by spec.CacheKey(): a second call with the same spec reads
 /// the file instead of preparing again. cache_dir empty: no cache.
 Particles PrepareBedCached(const BedSpec& spec, const std::string& cache_dir, const BedProgress& progress = nullptr,
-                           BedStats* stats = nullptr, bool* from_cache = nullptr);
+                           BedStats* stats = nullptr, bool* from_cache = nullptr, const Checkpointing& checkpoint = {});
 
 /// Reorders the grains along a Morton (Z-order) curve over cubic cells of cell_m, so that grains close in space are
 /// close in memory: the pair loop then reads its neighbours from cache. A settled bed has lost the order it was

@@ -9,6 +9,7 @@
 #include <array>
 #include <cstdint>
 #include <functional>
+#include <iosfwd>
 #include <optional>
 #include <string>
 #include <vector>
@@ -153,7 +154,17 @@ class DemWorld {
   /// Bytes held per particle by the state, the neighbour list with its histories and the force buffers.
   double BytesPerParticle() const;
 
+  /// The whole state: grains, laws, settings, plate, step count, the neighbour list with its contact histories and
+  /// the last forces, so that a world read back steps bit-identically to one that was never written (a checkpoint).
+  /// Only the build that wrote it reads it (each record carries its size).
+  void Save(std::ostream& out) const;
+  /// Throws std::runtime_error for a truncated stream or one written by another build.
+  static DemWorld Load(std::istream& in);
+
  private:
+  DemWorld(ContactModel grain_grain, ContactModel grain_wall);  // for Load: everything else is read
+  /// Sizes the per-thread and per-grain scratch (after construction or Load).
+  void AllocateScratch();
   void BuildNeighbors();
   struct Accum;
   /// One grain's state as the contact passes read it.
