@@ -1,11 +1,21 @@
-// Shared by the gtest files: the message of the exception a call throws ("" if none).
+// Shared by the gtest files: the message of the exception a call throws ("" if none), a file's text.
 #pragma once
 
 #include <cstdlib>
 #include <exception>
+#include <fstream>
+#include <sstream>
 #include <string>
 
 namespace gh_test {
+
+// The whole text of a file ("" if it cannot be read).
+inline std::string Slurp(const std::string& path) {
+  std::ifstream f(path);
+  std::stringstream ss;
+  ss << f.rdbuf();
+  return ss.str();
+}
 
 template <typename F>
 std::string ErrorOf(F&& f) {

@@ -22,14 +22,19 @@ void Put(std::ostream& out, const T& v) {
   out.write(reinterpret_cast<const char*>(&v), sizeof(T));
 }
 
+// One record of `size` bytes into dst, after checking the size written before it.
+void GetBytes(std::istream& in, void* dst, std::uint32_t size, const char* what) {
+  std::uint32_t written = 0;
+  in.read(reinterpret_cast<char*>(&written), sizeof(written));
+  if (!in || written != size)
+    throw std::runtime_error(std::string("DEM checkpoint: ") + what + " unreadable (truncated, or another build's)");
+  in.read(reinterpret_cast<char*>(dst), size);
+  if (!in) throw std::runtime_error(std::string("DEM checkpoint: ") + what + " truncated");
+}
+
 template <typename T>
 void Get(std::istream& in, T* v, const char* what) {
-  std::uint32_t size = 0;
-  in.read(reinterpret_cast<char*>(&size), sizeof(size));
-  if (!in || size != sizeof(T))
-    throw std::runtime_error(std::string("DEM checkpoint: ") + what + " unreadable (truncated, or another build's)");
-  in.read(reinterpret_cast<char*>(v), sizeof(T));
-  if (!in) throw std::runtime_error(std::string("DEM checkpoint: ") + what + " truncated");
+  GetBytes(in, v, sizeof(T), what);
 }
 
 template <typename T>
@@ -64,14 +69,8 @@ void PutOptional(std::ostream& out, const std::optional<T>& v) {
 template <typename T>
 T GetRaw(std::istream& in, const char* what) {
   alignas(T) unsigned char buf[sizeof(T)];
-  std::uint32_t size = 0;
-  in.read(reinterpret_cast<char*>(&size), sizeof(size));
-  if (!in || size != sizeof(T))
-    throw std::runtime_error(std::string("DEM checkpoint: ") + what + " unreadable (truncated, or another build's)");
-  in.read(reinterpret_cast<char*>(buf), sizeof(T));
-  if (!in) throw std::runtime_error(std::string("DEM checkpoint: ") + what + " truncated");
-  T out = *reinterpret_cast<const T*>(buf);
-  return out;
+  GetBytes(in, buf, sizeof(T), what);
+  return *reinterpret_cast<const T*>(buf);
 }
 
 template <typename T>

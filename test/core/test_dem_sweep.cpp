@@ -6,18 +6,12 @@
 #include <fstream>
 #include <sstream>
 
+#include "../test_util.h"
 #include "granular_hopper/dem/sweep.h"
 #include "granular_hopper/plate_scenario.h"
 
 namespace granular_hopper::dem {
 namespace {
-
-std::string Slurp(const std::string& path) {
-  std::ifstream f(path);
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return ss.str();
-}
 
 TEST(DemSweep, RunsEveryAngleAndWritesTheTableTheRomReads) {
   const PlateScenario sc =
@@ -44,7 +38,7 @@ TEST(DemSweep, RunsEveryAngleAndWritesTheTableTheRomReads) {
   const std::string dir = "/tmp/granular_hopper_sweep_" + std::to_string(::getpid());
   ASSERT_EQ(std::system(("mkdir -p " + dir).c_str()), 0);
   WriteSweep(trials, dir, "test");
-  const std::string table = Slurp(dir + "/sweep.csv");
+  const std::string table = gh_test::Slurp(dir + "/sweep.csv");
   EXPECT_EQ(table.substr(0, table.find('\n')),
             "angle_deg,final_depth_m,peak_speed_mps,mu_eff_steady,added_mass_kg,added_mass_thickness_m,"
             "added_mass_offset_m");
@@ -58,8 +52,8 @@ TEST(DemSweep, RunsEveryAngleAndWritesTheTableTheRomReads) {
   rom.terrain.friction.table_angle_deg = ft["angle_deg"].as<std::vector<double>>();
   rom.terrain.friction.table_mu = ft["mu"].as<std::vector<double>>();
   EXPECT_NO_THROW(ValidateScenario(rom));
-  EXPECT_NE(Slurp(dir + "/trial_45.csv").find("t,F_drive,s_axis,v_axis"), std::string::npos);
-  EXPECT_NE(Slurp(dir + "/field_45_t15ms.csv").find("x,z,radius,v_norm"), std::string::npos);
+  EXPECT_NE(gh_test::Slurp(dir + "/trial_45.csv").find("t,F_drive,s_axis,v_axis"), std::string::npos);
+  EXPECT_NE(gh_test::Slurp(dir + "/field_45_t15ms.csv").find("x,z,radius,v_norm"), std::string::npos);
   std::system(("rm -rf " + dir).c_str());
 }
 

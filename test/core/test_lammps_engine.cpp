@@ -12,18 +12,12 @@
 #include <memory>
 #include <sstream>
 
+#include "../test_util.h"
 #include "granular_hopper/dem/lammps_engine.h"
 #include "granular_hopper/plate_scenario.h"
 
 namespace granular_hopper::dem {
 namespace {
-
-std::string Slurp(const std::string& path) {
-  std::ifstream f(path);
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return ss.str();
-}
 
 DemPlateConfig TinyConfig() {
   return MakeDemPlateConfig(
@@ -55,7 +49,7 @@ TEST(LammpsEngine, EveryGrainFieldHasAPlaceInTheRunAndEachCoefficientReachesTheD
   d.steps = 100;
   const std::string dir = TempDir("lammps_deck");
   WriteLammpsTrial(plate.config(), plate.world(), d, dir);
-  const std::string base = Slurp(dir + "/trial.in");
+  const std::string base = gh_test::Slurp(dir + "/trial.in");
   for (std::size_t i = 0; i < fields.size(); ++i) {
     EXPECT_STREQ(use[i].first, fields[i].key);
     // Radius, spread and density reach LAMMPS through the prepared grains (the bed's cache key holds them); every
@@ -65,10 +59,10 @@ TEST(LammpsEngine, EveryGrainFieldHasAPlaceInTheRunAndEachCoefficientReachesTheD
     const double v = fields[i].get(changed.bed.grain);
     fields[i].set(changed.bed.grain, v > 0.0 ? 0.9 * v : 0.1);
     WriteLammpsTrial(changed, plate.world(), d, dir);
-    EXPECT_NE(Slurp(dir + "/trial.in"), base) << fields[i].key << " does not reach the LAMMPS deck";
+    EXPECT_NE(gh_test::Slurp(dir + "/trial.in"), base) << fields[i].key << " does not reach the LAMMPS deck";
   }
   // The data file: every grain and the plate's proxy, with the velocities the rested world has.
-  const std::string data = Slurp(dir + "/bed.data");
+  const std::string data = gh_test::Slurp(dir + "/bed.data");
   EXPECT_NE(data.find(std::to_string(plate.world().particles().size() + 1) + " atoms"), std::string::npos);
   EXPECT_NE(data.find("Velocities"), std::string::npos);
   std::system(("rm -rf '" + dir + "'").c_str());
@@ -123,11 +117,11 @@ TEST(LammpsEngine, ATinySweepOnOneAndTwoRanksAgreesWithTheBuiltInEngine) {
     // The same outputs as the built-in engine's.
     const std::string out = TempDir("lammps_out_" + std::to_string(ranks));
     WriteSweep(theirs, out, "test (LAMMPS)");
-    const std::string table = Slurp(out + "/sweep.csv");
+    const std::string table = gh_test::Slurp(out + "/sweep.csv");
     EXPECT_EQ(std::count(table.begin(), table.end(), '\n'), 3);
-    EXPECT_NE(Slurp(out + "/friction_table.yaml").find("mu: ["), std::string::npos);
-    EXPECT_NE(Slurp(out + "/trial_45.csv").find("t,F_drive,s_axis,v_axis"), std::string::npos);
-    EXPECT_NE(Slurp(out + "/field_45_t15ms.csv").find("x,z,radius,v_norm"), std::string::npos);
+    EXPECT_NE(gh_test::Slurp(out + "/friction_table.yaml").find("mu: ["), std::string::npos);
+    EXPECT_NE(gh_test::Slurp(out + "/trial_45.csv").find("t,F_drive,s_axis,v_axis"), std::string::npos);
+    EXPECT_NE(gh_test::Slurp(out + "/field_45_t15ms.csv").find("x,z,radius,v_norm"), std::string::npos);
     std::system(("rm -rf '" + out + "' '" + l.work_dir + "'").c_str());
   }
 }
