@@ -523,6 +523,9 @@ Particles PrepareBed(const BedSpec& spec, const BedProgress& progress, BedStats*
   if (ckpt.resume && !ckpt.path.empty()) resumed = ReadBedCheckpoint(ckpt.path, key, &at);
   if (resumed && progress) progress("resumed from '" + ckpt.path + "'", 0.0, 0.0);
   const bool resuming = resumed.has_value();
+  if (resuming && (at.phase < 0 || at.phase > spec.stiffening_stages + 1 || at.done < 0))
+    throw std::runtime_error("checkpoint '" + ckpt.path + "' is corrupt: phase " + std::to_string(at.phase) +
+                             ", step " + std::to_string(at.done));
   DemWorld w = resuming ? std::move(*resumed) : [&] {
     DemSettings settings;
     settings.dt_s = dt_for(spec.packing_youngs_modulus_Pa);
