@@ -102,7 +102,9 @@ void WriteLammpsTrial(const DemPlateConfig& c, const DemWorld& world, const Lamm
   {
     std::ofstream f = OpenOut(dir + "/" + kData);
     f << "granular_hopper rested bed for LAMMPS (grains type 1, the plate's proxy type 2)\n\n"
-      << p.size() + 1 << " atoms\n2 atom types\n\n"
+      << p.size() + 1
+      << " atoms\n2 atom types\n\n"
+      // LAMMPS' domain: 10 mm [m] beyond the container's walls, and tall enough for the plate above the bed.
       << -0.01 << " " << box.x() + 0.01 << " xlo xhi\n"
       << -0.01 << " " << box.y() + 0.01 << " ylo yhi\n"
       << -0.01 << " " << std::max(2.0 * box.z(), pl.center.z() + 0.05) << " zlo zhi\n\nAtoms # sphere\n\n";
@@ -130,7 +132,9 @@ void WriteLammpsTrial(const DemPlateConfig& c, const DemWorld& world, const Lamm
     << "units si\natom_style sphere\natom_modify map array\nboundary f f f\nnewton on\ncomm_modify vel yes\n"
     // Split along x only: the bed fills the bottom of a tall box.
     << "processors * 1 1\n"
-    << "read_data " << kData << "\n"
+    << "read_data " << kData
+    << "\n"
+    // The skin DemWorld picks: 0.3 x the largest radius [m].
     << "neighbor " << 0.3 * g.radius_m * (1.0 + g.radius_spread) << " bin\n"
     << "neigh_modify delay 0 every 1 check yes exclude type 1 2 exclude type 2 2\n"
     << "pair_style granular\n"
@@ -324,6 +328,9 @@ SweepTrial ReadLammpsTrial(const DemPlate& plate, const LammpsTrialDeck& d, cons
   constexpr std::size_t kColumns = 9 + 3 * kNumFaces;
   const std::vector<std::vector<double>> rows = ReadSamples(dir + "/" + kSamples, kColumns);
   if (rows.empty()) throw std::runtime_error("LAMMPS wrote no samples in '" + dir + "/" + kSamples + "'");
+  AddedMassRegion unknown;  // between the added-mass dumps
+  unknown.mass_kg = unknown.thickness_m = unknown.offset_m = unknown.mean_v_norm =
+      std::numeric_limits<double>::quiet_NaN();
   for (const std::vector<double>& r : rows) {
     core::PlateState s;
     s.t_s = r[0];
@@ -343,9 +350,6 @@ SweepTrial ReadLammpsTrial(const DemPlate& plate, const LammpsTrialDeck& d, cons
     s.n_bottom_N = std::max(0.0, s.faces[0].normal_W.z());
     s.f_friction_N = s.faces[0].tangential_W.norm();
     tracker.Update(s);
-    AddedMassRegion unknown;
-    unknown.mass_kg = unknown.thickness_m = unknown.offset_m = unknown.mean_v_norm =
-        std::numeric_limits<double>::quiet_NaN();
     t.samples.push_back({s, unknown, tracker.Current().phase});
   }
   // The added-mass region where LAMMPS dumped the grains near the plate, on the sample of that step.
@@ -442,7 +446,8 @@ std::vector<SweepTrial> RunLammpsSweep(const DemPlateConfig& base, const SweepOp
     bool in_thermo = false;
     while (std::fgets(buf, sizeof(buf), pipe)) {
       const std::string l(buf);
-      tail = (tail + l).substr(tail.size() + l.size() > 2000 ? tail.size() + l.size() - 2000 : 0);
+      tail += l;  // the last 2000 characters, for the error message
+      if (tail.size() > 2000) tail.erase(0, tail.size() - 2000);
       if (l.find("Step") != std::string::npos && l.find("v_t") != std::string::npos) in_thermo = true;
       if (!in_thermo || !progress) continue;
       long long step = 0;

@@ -206,7 +206,7 @@ std::size_t TakeoffIndex(const std::vector<double>& t_s, const std::vector<Eigen
   return takeoff;
 }
 
-Stream DeadReckonBody(const Stream& imu, double t0_s, const std::string& source, double standing_s) {
+Stream DeadReckonBody(const Stream& imu, double t0_s, const std::string& source, double standing_s, double t_end_s) {
   std::size_t i0 = 0;
   while (i0 + 1 < imu.size() && imu.t_s[i0 + 1] <= t0_s) ++i0;
   if (imu.size() == 0 || imu.t_s[i0] > t0_s) {
@@ -227,7 +227,8 @@ Stream DeadReckonBody(const Stream& imu, double t0_s, const std::string& source,
   double pitch = std::atan2(f_stand.x(), f_stand.y());
   Eigen::Vector2d p_W = Eigen::Vector2d::Zero(), v_W = Eigen::Vector2d::Zero();
   Stream path{imu.topic + " (dead-reckoned)", {imu.t_s[i0]}, {Eigen::Vector3d(0.0, 0.0, pitch)}};
-  for (std::size_t i = i0 + 1; i < imu.size(); ++i) {
+  // One hop's path: a recording of several hops is integrated per hop, from each one's standing start.
+  for (std::size_t i = i0 + 1; i < imu.size() && imu.t_s[i - 1] < t_end_s; ++i) {
     const double dt = imu.t_s[i] - imu.t_s[i - 1];
     // Each sample is the mean over the interval before it (as an IMU's filter, and robot::ImuBetween, give it).
     pitch += 0.5 * (imu.v[i - 1].z() + imu.v[i].z()) * dt;
@@ -301,7 +302,7 @@ std::vector<AlignedTrial> AlignHops(const HopRecording& r, double dt_s, std::siz
     }
     // Without a body pose, the body's path from the IMU: it places the take-off and the touch-down.
     std::optional<Stream> reckoned;
-    if (!body) reckoned = DeadReckonBody(*imu, t0, r.source, kStandingS);
+    if (!body) reckoned = DeadReckonBody(*imu, t0, r.source, kStandingS, end);
     const Stream& path = body ? *body : *reckoned;
     const double last = end;
     end = std::min(end, Touchdown(path, foot ? &*foot : nullptr, t0, end));

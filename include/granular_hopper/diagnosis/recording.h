@@ -8,6 +8,7 @@
 
 #include <Eigen/Core>
 #include <array>
+#include <cmath>
 #include <cstddef>
 #include <map>
 #include <optional>
@@ -131,11 +132,13 @@ AlignedTrial Align(const PlateRecording& r, double dt_s, std::size_t min_samples
 std::size_t TakeoffIndex(const std::vector<double>& t_s, const std::vector<Eigen::Vector3d>& body);
 
 /// The body's path (x, z, pitch) dead-reckoned from an IMU's planar samples (specific force along the body's x and z,
-/// pitch rate) from the release at t0_s, relative to where the body stood: at rest before it, its pitch and gravity
-/// read from the mean specific force of the samples in the standing_s before t0_s (so a rover on another planet
-/// needs no gravity given). One sample per IMU sample from the last one at or before t0_s; topic "IMU (dead-reckoned)".
-/// Throws core::InvalidArgument naming the stream if no sample lies at or before t0_s or the standing force is zero.
-Stream DeadReckonBody(const Stream& imu, double t0_s, const std::string& source, double standing_s = 0.1);
+/// pitch rate) from the release at t0_s up to t_end_s, relative to where the body stood: at rest before it, its pitch
+/// and gravity read from the mean specific force of the samples in the standing_s before t0_s (so a rover on another
+/// planet needs no gravity given). One sample per IMU sample from the last one at or before t0_s; its topic is the
+/// IMU's with " (dead-reckoned)". Throws core::InvalidArgument naming the stream if no sample lies at or before t0_s
+/// or the standing force is zero.
+Stream DeadReckonBody(const Stream& imu, double t0_s, const std::string& source, double standing_s = 0.1,
+                      double t_end_s = HUGE_VAL);
 
 /// The flight kept by default after take-off [s]. The flight is ballistic: the take-off state sets all of it, and
 /// its first 0.1 s measure that state to well below the pose noise. Later samples add nothing the model can learn
