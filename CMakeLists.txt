@@ -60,6 +60,7 @@ add_library(granular_hopper_core
   src/rom/rom_plate.cpp
   src/dem/contact_laws.cpp
   src/dem/dem_world.cpp
+  src/dem/large_array.cpp
   src/dem/dem_world_io.cpp
   src/dem/bed.cpp
   src/dem/probes.cpp

@@ -28,6 +28,19 @@ PlateTrial::PlateTrial(PlateBackend& backend, KickoffProfile profile, double pos
   backend_.Reset(profile_.angle_rad());
 }
 
+PlateTrial::PlateTrial(PlateBackend& backend, KickoffProfile profile, double post_drive_s, std::int64_t max_steps,
+                       const Progress& from)
+    : backend_(backend),
+      profile_(std::move(profile)),
+      tracker_(profile_),
+      step_(from.step),
+      total_steps_(TrialSteps(profile_, post_drive_s, backend.TimeStep(), max_steps)),
+      profile_hint_(from.profile_hint) {
+  RequireIn("resumed trial step", static_cast<double>(from.step),
+            Interval::Closed(0.0, static_cast<double>(total_steps_)), "");
+  tracker_.Restore(from.tracker);
+}
+
 void PlateTrial::Step() {
   if (Done()) return;
   // t from the integer step count, not an accumulated sum, so every run sees the same times.

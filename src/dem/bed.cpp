@@ -604,6 +604,28 @@ std::uint64_t SpreadBits3(std::uint64_t v) {
 
 }  // namespace
 
+Particles TileBed(const Particles& bed, const Vec3& box_size_m, int nx, int ny) {
+  RequireIn("tiles along x", nx, Interval::Closed(1, 1000), "");
+  RequireIn("tiles along y", ny, Interval::Closed(1, 1000), "");
+  Particles out;
+  out.Reserve(bed.size() * static_cast<std::size_t>(nx) * static_cast<std::size_t>(ny));
+  for (int ty = 0; ty < ny; ++ty) {
+    for (int tx = 0; tx < nx; ++tx) {
+      const Vec3 shift(tx * box_size_m.x(), ty * box_size_m.y(), 0.0);
+      for (std::size_t i = 0; i < bed.size(); ++i) {
+        out.x.push_back(bed.x[i] + shift);
+        out.v.push_back(bed.v[i]);
+        out.w.push_back(bed.w[i]);
+        out.radius.push_back(bed.radius[i]);
+        out.mass.push_back(bed.mass[i]);
+        out.inv_mass.push_back(bed.inv_mass[i]);
+        out.inv_inertia.push_back(bed.inv_inertia[i]);
+      }
+    }
+  }
+  return out;
+}
+
 void SortSpatially(Particles& p, double cell_m) {
   RequireIn("spatial sort cell size", cell_m, Interval::Positive(), "m");
   const std::size_t n = p.size();

@@ -1,7 +1,11 @@
 #include "granular_hopper/dem/dem_plate.h"
 
 #include <cmath>
+#include <cstring>
+#include <istream>
+#include <ostream>
 
+#include "granular_hopper/core/binary_io.h"
 #include "granular_hopper/core/errors.h"
 
 namespace granular_hopper::dem {
@@ -77,6 +81,16 @@ ContactModel GrainPlateModel(const DemPlateConfig& config) {
 DemPlate::DemPlate(DemPlateConfig config, const DemProgress& progress) : config_(std::move(config)) {
   config_.Validate();
   bed_ = PrepareSortedBed(config_, progress, &bed_stats_, &bed_from_cache_);
+  Reset(1.57079632679489661923);
+}
+
+DemPlate::DemPlate(DemPlateConfig config, Particles bed) : config_(std::move(config)) {
+  config_.Validate();
+  double max_r = 0.0;
+  for (double r : bed.radius) max_r = std::max(max_r, r);
+  SortSpatially(bed, 2.0 * max_r);
+  bed_stats_ = MeasureBed(bed, BedContainer(config_.bed));
+  bed_ = std::move(bed);
   Reset(1.57079632679489661923);
 }
 
@@ -162,6 +176,51 @@ void DemPlate::SetPlateStartBack(double back_m) {
   c.Validate();
   if (c.plate_start_back_m != config_.plate_start_back_m) rested_.reset();  // the plate rests elsewhere
   config_ = c;
+}
+
+namespace {
+constexpr char kPlateMagic[8] = {'G', 'H', 'P', 'L', 'A', 'T', 'E', '1'};
+}  // namespace
+
+void DemPlate::Save(std::ostream& out) const {
+  out.write(kPlateMagic, sizeof(kPlateMagic));
+  WriteParticles(out, bed_);
+  core::PutRecord(out, bed_stats_);
+  core::PutRecord(out, bed_from_cache_);
+  core::PutRecord(out, config_.plate_start_back_m);
+  core::PutRecord(out, origin_);
+  core::PutRecord(out, axis_);
+  core::PutRecord(out, state_);
+  core::PutRecord(out, added_mass_);
+  core::PutRecord(out, peak_speed_mps_);
+  core::PutRecord(out, step_);
+  world_->Save(out);
+  // The rested world is not kept: a later Reset rests the plate again from the bed, which gives the same world.
+}
+
+std::unique_ptr<DemPlate> DemPlate::Load(DemPlateConfig config, std::istream& in) {
+  char magic[sizeof(kPlateMagic)];
+  in.read(magic, sizeof(magic));
+  if (!in || std::memcmp(magic, kPlateMagic, sizeof(magic)) != 0)
+    throw std::runtime_error("not a granular_hopper DEM plate checkpoint");
+  config.Validate();
+  std::unique_ptr<DemPlate> p(new DemPlate(std::move(config), Restoring{}));
+  ReadParticles(in, &p->bed_);
+  core::GetRecord(in, &p->bed_stats_, "bed stats");
+  core::GetRecord(in, &p->bed_from_cache_, "bed source");
+  double back = 0.0;
+  core::GetRecord(in, &back, "plate start");
+  p->SetPlateStartBack(back);
+  core::GetRecord(in, &p->origin_, "plate origin");
+  core::GetRecord(in, &p->axis_, "drive axis");
+  core::GetRecord(in, &p->state_, "plate state");
+  core::GetRecord(in, &p->added_mass_, "added mass");
+  core::GetRecord(in, &p->peak_speed_mps_, "peak speed");
+  core::GetRecord(in, &p->step_, "plate step");
+  p->world_ = std::make_unique<DemWorld>(DemWorld::Load(in));
+  if (p->world_->particles().size() != p->bed_.size())
+    throw std::runtime_error("checkpoint: the plate's world does not match its bed");
+  return p;
 }
 
 core::ParticleView DemPlate::Grains() const {

@@ -45,6 +45,9 @@ void ForEachBlock(int blocks, std::int64_t n, F&& f) {
 // (one per quantity), the law runs over the arrays in vector registers, and the results are scattered back. The
 // batch stays in L1/L2 cache.
 constexpr int kBatch = 128;
+// A step's cost of a grain's own work (walls, plate, integration) and of a touching pair, in units of one list
+// entry's distance check (rough: the pair law is about as dear as the check and the gather together).
+constexpr std::int64_t kGrainCost = 2, kTouchingCost = 2;
 struct PairBatch {
   std::int32_t k[kBatch], i[kBatch], j[kBatch];  // list entry and the two grains
   std::int32_t open[kBatch];                     // entries of pairs that do not touch (their history is cleared)
@@ -241,7 +244,7 @@ DemWorld::DemWorld(Particles particles, Container container, ContactModel grain_
 
 void DemWorld::AllocateScratch() {
   const int nt = settings_.threads;
-  acc_.assign(nt, std::vector<Accum>(p_.size()));
+  acc_.assign(nt, LargeArray<Accum>(p_.size()));
   pos_r_.resize(p_.size());
   motion_.resize(p_.size());
   plate_loads_thread_.assign(nt, PlateLoads{});
@@ -314,7 +317,9 @@ void DemWorld::BuildNeighbors() {
     for (int a = 0; a < 3; ++a) c[a] = std::min(dims[a] - 1, std::max(0, static_cast<int>((x[a] - lo[a]) / cell)));
     return c;
   };
-  // Counting sort of grains into cells, keeping index order inside a cell.
+  // Counting sort of grains into cells, keeping index order inside a cell. The search reads the grains' positions
+  // from a copy in cell order: the three cells of a row along x are one contiguous run of it, so a grain's 27
+  // neighbour cells are 9 runs read front to back instead of ~40 grains gathered from all over memory.
   // The cell arrays are members, reused from one rebuild to the next.
   std::vector<std::int32_t>& cell_start = scratch_cell_start_;
   std::vector<std::int32_t>& cell_items = scratch_cell_items_;
@@ -332,103 +337,144 @@ void DemWorld::BuildNeighbors() {
     std::vector<std::int32_t> fill(cell_start.begin(), cell_start.end() - 1);
     for (std::int32_t i = 0; i < n; ++i) cell_items[fill[cell_index[i]]++] = i;
   }
+  LargeArray<PosR> cell_pos(n);
+  ForEachBlock(settings_.threads, n, [&](int, std::int64_t lo_k, std::int64_t hi_k) {
+    for (std::int64_t k = lo_k; k < hi_k; ++k) {
+      const std::int32_t j = cell_items[k];
+      cell_pos[k] = PosR{p_.x[j].x(), p_.x[j].y(), p_.x[j].z(), p_.radius[j]};
+    }
+  });
 
-  // Rows are built in parallel into per-thread storage, then concatenated in row order.
+  // Rows are found in parallel, each block's partners staged in its own vector; once the row starts are known
+  // every block writes its rows (partners, carried-over histories) straight into the new list. The staging is
+  // freed at the end, so the list is held once between rebuilds.
   const int nt = settings_.threads;
-  // The rows are built per block and then concatenated; these copies are freed at the end, so the list is held
-  // once between rebuilds (rebuilds are rare: a grain must move half a skin).
   std::vector<std::int32_t> new_start(n + 1, 0);
-  std::vector<std::vector<std::int32_t>> rows_j(nt);
-  std::vector<std::vector<ContactHistory>> rows_h(nt);
-  std::vector<std::vector<std::uint8_t>> rows_t(nt);
+  std::vector<LargeArray<std::int32_t>> rows_j(nt);
   std::vector<std::int32_t>& row_count = scratch_row_count_;
   row_count.assign(n, 0);
   const double skin = settings_.skin_m;
   const double tol = settings_.overlap_tolerance;
   const bool check_overlap = first_build_;
   std::vector<std::string> overlap_error(nt);
+  std::vector<std::size_t> staged_count(nt, 0);
+  // What a row costs a step, in list entries, for the blocks' balance (prefix-summed below).
+  std::vector<std::int64_t> row_cost(n + 1, 0);
   ForEachBlock(nt, n, [&](int tid, std::int64_t lo_i, std::int64_t hi_i) {
-    std::vector<std::int32_t> cand;
+    // Written through a raw pointer, grown (rarely) by doubling: about the old list's share to start with.
+    LargeArray<std::int32_t>& out = rows_j[tid];
+    out.resize(nl_j_.size() / static_cast<std::size_t>(nt) + static_cast<std::size_t>(n / nt) + 64);
+    std::size_t used = 0;
+    const PosR* cp = cell_pos.data();
+    const std::int32_t* items = cell_items.data();
+    const std::int32_t* starts = cell_start.data();
+    const std::int64_t* index = cell_index.data();
+    const std::int64_t dx_cells = dims[0], dxy_cells = static_cast<std::int64_t>(dims[0]) * dims[1];
+    std::array<std::int32_t, 9> run_begin, run_end;
     for (std::int32_t i = static_cast<std::int32_t>(lo_i); i < hi_i; ++i) {
-      cand.clear();
-      const auto c = cell_of(p_.x[i]);
-      const double ri = p_.radius[i];
-      for (int dz = -1; dz <= 1; ++dz) {
-        const int cz = c[2] + dz;
-        if (cz < 0 || cz >= dims[2]) continue;
-        for (int dy = -1; dy <= 1; ++dy) {
-          const int cy = c[1] + dy;
-          if (cy < 0 || cy >= dims[1]) continue;
-          for (int dx = -1; dx <= 1; ++dx) {
-            const int cx = c[0] + dx;
-            if (cx < 0 || cx >= dims[0]) continue;
-            const std::int64_t ci = (static_cast<std::int64_t>(cz) * dims[1] + cy) * dims[0] + cx;
-            for (std::int32_t k = cell_start[ci]; k < cell_start[ci + 1]; ++k) {
-              const std::int32_t j = cell_items[k];
-              if (j <= i) continue;
-              const double cut = ri + p_.radius[j] + skin;
-              const double d2 = (p_.x[i] - p_.x[j]).squaredNorm();
-              if (d2 < cut * cut) {
-                cand.push_back(j);
-                if (check_overlap) {
-                  const double overlap = ri + p_.radius[j] - std::sqrt(d2);
-                  if (overlap > tol * std::min(ri, p_.radius[j]) && overlap_error[tid].empty()) {
-                    overlap_error[tid] = "DemWorld: particles " + std::to_string(i) + " and " + std::to_string(j) +
-                                         " overlap by " + FormatNumber(overlap) + " m at the start, more than " +
-                                         FormatNumber(tol) + " of the smaller radius";
-                  }
-                }
-              }
-            }
+      const std::int64_t ci = index[i];
+      const int cx = static_cast<int>(ci % dims[0]);
+      const int cy = static_cast<int>((ci / dims[0]) % dims[1]);
+      const int cz = static_cast<int>(ci / dxy_cells);
+      const int x0 = std::max(cx - 1, 0), x1 = std::min(cx + 1, dims[0] - 1);
+      int runs = 0;
+      std::size_t candidates = 0;
+      for (int z = std::max(cz - 1, 0); z <= std::min(cz + 1, dims[2] - 1); ++z) {
+        for (int y = std::max(cy - 1, 0); y <= std::min(cy + 1, dims[1] - 1); ++y) {
+          const std::int64_t row = z * dxy_cells + y * dx_cells;
+          run_begin[runs] = starts[row + x0];
+          run_end[runs] = starts[row + x1 + 1];
+          candidates += static_cast<std::size_t>(run_end[runs] - run_begin[runs]);
+          ++runs;
+        }
+      }
+      if (used + candidates > out.size()) out.resize(2 * (used + candidates));
+      std::int32_t* row_out = out.data() + used;
+      int m = 0, touching = 0;
+      const double xi = p_.x[i].x(), yi = p_.x[i].y(), zi = p_.x[i].z(), ri = p_.radius[i];
+      for (int r = 0; r < runs; ++r) {
+        for (std::int32_t k = run_begin[r]; k < run_end[r]; ++k) {
+          const std::int32_t j = items[k];
+          const PosR& pj = cp[k];
+          const double ddx = xi - pj.x, ddy = yi - pj.y, ddz = zi - pj.z;
+          const double cut = ri + pj.r + skin;
+          // Whether a candidate is a partner is a coin flip to the CPU: each is written, the count moves for
+          // partners only.
+          const double d2 = ddx * ddx + ddy * ddy + ddz * ddz;
+          const bool partner = (j > i) & (d2 < cut * cut);
+          row_out[m] = j;
+          m += partner;
+          touching += partner & (d2 < (ri + pj.r) * (ri + pj.r));
+        }
+      }
+      // Rows are a few entries long: insertion sort.
+      for (int q = 1; q < m; ++q) {
+        const std::int32_t v = row_out[q];
+        int t = q;
+        for (; t > 0 && row_out[t - 1] > v; --t) row_out[t] = row_out[t - 1];
+        row_out[t] = v;
+      }
+      if (check_overlap) {
+        for (int q = 0; q < m; ++q) {
+          const std::int32_t j = row_out[q];
+          const double overlap = ri + p_.radius[j] - (p_.x[i] - p_.x[j]).norm();
+          if (overlap > tol * std::min(ri, p_.radius[j]) && overlap_error[tid].empty()) {
+            overlap_error[tid] = "DemWorld: particles " + std::to_string(i) + " and " + std::to_string(j) +
+                                 " overlap by " + FormatNumber(overlap) + " m at the start, more than " +
+                                 FormatNumber(tol) + " of the smaller radius";
           }
         }
       }
-      std::sort(cand.begin(), cand.end());
+      used += static_cast<std::size_t>(m);
+      row_count[i] = m;
+      row_cost[i + 1] = kGrainCost + m + kTouchingCost * touching;
+    }
+    staged_count[tid] = used;
+  });
+  for (const std::string& e : overlap_error) {
+    if (!e.empty()) throw InvalidArgument(e);
+  }
+  for (std::int32_t i = 0; i < n; ++i) new_start[i + 1] = new_start[i] + row_count[i];
+  LargeArray<std::int32_t> new_j(new_start[n]);
+  LargeArray<ContactHistory> new_h(new_start[n]);
+  LargeArray<std::uint8_t> new_t(new_start[n]);
+  // The same blocks again: block t's rows begin at its first grain's row start.
+  ForEachBlock(nt, n, [&](int tid, std::int64_t lo_i, std::int64_t hi_i) {
+    const LargeArray<std::int32_t>& staged = rows_j[tid];
+    std::copy(staged.begin(), staged.begin() + static_cast<std::ptrdiff_t>(staged_count[tid]),
+              new_j.begin() + new_start[lo_i]);
+    LargeArray<std::int32_t>().swap(rows_j[tid]);
+    for (std::int64_t i = lo_i; i < hi_i; ++i) {
       // Carry the histories over from the old row (both rows are sorted by j).
       std::int32_t old_k = 0, old_end = 0;
       if (!nl_start_.empty()) {
         old_k = nl_start_[i];
         old_end = nl_start_[i + 1];
       }
-      for (std::int32_t j : cand) {
+      for (std::int32_t k = new_start[i]; k < new_start[i + 1]; ++k) {
+        const std::int32_t j = new_j[k];
         while (old_k < old_end && nl_j_[old_k] < j) ++old_k;
-        rows_j[tid].push_back(j);
         const bool kept = old_k < old_end && nl_j_[old_k] == j;
-        rows_h[tid].push_back(kept ? nl_hist_[old_k] : ContactHistory{});
+        if (kept) new_h[k] = nl_hist_[old_k];
         // A pair whose history is zero needs no clearing when it opens; the pair loop keeps the flags current.
-        rows_t[tid].push_back(kept && nl_touch_[old_k]);
+        new_t[k] = kept && nl_touch_[old_k];
       }
-      row_count[i] = static_cast<std::int32_t>(cand.size());
     }
   });
-  for (const std::string& e : overlap_error) {
-    if (!e.empty()) throw InvalidArgument(e);
-  }
-  for (std::int32_t i = 0; i < n; ++i) new_start[i + 1] = new_start[i] + row_count[i];
-  std::vector<std::int32_t> new_j(new_start[n]);
-  std::vector<ContactHistory> new_h(new_start[n]);
-  std::vector<std::uint8_t> new_t(new_start[n]);
-  // Each block holds one contiguous range of rows, so block order is row order.
-  std::size_t offset = 0;
-  for (int t = 0; t < nt; ++t) {
-    std::copy(rows_j[t].begin(), rows_j[t].end(), new_j.begin() + offset);
-    std::copy(rows_h[t].begin(), rows_h[t].end(), new_h.begin() + offset);
-    std::copy(rows_t[t].begin(), rows_t[t].end(), new_t.begin() + offset);
-    offset += rows_j[t].size();
-  }
   nl_start_.swap(new_start);
   nl_j_.swap(new_j);
   nl_hist_.swap(new_h);
   nl_touch_.swap(new_t);
   block_lo_.assign(nt + 1, 0);
   block_hi_.assign(nt, 0);
-  // Blocks of about equal numbers of list entries (grains near the surface or a wall have fewer neighbours, so
-  // equal numbers of rows leave one thread waiting).
-  const std::int64_t entries = nl_start_[n];
+  // Blocks of about equal cost. A touching pair costs the law on top of the distance check, and deep grains touch
+  // more of their list than those near the surface. The cost is what the grains touch at the rebuild, so the
+  // blocks (and with them the order forces are summed in) depend on the state alone.
+  std::partial_sum(row_cost.begin(), row_cost.end(), row_cost.begin());
   block_lo_[nt] = n;
   for (int b = 1; b < nt; ++b) {
-    const std::int64_t target = entries * b / nt;
-    block_lo_[b] = std::upper_bound(nl_start_.begin(), nl_start_.end(), target) - nl_start_.begin() - 1;
+    const std::int64_t target = row_cost[n] * b / nt;
+    block_lo_[b] = std::upper_bound(row_cost.begin(), row_cost.end(), target) - row_cost.begin() - 1;
     block_lo_[b] = std::max(block_lo_[b], block_lo_[b - 1]);
   }
   for (int b = 0; b < nt; ++b) {
@@ -472,7 +518,7 @@ void DemWorld::Pack(std::int64_t i) {
   m.m = p_.mass[i];
 }
 
-void DemWorld::ComputeForces(bool packed) {
+void DemWorld::ComputeForces(bool packed, double kick_s) {
   const std::int64_t n = static_cast<std::int64_t>(p_.size());
   const int nt = settings_.threads;
   const bool has_plate = plate_.has_value();
@@ -507,7 +553,7 @@ void DemWorld::ComputeForces(bool packed) {
       }
     }
   });
-  ReduceForces();
+  ReduceForces(kick_s);
 }
 
 void DemWorld::GrainGrainPass(std::int64_t lo_i, std::int64_t hi_i, Accum* acc) {
@@ -653,7 +699,7 @@ void DemWorld::PlateContact(std::int64_t i, const GrainAt& g, double cos_p, doub
   ++loads->contacts;
 }
 
-void DemWorld::ReduceForces() {
+void DemWorld::ReduceForces(double kick_s) {
   const std::int64_t n = static_cast<std::int64_t>(p_.size());
   const int nt = settings_.threads;
   const double drag = settings_.viscous_drag;
@@ -672,6 +718,10 @@ void DemWorld::ReduceForces() {
       if (!external_.empty()) fi += external_[i];
       force_[i] = fi;
       torque_[i] = ti;
+      if (kick_s > 0.0) {
+        p_.v[i] += kick_s * p_.inv_mass[i] * force_[i];
+        p_.w[i] += kick_s * p_.inv_inertia[i] * torque_[i];
+      }
     }
   });
   plate_loads_ = plate_loads_thread_[0];
@@ -736,13 +786,8 @@ void DemWorld::Step() {
     throw SimulationError("DEM step " + std::to_string(step_) + ": the plate's state is not finite");
   }
   if (std::find(moved.begin(), moved.end(), 1) != moved.end()) BuildNeighbors();
-  ComputeForces(/*packed=*/true);
-  ForEachBlock(settings_.threads, n, [&](int, std::int64_t lo, std::int64_t hi) {
-    for (std::int64_t i = lo; i < hi; ++i) {
-      p_.v[i] += half * p_.inv_mass[i] * force_[i];
-      p_.w[i] += half * p_.inv_inertia[i] * torque_[i];
-    }
-  });
+  // The second half kick rides on the reduction's pass over the grains.
+  ComputeForces(/*packed=*/true, /*kick_s=*/half);
   if (driven) plate_->velocity += half * plate_accel() * plate_->axis;
 }
 

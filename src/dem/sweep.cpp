@@ -4,9 +4,13 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <fstream>
 #include <map>
+#include <memory>
+#include <optional>
 
+#include "granular_hopper/core/binary_io.h"
 #include "granular_hopper/core/errors.h"
 #include "granular_hopper/core/plate_trial.h"
 #include "granular_hopper/core/stop.h"
@@ -61,49 +65,218 @@ void SummarizeSweepTrial(SweepTrial& t) {
   t.added_mass_offset_m = count ? off / count : nan;
 }
 
+namespace {
+
+constexpr char kSweepMagic[8] = {'G', 'H', 'S', 'W', 'E', 'E', 'P', '1'};
+
+// Everything a sweep's results depend on besides the code: the bed, the plate, the options, the threads.
+std::string SweepKey(const DemPlateConfig& c, const SweepOptions& o) {
+  std::string key = c.bed.CacheKey();
+  auto add = [&key](const char* name, double v) {
+    char b[64];
+    std::snprintf(b, sizeof(b), " %s=%.17g", name, v);
+    key += b;
+  };
+  add("plate_mass", c.plate_mass_kg);
+  for (int a = 0; a < 3; ++a) add("plate_size", c.plate_size_m[a]);
+  add("plate_friction", c.plate_friction);
+  add("dt", c.TimeStep());
+  add("rest_time_max", c.rest_time_max_s);
+  add("added_mass_threshold", c.added_mass_threshold);
+  add("added_mass_reach", c.added_mass_reach_m);
+  add("threads", c.threads);
+  for (double angle : o.angles_deg) add("angle", angle);
+  add("fmax", o.f_max_N);
+  add("tend", o.t_end_s);
+  add("post", o.post_drive_s);
+  add("max_steps", static_cast<double>(o.max_steps));
+  add("sample_rate", o.sample_rate_hz);
+  add("start_back_fraction", o.start_back_fraction);
+  return key;
+}
+
+// The parts of a trial that are not recomputed from the options or by SummarizeSweepTrial.
+void PutTrial(std::ostream& out, const SweepTrial& t) {
+  core::PutRecord(out, t.angle_deg);
+  core::PutRecord(out, t.start_back_m);
+  core::PutVectorRecord(out, t.samples);
+  core::PutRecord(out, static_cast<std::uint64_t>(t.slices.size()));
+  for (const FieldSlice& s : t.slices) {
+    core::PutRecord(out, s.t_s);
+    core::PutRecord(out, s.plate);
+    core::PutVectorRecord(out, s.grains);
+  }
+  core::PutRecord(out, t.metrics);
+  core::PutRecord(out, t.bed);
+  core::PutRecord(out, t.wall_time_s);
+}
+
+SweepTrial GetTrial(std::istream& in, const SweepOptions& o) {
+  SweepTrial t;
+  core::GetRecord(in, &t.angle_deg, "trial angle");
+  core::GetRecord(in, &t.start_back_m, "trial start");
+  core::GetVectorRecord(in, &t.samples, "trial samples");
+  std::uint64_t slices = 0;
+  core::GetRecord(in, &slices, "field slices");
+  if (slices > 1000) throw std::runtime_error("checkpoint: field slices unreadable");
+  t.slices.resize(slices);
+  for (FieldSlice& s : t.slices) {
+    core::GetRecord(in, &s.t_s, "field slice time");
+    core::GetRecord(in, &s.plate, "field slice plate");
+    core::GetVectorRecord(in, &s.grains, "field slice grains");
+  }
+  core::GetRecord(in, &t.metrics, "trial metrics");
+  core::GetRecord(in, &t.bed, "bed stats");
+  core::GetRecord(in, &t.wall_time_s, "trial wall time");
+  t.profile = core::KickoffProfile::HalfSine(o.f_max_N, o.t_end_s, core::DegToRad(t.angle_deg));
+  return t;
+}
+
+// A sweep's state between two sample steps: the finished trials, the one under way (if any) and the plate.
+struct SweepCheckpoint {
+  std::vector<SweepTrial> done;
+  std::optional<SweepTrial> current;
+  core::PlateTrial::Progress progress;
+  std::unique_ptr<DemPlate> plate;
+};
+
+void WriteSweepCheckpoint(const std::string& path, const std::string& key, const std::vector<SweepTrial>& done,
+                          const SweepTrial* current, const core::PlateTrial::Progress& progress,
+                          const DemPlate& plate) {
+  const std::string tmp = path + ".tmp";
+  {
+    std::ofstream out(tmp, std::ios::binary);
+    if (!out) throw std::runtime_error("cannot write checkpoint '" + tmp + "'");
+    out.write(kSweepMagic, sizeof(kSweepMagic));
+    core::PutStringRecord(out, key);
+    core::PutRecord(out, static_cast<std::uint64_t>(done.size()));
+    for (const SweepTrial& t : done) PutTrial(out, t);
+    core::PutRecord(out, static_cast<std::uint8_t>(current != nullptr));
+    if (current) {
+      PutTrial(out, *current);
+      core::PutRecord(out, progress);
+    }
+    plate.Save(out);
+    out.flush();
+    if (!out) throw std::runtime_error("cannot write checkpoint '" + tmp + "'");
+  }
+  // Atomic: a run killed while writing leaves the previous checkpoint whole.
+  if (std::rename(tmp.c_str(), path.c_str()) != 0) throw std::runtime_error("cannot move checkpoint to '" + path + "'");
+}
+
+std::optional<SweepCheckpoint> ReadSweepCheckpoint(const std::string& path, const std::string& key,
+                                                   const DemPlateConfig& base, const SweepOptions& o) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return std::nullopt;
+  char magic[sizeof(kSweepMagic)];
+  in.read(magic, sizeof(magic));
+  if (!in || std::memcmp(magic, kSweepMagic, sizeof(magic)) != 0)
+    throw std::runtime_error("'" + path + "' is not a granular_hopper sweep checkpoint");
+  try {
+    const std::string written = core::GetStringRecord(in, "sweep key");
+    if (written != key) {
+      throw core::InvalidArgument("checkpoint '" + path + "' is of another sweep (" + written + "), not of this one (" +
+                                  key + "): delete it, or resume with the config and options that wrote it");
+    }
+    SweepCheckpoint c;
+    std::uint64_t done = 0;
+    core::GetRecord(in, &done, "finished angles");
+    if (done > o.angles_deg.size()) throw std::runtime_error("checkpoint: more finished angles than the sweep has");
+    for (std::uint64_t k = 0; k < done; ++k) {
+      c.done.push_back(GetTrial(in, o));
+      SummarizeSweepTrial(c.done.back());
+    }
+    std::uint8_t under_way = 0;
+    core::GetRecord(in, &under_way, "angle under way");
+    if (under_way) {
+      c.current = GetTrial(in, o);
+      core::GetRecord(in, &c.progress, "trial progress");
+    }
+    c.plate = DemPlate::Load(base, in);
+    return c;
+  } catch (const std::runtime_error& e) {
+    if (dynamic_cast<const core::InvalidArgument*>(&e)) throw;
+    throw std::runtime_error("checkpoint '" + path + "': " + e.what());
+  }
+}
+
+}  // namespace
+
 std::vector<SweepTrial> RunSweep(const DemPlateConfig& base, const SweepOptions& o, const SweepProgress& progress,
                                  const DemProgress& bed_progress) {
   if (o.angles_deg.empty()) throw core::InvalidArgument("dem sweep: no angles");
-  std::vector<SweepTrial> out;
   for (double angle : o.angles_deg) core::RequireIn("sweep angle", angle, core::Interval::OpenClosed(0.0, 90.0), "deg");
-  // One bed preparation (or cache read) for all angles.
-  DemPlate plate_backend(base, bed_progress);
-  DemPlate* plate = &plate_backend;
+  core::RequireIn("sweep checkpoint interval", o.checkpoint.every_s, core::Interval::NonNegative(), "s");
+  const Checkpointing& ckpt = o.checkpoint;
+  const std::string key = ckpt.path.empty() ? std::string() : SweepKey(base, o);
+  std::optional<SweepCheckpoint> resumed;
+  if (ckpt.resume && !ckpt.path.empty()) resumed = ReadSweepCheckpoint(ckpt.path, key, base, o);
+  std::vector<SweepTrial> out;
+  // One bed preparation (or cache read) for all angles, unless a checkpoint holds the plate.
+  std::unique_ptr<DemPlate> plate_backend =
+      resumed ? std::move(resumed->plate) : std::make_unique<DemPlate>(base, bed_progress);
+  DemPlate* plate = plate_backend.get();
+  if (resumed) out = std::move(resumed->done);
+  auto last_write = std::chrono::steady_clock::now();
+  auto save = [&](const SweepTrial* current, const core::PlateTrial::Progress& at, bool now) {
+    if (ckpt.path.empty()) return;
+    const auto t = std::chrono::steady_clock::now();
+    if (!now && std::chrono::duration<double>(t - last_write).count() < ckpt.every_s) return;
+    WriteSweepCheckpoint(ckpt.path, key, out, current, at, *plate);
+    last_write = std::chrono::steady_clock::now();
+  };
   const double room = 0.5 * (base.bed.box_size_m.x() - base.plate_size_m.x());
-  for (double angle : o.angles_deg) {
-    SweepTrial t;
-    t.angle_deg = angle;
-    t.start_back_m = o.start_back_fraction * room * std::cos(core::DegToRad(angle));
-    plate->SetPlateStartBack(t.start_back_m);
-    t.profile = core::KickoffProfile::HalfSine(o.f_max_N, o.t_end_s, core::DegToRad(angle));
+  for (std::size_t a = out.size(); a < o.angles_deg.size(); ++a) {
+    const double angle = o.angles_deg[a];
+    const bool continuing = resumed && resumed->current.has_value();
+    SweepTrial t = continuing ? std::move(*resumed->current) : SweepTrial{};
+    const double wall_before = continuing ? t.wall_time_s : 0.0;
+    std::unique_ptr<core::PlateTrial> trial;
+    if (continuing) {
+      resumed->current.reset();
+      trial = std::make_unique<core::PlateTrial>(*plate, t.profile, o.post_drive_s, o.max_steps, resumed->progress);
+    } else {
+      t.angle_deg = angle;
+      t.start_back_m = o.start_back_fraction * room * std::cos(core::DegToRad(angle));
+      plate->SetPlateStartBack(t.start_back_m);
+      t.profile = core::KickoffProfile::HalfSine(o.f_max_N, o.t_end_s, core::DegToRad(angle));
+      trial = std::make_unique<core::PlateTrial>(*plate, t.profile, o.post_drive_s, o.max_steps);
+    }
     const auto wall0 = std::chrono::steady_clock::now();
-    core::PlateTrial trial(*plate, t.profile, o.post_drive_s, o.max_steps);
-    const std::int64_t every = std::max<std::int64_t>(1, std::llround(1.0 / (o.sample_rate_hz * trial.TimeStep())));
-    const std::int64_t mid_step = std::llround(0.5 * o.t_end_s / trial.TimeStep());
-    const std::int64_t end_step = std::llround(o.t_end_s / trial.TimeStep());
-    t.samples.push_back({trial.State(), plate->added_mass(), core::HopPhase::kLoading});
-    while (!trial.Done()) {
-      std::int64_t target = trial.StepIndex() + every;
+    auto wall = [&] {
+      return wall_before + std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+    };
+    const std::int64_t every = std::max<std::int64_t>(1, std::llround(1.0 / (o.sample_rate_hz * trial->TimeStep())));
+    const std::int64_t mid_step = std::llround(0.5 * o.t_end_s / trial->TimeStep());
+    const std::int64_t end_step = std::llround(o.t_end_s / trial->TimeStep());
+    if (!continuing) t.samples.push_back({trial->State(), plate->added_mass(), core::HopPhase::kLoading});
+    while (!trial->Done()) {
+      std::int64_t target = trial->StepIndex() + every;
       for (std::int64_t special : {mid_step, end_step}) {
-        if (trial.StepIndex() < special && special < target) target = special;
+        if (trial->StepIndex() < special && special < target) target = special;
       }
       if (core::StopRequested()) throw core::Interrupted("sweep at " + core::FormatShort(angle) + " deg interrupted");
-      trial.StepUntil(target);
-      t.samples.push_back({trial.State(), plate->added_mass(), trial.Metrics().phase});
-      if (trial.StepIndex() == mid_step || trial.StepIndex() == end_step) {
-        t.slices.push_back(TakeSlice(*plate, trial.State().t_s));
+      trial->StepUntil(target);
+      t.samples.push_back({trial->State(), plate->added_mass(), trial->Metrics().phase});
+      if (trial->StepIndex() == mid_step || trial->StepIndex() == end_step) {
+        t.slices.push_back(TakeSlice(*plate, trial->State().t_s));
       }
       if (progress && t.samples.size() % 20 == 0) {
-        progress(angle, static_cast<double>(trial.StepIndex()) / static_cast<double>(trial.TotalSteps()),
-                 std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count());
+        progress(angle, static_cast<double>(trial->StepIndex()) / static_cast<double>(trial->TotalSteps()), wall());
+      }
+      if (!trial->Done()) {
+        t.wall_time_s = wall();
+        save(&t, trial->progress(), false);
       }
     }
-    t.metrics = trial.Metrics();
+    t.metrics = trial->Metrics();
     t.bed = plate->bed_stats();
-    t.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+    t.wall_time_s = wall();
     SummarizeSweepTrial(t);
     out.push_back(std::move(t));
+    if (out.size() < o.angles_deg.size()) save(nullptr, {}, true);
   }
+  if (!ckpt.path.empty()) std::remove(ckpt.path.c_str());
   return out;
 }
 

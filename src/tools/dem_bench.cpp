@@ -6,9 +6,13 @@
 // the plate's travel along the axis every 100 steps (t_s,depth_m), to compare with LAMMPS' on the same deck.
 // --lammps-plate picks how the exported deck represents the plate (flat, the default, or spheres; see LammpsPlate).
 //   dem_bench [--sizes 10000,40000,160000] [--threads 1,2] [--steps 2000] [--reps 3] [--export DIR] [--curve FILE]
-//             [--curve-bed N] [--cache DIR] [--lammps-plate flat|spheres] [--lammps CMD]
+//             [--curve-bed N] [--cache DIR] [--lammps-plate flat|spheres] [--lammps CMD] [--tiled N,...]
+//             [--relax STEPS]
 // --lammps CMD runs LAMMPS on the exported deck right after each of our timed runs, with the same thread count as
 // MPI ranks (CMD is run in the export directory with {deck} {ranks} {steps} {log} filled in), and prints its rows.
+// --tiled N,... adds beds too big to prepare by the recipe in a benchmark's time (10^6 grains: hours): the 40k
+// bed tiled k x k side by side (N = 40000 k^2, the box of --sizes N), relaxed for --relax steps (default 1000)
+// with the production laws, then timed like the others with the last thread count only (ours; no LAMMPS deck).
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -32,7 +36,8 @@ using namespace granular_hopper;
 
 constexpr const char* kUsage =
     "dem_bench [--sizes 10000,40000,160000] [--threads 1,2] [--steps 2000] [--reps 3] [--export DIR] "
-    "[--curve FILE] [--curve-bed N] [--cache DIR] [--lammps-plate flat|spheres] [--lammps CMD]";
+    "[--curve FILE] [--curve-bed N] [--cache DIR] [--lammps-plate flat|spheres] [--lammps CMD] [--tiled N,...] "
+    "[--relax STEPS]";
 
 std::vector<double> List(const std::string& text) {
   std::vector<double> out;
@@ -54,6 +59,30 @@ dem::DemPlateConfig Scenario(std::int64_t n, int threads, const std::string& cac
   c.cache_dir = cache;
   c.threads = threads;
   return c;
+}
+
+// The bed of Scenario(n) made by tiling the 40k bed k x k (n = 40000 k^2) and relaxing it for `relax` steps.
+std::unique_ptr<dem::DemPlate> TiledPlate(std::int64_t n, int threads, const std::string& cache, int relax) {
+  const int k = static_cast<int>(std::llround(std::sqrt(static_cast<double>(n) / 40000.0)));
+  if (k < 2 || 40000LL * k * k != n) {
+    throw core::InvalidArgument("--tiled " + std::to_string(n) + ": expected 40000 k^2 grains for k >= 2 (k x k " +
+                                "copies of the 40k bed), e.g. 160000 or 1000000");
+  }
+  const dem::DemPlateConfig base = Scenario(40000, threads, cache);
+  bool from_cache = false;
+  const dem::Particles one = dem::PrepareSortedBed(base, nullptr, nullptr, &from_cache);
+  dem::DemPlateConfig c = Scenario(n, threads, "");
+  c.bed.count = n;
+  const auto t0 = std::chrono::steady_clock::now();
+  auto world = dem::MakeBedWorld(c, dem::TileBed(one, base.bed.box_size_m, k, k));
+  world->Run(relax);
+  dem::Particles bed = world->particles();
+  for (auto& v : bed.v) v.setZero();
+  for (auto& w : bed.w) w.setZero();
+  std::fprintf(stderr, "  %lld grains: the 40k bed (%s) tiled %d x %d, relaxed %d steps (%.0f s)\n",
+               static_cast<long long>(n), from_cache ? "from the cache" : "prepared", k, k, relax,
+               std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+  return std::make_unique<dem::DemPlate>(c, std::move(bed));
 }
 
 // How the plate appears in the LAMMPS deck. LAMMPS has no force-driven box, so either
@@ -234,8 +263,8 @@ double RunLammps(const std::string& tmpl, const std::string& dir, std::int64_t n
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::vector<double> sizes{10000, 40000, 160000}, threads{1, 2};
-  int steps = 2000, reps = 3;
+  std::vector<double> sizes{10000, 40000, 160000}, threads{1, 2}, tiled;
+  int steps = 2000, reps = 3, relax = 1000;
   std::string export_dir, curve_file, lammps_cmd;
   std::int64_t curve_bed = 0;  // grains of the bed the curve runs on; 0: the first of --sizes
   LammpsPlate lammps_plate = LammpsPlate::kFlat;
@@ -263,6 +292,10 @@ int main(int argc, char** argv) {
       curve_file = v;
     else if (a == "--lammps")
       lammps_cmd = v;
+    else if (a == "--tiled")
+      tiled = List(v);
+    else if (a == "--relax")
+      relax = std::atoi(v.c_str());
     else if (a == "--curve-bed")
       curve_bed = std::atoll(v.c_str());
     else if (a == "--lammps-plate") {
@@ -287,6 +320,7 @@ int main(int argc, char** argv) {
       std::int64_t n;
       int threads;
       std::unique_ptr<dem::DemPlate> plate;
+      bool tiled = false;  // no LAMMPS deck
     };
     std::vector<Case> cases;
     const auto profile = core::PaperProfile(core::DegToRad(90.0));
@@ -304,8 +338,14 @@ int main(int argc, char** argv) {
           std::snprintf(name, sizeof(name), "/bed_%g.data", n);
           ExportLammps(*plate, lammps_plate, export_dir + name);
         }
-        cases.push_back(Case{static_cast<std::int64_t>(n), static_cast<int>(t), std::move(plate)});
+        cases.push_back(Case{static_cast<std::int64_t>(n), static_cast<int>(t), std::move(plate), false});
       }
+    }
+    for (double n : tiled) {
+      const int t = static_cast<int>(threads.back());
+      auto plate = TiledPlate(static_cast<std::int64_t>(n), t, cache, relax);
+      plate->Reset(profile.angle_rad());
+      cases.push_back(Case{static_cast<std::int64_t>(n), t, std::move(plate), true});
     }
     for (int r = 1; r <= reps; ++r) {
       for (Case& k : cases) {
@@ -318,7 +358,7 @@ int main(int argc, char** argv) {
         std::printf("granular_hopper,%lld,%d,%d,%d,%.4g,%.4f,%.4g,%.0f\n", static_cast<long long>(k.n), k.threads, r,
                     steps, dt, loop, static_cast<double>(k.n) * steps / loop, plate.world().BytesPerParticle());
         std::fflush(stdout);
-        if (!lammps_cmd.empty()) {
+        if (!lammps_cmd.empty() && !k.tiled) {
           const double lloop = RunLammps(lammps_cmd, export_dir, k.n, k.threads, steps, r);
           std::printf("lammps,%lld,%d,%d,%d,%.4g,%.4f,%.4g,\n", static_cast<long long>(k.n), k.threads, r, steps, dt,
                       lloop, static_cast<double>(k.n) * steps / lloop);

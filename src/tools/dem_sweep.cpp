@@ -42,9 +42,9 @@ int Usage(const char* why) {
       "  --mpirun CMD     launcher before the LAMMPS binary, {ranks} replaced (default\n"
       "                   'mpirun --allow-run-as-root --oversubscribe -np {ranks}'; 'srun -n {ranks}' on Slurm)\n"
       "  --lmp PATH       the LAMMPS binary (default lmp, Debian's lammps package)\n"
-      "  --checkpoint-every S  the bed's preparation saves its state to OUT/bed.ckpt at most every S s of wall\n"
-      "                   time (default 600; 0: after every chunk)\n"
-      "  --resume         continue the preparation from OUT/bed.ckpt (bit-identical to a run never stopped)\n");
+      "  --checkpoint-every S  the bed's preparation saves its state to OUT/bed.ckpt, the sweep to\n"
+      "                   OUT/sweep.ckpt, at most every S s of wall time (default 600; 0: as often as they can)\n"
+      "  --resume         continue from OUT/bed.ckpt or OUT/sweep.ckpt (bit-identical to a run never stopped)\n");
   return 2;
 }
 
@@ -120,14 +120,20 @@ int main(int argc, char** argv) {
 
     dem::DemPlateConfig config = MakeDemPlateConfig(sc);
     config.checkpoint = {out_dir + "/bed.ckpt", checkpoint_every_s, resume};
-    if (resume && ::stat(config.checkpoint.path.c_str(), &st) != 0)
+    options.checkpoint = {out_dir + "/sweep.ckpt", checkpoint_every_s, resume};
+    const bool bed_ckpt = ::stat(config.checkpoint.path.c_str(), &st) == 0;
+    const bool sweep_ckpt = ::stat(options.checkpoint.path.c_str(), &st) == 0;
+    if (resume && sweep_ckpt)
+      std::printf("dem_sweep: --resume: the sweep continues from %s\n", options.checkpoint.path.c_str());
+    else if (resume && !bed_ckpt)
       std::printf(
-          "dem_sweep: --resume: no checkpoint at %s, the bed is prepared from the start (or read from the "
+          "dem_sweep: --resume: no checkpoint at %s or %s, the bed is prepared from the start (or read from the "
           "cache)\n",
-          config.checkpoint.path.c_str());
-    if (!resume && ::stat(config.checkpoint.path.c_str(), &st) == 0)
-      std::printf("dem_sweep: %s holds a stopped preparation; it is started afresh (--resume continues it)\n",
-                  config.checkpoint.path.c_str());
+          config.checkpoint.path.c_str(), options.checkpoint.path.c_str());
+    if (!resume && (bed_ckpt || sweep_ckpt))
+      std::printf("dem_sweep: %s holds a stopped %s; it is started afresh (--resume continues it)\n",
+                  (sweep_ckpt ? options.checkpoint.path : config.checkpoint.path).c_str(),
+                  sweep_ckpt ? "sweep" : "preparation");
     const bool on_lammps = engine == "lammps";
     lammps.work_dir = out_dir + "/lammps";
     const std::string where = on_lammps ? "LAMMPS on " + std::to_string(lammps.ranks) + " MPI rank(s)"

@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <random>
 
@@ -338,6 +339,54 @@ TEST(DemDeterminism, SameSeedAndThreadCountGiveBitIdenticalStates) {
     diff = std::max(diff, (one.particles().x[i] - two.particles().x[i]).norm());
   }
   EXPECT_LT(diff, 1e-9);
+}
+
+// Pairs closer than r_i + r_j + skin, counted by brute force.
+std::size_t PairsWithinSkin(const Particles& p, double skin) {
+  std::size_t count = 0;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    for (std::size_t j = i + 1; j < p.size(); ++j) {
+      const double cut = p.radius[i] + p.radius[j] + skin;
+      count += (p.x[i] - p.x[j]).squaredNorm() < cut * cut;
+    }
+  }
+  return count;
+}
+
+TEST(DemNeighbors, TheListHoldsExactlyThePairsWithinTheSkinAfterEveryRebuild) {
+  for (int threads : {1, 2}) {
+    DemWorld w = RandomBed(threads, 5);
+    const double skin = w.settings().skin_m;
+    ASSERT_GT(skin, 0.0);
+    // Built at the start from the positions then.
+    EXPECT_EQ(w.NeighborPairs(), PairsWithinSkin(w.particles(), skin)) << threads << " threads";
+    // Falling grains force rebuilds; right after each one the list is the brute-force set again.
+    int checked = 0;
+    for (int s = 0; s < 20000 && checked < 5; ++s) {
+      const std::int64_t before = w.Rebuilds();
+      w.Step();
+      if (w.Rebuilds() == before) continue;
+      EXPECT_EQ(w.NeighborPairs(), PairsWithinSkin(w.particles(), skin)) << "rebuild " << w.Rebuilds();
+      ++checked;
+    }
+    EXPECT_EQ(checked, 5) << "the grains fell without rebuilding the list";
+  }
+}
+
+TEST(DemNeighbors, LargeArraysAreAlignedAndKeepTheirContentsAcrossGrowth) {
+  struct alignas(64) Wide {
+    double v[8];
+  };
+  // Below and above the huge-page block size.
+  for (std::size_t n : {std::size_t{10}, 3 * kLargeBlockBytes / sizeof(Wide)}) {
+    LargeArray<Wide> a(n);
+    EXPECT_EQ(reinterpret_cast<std::uintptr_t>(a.data()) % 64, 0u) << n;
+    for (std::size_t i = 0; i < n; ++i) a[i].v[3] = static_cast<double>(i);
+    a.resize(2 * n);  // moves to a new block
+    EXPECT_EQ(reinterpret_cast<std::uintptr_t>(a.data()) % 64, 0u) << n;
+    for (std::size_t i = 0; i < n; ++i) ASSERT_EQ(a[i].v[3], static_cast<double>(i)) << i;
+    EXPECT_EQ(a[2 * n - 1].v[3], 0.0);  // value-initialised
+  }
 }
 
 TEST(DemErrors, OverlapAtStartAndGrainsOutsideTheBoxAreRefused) {

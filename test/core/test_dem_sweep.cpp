@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "../test_util.h"
+#include "granular_hopper/core/stop.h"
 #include "granular_hopper/dem/sweep.h"
 #include "granular_hopper/plate_scenario.h"
 
@@ -55,6 +56,88 @@ TEST(DemSweep, RunsEveryAngleAndWritesTheTableTheRomReads) {
   EXPECT_NE(gh_test::Slurp(dir + "/trial_45.csv").find("t,F_drive,s_axis,v_axis"), std::string::npos);
   EXPECT_NE(gh_test::Slurp(dir + "/field_45_t15ms.csv").find("x,z,radius,v_norm"), std::string::npos);
   std::system(("rm -rf " + dir).c_str());
+}
+
+// Every sample's plate state and added mass, and every slice's grains, exactly.
+void ExpectSameTrials(const std::vector<SweepTrial>& a, const std::vector<SweepTrial>& b, const std::string& what) {
+  ASSERT_EQ(a.size(), b.size()) << what;
+  for (std::size_t k = 0; k < a.size(); ++k) {
+    ASSERT_EQ(a[k].samples.size(), b[k].samples.size()) << what << ", trial " << k;
+    for (std::size_t q = 0; q < a[k].samples.size(); ++q) {
+      const core::PlateState &x = a[k].samples[q].state, &y = b[k].samples[q].state;
+      ASSERT_TRUE(x.t_s == y.t_s && x.s_axis_m == y.s_axis_m && x.v_axis_mps == y.v_axis_mps &&
+                  x.p_WPo_m == y.p_WPo_m && x.F_Po_W_N == y.F_Po_W_N && x.n_bottom_N == y.n_bottom_N &&
+                  x.f_friction_N == y.f_friction_N && a[k].samples[q].phase == b[k].samples[q].phase)
+          << what << ", trial " << k << ", sample " << q;
+      const AddedMassRegion &m = a[k].samples[q].added_mass, &n = b[k].samples[q].added_mass;
+      ASSERT_TRUE(m.grains == n.grains &&
+                  (m.mass_kg == n.mass_kg || (m.mass_kg != m.mass_kg && n.mass_kg != n.mass_kg)))
+          << what << ", trial " << k << ", sample " << q;
+    }
+    ASSERT_EQ(a[k].slices.size(), b[k].slices.size()) << what;
+    for (std::size_t q = 0; q < a[k].slices.size(); ++q) {
+      ASSERT_EQ(a[k].slices[q].grains.size(), b[k].slices[q].grains.size()) << what;
+      for (std::size_t g = 0; g < a[k].slices[q].grains.size(); ++g) {
+        ASSERT_EQ(a[k].slices[q].grains[g].x, b[k].slices[q].grains[g].x) << what;
+        ASSERT_EQ(a[k].slices[q].grains[g].v_norm, b[k].slices[q].grains[g].v_norm) << what;
+      }
+    }
+    EXPECT_EQ(a[k].mu_eff_steady, b[k].mu_eff_steady) << what;
+    EXPECT_EQ(a[k].metrics.mean_mu_eff, b[k].metrics.mean_mu_eff) << what;
+  }
+}
+
+TEST(DemSweep, ASweepStoppedInAnyAngleResumesFromItsCheckpointBitIdentically) {
+  core::ClearStopRequest();
+  const PlateScenario sc =
+      LoadPlateScenarioFile(std::string(GRANULAR_HOPPER_SOURCE_DIR) + "/test/config/dem_tiny.yaml");
+  const DemPlateConfig config = MakeDemPlateConfig(sc);
+  SweepOptions o;
+  o.angles_deg = {90.0, 45.0};
+  o.f_max_N = 60.0;
+  o.t_end_s = 0.03;
+  o.post_drive_s = 0.005;
+  const std::vector<SweepTrial> whole = RunSweep(config, o);
+  const std::string path = "/tmp/granular_hopper_sweep_" + std::to_string(::getpid()) + ".ckpt";
+  // Stopped 40 % into the first angle, 60 % into the second, and early in the second (its first progress report).
+  struct Stop {
+    double angle, fraction;
+  };
+  for (const Stop stop : {Stop{90.0, 0.4}, Stop{45.0, 0.6}, Stop{45.0, 0.0}}) {
+    const std::string what = "stopped at " + std::to_string(stop.fraction) + " of " + std::to_string(stop.angle);
+    SweepOptions first = o;
+    first.checkpoint = {path, 0.0, false};  // after every sample
+    try {
+      RunSweep(config, first, [&](double angle, double fraction, double) {
+        if (angle == stop.angle && fraction >= stop.fraction) core::RequestStop();
+      });
+      ADD_FAILURE() << "the sweep was not " << what;
+    } catch (const core::Interrupted&) {
+    }
+    core::ClearStopRequest();
+    ASSERT_EQ(::access(path.c_str(), F_OK), 0) << "no checkpoint, " << what;
+    SweepOptions again = o;
+    again.checkpoint = {path, 0.0, true};
+    ExpectSameTrials(RunSweep(config, again), whole, what);
+    EXPECT_NE(::access(path.c_str(), F_OK), 0) << "the checkpoint outlived the sweep, " << what;
+  }
+  // A checkpoint of other options is refused, naming both.
+  SweepOptions first = o;
+  first.checkpoint = {path, 0.0, false};
+  try {
+    RunSweep(config, first, [&](double, double fraction, double) {
+      if (fraction > 0.3) core::RequestStop();
+    });
+  } catch (const core::Interrupted&) {
+  }
+  core::ClearStopRequest();
+  SweepOptions other = o;
+  other.f_max_N = 70.0;
+  other.checkpoint = {path, 0.0, true};
+  const std::string e = gh_test::ErrorOf([&] { RunSweep(config, other); });
+  EXPECT_NE(e.find("is of another sweep"), std::string::npos) << e;
+  EXPECT_NE(e.find("fmax=70"), std::string::npos) << e;
+  std::remove(path.c_str());
 }
 
 }  // namespace

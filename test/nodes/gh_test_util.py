@@ -163,3 +163,44 @@ def stamped(command, seconds):
     """command with a header stamp of its own, so its answers can be told from another's."""
     command.header.stamp = rospy.Time(seconds)
     return command
+
+
+def check_dem_sweep_resumes(test, args, checkpoint, resumed_says, files):
+    """Runs dem_sweep (dem_tiny.yaml with args) once whole, once SIGKILLed as soon as OUT/<checkpoint> exists (after
+    half a second more when the checkpoint is the sweep's, so that the kill lands inside an intrusion), resumes the
+    killed run with --resume and checks that it says resumed_says, removes its checkpoint and writes files byte for
+    byte as the whole run did."""
+    def command(out, *extra):
+        return ["rosrun", "granular_hopper", "dem_sweep", "--config",
+                package_path("test", "config", "dem_tiny.yaml"), "--out", out] + args + list(extra)
+
+    def run(out, *extra):
+        return subprocess.run(command(out, *extra), stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                              universal_newlines=True, timeout=180)
+
+    whole = temp_path("whole")
+    p = run(whole)
+    test.assertEqual(p.returncode, 0, p.stdout)
+    killed = temp_path("killed")
+    os.makedirs(killed)
+    ckpt = os.path.join(killed, checkpoint)
+    proc = subprocess.Popen(command(killed, "--checkpoint-every", "0"), stdout=subprocess.DEVNULL,
+                            stderr=subprocess.DEVNULL, start_new_session=True)
+    deadline = time.time() + 120
+    while not os.path.exists(ckpt) and proc.poll() is None and time.time() < deadline:
+        time.sleep(0.005)
+    if checkpoint == "sweep.ckpt":
+        time.sleep(0.5)
+    test.assertIsNone(proc.poll(), "the run ended before it could be killed")
+    test.assertTrue(os.path.exists(ckpt), "no %s was written" % checkpoint)
+    os.killpg(proc.pid, signal.SIGKILL)
+    proc.wait()
+    test.assertEqual(proc.returncode, -signal.SIGKILL)
+    test.assertFalse(os.path.exists(os.path.join(killed, "sweep.csv")))
+    p = run(killed, "--resume", "--checkpoint-every", "0")
+    test.assertEqual(p.returncode, 0, p.stdout)
+    test.assertIn(resumed_says, p.stdout)
+    test.assertFalse(os.path.exists(ckpt), "the checkpoint outlived the run")
+    for name in files:
+        with open(os.path.join(whole, name)) as a, open(os.path.join(killed, name)) as b:
+            test.assertEqual(a.read(), b.read(), name + " differs from the uninterrupted run's")

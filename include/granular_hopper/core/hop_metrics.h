@@ -38,6 +38,17 @@ class HopMetricsTracker {
   explicit HopMetricsTracker(KickoffProfile profile);
   void Update(const PlateState& state);
   const HopMetrics& Current() const { return metrics_; }
+  /// What Update has accumulated, for checkpoints: Restore(state()) continues the trial bit-identically.
+  struct State {
+    HopMetrics metrics;
+    double sum_friction = 0.0, sum_normal = 0.0;
+  };
+  State state() const { return {metrics_, sum_friction_, sum_normal_}; }
+  void Restore(const State& s) {
+    metrics_ = s.metrics;
+    sum_friction_ = s.sum_friction;
+    sum_normal_ = s.sum_normal;
+  }
 
  private:
   KickoffProfile profile_;

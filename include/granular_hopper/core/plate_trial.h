@@ -24,6 +24,18 @@ class PlateTrial {
   PlateTrial(PlateBackend& backend, KickoffProfile profile, double post_drive_s,
              std::int64_t max_steps = kDefaultMaxTrialSteps);
 
+  /// Where a trial stands, for checkpoints (trivially copyable).
+  struct Progress {
+    std::int64_t step = 0;
+    std::size_t profile_hint = 0;
+    HopMetricsTracker::State tracker;
+  };
+  /// Continues a trial from `from` on a backend already restored to that moment (it is not Reset): with the
+  /// backend's own saved state the rest of the trial is bit-identical to one never interrupted.
+  PlateTrial(PlateBackend& backend, KickoffProfile profile, double post_drive_s, std::int64_t max_steps,
+             const Progress& from);
+  Progress progress() const { return {step_, profile_hint_, tracker_.state()}; }
+
   bool Done() const { return step_ >= total_steps_; }
   /// One physics step with the drive force at the current time. Does nothing once Done().
   void Step();

@@ -130,6 +130,11 @@ Particles PrepareBedCached(const BedSpec& spec, const std::string& cache_dir, co
 /// generated in (grains fall and roll). On the 40k bench bed it cut simulated L1 misses of the pair loop by 14 %.
 void SortSpatially(Particles& p, double cell_m);
 
+/// nx x ny copies of a bed prepared in a box of box_size_m, side by side in x and y: a big bed made in seconds
+/// (for benchmarks) instead of hours. Copies do not overlap (every grain kept its radius from its box's walls),
+/// but where two copies meet the packing is a wall's, a little looser than the bulk, until it is relaxed.
+Particles TileBed(const Particles& bed, const Vec3& box_size_m, int nx, int ny);
+
 void SaveParticles(const Particles& p, const std::string& path);
 Particles LoadParticles(const std::string& path);
 

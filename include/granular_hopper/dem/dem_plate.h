@@ -1,6 +1,7 @@
 // The force-driven plate on the DEM bed: the terrain backend behind `hop.launch backend:=dem`.
 #pragma once
 
+#include <iosfwd>
 #include <memory>
 #include <string>
 
@@ -46,6 +47,9 @@ class DemPlate final : public core::PlateBackend {
  public:
   /// Prepares the bed (or reads it from the cache). Throws InvalidArgument for a bad config.
   explicit DemPlate(DemPlateConfig config, const DemProgress& progress = nullptr);
+  /// On a bed made elsewhere (a tiled one for a benchmark, say) instead of the config's recipe: config.bed must
+  /// describe its box and grains. The bed is sorted here and its stats measured; nothing is cached.
+  DemPlate(DemPlateConfig config, Particles bed);
 
   /// Fresh copy of the prepared bed; the plate is lowered onto the surface and rests under its weight (up to
   /// rest_time_max_s; done once, later Resets copy the rested world), then its velocity is zeroed and the drive
@@ -61,6 +65,12 @@ class DemPlate final : public core::PlateBackend {
   /// Where the next Reset places the plate: this far behind the box centre [m] (validated like the config).
   void SetPlateStartBack(double back_m);
 
+  /// The plate's whole state (its bed, the world as it is now, where the plate started), for checkpoints.
+  void Save(std::ostream& out) const;
+  /// The DemPlate Save wrote, continuing where it was: no preparation, no rest. config must be the one it was made
+  /// with (the caller checks, e.g. by a key). Throws std::runtime_error for a stream truncated or of another build.
+  static std::unique_ptr<DemPlate> Load(DemPlateConfig config, std::istream& in);
+
   const DemWorld& world() const { return *world_; }
   const DemPlateConfig& config() const { return config_; }
   const BedStats& bed_stats() const { return bed_stats_; }
@@ -70,6 +80,8 @@ class DemPlate final : public core::PlateBackend {
   const AddedMassRegion& added_mass() const { return added_mass_; }
 
  private:
+  struct Restoring {};
+  DemPlate(DemPlateConfig config, Restoring) : config_(std::move(config)) {}
   void UpdateState();
   /// Builds the world from the bed, lowers the plate onto it, lets it rest, and keeps a copy in rested_.
   void RestPlate();

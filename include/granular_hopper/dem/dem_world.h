@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "granular_hopper/dem/contact_laws.h"
+#include "granular_hopper/dem/large_array.h"
 
 namespace granular_hopper::dem {
 
@@ -29,6 +30,11 @@ struct Particles {
   void Add(const Vec3& position, double radius_m, double density_kg_m3);
   void Reserve(std::size_t n);
 };
+
+/// Every array of p as checkpoint records (core/binary_io.h), and back; ReadParticles throws std::runtime_error
+/// naming what is truncated or of another build.
+void WriteParticles(std::ostream& out, const Particles& p);
+void ReadParticles(std::istream& in, Particles* p);
 
 /// Axis-aligned container: walls at lo.x, hi.x, lo.y, hi.y and the floor lo.z; a lid at hi.z only if has_lid.
 struct Container {
@@ -173,8 +179,9 @@ class DemWorld {
     double r, m;
   };
   /// packed: pos_r_ and motion_ are already current (Step packs them while it drifts). The grain-grain, wall and
-  /// plate passes per thread block, then the deterministic reduction.
-  void ComputeForces(bool packed = false);
+  /// plate passes per thread block, then the deterministic reduction; kick_s > 0 also kicks every grain's
+  /// velocities by kick_s times its acceleration (the step's second half kick, in the same pass).
+  void ComputeForces(bool packed = false, double kick_s = 0.0);
   /// Grain-grain contacts of rows [lo_i, hi_i) of the neighbour list, into one block's buffer (both partners).
   void GrainGrainPass(std::int64_t lo_i, std::int64_t hi_i, Accum* acc);
   /// Grain i against the container's walls (planes at rest, of infinite radius and mass), added to f_i and t_i.
@@ -183,8 +190,8 @@ class DemWorld {
   void PlateContact(std::int64_t i, const GrainAt& g, double cos_p, double sin_p, PlateLoads* loads, Vec3* f_i,
                     Vec3* t_i);
   /// Sums the blocks' buffers in block order (so the result does not depend on the threads' timing), adds gravity,
-  /// drag and external forces, and sums the blocks' plate loads.
-  void ReduceForces();
+  /// drag and external forces, kicks by kick_s (> 0), and sums the blocks' plate loads.
+  void ReduceForces(double kick_s);
   void Pack(std::int64_t i);
   [[noreturn]] void ReportBadParticle(std::int64_t i) const;
 
@@ -202,9 +209,10 @@ class DemWorld {
   bool first_build_ = true;
 
   // Half Verlet list in CSR form: the pairs (i, nl_j_[k]) for k in [nl_start_[i], nl_start_[i+1]), j > i.
-  std::vector<std::int32_t> nl_start_, nl_j_;
-  std::vector<ContactHistory> nl_hist_;
-  std::vector<std::uint8_t> nl_touch_;  // per entry: the pair touched in the last step (else its history is zero)
+  std::vector<std::int32_t> nl_start_;
+  LargeArray<std::int32_t> nl_j_;
+  LargeArray<ContactHistory> nl_hist_;
+  LargeArray<std::uint8_t> nl_touch_;  // per entry: the pair touched in the last step (else its history is zero)
   std::vector<Vec3> x_at_build_;
   std::vector<std::int32_t> wall_slot_;  // per grain: its block in wall_hist_, -1 if it was not near a wall
   // Per-grain scratch of BuildNeighbors, reused from one rebuild to the next.
@@ -223,11 +231,11 @@ class DemWorld {
   struct Accum {
     double f[3], t[3];
   };
-  std::vector<PosR> pos_r_;
-  std::vector<Motion> motion_;
+  LargeArray<PosR> pos_r_;
+  LargeArray<Motion> motion_;
   // Per-block force/torque buffers, reduced in block order. Block b covers rows [block_lo_[b], block_lo_[b+1])
   // and writes partners up to block_hi_[b], so only that window is cleared and summed.
-  std::vector<std::vector<Accum>> acc_;
+  std::vector<LargeArray<Accum>> acc_;
   std::vector<std::int64_t> block_lo_, block_hi_;
   std::vector<PlateLoads> plate_loads_thread_;
   std::vector<Vec3> force_, torque_;  // the reduced totals

@@ -54,6 +54,10 @@ struct SweepOptions {
   double sample_rate_hz = 2000.0;
   /// The plate starts this fraction of the free room behind centre, times cos(angle), so it has room ahead.
   double start_back_fraction = 0.8;
+  /// Where the sweep saves its state (finished angles, the one under way with the whole DEM world), at most every
+  /// every_s of wall time and after each angle; with resume it continues from there bit-identically. The bed's
+  /// own preparation has its checkpoint in the plate config.
+  Checkpointing checkpoint;
 };
 
 /// Progress: angle, fraction of that trial done, wall seconds so far.
@@ -63,7 +67,9 @@ using SweepProgress = std::function<void(double angle_deg, double fraction, doub
 /// phase (steady mu_eff, the added-mass region where it was measured).
 void SummarizeSweepTrial(SweepTrial& trial);
 
-/// Runs every angle on a fresh copy of one prepared bed.
+/// Runs every angle on a fresh copy of one prepared bed. With options.checkpoint.resume and a checkpoint of the
+/// same sweep (bed, plate, options and threads; else InvalidArgument naming both) it starts where that one was.
+/// The checkpoint is removed when the sweep is done.
 std::vector<SweepTrial> RunSweep(const DemPlateConfig& config, const SweepOptions& options,
                                  const SweepProgress& progress = nullptr, const DemProgress& bed_progress = nullptr);
 
