@@ -29,8 +29,9 @@ using core::RequireIn;
 
 namespace {
 constexpr const char* kBedFormat = "GHBED1";
-// Bump when the preparation procedure changes, so old cache files are not mistaken for new ones.
-constexpr const char* kPrepVersion = "prep-v1";
+// Bump when the preparation procedure changes, or the engine sums forces in another order (a bed made on several
+// threads then differs by rounding), so old cache files are not mistaken for new ones.
+constexpr const char* kPrepVersion = "prep-v2";
 
 std::uint64_t Fnv1a(const std::string& s) {
   std::uint64_t h = 1469598103934665603ULL;

@@ -218,8 +218,10 @@ std::unique_ptr<DemPlate> DemPlate::Load(DemPlateConfig config, std::istream& in
   core::GetRecord(in, &p->peak_speed_mps_, "peak speed");
   core::GetRecord(in, &p->step_, "plate step");
   p->world_ = std::make_unique<DemWorld>(DemWorld::Load(in));
-  if (p->world_->particles().size() != p->bed_.size())
-    throw std::runtime_error("checkpoint: the plate's world does not match its bed");
+  if (p->world_->particles().size() != p->bed_.size()) {
+    throw std::runtime_error("checkpoint: the plate's world has " + std::to_string(p->world_->particles().size()) +
+                             " grains, its bed " + std::to_string(p->bed_.size()));
+  }
   return p;
 }
 

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <exception>
 #include <numeric>
 
 #include "granular_hopper/core/errors.h"
@@ -20,17 +21,28 @@ namespace {
 
 // Runs f(block, bound(block), bound(block + 1)) for each of `blocks` contiguous blocks, in parallel when blocks > 1.
 // Block b always covers the same range and writes its own buffers, so results do not depend on thread scheduling; a
-// single block runs inline, without OpenMP's overhead.
+// single block runs inline, without OpenMP's overhead. An exception may not leave an OpenMP region (it would end
+// the program): a block's is kept and the first block's rethrown after the region.
 template <typename Bound, typename F>
 void ForEachBlockOf(int blocks, Bound&& bound, F&& f) {
   if (blocks <= 1) {
     f(0, bound(0), bound(1));
     return;
   }
+  std::vector<std::exception_ptr> failed(static_cast<std::size_t>(blocks));
 #pragma omp parallel num_threads(blocks)
   {
     const int team = omp_get_num_threads();
-    for (int b = omp_get_thread_num(); b < blocks; b += team) f(b, bound(b), bound(b + 1));
+    for (int b = omp_get_thread_num(); b < blocks; b += team) {
+      try {
+        f(b, bound(b), bound(b + 1));
+      } catch (...) {
+        failed[static_cast<std::size_t>(b)] = std::current_exception();
+      }
+    }
+  }
+  for (const std::exception_ptr& e : failed) {
+    if (e) std::rethrow_exception(e);
   }
 }
 
@@ -359,7 +371,7 @@ void DemWorld::BuildNeighbors() {
   std::vector<std::string> overlap_error(nt);
   std::vector<std::size_t> staged_count(nt, 0);
   // What a row costs a step, in list entries, for the blocks' balance (prefix-summed below).
-  std::vector<std::int64_t> row_cost(n + 1, 0);
+  LargeArray<std::int64_t> row_cost(n + 1, 0);
   ForEachBlock(nt, n, [&](int tid, std::int64_t lo_i, std::int64_t hi_i) {
     // Written through a raw pointer, grown (rarely) by doubling: about the old list's share to start with.
     LargeArray<std::int32_t>& out = rows_j[tid];

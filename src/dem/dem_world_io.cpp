@@ -12,7 +12,7 @@ namespace granular_hopper::dem {
 
 namespace {
 
-constexpr char kMagic[8] = {'G', 'H', 'W', 'O', 'R', 'L', 'D', '1'};
+constexpr char kMagic[8] = {'G', 'H', 'W', 'O', 'R', 'L', 'D', '2'};
 
 using core::GetOptionalRecord;
 using core::GetRawRecord;

@@ -118,7 +118,9 @@ SweepTrial GetTrial(std::istream& in, const SweepOptions& o) {
   core::GetVectorRecord(in, &t.samples, "trial samples");
   std::uint64_t slices = 0;
   core::GetRecord(in, &slices, "field slices");
-  if (slices > 1000) throw std::runtime_error("checkpoint: field slices unreadable");
+  if (slices > 1000)
+    throw std::runtime_error("checkpoint: " + std::to_string(slices) +
+                             " field slices in one trial, expected at most 1000");
   t.slices.resize(slices);
   for (FieldSlice& s : t.slices) {
     core::GetRecord(in, &s.t_s, "field slice time");
@@ -172,16 +174,24 @@ std::optional<SweepCheckpoint> ReadSweepCheckpoint(const std::string& path, cons
   in.read(magic, sizeof(magic));
   if (!in || std::memcmp(magic, kSweepMagic, sizeof(magic)) != 0)
     throw std::runtime_error("'" + path + "' is not a granular_hopper sweep checkpoint");
-  try {
-    const std::string written = core::GetStringRecord(in, "sweep key");
-    if (written != key) {
-      throw core::InvalidArgument("checkpoint '" + path + "' is of another sweep (" + written + "), not of this one (" +
-                                  key + "): delete it, or resume with the config and options that wrote it");
+  const std::string written = [&] {
+    try {
+      return core::GetStringRecord(in, "sweep key");
+    } catch (const std::runtime_error& e) {
+      throw std::runtime_error("checkpoint '" + path + "': " + e.what());
     }
+  }();
+  if (written != key) {
+    throw core::InvalidArgument("checkpoint '" + path + "' is of another sweep (" + written + "), not of this one (" +
+                                key + "): delete it, or resume with the config and options that wrote it");
+  }
+  try {
     SweepCheckpoint c;
     std::uint64_t done = 0;
     core::GetRecord(in, &done, "finished angles");
-    if (done > o.angles_deg.size()) throw std::runtime_error("checkpoint: more finished angles than the sweep has");
+    if (done >= o.angles_deg.size())
+      throw std::runtime_error("checkpoint: " + std::to_string(done) + " finished angles, expected fewer than the " +
+                               std::to_string(o.angles_deg.size()) + " the sweep has");
     for (std::uint64_t k = 0; k < done; ++k) {
       c.done.push_back(GetTrial(in, o));
       SummarizeSweepTrial(c.done.back());
@@ -195,7 +205,6 @@ std::optional<SweepCheckpoint> ReadSweepCheckpoint(const std::string& path, cons
     c.plate = DemPlate::Load(base, in);
     return c;
   } catch (const std::runtime_error& e) {
-    if (dynamic_cast<const core::InvalidArgument*>(&e)) throw;
     throw std::runtime_error("checkpoint '" + path + "': " + e.what());
   }
 }
@@ -255,7 +264,12 @@ std::vector<SweepTrial> RunSweep(const DemPlateConfig& base, const SweepOptions&
       for (std::int64_t special : {mid_step, end_step}) {
         if (trial->StepIndex() < special && special < target) target = special;
       }
-      if (core::StopRequested()) throw core::Interrupted("sweep at " + core::FormatShort(angle) + " deg interrupted");
+      if (core::StopRequested()) {
+        // Between two samples the state is whole: keep it, so a resume loses nothing of the intrusion.
+        t.wall_time_s = wall();
+        save(&t, trial->progress(), true);
+        throw core::Interrupted("sweep at " + core::FormatShort(angle) + " deg interrupted");
+      }
       trial->StepUntil(target);
       t.samples.push_back({trial->State(), plate->added_mass(), trial->Metrics().phase});
       if (trial->StepIndex() == mid_step || trial->StepIndex() == end_step) {

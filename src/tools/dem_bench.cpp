@@ -294,9 +294,13 @@ int main(int argc, char** argv) {
       lammps_cmd = v;
     else if (a == "--tiled")
       tiled = List(v);
-    else if (a == "--relax")
+    else if (a == "--relax") {
       relax = std::atoi(v.c_str());
-    else if (a == "--curve-bed")
+      if (relax < 0 || v.find_first_not_of("0123456789") != std::string::npos) {
+        std::fprintf(stderr, "dem_bench: --relax %s: expected a whole number of steps\nusage: %s\n", v.c_str(), kUsage);
+        return 2;
+      }
+    } else if (a == "--curve-bed")
       curve_bed = std::atoll(v.c_str());
     else if (a == "--lammps-plate") {
       if (v != "flat" && v != "spheres") {

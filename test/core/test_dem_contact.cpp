@@ -5,6 +5,8 @@
 #include <cstdint>
 #include <cstdio>
 #include <random>
+#include <string>
+#include <vector>
 
 #include "granular_hopper/core/errors.h"
 #include "granular_hopper/dem/dem_world.h"
@@ -341,32 +343,44 @@ TEST(DemDeterminism, SameSeedAndThreadCountGiveBitIdenticalStates) {
   EXPECT_LT(diff, 1e-9);
 }
 
-// Pairs closer than r_i + r_j + skin, counted by brute force.
-std::size_t PairsWithinSkin(const Particles& p, double skin) {
-  std::size_t count = 0;
+// Each grain's partners j > i closer than r_i + r_j + skin, in increasing order, by brute force.
+std::vector<std::vector<std::int32_t>> RowsWithinSkin(const Particles& p, double skin) {
+  std::vector<std::vector<std::int32_t>> rows(p.size());
   for (std::size_t i = 0; i < p.size(); ++i) {
     for (std::size_t j = i + 1; j < p.size(); ++j) {
       const double cut = p.radius[i] + p.radius[j] + skin;
-      count += (p.x[i] - p.x[j]).squaredNorm() < cut * cut;
+      if ((p.x[i] - p.x[j]).squaredNorm() < cut * cut) rows[i].push_back(static_cast<std::int32_t>(j));
     }
   }
-  return count;
+  return rows;
+}
+
+// The list's rows against the brute-force ones: the same partners, in the same (increasing) order, which the
+// carry-over of the contact histories relies on.
+void ExpectListIsBruteForce(const DemWorld& w, const std::string& when) {
+  const auto rows = RowsWithinSkin(w.particles(), w.settings().skin_m);
+  std::size_t pairs = 0;
+  for (std::size_t i = 0; i < rows.size(); ++i) {
+    ASSERT_EQ(w.NeighborsOf(static_cast<std::int64_t>(i)), rows[i]) << when << ", grain " << i;
+    pairs += rows[i].size();
+  }
+  EXPECT_EQ(w.NeighborPairs(), pairs) << when;
 }
 
 TEST(DemNeighbors, TheListHoldsExactlyThePairsWithinTheSkinAfterEveryRebuild) {
   for (int threads : {1, 2}) {
     DemWorld w = RandomBed(threads, 5);
-    const double skin = w.settings().skin_m;
-    ASSERT_GT(skin, 0.0);
+    ASSERT_GT(w.settings().skin_m, 0.0);
     // Built at the start from the positions then.
-    EXPECT_EQ(w.NeighborPairs(), PairsWithinSkin(w.particles(), skin)) << threads << " threads";
+    ExpectListIsBruteForce(w, "at the start, " + std::to_string(threads) + " threads");
     // Falling grains force rebuilds; right after each one the list is the brute-force set again.
     int checked = 0;
     for (int s = 0; s < 20000 && checked < 5; ++s) {
       const std::int64_t before = w.Rebuilds();
       w.Step();
       if (w.Rebuilds() == before) continue;
-      EXPECT_EQ(w.NeighborPairs(), PairsWithinSkin(w.particles(), skin)) << "rebuild " << w.Rebuilds();
+      ExpectListIsBruteForce(w,
+                             "rebuild " + std::to_string(w.Rebuilds()) + ", " + std::to_string(threads) + " threads");
       ++checked;
     }
     EXPECT_EQ(checked, 5) << "the grains fell without rebuilding the list";
@@ -381,6 +395,9 @@ TEST(DemNeighbors, LargeArraysAreAlignedAndKeepTheirContentsAcrossGrowth) {
   for (std::size_t n : {std::size_t{10}, 3 * kLargeBlockBytes / sizeof(Wide)}) {
     LargeArray<Wide> a(n);
     EXPECT_EQ(reinterpret_cast<std::uintptr_t>(a.data()) % 64, 0u) << n;
+    // A huge page can only back an aligned 2 MiB range.
+    if (n * sizeof(Wide) >= kLargeBlockBytes)
+      EXPECT_EQ(reinterpret_cast<std::uintptr_t>(a.data()) % kLargeBlockBytes, 0u);
     for (std::size_t i = 0; i < n; ++i) a[i].v[3] = static_cast<double>(i);
     a.resize(2 * n);  // moves to a new block
     EXPECT_EQ(reinterpret_cast<std::uintptr_t>(a.data()) % 64, 0u) << n;

@@ -91,7 +91,8 @@ TEST(DemSweep, ASweepStoppedInAnyAngleResumesFromItsCheckpointBitIdentically) {
   core::ClearStopRequest();
   const PlateScenario sc =
       LoadPlateScenarioFile(std::string(GRANULAR_HOPPER_SOURCE_DIR) + "/test/config/dem_tiny.yaml");
-  const DemPlateConfig config = MakeDemPlateConfig(sc);
+  DemPlateConfig config = MakeDemPlateConfig(sc);
+  config.threads = 2;  // the thread blocks (state-dependent since they are balanced by cost) must come back too
   SweepOptions o;
   o.angles_deg = {90.0, 45.0};
   o.f_max_N = 60.0;

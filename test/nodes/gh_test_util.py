@@ -166,10 +166,10 @@ def stamped(command, seconds):
 
 
 def check_dem_sweep_resumes(test, args, checkpoint, resumed_says, files):
-    """Runs dem_sweep (dem_tiny.yaml with args) once whole, once SIGKILLed as soon as OUT/<checkpoint> exists (after
-    half a second more when the checkpoint is the sweep's, so that the kill lands inside an intrusion), resumes the
-    killed run with --resume and checks that it says resumed_says, removes its checkpoint and writes files byte for
-    byte as the whole run did."""
+    """Runs dem_sweep (dem_tiny.yaml with args) once whole, once SIGKILLed as soon as OUT/<checkpoint> exists (the
+    first bed checkpoint is written a chunk into the settling, the first sweep checkpoint a sample into the first
+    angle: either way the kill lands mid-run), resumes the killed run with --resume and checks that it says
+    resumed_says, removes its checkpoint and writes files byte for byte as the whole run did."""
     def command(out, *extra):
         return ["rosrun", "granular_hopper", "dem_sweep", "--config",
                 package_path("test", "config", "dem_tiny.yaml"), "--out", out] + args + list(extra)
@@ -189,8 +189,6 @@ def check_dem_sweep_resumes(test, args, checkpoint, resumed_says, files):
     deadline = time.time() + 120
     while not os.path.exists(ckpt) and proc.poll() is None and time.time() < deadline:
         time.sleep(0.005)
-    if checkpoint == "sweep.ckpt":
-        time.sleep(0.5)
     test.assertIsNone(proc.poll(), "the run ended before it could be killed")
     test.assertTrue(os.path.exists(ckpt), "no %s was written" % checkpoint)
     os.killpg(proc.pid, signal.SIGKILL)

@@ -25,8 +25,11 @@ void PutRecord(std::ostream& out, const T& v) {
 inline void GetRecordBytes(std::istream& in, void* dst, std::uint32_t size, const char* what) {
   std::uint32_t written = 0;
   in.read(reinterpret_cast<char*>(&written), sizeof(written));
-  if (!in || written != size)
-    throw std::runtime_error(std::string("checkpoint: ") + what + " unreadable (truncated, or another build's)");
+  if (!in || written != size) {
+    throw std::runtime_error(std::string("checkpoint: ") + what + " unreadable (a record of " +
+                             std::to_string(written) + " bytes where " + std::to_string(size) +
+                             " were expected: truncated, or another build's)");
+  }
   in.read(reinterpret_cast<char*>(dst), size);
   if (!in) throw std::runtime_error(std::string("checkpoint: ") + what + " truncated");
 }
@@ -59,8 +62,12 @@ void GetVectorRecord(std::istream& in, std::vector<T, A>* v, const char* what) {
   std::uint32_t size = 0;
   in.read(reinterpret_cast<char*>(&n), sizeof(n));
   in.read(reinterpret_cast<char*>(&size), sizeof(size));
-  if (!in || size != sizeof(T) || n > (1ULL << 36))
-    throw std::runtime_error(std::string("checkpoint: ") + what + " unreadable (truncated, or another build's)");
+  if (!in || size != sizeof(T) || n > (1ULL << 36)) {
+    throw std::runtime_error(std::string("checkpoint: ") + what + " unreadable (" + std::to_string(n) +
+                             " elements of " + std::to_string(size) + " bytes where elements of " +
+                             std::to_string(sizeof(T)) + " bytes, at most 2^36, were expected: truncated, or " +
+                             "another build's)");
+  }
   v->resize(n);
   if (n) in.read(reinterpret_cast<char*>(v->data()), static_cast<std::streamsize>(n * sizeof(T)));
   if (!in) throw std::runtime_error(std::string("checkpoint: ") + what + " truncated");

@@ -131,8 +131,9 @@ Particles PrepareBedCached(const BedSpec& spec, const std::string& cache_dir, co
 void SortSpatially(Particles& p, double cell_m);
 
 /// nx x ny copies of a bed prepared in a box of box_size_m, side by side in x and y: a big bed made in seconds
-/// (for benchmarks) instead of hours. Copies do not overlap (every grain kept its radius from its box's walls),
-/// but where two copies meet the packing is a wall's, a little looser than the bulk, until it is relaxed.
+/// (for benchmarks) instead of hours. Where two copies meet, grains that pressed into a wall now press into each
+/// other, by at most the sum of two wall overlaps (a small fraction of a radius); the packing there is a wall's, a
+/// little looser than the bulk, until it is relaxed.
 Particles TileBed(const Particles& bed, const Vec3& box_size_m, int nx, int ny);
 
 void SaveParticles(const Particles& p, const std::string& path);

@@ -156,6 +156,10 @@ class DemWorld {
   double NormalElasticEnergy() const;
   /// Neighbour-list entries and rebuilds so far (for benchmarks).
   std::size_t NeighborPairs() const { return nl_j_.size(); }
+  /// Grain i's row of the list: its partners j > i in increasing order (for tests and diagnostics).
+  std::vector<std::int32_t> NeighborsOf(std::int64_t i) const {
+    return {nl_j_.begin() + nl_start_[i], nl_j_.begin() + nl_start_[i + 1]};
+  }
   std::int64_t Rebuilds() const { return rebuilds_; }
   /// Bytes held per particle by the state, the neighbour list with its histories and the force buffers.
   double BytesPerParticle() const;
