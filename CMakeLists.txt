@@ -47,6 +47,7 @@ foreach(f ${GH_CORE_FILES})
   endif()
 endforeach()
 add_library(granular_hopper_core
+  src/core/checkpoint_file.cpp
   src/core/errors.cpp
   src/core/kickoff_profile.cpp
   src/core/yaml_reader.cpp

@@ -3,10 +3,8 @@
 #include <sys/stat.h>
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <cstring>
 #include <fstream>
 #include <functional>
 #include <limits>
@@ -16,6 +14,8 @@
 #include <sstream>
 #include <unordered_map>
 
+#include "granular_hopper/core/binary_io.h"
+#include "granular_hopper/core/checkpoint_file.h"
 #include "granular_hopper/core/errors.h"
 #include "granular_hopper/core/stop.h"
 
@@ -453,7 +453,8 @@ void RunUntilRest(DemWorld& w, double max_time_s, double min_time_s, double ke_p
   }
 }
 
-constexpr char kCheckpointMagic[8] = {'G', 'H', 'B', 'E', 'D', 'C', 'K', '1'};
+// Version 2: the key and the records in core/binary_io.h form.
+constexpr char kCheckpointMagic[8] = {'G', 'H', 'B', 'E', 'D', 'C', 'K', '2'};
 
 struct BedCheckpoint {
   int phase = 0;          // 0 settle, 1..stages stiffening, stages + 1 relax
@@ -461,44 +462,18 @@ struct BedCheckpoint {
 };
 
 void WriteBedCheckpoint(const std::string& path, const std::string& key, const BedCheckpoint& at, const DemWorld& w) {
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::binary);
-    if (!out) throw std::runtime_error("cannot write checkpoint '" + tmp + "'");
-    const std::uint64_t key_size = key.size();
-    out.write(kCheckpointMagic, sizeof(kCheckpointMagic));
-    out.write(reinterpret_cast<const char*>(&key_size), sizeof(key_size));
-    out.write(key.data(), static_cast<std::streamsize>(key.size()));
-    out.write(reinterpret_cast<const char*>(&at.phase), sizeof(at.phase));
-    out.write(reinterpret_cast<const char*>(&at.done), sizeof(at.done));
+  core::WriteCheckpointFile(path, kCheckpointMagic, key, [&](std::ostream& out) {
+    core::PutRecord(out, at);
     w.Save(out);
-    out.flush();
-    if (!out) throw std::runtime_error("cannot write checkpoint '" + tmp + "'");
-  }
-  // Atomic: a run killed while writing leaves the previous checkpoint whole.
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) throw std::runtime_error("cannot move checkpoint to '" + path + "'");
+  });
 }
 
 std::optional<DemWorld> ReadBedCheckpoint(const std::string& path, const std::string& key, BedCheckpoint* at) {
-  std::ifstream in(path, std::ios::binary);
+  std::optional<std::ifstream> in = core::OpenCheckpointFile(path, kCheckpointMagic, key, "bed");
   if (!in) return std::nullopt;
-  char magic[sizeof(kCheckpointMagic)];
-  std::uint64_t key_size = 0;
-  in.read(magic, sizeof(magic));
-  in.read(reinterpret_cast<char*>(&key_size), sizeof(key_size));
-  if (!in || std::memcmp(magic, kCheckpointMagic, sizeof(magic)) != 0 || key_size > 100000)
-    throw std::runtime_error("'" + path + "' is not a granular_hopper bed checkpoint");
-  std::string written(key_size, '\0');
-  in.read(written.data(), static_cast<std::streamsize>(key_size));
-  if (written != key) {
-    throw InvalidArgument("checkpoint '" + path + "' is of another bed (" + written + "), not of this one (" + key +
-                          "): delete it, or resume with the config that wrote it");
-  }
-  in.read(reinterpret_cast<char*>(&at->phase), sizeof(at->phase));
-  in.read(reinterpret_cast<char*>(&at->done), sizeof(at->done));
-  if (!in) throw std::runtime_error("checkpoint '" + path + "' is truncated");
   try {
-    return DemWorld::Load(in);
+    core::GetRecord(*in, at, "preparation phase");
+    return DemWorld::Load(*in);
   } catch (const std::runtime_error& e) {
     throw std::runtime_error("checkpoint '" + path + "': " + e.what());
   }
@@ -537,15 +512,13 @@ Particles PrepareBed(const BedSpec& spec, const BedProgress& progress, BedStats*
                     GrainGrainModel(packing, spec.packing_youngs_modulus_Pa, spec.packing_rolling_friction),
                     GrainWallModel(packing, spec.packing_youngs_modulus_Pa, spec.packing_rolling_friction), settings);
   }();
-  auto last_write = std::chrono::steady_clock::now();
+  core::CheckpointClock clock(ckpt.every_s);
   // At most every ckpt.every_s of wall time, between chunks.
   auto checkpoint_in = [&](int phase) {
     return [&, phase](std::int64_t done) {
-      if (ckpt.path.empty()) return;
-      const auto now = std::chrono::steady_clock::now();
-      if (std::chrono::duration<double>(now - last_write).count() < ckpt.every_s) return;
+      if (ckpt.path.empty() || !clock.Due()) return;
       WriteBedCheckpoint(ckpt.path, key, {phase, done}, w);
-      last_write = std::chrono::steady_clock::now();
+      clock.Written();
     };
   };
   // The phase a checkpoint was written in starts `done` steps in, with its laws and step already in the world.

@@ -49,13 +49,21 @@ double DemPlateConfig::TimeStep() const {
   return dt_override_s > 0.0 ? dt_override_s : 2.0 * time_step_fraction * MaxTimeStep();
 }
 
-Particles PrepareSortedBed(const DemPlateConfig& config, const DemProgress& progress, BedStats* stats,
-                           bool* from_cache) {
-  Particles bed = PrepareBedCached(config.bed, config.cache_dir, progress, stats, from_cache, config.checkpoint);
-  // Cells of one neighbour-list cell (two diameters): neighbours end up within a few cache lines.
+namespace {
+
+// Cells of one neighbour-list cell (two diameters): neighbours end up within a few cache lines.
+void SortForThePairLoop(Particles& bed) {
   double max_r = 0.0;
   for (double r : bed.radius) max_r = std::max(max_r, r);
   SortSpatially(bed, 2.0 * max_r);
+}
+
+}  // namespace
+
+Particles PrepareSortedBed(const DemPlateConfig& config, const DemProgress& progress, BedStats* stats,
+                           bool* from_cache) {
+  Particles bed = PrepareBedCached(config.bed, config.cache_dir, progress, stats, from_cache, config.checkpoint);
+  SortForThePairLoop(bed);
   return bed;
 }
 
@@ -86,9 +94,7 @@ DemPlate::DemPlate(DemPlateConfig config, const DemProgress& progress) : config_
 
 DemPlate::DemPlate(DemPlateConfig config, Particles bed) : config_(std::move(config)) {
   config_.Validate();
-  double max_r = 0.0;
-  for (double r : bed.radius) max_r = std::max(max_r, r);
-  SortSpatially(bed, 2.0 * max_r);
+  SortForThePairLoop(bed);
   bed_stats_ = MeasureBed(bed, BedContainer(config_.bed));
   bed_ = std::move(bed);
   Reset(1.57079632679489661923);

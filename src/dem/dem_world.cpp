@@ -236,7 +236,7 @@ DemWorld::DemWorld(Particles particles, Container container, ContactModel grain_
   }
   max_radius_ = *std::max_element(p_.radius.begin(), p_.radius.end());
   RequireIn("DEM skin", settings_.skin_m, Interval::NonNegative(), "m");
-  if (settings_.skin_m == 0.0) settings_.skin_m = 0.3 * max_radius_;
+  if (settings_.skin_m == 0.0) settings_.skin_m = kDefaultSkinFraction * max_radius_;
   for (std::size_t i = 0; i < p_.size(); ++i) {
     const Vec3& x = p_.x[i];
     const bool inside = x.x() > container_.lo.x() && x.x() < container_.hi.x() && x.y() > container_.lo.y() &&

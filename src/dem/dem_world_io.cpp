@@ -3,7 +3,6 @@
 #include <istream>
 #include <ostream>
 #include <stdexcept>
-#include <type_traits>
 
 #include "granular_hopper/core/binary_io.h"
 #include "granular_hopper/dem/dem_world.h"

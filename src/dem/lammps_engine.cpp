@@ -134,8 +134,8 @@ void WriteLammpsTrial(const DemPlateConfig& c, const DemWorld& world, const Lamm
     << "processors * 1 1\n"
     << "read_data " << kData
     << "\n"
-    // The skin DemWorld picks: 0.3 x the largest radius [m].
-    << "neighbor " << 0.3 * g.radius_m * (1.0 + g.radius_spread) << " bin\n"
+    // The skin DemWorld picks, of the largest radius [m].
+    << "neighbor " << kDefaultSkinFraction * g.radius_m * (1.0 + g.radius_spread) << " bin\n"
     << "neigh_modify delay 0 every 1 check yes exclude type 1 2 exclude type 2 2\n"
     << "pair_style granular\n"
     << "pair_coeff 1 1 " << LammpsGranularModel(g, g.friction) << "\n"

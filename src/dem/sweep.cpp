@@ -4,13 +4,13 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <cstring>
 #include <fstream>
 #include <map>
 #include <memory>
 #include <optional>
 
 #include "granular_hopper/core/binary_io.h"
+#include "granular_hopper/core/checkpoint_file.h"
 #include "granular_hopper/core/errors.h"
 #include "granular_hopper/core/plate_trial.h"
 #include "granular_hopper/core/stop.h"
@@ -145,12 +145,7 @@ struct SweepCheckpoint {
 void WriteSweepCheckpoint(const std::string& path, const std::string& key, const std::vector<SweepTrial>& done,
                           const SweepTrial* current, const core::PlateTrial::Progress& progress,
                           const DemPlate& plate) {
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::binary);
-    if (!out) throw std::runtime_error("cannot write checkpoint '" + tmp + "'");
-    out.write(kSweepMagic, sizeof(kSweepMagic));
-    core::PutStringRecord(out, key);
+  core::WriteCheckpointFile(path, kSweepMagic, key, [&](std::ostream& out) {
     core::PutRecord(out, static_cast<std::uint64_t>(done.size()));
     for (const SweepTrial& t : done) PutTrial(out, t);
     core::PutRecord(out, static_cast<std::uint8_t>(current != nullptr));
@@ -159,50 +154,31 @@ void WriteSweepCheckpoint(const std::string& path, const std::string& key, const
       core::PutRecord(out, progress);
     }
     plate.Save(out);
-    out.flush();
-    if (!out) throw std::runtime_error("cannot write checkpoint '" + tmp + "'");
-  }
-  // Atomic: a run killed while writing leaves the previous checkpoint whole.
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) throw std::runtime_error("cannot move checkpoint to '" + path + "'");
+  });
 }
 
 std::optional<SweepCheckpoint> ReadSweepCheckpoint(const std::string& path, const std::string& key,
                                                    const DemPlateConfig& base, const SweepOptions& o) {
-  std::ifstream in(path, std::ios::binary);
+  std::optional<std::ifstream> in = core::OpenCheckpointFile(path, kSweepMagic, key, "sweep");
   if (!in) return std::nullopt;
-  char magic[sizeof(kSweepMagic)];
-  in.read(magic, sizeof(magic));
-  if (!in || std::memcmp(magic, kSweepMagic, sizeof(magic)) != 0)
-    throw std::runtime_error("'" + path + "' is not a granular_hopper sweep checkpoint");
-  const std::string written = [&] {
-    try {
-      return core::GetStringRecord(in, "sweep key");
-    } catch (const std::runtime_error& e) {
-      throw std::runtime_error("checkpoint '" + path + "': " + e.what());
-    }
-  }();
-  if (written != key) {
-    throw core::InvalidArgument("checkpoint '" + path + "' is of another sweep (" + written + "), not of this one (" +
-                                key + "): delete it, or resume with the config and options that wrote it");
-  }
   try {
     SweepCheckpoint c;
     std::uint64_t done = 0;
-    core::GetRecord(in, &done, "finished angles");
+    core::GetRecord(*in, &done, "finished angles");
     if (done >= o.angles_deg.size())
       throw std::runtime_error("checkpoint: " + std::to_string(done) + " finished angles, expected fewer than the " +
                                std::to_string(o.angles_deg.size()) + " the sweep has");
     for (std::uint64_t k = 0; k < done; ++k) {
-      c.done.push_back(GetTrial(in, o));
+      c.done.push_back(GetTrial(*in, o));
       SummarizeSweepTrial(c.done.back());
     }
     std::uint8_t under_way = 0;
-    core::GetRecord(in, &under_way, "angle under way");
+    core::GetRecord(*in, &under_way, "angle under way");
     if (under_way) {
-      c.current = GetTrial(in, o);
-      core::GetRecord(in, &c.progress, "trial progress");
+      c.current = GetTrial(*in, o);
+      core::GetRecord(*in, &c.progress, "trial progress");
     }
-    c.plate = DemPlate::Load(base, in);
+    c.plate = DemPlate::Load(base, *in);
     return c;
   } catch (const std::runtime_error& e) {
     throw std::runtime_error("checkpoint '" + path + "': " + e.what());
@@ -226,13 +202,10 @@ std::vector<SweepTrial> RunSweep(const DemPlateConfig& base, const SweepOptions&
       resumed ? std::move(resumed->plate) : std::make_unique<DemPlate>(base, bed_progress);
   DemPlate* plate = plate_backend.get();
   if (resumed) out = std::move(resumed->done);
-  auto last_write = std::chrono::steady_clock::now();
-  auto save = [&](const SweepTrial* current, const core::PlateTrial::Progress& at, bool now) {
-    if (ckpt.path.empty()) return;
-    const auto t = std::chrono::steady_clock::now();
-    if (!now && std::chrono::duration<double>(t - last_write).count() < ckpt.every_s) return;
+  core::CheckpointClock clock(ckpt.every_s);
+  auto save = [&](const SweepTrial* current, const core::PlateTrial::Progress& at) {
     WriteSweepCheckpoint(ckpt.path, key, out, current, at, *plate);
-    last_write = std::chrono::steady_clock::now();
+    clock.Written();
   };
   const double room = 0.5 * (base.bed.box_size_m.x() - base.plate_size_m.x());
   for (std::size_t a = out.size(); a < o.angles_deg.size(); ++a) {
@@ -266,8 +239,10 @@ std::vector<SweepTrial> RunSweep(const DemPlateConfig& base, const SweepOptions&
       }
       if (core::StopRequested()) {
         // Between two samples the state is whole: keep it, so a resume loses nothing of the intrusion.
-        t.wall_time_s = wall();
-        save(&t, trial->progress(), true);
+        if (!ckpt.path.empty()) {
+          t.wall_time_s = wall();
+          save(&t, trial->progress());
+        }
         throw core::Interrupted("sweep at " + core::FormatShort(angle) + " deg interrupted");
       }
       trial->StepUntil(target);
@@ -278,9 +253,9 @@ std::vector<SweepTrial> RunSweep(const DemPlateConfig& base, const SweepOptions&
       if (progress && t.samples.size() % 20 == 0) {
         progress(angle, static_cast<double>(trial->StepIndex()) / static_cast<double>(trial->TotalSteps()), wall());
       }
-      if (!trial->Done()) {
+      if (!ckpt.path.empty() && !trial->Done() && clock.Due()) {
         t.wall_time_s = wall();
-        save(&t, trial->progress(), false);
+        save(&t, trial->progress());
       }
     }
     t.metrics = trial->Metrics();
@@ -288,7 +263,7 @@ std::vector<SweepTrial> RunSweep(const DemPlateConfig& base, const SweepOptions&
     t.wall_time_s = wall();
     SummarizeSweepTrial(t);
     out.push_back(std::move(t));
-    if (out.size() < o.angles_deg.size()) save(nullptr, {}, true);
+    if (!ckpt.path.empty() && out.size() < o.angles_deg.size()) save(nullptr, {});
   }
   if (!ckpt.path.empty()) std::remove(ckpt.path.c_str());
   return out;

@@ -46,6 +46,9 @@ std::vector<double> List(const std::string& text) {
   return out;
 }
 
+// The bed whose box and depth the others scale from (the anchor's n40k); tiles of it fill the bigger boxes exactly.
+constexpr std::int64_t kReferenceGrains = 40000;
+
 // The scenario of config/dem_quick.yaml (r = 3 mm, the anchor's grains), in a box whose floor area grows with N
 // so that the bed depth stays that of the 40k bed (10k: the anchor's shallower 300 x 150 bed).
 dem::DemPlateConfig Scenario(std::int64_t n, int threads, const std::string& cache) {
@@ -54,7 +57,7 @@ dem::DemPlateConfig Scenario(std::int64_t n, int threads, const std::string& cac
   c.bed.packing_friction = 0.55;
   c.bed.count = n;
   c.bed.threads = 2;  // the same prepared bed for every thread count
-  const double scale = n <= 10000 ? 1.0 : std::sqrt(static_cast<double>(n) / 40000.0);
+  const double scale = n <= 10000 ? 1.0 : std::sqrt(static_cast<double>(n) / kReferenceGrains);
   c.bed.box_size_m = dem::Vec3(0.30 * scale, 0.15 * scale, n <= 10000 ? 0.12 : 0.22);
   c.cache_dir = cache;
   c.threads = threads;
@@ -63,12 +66,12 @@ dem::DemPlateConfig Scenario(std::int64_t n, int threads, const std::string& cac
 
 // The bed of Scenario(n) made by tiling the 40k bed k x k (n = 40000 k^2) and relaxing it for `relax` steps.
 std::unique_ptr<dem::DemPlate> TiledPlate(std::int64_t n, int threads, const std::string& cache, int relax) {
-  const int k = static_cast<int>(std::llround(std::sqrt(static_cast<double>(n) / 40000.0)));
-  if (k < 2 || 40000LL * k * k != n) {
+  const int k = static_cast<int>(std::llround(std::sqrt(static_cast<double>(n) / kReferenceGrains)));
+  if (k < 2 || kReferenceGrains * k * k != n) {
     throw core::InvalidArgument("--tiled " + std::to_string(n) + ": expected 40000 k^2 grains for k >= 2 (k x k " +
                                 "copies of the 40k bed), e.g. 160000 or 1000000");
   }
-  const dem::DemPlateConfig base = Scenario(40000, threads, cache);
+  const dem::DemPlateConfig base = Scenario(kReferenceGrains, threads, cache);
   bool from_cache = false;
   const dem::Particles one = dem::PrepareSortedBed(base, nullptr, nullptr, &from_cache);
   dem::DemPlateConfig c = Scenario(n, threads, "");
@@ -120,7 +123,7 @@ void WriteLammpsDeck(const dem::DemPlateConfig& c, const LammpsPlateExport& plat
     << "processors * 1 1\n"
     // The deck runs next to its data file (scripts/bench_dem runs LAMMPS in that directory).
     << "read_data " << data_file.substr(data_file.find_last_of('/') + 1) << "\n"
-    << "neighbor " << 0.3 * g.radius_m << " bin\nneigh_modify delay 0 every 1 check yes "
+    << "neighbor " << dem::kDefaultSkinFraction * g.radius_m << " bin\nneigh_modify delay 0 every 1 check yes "
     << (flat ? "exclude type 1 2 exclude type 2 2" : "exclude type 2 2") << "\n"
     << "pair_style granular\n"
     << "pair_coeff 1 1 " << model(g.friction) << "\n"

@@ -207,7 +207,10 @@ int main(int argc, char** argv) {
     }
     return 0;
   } catch (const core::Interrupted& e) {
-    std::fprintf(stderr, "dem_sweep: %s (nothing was cached or written for it)\n", e.what());
+    std::fprintf(stderr,
+                 "dem_sweep: %s (no bed cached, no results written; --resume continues from the checkpoint in the "
+                 "output directory)\n",
+                 e.what());
     return 130;  // as a shell reports a process ended by SIGINT
   } catch (const std::exception& e) {
     std::fprintf(stderr, "dem_sweep: %s\n", e.what());

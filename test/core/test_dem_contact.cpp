@@ -396,8 +396,9 @@ TEST(DemNeighbors, LargeArraysAreAlignedAndKeepTheirContentsAcrossGrowth) {
     LargeArray<Wide> a(n);
     EXPECT_EQ(reinterpret_cast<std::uintptr_t>(a.data()) % 64, 0u) << n;
     // A huge page can only back an aligned 2 MiB range.
-    if (n * sizeof(Wide) >= kLargeBlockBytes)
+    if (n * sizeof(Wide) >= kLargeBlockBytes) {
       EXPECT_EQ(reinterpret_cast<std::uintptr_t>(a.data()) % kLargeBlockBytes, 0u);
+    }
     for (std::size_t i = 0; i < n; ++i) a[i].v[3] = static_cast<double>(i);
     a.resize(2 * n);  // moves to a new block
     EXPECT_EQ(reinterpret_cast<std::uintptr_t>(a.data()) % 64, 0u) << n;
