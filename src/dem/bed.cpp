@@ -211,6 +211,41 @@ std::string Bytes(double bytes) {
 
 }  // namespace
 
+std::vector<PreparationPhase> PreparationSchedule(const BedSpec& spec) {
+  spec.Validate();
+  const GrainSpec& g = spec.grain;
+  const double r_min = g.radius_m * (1.0 - g.radius_spread);
+  auto phase = [&](std::string name, const GrainSpec& laws, double max_time_s, double min_time_s, double rest_ke) {
+    PreparationPhase p;
+    p.name = std::move(name);
+    p.laws = laws;
+    p.dt_s = spec.time_step_fraction *
+             RayleighTimeStep(r_min, g.density_kg_m3, HertzNormal(laws.youngs_modulus_Pa, g.poisson_ratio));
+    p.steps = std::max<std::int64_t>(1, std::llround(max_time_s / p.dt_s));
+    p.min_steps = std::llround(min_time_s / p.dt_s);
+    p.chunk_steps = std::max<std::int64_t>(100, p.steps / 100);
+    p.rest_ke_per_grain_J = rest_ke;
+    return p;
+  };
+  GrainSpec packing = g;
+  packing.friction = spec.packing_friction;
+  packing.rolling_friction = spec.packing_rolling_friction;
+  packing.youngs_modulus_Pa = spec.packing_youngs_modulus_Pa;
+  std::vector<PreparationPhase> out;
+  // The grains must at least have time to fall.
+  const double fall_time = std::sqrt(2.0 * spec.box_size_m.z() / spec.gravity_mps2);
+  out.push_back(
+      phase("settle", packing, std::max(spec.settle_time_s, fall_time), fall_time, spec.rest_kinetic_energy_J));
+  const double E0 = spec.packing_youngs_modulus_Pa, E1 = g.youngs_modulus_Pa;
+  for (int s = 1; s <= spec.stiffening_stages; ++s) {
+    packing.youngs_modulus_Pa = E0 * std::pow(E1 / E0, static_cast<double>(s) / spec.stiffening_stages);
+    out.push_back(phase("stiffen " + std::to_string(s), packing, spec.stage_time_s, spec.stage_time_s, 0.0));
+  }
+  // The paper resets the rolling resistance before the intrusion.
+  out.push_back(phase("relax", g, spec.final_relax_time_s, 0.0, spec.rest_kinetic_energy_J));
+  return out;
+}
+
 BedEstimate EstimateBed(const BedSpec& spec) {
   spec.Validate();
   const GrainSpec& g = spec.grain;
@@ -223,16 +258,8 @@ BedEstimate EstimateBed(const BedSpec& spec) {
   const double area = (spec.box_size_m.x() - 2.0 * r_max) * (spec.box_size_m.y() - 2.0 * r_max);
   e.cloud_height_m =
       area > 0.0 ? volume / (spec.cloud_solid_fraction * area) + 2.0 * r_max : std::numeric_limits<double>::infinity();
-  const double r_min = g.radius_m * (1.0 - g.radius_spread);
-  auto steps = [&](double t_s, double E) {
-    return t_s / (spec.time_step_fraction * RayleighTimeStep(r_min, g.density_kg_m3, HertzNormal(E, g.poisson_ratio)));
-  };
-  const double fall_time = std::sqrt(2.0 * spec.box_size_m.z() / spec.gravity_mps2);
-  double total = steps(std::max(spec.settle_time_s, fall_time), spec.packing_youngs_modulus_Pa);
-  const double E0 = spec.packing_youngs_modulus_Pa, E1 = g.youngs_modulus_Pa;
-  for (int s = 1; s <= spec.stiffening_stages; ++s)
-    total += steps(spec.stage_time_s, E0 * std::pow(E1 / E0, static_cast<double>(s) / spec.stiffening_stages));
-  total += steps(spec.final_relax_time_s, E1);
+  double total = 0.0;
+  for (const PreparationPhase& phase : PreparationSchedule(spec)) total += static_cast<double>(phase.steps);
   e.particle_steps = n * total;
   return e;
 }
@@ -427,29 +454,25 @@ BedStats MeasureBed(const Particles& p, const Container& box) {
 
 namespace {
 
-// Runs until the kinetic energy per grain falls below the threshold (checked every chunk) or max_time passes,
-// starting `done` steps into the phase (a resumed checkpoint). After each chunk that does not end the phase,
-// at_chunk(done) may write a checkpoint: the loop continues from there exactly as it would have.
-void RunUntilRest(DemWorld& w, double max_time_s, double min_time_s, double ke_per_grain, const std::string& phase,
-                  const BedProgress& progress, std::int64_t done = 0,
-                  const std::function<void(std::int64_t)>& at_chunk = nullptr) {
-  const std::int64_t total = std::max<std::int64_t>(1, std::llround(max_time_s / w.settings().dt_s));
-  const std::int64_t min_steps = std::llround(min_time_s / w.settings().dt_s);
-  const std::int64_t chunk = std::max<std::int64_t>(100, total / 100);
+// Runs a phase until its kinetic-energy check ends it or its steps are done, starting `done` steps into it (a
+// resumed checkpoint). After each chunk that does not end the phase, at_chunk(done) may write a checkpoint: the
+// loop continues from there exactly as it would have.
+void RunPhase(DemWorld& w, const PreparationPhase& phase, const BedProgress& progress, std::int64_t done = 0,
+              const std::function<void(std::int64_t)>& at_chunk = nullptr) {
   const double n = static_cast<double>(w.particles().size());
   // A stop request is seen within ~10^6 particle-steps (a tenth of a second at the measured rate), whatever the size.
   const std::int64_t poll = std::max<std::int64_t>(1, static_cast<std::int64_t>(1e6 / std::max(n, 1.0)));
-  while (done < total) {
-    const std::int64_t steps = std::min(chunk, total - done);
+  while (done < phase.steps) {
+    const std::int64_t steps = std::min(phase.chunk_steps, phase.steps - done);
     for (std::int64_t k = 0; k < steps; k += poll) {
-      if (core::StopRequested()) throw core::Interrupted("bed preparation (" + phase + ") interrupted");
+      if (core::StopRequested()) throw core::Interrupted("bed preparation (" + phase.name + ") interrupted");
       w.Run(std::min(poll, steps - k));
     }
     done += steps;
     const double ke = w.KineticEnergy() / n;
-    if (progress) progress(phase, static_cast<double>(done) / static_cast<double>(total), ke);
-    if (done >= min_steps && ke < ke_per_grain) break;
-    if (at_chunk && done < total) at_chunk(done);
+    if (progress) progress(phase.name, static_cast<double>(done) / static_cast<double>(phase.steps), ke);
+    if (done >= phase.min_steps && ke < phase.rest_ke_per_grain_J) break;
+    if (at_chunk && done < phase.steps) at_chunk(done);
   }
 }
 
@@ -485,75 +508,46 @@ Particles PrepareBed(const BedSpec& spec, const BedProgress& progress, BedStats*
   const BedEstimate estimate = RequireBedFits(spec);
   if (progress) progress("estimate: " + estimate.Describe(spec.count), 0.0, 0.0);
   RequireIn("checkpoint interval", ckpt.every_s, Interval::NonNegative(), "s");
-  const GrainSpec& g = spec.grain;
   const Container box = BedContainer(spec);
-  const double r_min = g.radius_m * (1.0 - g.radius_spread);
-  auto dt_for = [&](double E) {
-    return spec.time_step_fraction * RayleighTimeStep(r_min, g.density_kg_m3, HertzNormal(E, g.poisson_ratio));
-  };
-  GrainSpec packing = g;  // settling grains: packing sliding and rolling friction
-  packing.friction = spec.packing_friction;
+  const std::vector<PreparationPhase> schedule = PreparationSchedule(spec);
+  const int phases = static_cast<int>(schedule.size());
   const std::string key = spec.CacheKey();
   BedCheckpoint at;
   std::optional<DemWorld> resumed;
   if (ckpt.resume && !ckpt.path.empty()) resumed = ReadBedCheckpoint(ckpt.path, key, &at);
   if (resumed && progress) progress("resumed from '" + ckpt.path + "'", 0.0, 0.0);
   const bool resuming = resumed.has_value();
-  if (resuming && (at.phase < 0 || at.phase > spec.stiffening_stages + 1 || at.done < 0))
+  if (resuming && (at.phase < 0 || at.phase >= phases || at.done < 0))
     throw std::runtime_error("checkpoint '" + ckpt.path + "' is corrupt: phase " + std::to_string(at.phase) +
                              ", step " + std::to_string(at.done));
+  // The first phase's laws and step are the world's from the start; a resumed world holds its phase's.
   DemWorld w = resuming ? std::move(*resumed) : [&] {
+    const PreparationPhase& first = schedule.front();
     DemSettings settings;
-    settings.dt_s = dt_for(spec.packing_youngs_modulus_Pa);
+    settings.dt_s = first.dt_s;
     settings.threads = spec.threads;
     settings.viscous_drag = spec.packing_drag_per_s;
     settings.gravity = Vec3(0.0, 0.0, -spec.gravity_mps2);
     return DemWorld(RandomCloud(spec), box,
-                    GrainGrainModel(packing, spec.packing_youngs_modulus_Pa, spec.packing_rolling_friction),
-                    GrainWallModel(packing, spec.packing_youngs_modulus_Pa, spec.packing_rolling_friction), settings);
+                    GrainGrainModel(first.laws, first.laws.youngs_modulus_Pa, first.laws.rolling_friction),
+                    GrainWallModel(first.laws, first.laws.youngs_modulus_Pa, first.laws.rolling_friction), settings);
   }();
   core::CheckpointClock clock(ckpt.every_s);
-  // At most every ckpt.every_s of wall time, between chunks.
-  auto checkpoint_in = [&](int phase) {
-    return [&, phase](std::int64_t done) {
-      if (ckpt.path.empty() || !clock.Due()) return;
-      WriteBedCheckpoint(ckpt.path, key, {phase, done}, w);
-      clock.Written();
-    };
-  };
-  // The phase a checkpoint was written in starts `done` steps in, with its laws and step already in the world.
-  auto start = [&](int phase) { return resuming && phase == at.phase ? at.done : std::int64_t{0}; };
-  auto skip = [&](int phase) { return resuming && phase < at.phase; };
-  auto enter = [&](int phase) { return !(resuming && phase == at.phase); };
-
-  // 1. Pour and settle soft, with high rolling resistance (the grains must at least have time to fall).
-  const double fall_time = std::sqrt(2.0 * spec.box_size_m.z() / spec.gravity_mps2);
-  if (!skip(0)) {
-    RunUntilRest(w, std::max(spec.settle_time_s, fall_time), fall_time, spec.rest_kinetic_energy_J, "settle", progress,
-                 start(0), checkpoint_in(0));
-  }
-  // 2. Stiffen to the production modulus in geometric stages.
-  const double E0 = spec.packing_youngs_modulus_Pa, E1 = g.youngs_modulus_Pa;
-  for (int s = 1; s <= spec.stiffening_stages; ++s) {
-    if (skip(s)) continue;
-    if (enter(s)) {
-      const double E = E0 * std::pow(E1 / E0, static_cast<double>(s) / spec.stiffening_stages);
-      w.SetGrainGrainModel(GrainGrainModel(packing, E, spec.packing_rolling_friction));
-      w.SetGrainWallModel(GrainWallModel(packing, E, spec.packing_rolling_friction));
-      w.SetTimeStep(dt_for(E));
+  for (int k = resuming ? at.phase : 0; k < phases; ++k) {
+    const PreparationPhase& phase = schedule[static_cast<std::size_t>(k)];
+    const bool continued = resuming && k == at.phase;
+    if (k > 0 && !continued) {
+      w.SetGrainGrainModel(GrainGrainModel(phase.laws, phase.laws.youngs_modulus_Pa, phase.laws.rolling_friction));
+      w.SetGrainWallModel(GrainWallModel(phase.laws, phase.laws.youngs_modulus_Pa, phase.laws.rolling_friction));
+      w.SetTimeStep(phase.dt_s);
     }
-    RunUntilRest(w, spec.stage_time_s, spec.stage_time_s, 0.0, "stiffen " + std::to_string(s), progress, start(s),
-                 checkpoint_in(s));
+    // At most every ckpt.every_s of wall time, between chunks.
+    RunPhase(w, phase, progress, continued ? at.done : 0, [&, k](std::int64_t done) {
+      if (ckpt.path.empty() || !clock.Due()) return;
+      WriteBedCheckpoint(ckpt.path, key, {k, done}, w);
+      clock.Written();
+    });
   }
-  // 3. Back to the production rolling resistance (the paper resets it before the intrusion), and relax.
-  const int relax = spec.stiffening_stages + 1;
-  if (enter(relax)) {
-    w.SetGrainGrainModel(GrainGrainModel(g, E1, g.rolling_friction));
-    w.SetGrainWallModel(GrainWallModel(g, E1, g.rolling_friction));
-    w.SetTimeStep(dt_for(E1));
-  }
-  RunUntilRest(w, spec.final_relax_time_s, 0.0, spec.rest_kinetic_energy_J, "relax", progress, start(relax),
-               checkpoint_in(relax));
   if (!ckpt.path.empty()) std::remove(ckpt.path.c_str());
 
   Particles out = w.particles();
@@ -679,11 +673,22 @@ Particles LoadParticles(const std::string& path) {
   return p;
 }
 
+std::string BedKey(const BedSpec& spec, const BedEngine& engine) {
+  return engine.builtin() ? spec.CacheKey() : spec.CacheKey() + "engine=" + engine.name + ";";
+}
+
 Particles PrepareBedCached(const BedSpec& spec, const std::string& cache_dir, const BedProgress& progress,
-                           BedStats* stats, bool* from_cache, const Checkpointing& checkpoint) {
+                           BedStats* stats, bool* from_cache, const Checkpointing& checkpoint,
+                           const BedEngine& engine) {
   if (from_cache) *from_cache = false;
-  if (cache_dir.empty()) return PrepareBed(spec, progress, stats, checkpoint);
-  const std::string key = spec.CacheKey();
+  auto prepare = [&] {
+    if (engine.builtin()) return PrepareBed(spec, progress, stats, checkpoint);
+    Particles p = engine.prepare(spec, progress);
+    if (stats) *stats = MeasureBed(p, BedContainer(spec));
+    return p;
+  };
+  if (cache_dir.empty()) return prepare();
+  const std::string key = BedKey(spec, engine);
   char name[64];
   std::snprintf(name, sizeof(name), "/bed_%016llx.bin", static_cast<unsigned long long>(Fnv1a(key)));
   const std::string path = cache_dir + name;
@@ -694,7 +699,7 @@ Particles PrepareBedCached(const BedSpec& spec, const std::string& cache_dir, co
     if (from_cache) *from_cache = true;
     return p;
   }
-  Particles p = PrepareBed(spec, progress, stats, checkpoint);
+  Particles p = prepare();
   // mkdir -p, one level at a time.
   for (std::size_t pos = 1; pos != std::string::npos;) {
     pos = cache_dir.find('/', pos + 1);

@@ -62,7 +62,8 @@ void SortForThePairLoop(Particles& bed) {
 
 Particles PrepareSortedBed(const DemPlateConfig& config, const DemProgress& progress, BedStats* stats,
                            bool* from_cache) {
-  Particles bed = PrepareBedCached(config.bed, config.cache_dir, progress, stats, from_cache, config.checkpoint);
+  Particles bed =
+      PrepareBedCached(config.bed, config.cache_dir, progress, stats, from_cache, config.checkpoint, config.bed_engine);
   SortForThePairLoop(bed);
   return bed;
 }

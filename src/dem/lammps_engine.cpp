@@ -7,7 +7,9 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <fstream>
+#include <functional>
 #include <sstream>
 #include <stdexcept>
 
@@ -69,7 +71,40 @@ std::string LammpsCommand(const LammpsOptions& o, const std::string& deck, const
   return launcher + " " + o.lmp + " -nocite -in '" + deck + "' -log '" + log + "'";
 }
 
+void RequireLammps(const LammpsOptions& o) {
+  for (const std::string& program : {o.mpirun.substr(0, o.mpirun.find(' ')), o.lmp}) {
+    if (program.empty()) continue;
+    if (std::system(("command -v '" + program + "' >/dev/null 2>&1").c_str()) != 0) {
+      throw core::InvalidArgument("the LAMMPS engine needs '" + program +
+                                  "', which is not found (Debian: apt install lammps openmpi-bin, or scripts/setup)");
+    }
+  }
+}
+
 namespace {
+
+// Runs deck in dir with the options' launcher, handing each line LAMMPS prints to on_line. Throws core::Interrupted
+// on a stop request, std::runtime_error with the log's name and the output's tail if LAMMPS fails.
+void RunLammps(const LammpsOptions& o, const std::string& dir, const std::string& deck, const std::string& what,
+               const std::function<void(const char*)>& on_line) {
+  const std::string cmd = "cd '" + dir + "' && " + LammpsCommand(o, deck, "log.lammps") + " 2>&1";
+  FILE* pipe = ::popen(cmd.c_str(), "r");
+  if (!pipe) throw std::runtime_error("cannot start LAMMPS: " + cmd);
+  char buf[4096];
+  std::string tail;
+  while (std::fgets(buf, sizeof(buf), pipe)) {
+    tail += buf;  // the last 2000 characters, for the error message
+    if (tail.size() > 2000) tail.erase(0, tail.size() - 2000);
+    if (on_line) on_line(buf);
+  }
+  const int status = ::pclose(pipe);
+  const int rc = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + (WIFSIGNALED(status) ? WTERMSIG(status) : 0);
+  if (core::StopRequested()) throw core::Interrupted(what + " in LAMMPS interrupted");
+  if (rc != 0) {
+    throw std::runtime_error("LAMMPS failed: " + what + " (exit " + std::to_string(rc) + "; log " + dir +
+                             "/log.lammps): " + tail);
+  }
+}
 
 std::ofstream OpenOut(const std::string& path) {
   std::ofstream f(path);
@@ -268,7 +303,7 @@ Snapshot ReadDump(const std::string& path) {
     s.grains.radius.push_back(r);
     s.grains.mass.push_back(m);
     s.grains.inv_mass.push_back(1.0 / m);
-    s.grains.inv_inertia.push_back(0.0);
+    s.grains.inv_inertia.push_back(1.0 / (0.4 * m * r * r));
   }
   return s;
 }
@@ -400,6 +435,130 @@ SweepTrial ReadLammpsTrial(const DemPlate& plate, const LammpsTrialDeck& d, cons
   return t;
 }
 
+namespace {
+const char* const kPrepData = "cloud.data";
+const char* const kPrepDeck = "prepare.in";
+const char* const kPrepDump = "bed.dump";
+const char* const kPrepProgress = "GH_PREP";  // starts the deck's progress lines: phase, steps done, KE per grain
+}  // namespace
+
+void WriteLammpsPreparation(const BedSpec& spec, const std::string& dir) {
+  const std::vector<PreparationPhase> schedule = PreparationSchedule(spec);
+  const Particles cloud = RandomCloud(spec);
+  const Vec3 box = spec.box_size_m;
+  {
+    double top = box.z();
+    for (std::size_t i = 0; i < cloud.size(); ++i) top = std::max(top, cloud.x[i].z() + cloud.radius[i]);
+    std::ofstream f = OpenOut(dir + "/" + kPrepData);
+    f << "granular_hopper random cloud for LAMMPS (grains type 1)\n\n"
+      << cloud.size()
+      << " atoms\n1 atom types\n\n"
+      // 10 mm [m] beyond the container's walls; the top follows the grains (boundary m).
+      << -0.01 << " " << box.x() + 0.01 << " xlo xhi\n"
+      << -0.01 << " " << box.y() + 0.01 << " ylo yhi\n"
+      << -0.01 << " " << top + 0.01 << " zlo zhi\n\nAtoms # sphere\n\n";
+    f.precision(17);
+    for (std::size_t i = 0; i < cloud.size(); ++i) {
+      f << i + 1 << " 1 " << 2.0 * cloud.radius[i] << " " << cloud.mass[i] / SphereVolume(cloud.radius[i]) << " "
+        << cloud.x[i].x() << " " << cloud.x[i].y() << " " << cloud.x[i].z() << "\n";
+    }
+    if (!f) throw std::runtime_error("cannot write '" + dir + "/" + kPrepData + "'");
+  }
+  const GrainSpec& g = spec.grain;
+  std::ofstream f = OpenOut(dir + "/" + kPrepDeck);
+  f << "# Written by granular_hopper (dem_sweep --bed-engine lammps): the bed's preparation, every phase of the\n"
+    << "# built-in engine's schedule with its laws, step and rest check.\n"
+    << "units si\natom_style sphere\natom_modify map array\nboundary f f fm\nnewton on\ncomm_modify vel yes\n"
+    // The bed ends as a flat slab at the bottom of the box: split across x and y only.
+    << "processors * * 1\n"
+    << "read_data " << kPrepData << "\n"
+    << "neighbor " << kDefaultSkinFraction * g.radius_m * (1.0 + g.radius_spread) << " bin\n"
+    << "neigh_modify delay 0 every 1 check yes\n"
+    << "pair_style granular\n"
+    << "fix g all gravity " << spec.gravity_mps2 << " vector 0 0 -1\n";
+  if (spec.packing_drag_per_s > 0.0) {
+    // DemWorld's drag: -drag m v on every grain, in every phase.
+    for (const char* a : {"x", "y", "z"})
+      f << "variable drag" << a << " atom -" << spec.packing_drag_per_s << "*mass*v" << a << "\n";
+    f << "fix drag all addforce v_dragx v_dragy v_dragz\n";
+  }
+  f << "fix int all nve/sphere\n"
+    << "compute tke all ke\ncompute rke all erotate/sphere\n"
+    << "variable ke equal (c_tke+c_rke)/" << cloud.size()
+    << "\n"
+    // Thermo at each run's last step keeps the kinetic energy current for the checks between runs.
+    << "thermo_style custom step c_tke c_rke\nthermo 0\n";
+  for (std::size_t k = 0; k < schedule.size(); ++k) {
+    const PreparationPhase& ph = schedule[k];
+    const std::string wall = LammpsGranularModel(ph.laws, ph.laws.wall_friction);
+    const std::int64_t chunks = (ph.steps + ph.chunk_steps - 1) / ph.chunk_steps;
+    f << "\n# " << ph.name << ": at most " << ph.steps << " steps of " << ph.dt_s << " s\n"
+      << "pair_coeff 1 1 " << LammpsGranularModel(ph.laws, ph.laws.friction) << "\n";
+    if (k > 0) f << "unfix wx\nunfix wy\nunfix wz\n";
+    f << "fix wx all wall/gran granular " << wall << " xplane 0 " << box.x() << "\n"
+      << "fix wy all wall/gran granular " << wall << " yplane 0 " << box.y() << "\n"
+      << "fix wz all wall/gran granular " << wall << " zplane 0 NULL\n"
+      << "timestep " << ph.dt_s << "\nrun 0 post no\n"
+      << "variable c" << k << " loop " << chunks << "\nlabel chunk" << k
+      << "\n"
+      // Chunks of chunk_steps, the last one short (this LAMMPS has no two-argument min).
+      << "variable done equal v_c" << k << "*" << ph.chunk_steps << "-(v_c" << k << "==" << chunks << ")*"
+      << chunks * ph.chunk_steps - ph.steps << "\n"
+      << "run $(v_done-(v_c" << k << "-1)*" << ph.chunk_steps << ") pre no post no\n"
+      << "print \"" << kPrepProgress << " " << k << " $(v_done) $(v_ke:%.10g)\"\n";
+    if (ph.rest_ke_per_grain_J > 0.0) {
+      f << "if \"$(v_done) >= " << ph.min_steps << " && $(v_ke:%.10g) < " << ph.rest_ke_per_grain_J
+        << "\" then \"jump SELF rested" << k << "\"\n";
+    }
+    f << "next c" << k << "\njump SELF chunk" << k << "\nlabel rested" << k << "\nvariable c" << k << " delete\n";
+  }
+  f << "\nwrite_dump all custom " << kPrepDump
+    << " id type x y z vx vy vz radius mass modify sort id format float %.17g\n";
+  if (!f) throw std::runtime_error("cannot write '" + dir + "/" + kPrepDeck + "'");
+}
+
+Particles ReadLammpsBed(const std::string& dir, std::size_t count) {
+  Snapshot s = ReadDump(dir + "/" + kPrepDump);
+  if (s.grains.size() != count) {
+    throw std::runtime_error("LAMMPS bed '" + dir + "/" + kPrepDump + "' holds " + std::to_string(s.grains.size()) +
+                             " grains, expected " + std::to_string(count));
+  }
+  std::fill(s.grains.v.begin(), s.grains.v.end(), Vec3::Zero());
+  std::fill(s.grains.w.begin(), s.grains.w.end(), Vec3::Zero());
+  return std::move(s.grains);
+}
+
+Particles PrepareBedInLammps(const BedSpec& spec, const LammpsOptions& o, const BedProgress& progress) {
+  const BedEstimate estimate = RequireBedFits(spec);
+  if (o.work_dir.empty()) throw core::InvalidArgument("the LAMMPS engine needs a work directory");
+  RequireLammps(o);
+  if (progress) progress("estimate: " + estimate.Describe(spec.count) + " (in LAMMPS)", 0.0, 0.0);
+  const std::vector<PreparationPhase> schedule = PreparationSchedule(spec);
+  const std::string dir = o.work_dir + "/bed";
+  ::mkdir(o.work_dir.c_str(), 0755);
+  ::mkdir(dir.c_str(), 0755);
+  WriteLammpsPreparation(spec, dir);
+  const std::size_t tag = std::strlen(kPrepProgress);
+  RunLammps(o, dir, kPrepDeck, "the bed's preparation", [&](const char* l) {
+    int k = 0;
+    long long done = 0;
+    double ke = 0.0;
+    if (!progress || std::strncmp(l, kPrepProgress, tag) != 0) return;
+    if (std::sscanf(l + tag, "%d %lld %lf", &k, &done, &ke) != 3 || k < 0 || k >= static_cast<int>(schedule.size()))
+      return;
+    const PreparationPhase& ph = schedule[static_cast<std::size_t>(k)];
+    progress(ph.name, static_cast<double>(done) / static_cast<double>(ph.steps), ke);
+  });
+  return ReadLammpsBed(dir, static_cast<std::size_t>(spec.count));
+}
+
+BedEngine LammpsBedEngine(const LammpsOptions& o) {
+  BedEngine e;
+  e.name = "lammps " + std::to_string(o.ranks) + " ranks";
+  e.prepare = [o](const BedSpec& spec, const BedProgress& progress) { return PrepareBedInLammps(spec, o, progress); };
+  return e;
+}
+
 std::vector<SweepTrial> RunLammpsSweep(const DemPlateConfig& base, const SweepOptions& o, const LammpsOptions& lammps,
                                        const SweepProgress& progress, const DemProgress& bed_progress) {
   if (o.angles_deg.empty()) throw core::InvalidArgument("dem sweep: no angles");
@@ -407,14 +566,7 @@ std::vector<SweepTrial> RunLammpsSweep(const DemPlateConfig& base, const SweepOp
   if (lammps.work_dir.empty()) throw core::InvalidArgument("the LAMMPS engine needs a work directory");
   core::RequireIn("samples between added-mass dumps", lammps.added_mass_every_samples, core::Interval::Closed(1, 1e6),
                   "");
-  // Before the (long) preparation: the launcher and the binary must exist.
-  for (const std::string& program : {lammps.mpirun.substr(0, lammps.mpirun.find(' ')), lammps.lmp}) {
-    if (program.empty()) continue;
-    if (std::system(("command -v '" + program + "' >/dev/null 2>&1").c_str()) != 0) {
-      throw core::InvalidArgument("the LAMMPS engine needs '" + program +
-                                  "', which is not found (Debian: apt install lammps openmpi-bin, or scripts/setup)");
-    }
-  }
+  RequireLammps(lammps);  // before the (long) preparation
   ::mkdir(lammps.work_dir.c_str(), 0755);
   DemPlate plate(base, bed_progress);
   const double room = 0.5 * (base.bed.box_size_m.x() - base.plate_size_m.x());
@@ -438,32 +590,15 @@ std::vector<SweepTrial> RunLammpsSweep(const DemPlateConfig& base, const SweepOp
     const std::string dir = lammps.work_dir + name;
     ::mkdir(dir.c_str(), 0755);
     WriteLammpsTrial(plate.config(), plate.world(), d, dir);
-    const std::string cmd = "cd '" + dir + "' && " + LammpsCommand(lammps, kDeck, "log.lammps") + " 2>&1";
-    FILE* pipe = ::popen(cmd.c_str(), "r");
-    if (!pipe) throw std::runtime_error("cannot start LAMMPS: " + cmd);
-    char buf[4096];
-    std::string tail;
     bool in_thermo = false;
-    while (std::fgets(buf, sizeof(buf), pipe)) {
-      const std::string l(buf);
-      tail += l;  // the last 2000 characters, for the error message
-      if (tail.size() > 2000) tail.erase(0, tail.size() - 2000);
-      if (l.find("Step") != std::string::npos && l.find("v_t") != std::string::npos) in_thermo = true;
-      if (!in_thermo || !progress) continue;
+    RunLammps(lammps, dir, kDeck, "the intrusion at " + core::FormatShort(angle) + " deg", [&](const char* l) {
+      if (std::strstr(l, "Step") && std::strstr(l, "v_t")) in_thermo = true;
       long long step = 0;
-      if (std::sscanf(buf, "%lld", &step) == 1) {
+      if (in_thermo && progress && std::sscanf(l, "%lld", &step) == 1) {
         progress(angle, static_cast<double>(step) / static_cast<double>(d.steps),
                  std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count());
       }
-    }
-    const int status = ::pclose(pipe);
-    const int rc = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + (WIFSIGNALED(status) ? WTERMSIG(status) : 0);
-    if (core::StopRequested())
-      throw core::Interrupted("LAMMPS sweep at " + core::FormatShort(angle) + " deg interrupted");
-    if (rc != 0) {
-      throw std::runtime_error("LAMMPS failed at " + core::FormatShort(angle) + " deg (exit " + std::to_string(rc) +
-                               "; log " + dir + "/log.lammps): " + tail);
-    }
+    });
     SweepTrial t = ReadLammpsTrial(plate, d, dir);
     t.start_back_m = back;
     t.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();

@@ -71,7 +71,7 @@ constexpr char kSweepMagic[8] = {'G', 'H', 'S', 'W', 'E', 'E', 'P', '1'};
 
 // Everything a sweep's results depend on besides the code: the bed, the plate, the options, the threads.
 std::string SweepKey(const DemPlateConfig& c, const SweepOptions& o) {
-  std::string key = c.bed.CacheKey();
+  std::string key = BedKey(c.bed, c.bed_engine);
   auto add = [&key](const char* name, double v) {
     char b[64];
     std::snprintf(b, sizeof(b), " %s=%.17g", name, v);

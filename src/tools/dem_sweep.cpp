@@ -1,11 +1,12 @@
 // dem_sweep: the paper's DEM study in one command. Runs the kick at 90/60/30 deg (or --angles) on one
 // prepared bed and writes the figures' data, the sweep table, the ROM friction table and a recording bag per
 // trial, then draws the figures (scripts/plot_dem_sweep.py). With --engine lammps each intrusion runs in LAMMPS over
-// MPI (dem::RunLammpsSweep) and is read back into the same outputs.
+// MPI (dem::RunLammpsSweep) and is read back into the same outputs; with --bed-engine lammps the bed's preparation
+// runs there too (dem::PrepareBedInLammps).
 //   rosrun granular_hopper dem_sweep --config CONFIG.yaml --out DIR [--angles 90,60,30] [--fmax 500]
 //                                    [--tend 0.1] [--threads N] [--no-plots]
-//                                    [--engine builtin|lammps] [--ranks N] [--mpirun CMD] [--lmp PATH]
-//                                    [--resume] [--checkpoint-every S]
+//                                    [--engine builtin|lammps] [--bed-engine builtin|lammps] [--ranks N]
+//                                    [--mpirun CMD] [--lmp PATH] [--resume] [--checkpoint-every S]
 #include <sys/stat.h>
 
 #include <chrono>
@@ -34,10 +35,12 @@ int Usage(const char* why) {
   std::fprintf(
       stderr,
       "usage: dem_sweep --config CONFIG.yaml --out DIR [--angles 90,60,30] [--fmax 500] [--tend 0.1]\n"
-      "                 [--threads N] [--no-plots] [--engine builtin|lammps] [--ranks N] [--mpirun CMD]\n"
-      "                 [--lmp PATH] [--resume] [--checkpoint-every S]\n"
-      "  --engine lammps  each angle's intrusion in LAMMPS over MPI (the bed prepared or cached and the plate\n"
-      "                   rested here); its decks, logs and dumps go to OUT/lammps\n"
+      "                 [--threads N] [--no-plots] [--engine builtin|lammps] [--bed-engine builtin|lammps]\n"
+      "                 [--ranks N] [--mpirun CMD] [--lmp PATH] [--resume] [--checkpoint-every S]\n"
+      "  --engine lammps  each angle's intrusion in LAMMPS over MPI (the plate rested here); its decks, logs and\n"
+      "                   dumps go to OUT/lammps\n"
+      "  --bed-engine lammps  the bed's preparation in LAMMPS over MPI too (OUT/lammps/bed; cached under its own\n"
+      "                   key, no checkpoints); either engine's intrusions run on it\n"
       "  --ranks N        MPI ranks for LAMMPS (default 1)\n"
       "  --mpirun CMD     launcher before the LAMMPS binary, {ranks} replaced (default\n"
       "                   'mpirun --allow-run-as-root --oversubscribe -np {ranks}'; 'srun -n {ranks}' on Slurm)\n"
@@ -59,7 +62,7 @@ int main(int argc, char** argv) {
   dem::SweepOptions options;
   int threads = 0;
   bool plots = true;
-  std::string engine = "builtin";
+  std::string engine = "builtin", bed_engine = "builtin";
   dem::LammpsOptions lammps;
   bool resume = false;
   double checkpoint_every_s = 600.0;
@@ -82,6 +85,8 @@ int main(int argc, char** argv) {
         plots = false;
       else if (a == "--engine")
         engine = value();
+      else if (a == "--bed-engine")
+        bed_engine = value();
       else if (a == "--ranks")
         lammps.ranks = static_cast<int>(tools::ParseNumber(a, value()));
       else if (a == "--mpirun")
@@ -106,6 +111,8 @@ int main(int argc, char** argv) {
     if (config_path.empty() || out_dir.empty()) return Usage("--config and --out are required");
     if (engine != "builtin" && engine != "lammps")
       return Usage(("--engine '" + engine + "': expected builtin or lammps").c_str());
+    if (bed_engine != "builtin" && bed_engine != "lammps")
+      return Usage(("--bed-engine '" + bed_engine + "': expected builtin or lammps").c_str());
     if (lammps.ranks < 1) return Usage(("--ranks " + std::to_string(lammps.ranks) + ": expected at least 1").c_str());
     PlateScenario sc = LoadPlateScenarioFile(config_path);
     if (sc.backend != "dem")
@@ -136,8 +143,10 @@ int main(int argc, char** argv) {
                   sweep_ckpt ? "sweep" : "preparation");
     const bool on_lammps = engine == "lammps";
     lammps.work_dir = out_dir + "/lammps";
-    const std::string where = on_lammps ? "LAMMPS on " + std::to_string(lammps.ranks) + " MPI rank(s)"
-                                        : std::to_string(config.threads) + " thread(s)";
+    if (bed_engine == "lammps") config.bed_engine = dem::LammpsBedEngine(lammps);
+    const std::string ranks = std::to_string(lammps.ranks) + " MPI rank(s)";
+    const std::string where = (on_lammps ? "LAMMPS on " + ranks : std::to_string(config.threads) + " thread(s)") +
+                              (bed_engine == "lammps" ? ", the bed prepared in LAMMPS on " + ranks : "");
     std::printf("dem_sweep: %s, %lld grains, dt %s s, %s, angles", config_path.c_str(),
                 static_cast<long long>(config.bed.count), core::FormatShort(config.TimeStep()).c_str(), where.c_str());
     for (double a : options.angles_deg) std::printf(" %g", a);
@@ -181,7 +190,8 @@ int main(int argc, char** argv) {
     const dem::BedStats& bed = sweep.front().bed;
     std::printf("  bed: porosity %.4f in the core (%lld grains), surface %.1f mm above the floor\n", bed.porosity,
                 static_cast<long long>(bed.core_grains), 1e3 * bed.surface_z_m);
-    dem::WriteSweep(sweep, out_dir, "'" + config_path + "'" + (on_lammps ? " (" + where + ")" : ""));
+    dem::WriteSweep(sweep, out_dir,
+                    "'" + config_path + "'" + (on_lammps || bed_engine == "lammps" ? " (" + where + ")" : ""));
     const std::string yaml = core::EmitYaml(ToYaml(sc));
     for (const auto& t : sweep) {
       std::vector<core::PlateState> states;

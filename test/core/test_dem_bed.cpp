@@ -55,6 +55,44 @@ TEST(DemBed, AContactLawsBadCoefficientIsReportedUnderItsKey) {
   EXPECT_NE(error([](BedSpec& s) { s.grain.restitution = 0.0; }).find("grain restitution: "), std::string::npos);
 }
 
+TEST(DemBed, TheScheduleSettlesSoftStiffensGeometricallyAndRelaxesWithTheProductionLaws) {
+  BedSpec s = SmallBed();
+  s.stiffening_stages = 4;
+  s.box_size_m.z() = 2.0;  // a grain falls 2 m in 0.639 s, longer than settle_time
+  const std::vector<PreparationPhase> phases = PreparationSchedule(s);
+  ASSERT_EQ(phases.size(), 6u);
+  const PreparationPhase& settle = phases.front();
+  EXPECT_EQ(settle.name, "settle");
+  EXPECT_EQ(settle.laws.youngs_modulus_Pa, s.packing_youngs_modulus_Pa);
+  EXPECT_EQ(settle.laws.rolling_friction, s.packing_rolling_friction);
+  EXPECT_EQ(settle.laws.friction, s.packing_friction);
+  EXPECT_EQ(settle.laws.wall_friction, s.grain.wall_friction);
+  const double fall_s = std::sqrt(2.0 * 2.0 / s.gravity_mps2);
+  EXPECT_NEAR(settle.steps * settle.dt_s, fall_s, settle.dt_s);
+  EXPECT_EQ(settle.min_steps, settle.steps);
+  EXPECT_EQ(settle.rest_ke_per_grain_J, s.rest_kinetic_energy_J);
+  for (int k = 1; k <= 4; ++k) {
+    const PreparationPhase& stage = phases[static_cast<std::size_t>(k)];
+    EXPECT_EQ(stage.name, "stiffen " + std::to_string(k));
+    // E0 (E1 / E0)^(k / 4): 1e7 Pa to 1e9 Pa in factors of 10^0.5; the Rayleigh step shrinks as E^-1/2.
+    EXPECT_NEAR(stage.laws.youngs_modulus_Pa, 1e7 * std::pow(10.0, 0.5 * k), 1e-6 * stage.laws.youngs_modulus_Pa);
+    EXPECT_NEAR(stage.dt_s / settle.dt_s, std::pow(10.0, -0.25 * k), 1e-9);
+    EXPECT_EQ(stage.laws.rolling_friction, s.packing_rolling_friction);
+    EXPECT_EQ(stage.rest_ke_per_grain_J, 0.0);  // every stage runs its whole time
+  }
+  const PreparationPhase& relax = phases.back();
+  EXPECT_EQ(relax.name, "relax");
+  EXPECT_EQ(relax.laws.youngs_modulus_Pa, s.grain.youngs_modulus_Pa);
+  EXPECT_EQ(relax.laws.rolling_friction, s.grain.rolling_friction);
+  EXPECT_EQ(relax.laws.friction, s.grain.friction);
+  EXPECT_EQ(relax.min_steps, 0);
+  EXPECT_EQ(relax.chunk_steps, std::max<std::int64_t>(100, relax.steps / 100));
+  // The estimate counts the schedule's steps.
+  double steps = 0.0;
+  for (const PreparationPhase& p : phases) steps += static_cast<double>(p.steps);
+  EXPECT_DOUBLE_EQ(EstimateBed(s).particle_steps, steps * static_cast<double>(s.count));
+}
+
 TEST(DemBed, ABedTooBigForTheBoxOrTheMachineIsRefusedBeforeAnythingIsAllocated) {
   // 10^9 grains: 8 GB of radii alone would be allocated before the old check; the estimate refuses at once.
   BedSpec s = SmallBed();

@@ -126,5 +126,96 @@ TEST(LammpsEngine, ATinySweepOnOneAndTwoRanksAgreesWithTheBuiltInEngine) {
   }
 }
 
+TEST(LammpsEngine, EveryBedAndGrainFieldReachesThePreparationDeckOrItsCloud) {
+  BedSpec base = TinyConfig().bed;
+  base.count = 200;
+  const std::string dir = TempDir("lammps_prep_deck");
+  auto written = [&](const BedSpec& spec) {
+    WriteLammpsPreparation(spec, dir);
+    return gh_test::Slurp(dir + "/prepare.in") + gh_test::Slurp(dir + "/cloud.data");
+  };
+  const std::string before = written(base);
+  // Every phase of the schedule is in the deck, in order.
+  std::size_t at = 0;
+  for (const PreparationPhase& phase : PreparationSchedule(base)) {
+    at = before.find("\n# " + phase.name + ":", at);
+    ASSERT_NE(at, std::string::npos) << "phase '" << phase.name << "' is not in the deck (or out of order)";
+  }
+  auto changes_deck = [&](const char* key, bool integer, double v, auto set) {
+    BedSpec changed = base;
+    set(changed, integer ? v + 1.0 : (v > 0.0 ? 0.9 * v : 0.1));
+    EXPECT_NE(written(changed), before) << key << " does not reach the LAMMPS preparation";
+  };
+  for (const SpecField<BedSpec>& f : BedSpecFields())
+    changes_deck(f.key, f.integer, f.get(base), [&](BedSpec& s, double v) { f.set(s, v); });
+  for (const SpecField<GrainSpec>& f : GrainSpecFields())
+    changes_deck(f.key, f.integer, f.get(base.grain), [&](BedSpec& s, double v) { f.set(s.grain, v); });
+  std::system(("rm -rf '" + dir + "'").c_str());
+}
+
+// A bed is a random packing: LAMMPS integrates and sums in another order, so its bed is another sample of the same
+// recipe, not the same grains. What two samples of 800 grains of 5 mm (a bed too small for a porosity core) share:
+// the surface height and the mean height of the grains' centres, within the tolerance below (measured on 1 and 2
+// ranks: within 0.05 radius). An intrusion into a bed this small varies more from one seed to the next (built-in
+// engine, seeds 1-4: 5.4-10.2 mm at 90 deg) than between the engines, so it is compared on the 40k bed (README).
+constexpr double kHeightTolerance = 0.5;  // grain radii: surface height, mean centre height
+
+double MeanHeight(const Particles& p) {
+  double z = 0.0;
+  for (const Vec3& x : p.x) z += x.z();
+  return z / static_cast<double>(p.size());
+}
+
+TEST(LammpsEngine, ABedPreparedInLammpsOnOneAndTwoRanksMatchesTheBuiltInOneAndIsCachedUnderItsOwnKey) {
+  ASSERT_EQ(std::system("command -v lmp >/dev/null && command -v mpirun >/dev/null"), 0)
+      << "lmp or mpirun not found: scripts/setup installs Debian's lammps and openmpi-bin";
+  DemPlateConfig config = TinyConfig();
+  config.cache_dir = TempDir("lammps_bed_cache");
+  const DemPlate builtin(config);
+  EXPECT_FALSE(builtin.bed_from_cache());
+  const double r = config.bed.grain.radius_m;
+  const Vec3 box = config.bed.box_size_m;
+  for (int ranks : {1, 2}) {
+    LammpsOptions l;
+    l.ranks = ranks;
+    l.work_dir = TempDir("lammps_bed_" + std::to_string(ranks));
+    DemPlateConfig on_lammps = config;
+    on_lammps.bed_engine = LammpsBedEngine(l);
+    std::vector<std::string> phases;
+    const DemPlate plate(on_lammps, [&](const std::string& phase, double, double) {
+      if (phases.empty() || phases.back() != phase) phases.push_back(phase);
+    });
+    EXPECT_FALSE(plate.bed_from_cache()) << "a bed of another engine was read from the cache";
+    // The progress named every phase of the schedule, after the estimate.
+    const std::vector<PreparationPhase> schedule = PreparationSchedule(config.bed);
+    ASSERT_EQ(phases.size(), schedule.size() + 1);
+    for (std::size_t k = 0; k < schedule.size(); ++k) EXPECT_EQ(phases[k + 1], schedule[k].name);
+    const BedStats &a = builtin.bed_stats(), &b = plate.bed_stats();
+    const double za = MeanHeight(builtin.world().particles()), zb = MeanHeight(plate.world().particles());
+    std::printf(
+        "[ measure  ] bed on %d rank(s): surface %.2f / %.2f mm, mean centre height %.2f / %.2f mm (built-in / "
+        "LAMMPS)\n",
+        ranks, 1e3 * a.surface_z_m, 1e3 * b.surface_z_m, 1e3 * za, 1e3 * zb);
+    EXPECT_NEAR(b.surface_z_m, a.surface_z_m, kHeightTolerance * r);
+    EXPECT_NEAR(zb, za, kHeightTolerance * r);
+    // Every grain in the container, and the bed the cloud's grains.
+    const Particles& p = plate.world().particles();
+    ASSERT_EQ(p.size(), static_cast<std::size_t>(config.bed.count));
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      for (int ax = 0; ax < 2; ++ax) {
+        EXPECT_GT(p.x[i][ax], 0.9 * r) << "grain " << i;
+        EXPECT_LT(p.x[i][ax], box[ax] - 0.9 * r) << "grain " << i;
+      }
+      EXPECT_GT(p.x[i].z(), 0.9 * r) << "grain " << i;
+    }
+    // The second time, the cache holds it (under the engine's key, not the built-in bed's).
+    const DemPlate again(on_lammps);
+    EXPECT_TRUE(again.bed_from_cache());
+    EXPECT_EQ(again.world().particles().x, p.x);
+    std::system(("rm -rf '" + l.work_dir + "'").c_str());
+  }
+  std::system(("rm -rf '" + config.cache_dir + "'").c_str());
+}
+
 }  // namespace
 }  // namespace granular_hopper::dem

@@ -1,6 +1,7 @@
 #!/usr/bin/python3
-"""dem_sweep --engine lammps writes what the built-in engine writes: the table, the ROM's friction table, the
-trial and field CSVs and a readable recording bag per angle; bad engine options are refused with status 2."""
+"""dem_sweep --engine lammps --bed-engine lammps (the bed's preparation and the intrusions in LAMMPS) writes what
+the built-in engine writes: the table, the ROM's friction table, the trial and field CSVs and a readable recording
+bag per angle; bad engine options are refused with status 2."""
 import csv
 import os
 import subprocess
@@ -22,9 +23,15 @@ class DemSweepLammps(unittest.TestCase):
     def test_a_sweep_on_two_ranks_writes_every_output(self):
         out = util.temp_path("lammps_sweep")
         p = sweep("--config", util.package_path("test", "config", "dem_tiny.yaml"), "--out", out, "--engine",
-                  "lammps", "--ranks", "2", "--angles", "90,45", "--fmax", "60", "--tend", "0.03")
+                  "lammps", "--bed-engine", "lammps", "--ranks", "2", "--angles", "90,45", "--fmax", "60",
+                  "--tend", "0.03")
         self.assertEqual(p.returncode, 0, p.stdout)
-        self.assertIn("LAMMPS on 2 MPI rank(s)", p.stdout)
+        self.assertIn("LAMMPS on 2 MPI rank(s), the bed prepared in LAMMPS on 2 MPI rank(s)", p.stdout)
+        # The preparation ran in LAMMPS, phase by phase, and made a bed of every grain.
+        self.assertIn("preparing the bed: settle", p.stdout)
+        self.assertIn("preparing the bed: relax", p.stdout)
+        self.assertTrue(os.path.exists(os.path.join(out, "lammps", "bed", "log.lammps")))
+        self.assertIn("(in LAMMPS)", p.stdout)  # the estimate line names the engine
         rows = list(csv.DictReader(open(os.path.join(out, "sweep.csv"))))
         self.assertEqual([float(r["angle_deg"]) for r in rows], [90.0, 45.0])
         for r in rows:
@@ -51,8 +58,15 @@ class DemSweepLammps(unittest.TestCase):
         p = sweep("--config", config, "--out", out, "--engine", "lammps", "--ranks", "0")
         self.assertEqual(p.returncode, 2, p.stdout)
         self.assertIn("--ranks 0", p.stdout)
+        p = sweep("--config", config, "--out", out, "--bed-engine", "yade")
+        self.assertEqual(p.returncode, 2, p.stdout)
+        self.assertIn("--bed-engine 'yade': expected builtin or lammps", p.stdout)
         # A missing LAMMPS binary is named before the bed is prepared.
         p = sweep("--config", config, "--out", out, "--engine", "lammps", "--lmp", "/nonexistent/lmp")
+        self.assertEqual(p.returncode, 1, p.stdout)
+        self.assertIn("'/nonexistent/lmp', which is not found", p.stdout)
+        self.assertNotIn("preparing the bed", p.stdout)
+        p = sweep("--config", config, "--out", out, "--bed-engine", "lammps", "--lmp", "/nonexistent/lmp")
         self.assertEqual(p.returncode, 1, p.stdout)
         self.assertIn("'/nonexistent/lmp', which is not found", p.stdout)
         self.assertNotIn("preparing the bed", p.stdout)

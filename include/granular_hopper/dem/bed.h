@@ -88,6 +88,23 @@ struct BedStats {
 /// the surface (the surface: mean of the highest grain tops in columns one diameter wide).
 BedStats MeasureBed(const Particles& p, const Container& box);
 
+/// One phase of the preparation recipe as every engine runs it (the built-in one and LAMMPS iterate the same list):
+/// the laws (grain-grain, and grain-wall with the wall friction), the step, and when it ends: after `steps`, or at
+/// the first kinetic-energy check (every chunk_steps) at or after min_steps that finds the kinetic energy per grain
+/// below rest_ke_per_grain_J.
+struct PreparationPhase {
+  std::string name;  // "settle", "stiffen 1" ... "stiffen N", "relax"
+  GrainSpec laws;    // the grain with this phase's modulus, sliding and rolling friction
+  double dt_s = 0.0;
+  std::int64_t steps = 0;  // at most
+  std::int64_t min_steps = 0;
+  std::int64_t chunk_steps = 0;
+  double rest_ke_per_grain_J = 0.0;  // 0: all its steps
+};
+/// Settle soft with high rolling resistance (at least as long as a grain takes to fall the box's height), stiffen
+/// to the production modulus in geometric stages, then relax with the production rolling friction.
+std::vector<PreparationPhase> PreparationSchedule(const BedSpec& spec);
+
 /// What preparing a bed takes, known before anything is allocated.
 struct BedEstimate {
   double bytes = 0.0;           // peak memory [B]
@@ -120,10 +137,24 @@ struct Checkpointing {
 Particles PrepareBed(const BedSpec& spec, const BedProgress& progress = nullptr, BedStats* stats = nullptr,
                      const Checkpointing& checkpoint = {});
 
-/// PrepareBed with a disk cache in cache_dir keyed by spec.CacheKey(): a second call with the same spec reads
-/// the file instead of preparing again. cache_dir empty: no cache.
+/// An engine other than the built-in one that prepares beds from the same PreparationSchedule (LAMMPS:
+/// LammpsBedEngine). Its beds differ from the built-in engine's by integrator and rounding, so its name is part of
+/// the cache key and one is never read back as the other.
+struct BedEngine {
+  std::string name;  // "lammps 2 ranks"; empty: the built-in engine (PrepareBed)
+  std::function<Particles(const BedSpec&, const BedProgress&)> prepare;
+  bool builtin() const { return !prepare; }
+};
+
+/// The key of the bed engine makes from spec: spec.CacheKey(), followed by the engine's name if it is not built in.
+std::string BedKey(const BedSpec& spec, const BedEngine& engine = {});
+
+/// PrepareBed (or engine's preparation) with a disk cache in cache_dir keyed by BedKey(spec, engine): a second call
+/// with the same spec and engine reads the file instead of preparing again. cache_dir empty: no cache. Checkpoints
+/// are the built-in engine's.
 Particles PrepareBedCached(const BedSpec& spec, const std::string& cache_dir, const BedProgress& progress = nullptr,
-                           BedStats* stats = nullptr, bool* from_cache = nullptr, const Checkpointing& checkpoint = {});
+                           BedStats* stats = nullptr, bool* from_cache = nullptr, const Checkpointing& checkpoint = {},
+                           const BedEngine& engine = {});
 
 /// Reorders the grains along a Morton (Z-order) curve over cubic cells of cell_m, so that grains close in space are
 /// close in memory: the pair loop then reads its neighbours from cache. A settled bed has lost the order it was

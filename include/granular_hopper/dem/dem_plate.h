@@ -26,6 +26,7 @@ struct DemPlateConfig {
   double dt_override_s = 0.0;         // > 0: this production step instead of time_step_fraction (checked)
   int threads = 1;                    // for the runs (bed.threads is for its preparation, part of its cache key)
   Checkpointing checkpoint;           // of the bed's preparation (not part of the bed: a run option)
+  BedEngine bed_engine;               // what prepares the bed (default: the built-in engine); in the bed's key
   void Validate() const;
   /// Largest stable production step: half the Rayleigh step of the smallest grain [s].
   double MaxTimeStep() const;

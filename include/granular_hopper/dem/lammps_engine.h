@@ -39,6 +39,29 @@ struct LammpsOptions {
 /// The command line that runs `deck` (in its directory) with the options' launcher and ranks.
 std::string LammpsCommand(const LammpsOptions& options, const std::string& deck, const std::string& log);
 
+/// Throws InvalidArgument naming the launcher or the LAMMPS binary if either is not found (checked before anything
+/// long starts).
+void RequireLammps(const LammpsOptions& options);
+
+/// Writes the preparation of spec's bed as LAMMPS runs it, in dir: RandomCloud(spec) as a data file (grains type 1)
+/// and a deck that runs every phase of PreparationSchedule(spec) with its laws, step and rest check (the container,
+/// gravity and the packing drag as PrepareBed has them), printing a progress line per chunk, and dumps the grains.
+void WriteLammpsPreparation(const BedSpec& spec, const std::string& dir);
+
+/// The grains a LAMMPS preparation in dir dumped, in the cloud's order and at rest (velocities and spins zeroed, as
+/// PrepareBed returns them). Throws std::runtime_error if the dump is missing, malformed or not `count` grains.
+Particles ReadLammpsBed(const std::string& dir, std::size_t count);
+
+/// Prepares spec's bed in LAMMPS over options.ranks MPI ranks, in options.work_dir + "/bed"; progress as PrepareBed
+/// reports it (phase, fraction of the phase, kinetic energy per grain) after every chunk. Throws core::Interrupted on
+/// a stop request, std::runtime_error if LAMMPS fails (naming its log). No checkpoints: a LAMMPS restart would not
+/// continue bit-identically.
+Particles PrepareBedInLammps(const BedSpec& spec, const LammpsOptions& options, const BedProgress& progress = nullptr);
+
+/// The BedEngine that prepares beds with PrepareBedInLammps and these options, named by its rank count (a bed made on
+/// other ranks differs by rounding).
+BedEngine LammpsBedEngine(const LammpsOptions& options);
+
 /// One intrusion as LAMMPS runs it, from the plate resting on the bed (the state `plate` holds after Reset).
 struct LammpsTrialDeck {
   double angle_deg = 90.0;
@@ -61,9 +84,10 @@ void WriteLammpsTrial(const DemPlateConfig& config, const DemWorld& world, const
 /// malformed file.
 SweepTrial ReadLammpsTrial(const DemPlate& plate, const LammpsTrialDeck& deck, const std::string& dir);
 
-/// RunSweep with each angle's intrusion run in LAMMPS over options.ranks MPI ranks (the bed prepared, or read from
-/// the cache, and the plate rested by the built-in engine, as for RunSweep). Progress: angle, fraction, wall s.
-/// Throws core::Interrupted on a stop request, std::runtime_error if LAMMPS fails (naming its log).
+/// RunSweep with each angle's intrusion run in LAMMPS over options.ranks MPI ranks (the bed prepared by
+/// config.bed_engine or read from the cache, and the plate rested by the built-in engine, as for RunSweep). Progress:
+/// angle, fraction, wall s. Throws core::Interrupted on a stop request, std::runtime_error if LAMMPS fails (naming its
+/// log).
 std::vector<SweepTrial> RunLammpsSweep(const DemPlateConfig& config, const SweepOptions& options,
                                        const LammpsOptions& lammps, const SweepProgress& progress = nullptr,
                                        const DemProgress& bed_progress = nullptr);
