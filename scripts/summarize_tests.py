@@ -4,8 +4,8 @@
 gtest-*.xml hold the C++ cases; each rostest leaves rostest-*.xml (one case per <test> node: did it run and
 report?) and rosunit-<test-name>.xml (the test node's own cases). A rostest whose test node reported no case
 counts as a failure, so a test that dies before asserting anything cannot pass silently.
-An expected result file that is missing (--expect NAME, e.g. a gtest binary killed by a timeout before it wrote
-its XML) is a failure too, so a run cut short cannot pass on the results it did leave.
+A run cut short (--incomplete WHY, e.g. by the timeout, which kills a gtest binary before it writes its XML and
+starts no test after it) is a failure too, so it cannot pass on the results it did leave.
 Exit status: 0 only if at least one case ran and none failed.
 """
 import argparse
@@ -29,13 +29,9 @@ def cases(path):
     return out
 
 
-def main(results_dir, expected=(), incomplete=None):
+def main(results_dir, incomplete=None):
     files = sorted(glob.glob(os.path.join(results_dir, "**", "*.xml"), recursive=True))
     passed, failed = [], []
-    present = {os.path.basename(f) for f in files}
-    for name in expected:
-        if name not in present:
-            failed.append((name, "missing", "no result file: the test did not run to its end"))
     if incomplete:
         failed.append(("run_tests", "incomplete", incomplete))
     for f in files:
@@ -65,7 +61,6 @@ def main(results_dir, expected=(), incomplete=None):
 if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("results_dir", nargs="?", default="build/test_results")
-    parser.add_argument("--expect", action="append", default=[], help="a result file that must be there")
     parser.add_argument("--incomplete", help="why the run did not finish (counted as a failure)")
     args = parser.parse_args()
-    sys.exit(main(args.results_dir, args.expect, args.incomplete))
+    sys.exit(main(args.results_dir, args.incomplete))

@@ -674,7 +674,11 @@ Particles LoadParticles(const std::string& path) {
 }
 
 std::string BedKey(const BedSpec& spec, const BedEngine& engine) {
-  return engine.builtin() ? spec.CacheKey() : spec.CacheKey() + "engine=" + engine.name + ";";
+  if (engine.builtin()) return spec.CacheKey();
+  // The built-in engine's thread count does not shape another engine's bed; its name (and rank count) does.
+  BedSpec s = spec;
+  s.threads = 1;
+  return s.CacheKey() + "engine=" + engine.name + ";";
 }
 
 Particles PrepareBedCached(const BedSpec& spec, const std::string& cache_dir, const BedProgress& progress,

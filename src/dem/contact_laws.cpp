@@ -1,5 +1,8 @@
 #include "granular_hopper/dem/contact_laws.h"
 
+#include <map>
+#include <mutex>
+
 #include "granular_hopper/core/errors.h"
 
 namespace granular_hopper::dem {
@@ -48,13 +51,25 @@ double RestitutionDamping::AlphaForRestitution(double e) {
   // Below ~0.01 the damping needed grows without bound and the explicit step would have to shrink with it.
   RequireIn("RestitutionDamping restitution", e, Interval::Closed(0.01, 1.0));
   if (e == 1.0) return 0.0;
+  // Each answer costs ~100 simulated impacts, and every law built and every spec validated asks again for the
+  // same few restitutions: they are kept.
+  static std::mutex mutex;
+  static std::map<double, double> known;
+  {
+    std::lock_guard<std::mutex> lock(mutex);
+    const auto it = known.find(e);
+    if (it != known.end()) return it->second;
+  }
   double lo = 0.0, hi = 1.0;
   while (SimulateRestitution(hi) > e) hi *= 2.0;  // restitution falls monotonically with alpha
   for (int i = 0; i < 60 && hi - lo > 1e-12 * hi; ++i) {
     const double mid = 0.5 * (lo + hi);
     (SimulateRestitution(mid) > e ? lo : hi) = mid;
   }
-  return 0.5 * (lo + hi);
+  const double alpha = 0.5 * (lo + hi);
+  std::lock_guard<std::mutex> lock(mutex);
+  known.emplace(e, alpha);
+  return alpha;
 }
 
 RestitutionDamping::RestitutionDamping(double e) : e_(e), alpha_(AlphaForRestitution(e)) {}

@@ -1,9 +1,12 @@
 #include "granular_hopper/dem/lammps_engine.h"
 
+#include <signal.h>
 #include <sys/stat.h>
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -83,23 +86,50 @@ void RequireLammps(const LammpsOptions& o) {
 
 namespace {
 
-// Runs deck in dir with the options' launcher, handing each line LAMMPS prints to on_line. Throws core::Interrupted
-// on a stop request, std::runtime_error with the log's name and the output's tail if LAMMPS fails.
+// Runs deck in dir with the options' launcher, handing each line LAMMPS prints to on_line. LAMMPS runs in a process
+// group of its own, so that a stop request (seen at its next line) ends the launcher and every rank, not only this
+// process. Throws core::Interrupted on a stop request, std::runtime_error with the log's name and the output's tail if
+// LAMMPS fails.
 void RunLammps(const LammpsOptions& o, const std::string& dir, const std::string& deck, const std::string& what,
                const std::function<void(const char*)>& on_line) {
-  const std::string cmd = "cd '" + dir + "' && " + LammpsCommand(o, deck, "log.lammps") + " 2>&1";
-  FILE* pipe = ::popen(cmd.c_str(), "r");
-  if (!pipe) throw std::runtime_error("cannot start LAMMPS: " + cmd);
+  const std::string cmd = "cd '" + dir + "' && exec " + LammpsCommand(o, deck, "log.lammps") + " 2>&1";
+  int fds[2];
+  if (::pipe(fds) != 0) throw std::runtime_error("cannot start LAMMPS (no pipe): " + cmd);
+  const pid_t pid = ::fork();
+  if (pid < 0) {
+    ::close(fds[0]);
+    ::close(fds[1]);
+    throw std::runtime_error("cannot start LAMMPS (no fork): " + cmd);
+  }
+  if (pid == 0) {
+    ::setpgid(0, 0);
+    ::dup2(fds[1], STDOUT_FILENO);
+    ::close(fds[0]);
+    ::close(fds[1]);
+    ::execl("/bin/sh", "sh", "-c", cmd.c_str(), static_cast<char*>(nullptr));
+    ::_exit(127);
+  }
+  ::setpgid(pid, pid);  // also here: the child may not have run yet when a stop comes
+  ::close(fds[1]);
+  FILE* out = ::fdopen(fds[0], "r");
   char buf[4096];
   std::string tail;
-  while (std::fgets(buf, sizeof(buf), pipe)) {
+  bool stopped = false;
+  while (out && std::fgets(buf, sizeof(buf), out)) {
     tail += buf;  // the last 2000 characters, for the error message
     if (tail.size() > 2000) tail.erase(0, tail.size() - 2000);
-    if (on_line) on_line(buf);
+    if (core::StopRequested() && !stopped) {
+      ::kill(-pid, SIGTERM);
+      stopped = true;
+    }
+    if (on_line && !stopped) on_line(buf);
   }
-  const int status = ::pclose(pipe);
+  if (out) std::fclose(out);
+  int status = 0;
+  while (::waitpid(pid, &status, 0) < 0 && errno == EINTR) {
+  }
   const int rc = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + (WIFSIGNALED(status) ? WTERMSIG(status) : 0);
-  if (core::StopRequested()) throw core::Interrupted(what + " in LAMMPS interrupted");
+  if (stopped || core::StopRequested()) throw core::Interrupted(what + " in LAMMPS interrupted");
   if (rc != 0) {
     throw std::runtime_error("LAMMPS failed: " + what + " (exit " + std::to_string(rc) + "; log " + dir +
                              "/log.lammps): " + tail);
@@ -264,7 +294,7 @@ struct Snapshot {
   bool has_plate = false;
 };
 
-// A LAMMPS text dump of the columns WriteLammpsTrial asks for (id type x y z vx vy vz radius mass).
+// A LAMMPS text dump of the columns the trial and preparation decks ask for (id type x y z vx vy vz radius mass).
 Snapshot ReadDump(const std::string& path) {
   std::ifstream f(path);
   if (!f) throw std::runtime_error("cannot read LAMMPS dump '" + path + "'");
@@ -494,6 +524,8 @@ void WriteLammpsPreparation(const BedSpec& spec, const std::string& dir) {
     const std::int64_t chunks = (ph.steps + ph.chunk_steps - 1) / ph.chunk_steps;
     f << "\n# " << ph.name << ": at most " << ph.steps << " steps of " << ph.dt_s << " s\n"
       << "pair_coeff 1 1 " << LammpsGranularModel(ph.laws, ph.laws.friction) << "\n";
+    // LAMMPS cannot change a wall's coefficients: the walls are made again with the phase's laws, which drops the
+    // grains' tangential and rolling springs on the walls (the built-in engine keeps them).
     if (k > 0) f << "unfix wx\nunfix wy\nunfix wz\n";
     f << "fix wx all wall/gran granular " << wall << " xplane 0 " << box.x() << "\n"
       << "fix wy all wall/gran granular " << wall << " yplane 0 " << box.y() << "\n"
@@ -538,6 +570,7 @@ Particles PrepareBedInLammps(const BedSpec& spec, const LammpsOptions& o, const 
   ::mkdir(o.work_dir.c_str(), 0755);
   ::mkdir(dir.c_str(), 0755);
   WriteLammpsPreparation(spec, dir);
+  std::remove((dir + "/" + kPrepDump).c_str());  // an earlier run's bed must not pass for this one's
   const std::size_t tag = std::strlen(kPrepProgress);
   RunLammps(o, dir, kPrepDeck, "the bed's preparation", [&](const char* l) {
     int k = 0;

@@ -126,7 +126,8 @@ int main(int argc, char** argv) {
       throw std::runtime_error("cannot create '" + out_dir + "'");
 
     dem::DemPlateConfig config = MakeDemPlateConfig(sc);
-    config.checkpoint = {out_dir + "/bed.ckpt", checkpoint_every_s, resume};
+    // A preparation in LAMMPS has no checkpoint of its own.
+    if (bed_engine == "builtin") config.checkpoint = {out_dir + "/bed.ckpt", checkpoint_every_s, resume};
     options.checkpoint = {out_dir + "/sweep.ckpt", checkpoint_every_s, resume};
     const bool bed_ckpt = ::stat(config.checkpoint.path.c_str(), &st) == 0;
     const bool sweep_ckpt = ::stat(options.checkpoint.path.c_str(), &st) == 0;
@@ -134,9 +135,10 @@ int main(int argc, char** argv) {
       std::printf("dem_sweep: --resume: the sweep continues from %s\n", options.checkpoint.path.c_str());
     else if (resume && !bed_ckpt)
       std::printf(
-          "dem_sweep: --resume: no checkpoint at %s or %s, the bed is prepared from the start (or read from the "
+          "dem_sweep: --resume: no checkpoint at %s%s%s, the bed is prepared from the start (or read from the "
           "cache)\n",
-          config.checkpoint.path.c_str(), options.checkpoint.path.c_str());
+          config.checkpoint.path.c_str(), config.checkpoint.path.empty() ? "" : " or ",
+          options.checkpoint.path.c_str());
     if (!resume && (bed_ckpt || sweep_ckpt))
       std::printf("dem_sweep: %s holds a stopped %s; it is started afresh (--resume continues it)\n",
                   (sweep_ckpt ? options.checkpoint.path : config.checkpoint.path).c_str(),

@@ -126,6 +126,16 @@ TEST(LammpsEngine, ATinySweepOnOneAndTwoRanksAgreesWithTheBuiltInEngine) {
   }
 }
 
+// The deck and the cloud without comment lines: a field that only reached a comment would not reach LAMMPS.
+std::string WithoutComments(const std::string& text) {
+  std::istringstream in(text);
+  std::string out;
+  for (std::string line; std::getline(in, line);) {
+    if (line.empty() || line[0] != '#') out += line + "\n";
+  }
+  return out;
+}
+
 TEST(LammpsEngine, EveryBedAndGrainFieldReachesThePreparationDeckOrItsCloud) {
   BedSpec base = TinyConfig().bed;
   base.count = 200;
@@ -135,16 +145,33 @@ TEST(LammpsEngine, EveryBedAndGrainFieldReachesThePreparationDeckOrItsCloud) {
     return gh_test::Slurp(dir + "/prepare.in") + gh_test::Slurp(dir + "/cloud.data");
   };
   const std::string before = written(base);
-  // Every phase of the schedule is in the deck, in order.
+  // Every phase of the schedule is in the deck, in order, with its own laws (grain-grain and walls), step and rest
+  // check: a deck that swapped the packing and production laws fails here.
+  const std::vector<PreparationPhase> schedule = PreparationSchedule(base);
   std::size_t at = 0;
-  for (const PreparationPhase& phase : PreparationSchedule(base)) {
+  for (std::size_t k = 0; k < schedule.size(); ++k) {
+    const PreparationPhase& phase = schedule[k];
     at = before.find("\n# " + phase.name + ":", at);
     ASSERT_NE(at, std::string::npos) << "phase '" << phase.name << "' is not in the deck (or out of order)";
+    const std::size_t end = before.find("\n# ", at + 1);
+    const std::string section = before.substr(at, end == std::string::npos ? std::string::npos : end - at);
+    std::ostringstream dt;
+    dt.precision(12);
+    dt << "timestep " << phase.dt_s << "\n";
+    EXPECT_NE(section.find("pair_coeff 1 1 " + LammpsGranularModel(phase.laws, phase.laws.friction) + "\n"),
+              std::string::npos)
+        << phase.name;
+    EXPECT_NE(section.find("wall/gran granular " + LammpsGranularModel(phase.laws, phase.laws.wall_friction)),
+              std::string::npos)
+        << phase.name;
+    EXPECT_NE(section.find(dt.str()), std::string::npos) << phase.name;
+    EXPECT_EQ(section.find("then \"jump SELF rested") != std::string::npos, phase.rest_ke_per_grain_J > 0.0)
+        << phase.name << ": a rest check where the schedule has none, or none where it has one";
   }
   auto changes_deck = [&](const char* key, bool integer, double v, auto set) {
     BedSpec changed = base;
     set(changed, integer ? v + 1.0 : (v > 0.0 ? 0.9 * v : 0.1));
-    EXPECT_NE(written(changed), before) << key << " does not reach the LAMMPS preparation";
+    EXPECT_NE(WithoutComments(written(changed)), WithoutComments(before)) << key << " does not reach LAMMPS";
   };
   for (const SpecField<BedSpec>& f : BedSpecFields())
     changes_deck(f.key, f.integer, f.get(base), [&](BedSpec& s, double v) { f.set(s, v); });
@@ -155,10 +182,15 @@ TEST(LammpsEngine, EveryBedAndGrainFieldReachesThePreparationDeckOrItsCloud) {
 
 // A bed is a random packing: LAMMPS integrates and sums in another order, so its bed is another sample of the same
 // recipe, not the same grains. What two samples of 800 grains of 5 mm (a bed too small for a porosity core) share:
-// the surface height and the mean height of the grains' centres, within the tolerance below (measured on 1 and 2
-// ranks: within 0.05 radius). An intrusion into a bed this small varies more from one seed to the next (built-in
-// engine, seeds 1-4: 5.4-10.2 mm at 90 deg) than between the engines, so it is compared on the 40k bed (README).
-constexpr double kHeightTolerance = 0.5;  // grain radii: surface height, mean centre height
+// the surface height and the mean height of the grains' centres, within the tolerance below (measured: 0.05 radius
+// between the engines on 1 and 2 ranks, 0.09 radius between built-in beds of seeds 1-4). An intrusion into a bed this
+// small varies more from one seed to the next (seeds 1-4: 5.4-10.2 mm at 90 deg) than between the engines, so it is
+// compared on the 40k bed (README).
+constexpr double kHeightTolerance = 0.2;  // grain radii: surface height, mean centre height
+// Until the grains land they fall under gravity and the packing drag alone: the kinetic energy per grain at each of
+// the first chunks of the settling is the same in both engines but for the integrators' error (measured: 0.07 %).
+constexpr int kFreeFallChunks = 4;
+constexpr double kFreeFallTolerance = 0.01;  // relative
 
 double MeanHeight(const Particles& p) {
   double z = 0.0;
@@ -171,8 +203,16 @@ TEST(LammpsEngine, ABedPreparedInLammpsOnOneAndTwoRanksMatchesTheBuiltInOneAndIs
       << "lmp or mpirun not found: scripts/setup installs Debian's lammps and openmpi-bin";
   DemPlateConfig config = TinyConfig();
   config.cache_dir = TempDir("lammps_bed_cache");
-  const DemPlate builtin(config);
+  // The kinetic energy per grain after each chunk of the settling, as the progress reports it.
+  auto settling = [](std::vector<double>* ke) {
+    return [ke](const std::string& phase, double, double ke_per_grain) {
+      if (phase == "settle") ke->push_back(ke_per_grain);
+    };
+  };
+  std::vector<double> ours;
+  const DemPlate builtin(config, settling(&ours));
   EXPECT_FALSE(builtin.bed_from_cache());
+  ASSERT_GE(ours.size(), static_cast<std::size_t>(kFreeFallChunks));
   const double r = config.bed.grain.radius_m;
   const Vec3 box = config.bed.box_size_m;
   for (int ranks : {1, 2}) {
@@ -182,9 +222,17 @@ TEST(LammpsEngine, ABedPreparedInLammpsOnOneAndTwoRanksMatchesTheBuiltInOneAndIs
     DemPlateConfig on_lammps = config;
     on_lammps.bed_engine = LammpsBedEngine(l);
     std::vector<std::string> phases;
-    const DemPlate plate(on_lammps, [&](const std::string& phase, double, double) {
+    std::vector<double> theirs;
+    const DemPlate plate(on_lammps, [&](const std::string& phase, double fraction, double ke) {
       if (phases.empty() || phases.back() != phase) phases.push_back(phase);
+      settling (&theirs)(phase, fraction, ke);
     });
+    ASSERT_GE(theirs.size(), static_cast<std::size_t>(kFreeFallChunks));
+    for (int c = 0; c < kFreeFallChunks; ++c) {
+      std::printf("[ measure  ] %d rank(s), settling chunk %d: kinetic energy %.6g / %.6g J per grain\n", ranks, c + 1,
+                  ours[c], theirs[c]);
+      EXPECT_NEAR(theirs[c], ours[c], kFreeFallTolerance * ours[c]) << "kinetic energy after settling chunk " << c + 1;
+    }
     EXPECT_FALSE(plate.bed_from_cache()) << "a bed of another engine was read from the cache";
     // The progress named every phase of the schedule, after the estimate.
     const std::vector<PreparationPhase> schedule = PreparationSchedule(config.bed);

@@ -1,6 +1,7 @@
-// LAMMPS as the DEM engine beyond one machine: the sweep's intrusions written as LAMMPS decks (pair_style granular
-// with the same laws, step and force-driven flat plate), run over MPI, and read back into the same SweepTrial the
-// built-in engine fills, so that sweep.csv, the figures, friction_table.yaml and the bags come out alike.
+// LAMMPS as the DEM engine beyond one machine: the bed's preparation (the built-in engine's schedule) and the sweep's
+// intrusions (pair_style granular with the same laws, step and force-driven flat plate) written as LAMMPS decks, run
+// over MPI, and read back into the same bed and SweepTrial the built-in engine makes, so that the bed cache,
+// sweep.csv, the figures, friction_table.yaml and the bags come out alike.
 #pragma once
 
 #include <functional>
@@ -30,7 +31,7 @@ struct LammpsOptions {
   /// The MPI launcher before the LAMMPS binary; {ranks} is replaced (e.g. "srun -n {ranks}" on a cluster).
   std::string mpirun = "mpirun --allow-run-as-root --oversubscribe -np {ranks}";
   std::string lmp = "lmp";
-  std::string work_dir;  // decks, data, logs and LAMMPS' outputs, one directory per angle (created)
+  std::string work_dir;  // decks, data, logs and LAMMPS' outputs: bed/ and one directory per angle (created)
   /// Grains near the plate that may move with it are dumped every this many samples for the added-mass region (a
   /// few hundred grains each; the built-in engine measures it on every sample).
   int added_mass_every_samples = 1;
@@ -53,9 +54,9 @@ void WriteLammpsPreparation(const BedSpec& spec, const std::string& dir);
 Particles ReadLammpsBed(const std::string& dir, std::size_t count);
 
 /// Prepares spec's bed in LAMMPS over options.ranks MPI ranks, in options.work_dir + "/bed"; progress as PrepareBed
-/// reports it (phase, fraction of the phase, kinetic energy per grain) after every chunk. Throws core::Interrupted on
-/// a stop request, std::runtime_error if LAMMPS fails (naming its log). No checkpoints: a LAMMPS restart would not
-/// continue bit-identically.
+/// reports it (phase, fraction of the phase, kinetic energy per grain) after every chunk. A stop request ends LAMMPS at
+/// its next output line (each chunk prints one) and throws core::Interrupted; std::runtime_error if LAMMPS fails
+/// (naming its log). No checkpoints: a LAMMPS restart would not continue bit-identically.
 Particles PrepareBedInLammps(const BedSpec& spec, const LammpsOptions& options, const BedProgress& progress = nullptr);
 
 /// The BedEngine that prepares beds with PrepareBedInLammps and these options, named by its rank count (a bed made on
