@@ -7,6 +7,7 @@
 
 #include "granular_hopper/core/binary_io.h"
 #include "granular_hopper/core/errors.h"
+#include "granular_hopper/core/stop.h"
 
 namespace granular_hopper::dem {
 
@@ -137,7 +138,11 @@ void DemPlate::RestPlate() {
   // Rest: let it sink under its own weight until the bed carries it, then start from rest (as the LAMMPS anchor).
   const double weight = plate.mass_kg * config_.bed.gravity_mps2;
   const std::int64_t max_rest = std::llround(config_.rest_time_max_s / config_.TimeStep());
-  for (std::int64_t k = 0; k < max_rest && world_->plate_loads().total.z() < weight; ++k) world_->Step();
+  for (std::int64_t k = 0; k < max_rest && world_->plate_loads().total.z() < weight; ++k) {
+    // On the paper's bed the rest alone is ~10^10 particle-steps: a stop request must not wait for it.
+    if (k % 256 == 0 && core::StopRequested()) throw core::Interrupted("the plate's rest on the bed interrupted");
+    world_->Step();
+  }
   world_->mutable_plate().velocity.setZero();
   rested_ = std::make_unique<DemWorld>(*world_);
 }

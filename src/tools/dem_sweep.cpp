@@ -219,10 +219,15 @@ int main(int argc, char** argv) {
     }
     return 0;
   } catch (const core::Interrupted& e) {
-    std::fprintf(stderr,
-                 "dem_sweep: %s (no bed cached, no results written; --resume continues from the checkpoint in the "
-                 "output directory)\n",
-                 e.what());
+    // A preparation in LAMMPS, or one stopped before its first checkpoint, leaves nothing to resume.
+    std::string saved;
+    for (const char* name : {"/sweep.ckpt", "/bed.ckpt"}) {
+      struct stat st;
+      if (saved.empty() && ::stat((out_dir + name).c_str(), &st) == 0) saved = out_dir + name;
+    }
+    std::fprintf(stderr, "dem_sweep: %s (no bed cached, no results written; %s)\n", e.what(),
+                 saved.empty() ? "no checkpoint was written: a rerun starts afresh"
+                               : ("--resume continues from " + saved).c_str());
     return 130;  // as a shell reports a process ended by SIGINT
   } catch (const std::exception& e) {
     std::fprintf(stderr, "dem_sweep: %s\n", e.what());
