@@ -112,10 +112,16 @@ void RunLammps(const LammpsOptions& o, const std::string& dir, const std::string
   ::setpgid(pid, pid);  // also here: the child may not have run yet when a stop comes
   ::close(fds[1]);
   FILE* out = ::fdopen(fds[0], "r");
+  if (!out) {  // nobody would read LAMMPS' output: end it rather than let it block on a full pipe
+    ::close(fds[0]);
+    ::kill(-pid, SIGTERM);
+    ::waitpid(pid, nullptr, 0);
+    throw std::runtime_error("cannot read LAMMPS' output: " + cmd);
+  }
   char buf[4096];
   std::string tail;
   bool stopped = false;
-  while (out && std::fgets(buf, sizeof(buf), out)) {
+  while (std::fgets(buf, sizeof(buf), out)) {
     tail += buf;  // the last 2000 characters, for the error message
     if (tail.size() > 2000) tail.erase(0, tail.size() - 2000);
     if (core::StopRequested() && !stopped) {
@@ -124,7 +130,7 @@ void RunLammps(const LammpsOptions& o, const std::string& dir, const std::string
     }
     if (on_line && !stopped) on_line(buf);
   }
-  if (out) std::fclose(out);
+  std::fclose(out);
   int status = 0;
   while (::waitpid(pid, &status, 0) < 0 && errno == EINTR) {
   }

@@ -146,7 +146,8 @@ struct BedEngine {
   bool builtin() const { return !prepare; }
 };
 
-/// The key of the bed engine makes from spec: spec.CacheKey(), followed by the engine's name if it is not built in.
+/// The key of the bed engine makes from spec: spec.CacheKey() for the built-in engine; for another, the key without the
+/// built-in thread count (it does not shape that bed), followed by the engine's name.
 std::string BedKey(const BedSpec& spec, const BedEngine& engine = {});
 
 /// PrepareBed (or engine's preparation) with a disk cache in cache_dir keyed by BedKey(spec, engine): a second call
