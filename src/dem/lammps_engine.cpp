@@ -149,6 +149,27 @@ std::ofstream OpenOut(const std::string& path) {
   return f;
 }
 
+// LAMMPS' domain reaches this far [m] beyond the container's walls and floor.
+constexpr double kDomainMarginM = 0.01;
+
+// A data file's header (atom_style sphere) over the container of size box, up to zhi [m], and the grains as atoms
+// 1..n of type 1 at full precision (the positions LAMMPS starts from are ours to the last bit it can read).
+void WriteDataHeaderAndGrains(std::ofstream& f, const char* title, std::size_t atoms, int types, const Vec3& box,
+                              double zhi, const Particles& p) {
+  f << title << "\n\n"
+    << atoms << " atoms\n"
+    << types << " atom types\n\n"
+    << -kDomainMarginM << " " << box.x() + kDomainMarginM << " xlo xhi\n"
+    << -kDomainMarginM << " " << box.y() + kDomainMarginM << " ylo yhi\n"
+    << -kDomainMarginM << " " << zhi << " zlo zhi\n\nAtoms # sphere\n\n";
+  const std::streamsize precision = f.precision(17);
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    f << i + 1 << " 1 " << 2.0 * p.radius[i] << " " << p.mass[i] / SphereVolume(p.radius[i]) << " " << p.x[i].x() << " "
+      << p.x[i].y() << " " << p.x[i].z() << "\n";
+  }
+  f.precision(precision);
+}
+
 constexpr double kProxyRadiusM = 5e-4;  // the plate's proxy atom: it touches nothing (its pairs are excluded)
 const char* const kData = "bed.data";
 const char* const kDeck = "trial.in";
@@ -172,18 +193,9 @@ void WriteLammpsTrial(const DemPlateConfig& c, const DemWorld& world, const Lamm
     throw core::InvalidArgument("the LAMMPS engine drives the plate by a half-sine profile only");
   {
     std::ofstream f = OpenOut(dir + "/" + kData);
-    f << "granular_hopper rested bed for LAMMPS (grains type 1, the plate's proxy type 2)\n\n"
-      << p.size() + 1
-      << " atoms\n2 atom types\n\n"
-      // LAMMPS' domain: 10 mm [m] beyond the container's walls, and tall enough for the plate above the bed.
-      << -0.01 << " " << box.x() + 0.01 << " xlo xhi\n"
-      << -0.01 << " " << box.y() + 0.01 << " ylo yhi\n"
-      << -0.01 << " " << std::max(2.0 * box.z(), pl.center.z() + 0.05) << " zlo zhi\n\nAtoms # sphere\n\n";
-    for (std::size_t i = 0; i < p.size(); ++i) {
-      const double density = p.mass[i] / SphereVolume(p.radius[i]);
-      f << i + 1 << " 1 " << 2.0 * p.radius[i] << " " << density << " " << p.x[i].x() << " " << p.x[i].y() << " "
-        << p.x[i].z() << "\n";
-    }
+    // Tall enough for the plate above the bed: 5 cm [m] over its centre.
+    WriteDataHeaderAndGrains(f, "granular_hopper rested bed for LAMMPS (grains type 1, the plate's proxy type 2)",
+                             p.size() + 1, 2, box, std::max(2.0 * box.z(), pl.center.z() + 0.05), p);
     f << p.size() + 1 << " 2 " << 2.0 * kProxyRadiusM << " " << pl.mass_kg / SphereVolume(kProxyRadiusM) << " "
       << pl.center.x() << " " << pl.center.y() << " " << pl.center.z() << "\n\nVelocities\n\n";
     for (std::size_t i = 0; i < p.size(); ++i) {
@@ -486,18 +498,9 @@ void WriteLammpsPreparation(const BedSpec& spec, const std::string& dir) {
     double top = box.z();
     for (std::size_t i = 0; i < cloud.size(); ++i) top = std::max(top, cloud.x[i].z() + cloud.radius[i]);
     std::ofstream f = OpenOut(dir + "/" + kPrepData);
-    f << "granular_hopper random cloud for LAMMPS (grains type 1)\n\n"
-      << cloud.size()
-      << " atoms\n1 atom types\n\n"
-      // 10 mm [m] beyond the container's walls; the top follows the grains (boundary m).
-      << -0.01 << " " << box.x() + 0.01 << " xlo xhi\n"
-      << -0.01 << " " << box.y() + 0.01 << " ylo yhi\n"
-      << -0.01 << " " << top + 0.01 << " zlo zhi\n\nAtoms # sphere\n\n";
-    f.precision(17);
-    for (std::size_t i = 0; i < cloud.size(); ++i) {
-      f << i + 1 << " 1 " << 2.0 * cloud.radius[i] << " " << cloud.mass[i] / SphereVolume(cloud.radius[i]) << " "
-        << cloud.x[i].x() << " " << cloud.x[i].y() << " " << cloud.x[i].z() << "\n";
-    }
+    // The top follows the grains once they move (boundary m).
+    WriteDataHeaderAndGrains(f, "granular_hopper random cloud for LAMMPS (grains type 1)", cloud.size(), 1, box,
+                             top + kDomainMarginM, cloud);
     if (!f) throw std::runtime_error("cannot write '" + dir + "/" + kPrepData + "'");
   }
   const GrainSpec& g = spec.grain;
