@@ -1,7 +1,14 @@
 # DEM plate intrusion at the paper's scale: Table I grains (r = 1 mm) and plate, in a bed long enough for
-# the 30 deg kick (the plate travels ~120 mm forward). 9e5 grains; expect ~4 h to prepare the bed and ~2 h per
-# angle on 2 cores (README: estimated from measured throughput; not yet run to the end). Only the packing
-# friction (0.55, see dem_quick.yaml) is not the paper's.
+# the 30 deg kick (the plate travels ~120 mm forward). 9e5 grains: the preparation took ~57 min on 2 cores (with the
+# anchor's rolling coefficients, below), the three angles are estimated at ~4-5 h more (README).
+# What is not Table I's:
+#   rolling_stiffness, rolling_damping (SDS): the LAMMPS anchor's 5000 N/m and 1 N s/m are for r = 3 mm grains.
+#     Scaled to 1 mm as k_r ~ r and g_r ~ r^2 (the rolling spring and its damping ratio keep their size against the
+#     grain's contact stiffness and mass); kept as they were, the rolling mode is 9x more damped relative to the
+#     grain and the bed packed much denser: porosity 0.414 here. dem_quick's box shrunk to 1 mm grains (40k, every
+#     length / 3) packed at 0.424 with the anchor's values, 0.470 with the scaled ones (rolling damping alone:
+#     0.470; stiffness alone: 0.417), and at 0.459 with the scaled ones and the packing friction left at 0.45.
+#   packing friction: 0.45, the production value (dem_quick.yaml needs 0.55 at r = 3 mm to reach 0.46).
 backend: dem
 
 plate:
@@ -22,8 +29,8 @@ dem:
     wall_friction: 0.45        # grain-container
     plate_friction: 0.50       # grain-plate
     rolling_friction: 0.15     # after preparation
-    rolling_stiffness: 5000.0  # N/m (SDS, as the LAMMPS anchor)
-    rolling_damping: 1.0       # N s/m
+    rolling_stiffness: 1666.7  # N/m (SDS: the anchor's 5000 at r = 3 mm, x r / 3 mm)
+    rolling_damping: 0.1111    # N s/m (the anchor's 1.0 at r = 3 mm, x (r / 3 mm)^2)
   bed:
     box: [0.45, 0.15, 0.20]    # m; the bed fills it from the floor, open top
     count: 900000
@@ -31,7 +38,7 @@ dem:
     cloud_solid_fraction: 0.33
     packing_youngs_modulus: 1.0e7
     packing_rolling_friction: 1.0   # "high rotational resistance during the packing phase"
-    packing_friction: 0.55
+    packing_friction: 0.45     # no raise needed with the scaled rolling law (header)
     packing_drag: 2.0          # 1/s, light drag while settling
     stiffening_stages: 8
     time_step_fraction: 0.2

@@ -88,7 +88,7 @@ core::ParticleView DemFoot::Grains() const {
 
 double DemFoot::AddedMass() const {
   return MeasureAddedMass(world_->particles(), world_->plate(), config_.added_mass_threshold,
-                          config_.added_mass_reach_m, VNormFloor(peak_speed_mps_))
+                          config_.added_mass_reach_m, VNormFloor(peak_speed_mps_), world_->settings().threads)
       .mass_kg;
 }
 

@@ -178,7 +178,7 @@ void DemPlate::UpdateState() {
   st.f_friction_N = loads.tangential[0].norm();
   peak_speed_mps_ = std::max(peak_speed_mps_, pl.velocity.norm());
   added_mass_ = MeasureAddedMass(world_->particles(), pl, config_.added_mass_threshold, config_.added_mass_reach_m,
-                                 VNormFloor(peak_speed_mps_));
+                                 VNormFloor(peak_speed_mps_), world_->settings().threads);
   st.added_mass_kg = added_mass_.mass_kg;
 }
 

@@ -1,13 +1,12 @@
 #include "granular_hopper/dem/dem_world.h"
 
-#include <omp.h>
-
 #include <algorithm>
 #include <cmath>
 #include <exception>
 #include <numeric>
 
 #include "granular_hopper/core/errors.h"
+#include "parallel_blocks.h"
 
 namespace granular_hopper::dem {
 
@@ -19,39 +18,8 @@ using core::SimulationError;
 
 namespace {
 
-// Runs f(block, bound(block), bound(block + 1)) for each of `blocks` contiguous blocks, in parallel when blocks > 1.
-// Block b always covers the same range and writes its own buffers, so results do not depend on thread scheduling; a
-// single block runs inline, without OpenMP's overhead. An exception may not leave an OpenMP region (it would end
-// the program): a block's is kept and the first block's rethrown after the region.
-template <typename Bound, typename F>
-void ForEachBlockOf(int blocks, Bound&& bound, F&& f) {
-  if (blocks <= 1) {
-    f(0, bound(0), bound(1));
-    return;
-  }
-  std::vector<std::exception_ptr> failed(static_cast<std::size_t>(blocks));
-#pragma omp parallel num_threads(blocks)
-  {
-    const int team = omp_get_num_threads();
-    for (int b = omp_get_thread_num(); b < blocks; b += team) {
-      try {
-        f(b, bound(b), bound(b + 1));
-      } catch (...) {
-        failed[static_cast<std::size_t>(b)] = std::current_exception();
-      }
-    }
-  }
-  for (const std::exception_ptr& e : failed) {
-    if (e) std::rethrow_exception(e);
-  }
-}
-
-// Equal blocks of [0, n).
-template <typename F>
-void ForEachBlock(int blocks, std::int64_t n, F&& f) {
-  ForEachBlockOf(
-      blocks, [n, blocks](int b) { return n * b / blocks; }, f);
-}
+using internal::ForEachBlock;
+using internal::ForEachRange;
 
 // Grain-grain contacts are evaluated in batches: the touching pairs of a run of rows are gathered into arrays
 // (one per quantity), the law runs over the arrays in vector registers, and the results are scattered back. The
@@ -113,13 +81,6 @@ __attribute__((target_clones("default", "arch=x86-64-v3", "arch=x86-64-v4"))) vo
   } else {
     PairLaw<false>(m, dt, count, b);
   }
-}
-
-// As ForEachBlock, over the given block boundaries: block b covers [bounds[b], bounds[b + 1]).
-template <typename F>
-void ForEachRange(const std::vector<std::int64_t>& bounds, F&& f) {
-  ForEachBlockOf(
-      static_cast<int>(bounds.size()) - 1, [&bounds](int b) { return bounds[b]; }, f);
 }
 
 std::string Vec(const Vec3& v) {
@@ -260,6 +221,10 @@ void DemWorld::AllocateScratch() {
   pos_r_.resize(p_.size());
   motion_.resize(p_.size());
   plate_loads_thread_.assign(nt, PlateLoads{});
+  near_valid_ = false;
+  ahead_ = false;
+  drift_bad_.assign(nt, -1);
+  drift_moved_.assign(nt, 0);
 }
 
 void DemWorld::SetExternalForce(std::size_t i, const Vec3& force_N) {
@@ -271,6 +236,7 @@ void DemWorld::SetExternalForce(std::size_t i, const Vec3& force_N) {
 void DemWorld::SetTimeStep(double dt_s) {
   RequireIn("DEM time step dt", dt_s, Interval::Positive(), "s");
   settings_.dt_s = dt_s;
+  ahead_ = false;
 }
 
 void DemWorld::SetPlate(const Plate& plate, const ContactModel& grain_plate) {
@@ -290,6 +256,7 @@ void DemWorld::SetPlate(const Plate& plate, const ContactModel& grain_plate) {
   grain_plate_ = grain_plate;
   plate_hist_.assign(p_.size(), ContactHistory{});
   plate_touch_.assign(p_.size(), 0);
+  near_valid_ = false;
   ComputeForces();
 }
 
@@ -299,6 +266,7 @@ void DemWorld::RemovePlate() {
   plate_hist_.clear();
   plate_touch_.clear();
   plate_loads_ = PlateLoads{};
+  near_valid_ = false;
 }
 
 void DemWorld::ResetNeighbors() {
@@ -517,7 +485,55 @@ void DemWorld::BuildNeighbors() {
   wall_slot_.swap(new_slot);
   wall_hist_.swap(new_wall_hist);
   first_build_ = false;
+  near_valid_ = false;
   ++rebuilds_;
+}
+
+void DemWorld::RefreshNearList() {
+  const bool has_plate = plate_.has_value();
+  // How far the plate's box may move before the list is refreshed: a few grain radii, so a refresh comes every
+  // few hundred steps of a fast plate and the list stays a thin shell around the box.
+  const double travel = 2.0 * max_radius_ + settings_.skin_m;
+  if (near_valid_) {
+    if (!has_plate) return;
+    const Plate& pl = *plate_;
+    const double moved =
+        (pl.center - near_plate_center_).norm() + pl.half_extents.norm() * std::abs(pl.pitch_rad - near_plate_pitch_);
+    if (moved <= travel && pl.half_extents == near_plate_half_) return;
+  }
+  const int blocks = static_cast<int>(block_lo_.size()) - 1;
+  near_.resize(static_cast<std::size_t>(blocks));
+  const double half_skin = 0.5 * settings_.skin_m;
+  const Vec3 c = has_plate ? plate_->center : Vec3::Zero();
+  const Vec3 h = has_plate ? plate_->half_extents : Vec3::Zero();
+  const double cos_p = has_plate ? std::cos(plate_->pitch_rad) : 1.0;
+  const double sin_p = has_plate ? std::sin(plate_->pitch_rad) : 0.0;
+  ForEachRange(block_lo_, [&](int b, std::int64_t lo_i, std::int64_t hi_i) {
+    std::vector<std::int32_t>& list = near_[static_cast<std::size_t>(b)];
+    list.clear();
+    for (std::int64_t i = lo_i; i < hi_i; ++i) {
+      bool near = wall_slot_[i] >= 0;
+      if (has_plate) {
+        const double margin = p_.radius[i] + half_skin + travel;
+        const Vec3 l = TurnXZ(cos_p, -sin_p, x_at_build_[i] - c);
+        const bool by_plate =
+            std::abs(l.x()) < h.x() + margin && std::abs(l.y()) < h.y() + margin && std::abs(l.z()) < h.z() + margin;
+        near = near || by_plate;
+        // A grain leaving the list cannot be touching the plate now: what it kept of a contact goes.
+        if (!by_plate && plate_touch_[i]) {
+          plate_hist_[i].Clear();
+          plate_touch_[i] = 0;
+        }
+      }
+      if (near) list.push_back(static_cast<std::int32_t>(i));
+    }
+  });
+  if (has_plate) {
+    near_plate_center_ = plate_->center;
+    near_plate_half_ = plate_->half_extents;
+    near_plate_pitch_ = plate_->pitch_rad;
+  }
+  near_valid_ = true;
 }
 
 void DemWorld::Pack(std::int64_t i) {
@@ -543,6 +559,7 @@ void DemWorld::ComputeForces(bool packed, double kick_s) {
     });
   }
 
+  RefreshNearList();
   // Block b writes only its own buffer (for i and for the partners j), so no two threads touch one vector.
   ForEachRange(block_lo_, [&](int tid, std::int64_t lo_i, std::int64_t hi_i) {
     Accum* acc = acc_[tid].data();
@@ -550,7 +567,7 @@ void DemWorld::ComputeForces(bool packed, double kick_s) {
     PlateLoads& loads = plate_loads_thread_[tid];
     loads = PlateLoads{};
     GrainGrainPass(lo_i, hi_i, acc);
-    for (std::int64_t i = lo_i; i < hi_i; ++i) {
+    for (const std::int32_t i : near_[static_cast<std::size_t>(tid)]) {
       const PosR& pr = pos_r_[i];
       const Motion& mo = motion_[i];
       const GrainAt g{Vec3(pr.x, pr.y, pr.z), Vec3(mo.v[0], mo.v[1], mo.v[2]), Vec3(mo.w[0], mo.w[1], mo.w[2]), pr.r,
@@ -716,7 +733,10 @@ void DemWorld::ReduceForces(double kick_s) {
   const int nt = settings_.threads;
   const double drag = settings_.viscous_drag;
   const Vec3 g = settings_.gravity;
-  ForEachBlock(nt, n, [&](int, std::int64_t lo_i, std::int64_t hi_i) {
+  const DriftLimits limits = MakeDriftLimits();
+  ForEachBlock(nt, n, [&](int blk, std::int64_t lo_i, std::int64_t hi_i) {
+    std::int64_t bad = -1;
+    bool far = false;
     for (std::int64_t i = lo_i; i < hi_i; ++i) {
       Vec3 fi = Vec3::Zero(), ti = Vec3::Zero();
       for (int tt = 0; tt < nt; ++tt) {
@@ -725,17 +745,28 @@ void DemWorld::ReduceForces(double kick_s) {
         fi += Vec3(a.f[0], a.f[1], a.f[2]);
         ti += Vec3(a.t[0], a.t[1], a.t[2]);
       }
+      // The velocities the contacts saw (half-kicked within a step).
+      const Motion& mo = motion_[i];
+      const Vec3 v(mo.v[0], mo.v[1], mo.v[2]);
       fi += p_.mass[i] * g;
-      if (drag > 0.0) fi -= drag * p_.mass[i] * p_.v[i];
+      if (drag > 0.0) fi -= drag * p_.mass[i] * v;
       if (!external_.empty()) fi += external_[i];
       force_[i] = fi;
       torque_[i] = ti;
       if (kick_s > 0.0) {
-        p_.v[i] += kick_s * p_.inv_mass[i] * force_[i];
-        p_.w[i] += kick_s * p_.inv_inertia[i] * torque_[i];
+        // The step ends here for this grain: its drifted position, the second half kick ...
+        const PosR& pr = pos_r_[i];
+        p_.x[i] = Vec3(pr.x, pr.y, pr.z);
+        p_.v[i] = v + kick_s * p_.inv_mass[i] * force_[i];
+        p_.w[i] = Vec3(mo.w[0], mo.w[1], mo.w[2]) + kick_s * p_.inv_inertia[i] * torque_[i];
+        // ... and, while its data is at hand, the next step's first half kick and drift (see ahead_).
+        if (!KickDriftPack(i, limits, &far) && bad < 0) bad = i;
       }
     }
+    drift_bad_[blk] = bad;
+    drift_moved_[blk] = far;
   });
+  ahead_ = kick_s > 0.0;
   plate_loads_ = plate_loads_thread_[0];
   for (int tt = 1; tt < nt; ++tt) {
     const PlateLoads& l = plate_loads_thread_[tt];
@@ -749,6 +780,35 @@ void DemWorld::ReduceForces(double kick_s) {
   }
 }
 
+DemWorld::DriftLimits DemWorld::MakeDriftLimits() const {
+  const Container& b = container_;
+  DriftLimits l;
+  l.lo = b.lo;
+  l.hi = b.hi;
+  l.hi.z() = b.has_lid ? b.hi.z() : b.hi.z() + (b.hi.z() - b.lo.z());
+  l.moved2 = 0.25 * settings_.skin_m * settings_.skin_m;
+  return l;
+}
+
+bool DemWorld::KickDriftPack(std::int64_t i, const DriftLimits& l, bool* far) {
+  const double dt = settings_.dt_s, half = 0.5 * dt;
+  const Vec3 v = p_.v[i] + half * p_.inv_mass[i] * force_[i];
+  const Vec3 w = p_.w[i] + half * p_.inv_inertia[i] * torque_[i];
+  const Vec3 x = p_.x[i] + dt * v;
+  const double r = p_.radius[i];
+  pos_r_[i] = PosR{x.x(), x.y(), x.z(), r};
+  Motion& m = motion_[i];
+  for (int a = 0; a < 3; ++a) {
+    m.v[a] = v[a];
+    m.w[a] = w[a];
+  }
+  m.m = p_.mass[i];
+  *far = *far || (x - x_at_build_[i]).squaredNorm() > l.moved2;
+  // NaN fails every comparison, so this also catches non-finite states.
+  return x.x() > l.lo.x() - r && x.x() < l.hi.x() + r && x.y() > l.lo.y() - r && x.y() < l.hi.y() + r &&
+         x.z() > l.lo.z() - r && x.z() < l.hi.z() + r && std::isfinite(v.squaredNorm() + w.squaredNorm());
+}
+
 void DemWorld::Step() {
   const std::int64_t n = static_cast<std::int64_t>(p_.size());
   const double dt = settings_.dt_s;
@@ -758,31 +818,38 @@ void DemWorld::Step() {
     const double along = pl.drive_force_N + (plate_loads_.total + pl.mass_kg * settings_.gravity).dot(pl.axis);
     return along / pl.mass_kg;
   };
-  // Kick, drift, pack for the pair loop, and note grains that went bad or moved half a skin, in one pass.
   const int nb = settings_.threads;
-  std::vector<std::int64_t> first_bad(nb, -1);
-  std::vector<char> moved(nb, 0);
-  const double limit2 = 0.25 * settings_.skin_m * settings_.skin_m;
-  const Container& b = container_;
-  const double ceiling = b.has_lid ? b.hi.z() : b.hi.z() + (b.hi.z() - b.lo.z());
-  ForEachBlock(nb, n, [&](int blk, std::int64_t lo, std::int64_t hi) {
-    bool far = false;
-    for (std::int64_t i = lo; i < hi; ++i) {
-      p_.v[i] += half * p_.inv_mass[i] * force_[i];
-      p_.w[i] += half * p_.inv_inertia[i] * torque_[i];
-      p_.x[i] += dt * p_.v[i];
-      Pack(i);
-      const Vec3& x = p_.x[i];
-      const double r = p_.radius[i];
-      // NaN fails every comparison, so this also catches non-finite states.
-      const bool ok = x.x() > b.lo.x() - r && x.x() < b.hi.x() + r && x.y() > b.lo.y() - r && x.y() < b.hi.y() + r &&
-                      x.z() > b.lo.z() - r && x.z() < ceiling + r &&
-                      std::isfinite(p_.v[i].squaredNorm() + p_.w[i].squaredNorm());
-      if (!ok && first_bad[blk] < 0) first_bad[blk] = i;
-      far = far || (x - x_at_build_[i]).squaredNorm() > limit2;
-    }
-    moved[blk] = far;
-  });
+  // The first half kick and drift, unless the last step's reduction already made them.
+  if (!ahead_) {
+    const DriftLimits limits = MakeDriftLimits();
+    ForEachBlock(nb, n, [&](int blk, std::int64_t lo, std::int64_t hi) {
+      std::int64_t bad = -1;
+      bool far = false;
+      for (std::int64_t i = lo; i < hi; ++i) {
+        if (!KickDriftPack(i, limits, &far) && bad < 0) bad = i;
+      }
+      drift_bad_[blk] = bad;
+      drift_moved_[blk] = far;
+    });
+  }
+  ahead_ = false;
+  const bool rebuild = std::find(drift_moved_.begin(), drift_moved_.end(), 1) != drift_moved_.end();
+  std::int64_t bad = -1;
+  for (const std::int64_t b : drift_bad_) {
+    if (b >= 0 && bad < 0) bad = b;
+  }
+  // The drift lives in the packed arrays until the reduction; the rebuild and the error message read the grains.
+  if (rebuild || bad >= 0) {
+    ForEachBlock(nb, n, [&](int, std::int64_t lo, std::int64_t hi) {
+      for (std::int64_t i = lo; i < hi; ++i) {
+        const PosR& pr = pos_r_[i];
+        const Motion& m = motion_[i];
+        p_.x[i] = Vec3(pr.x, pr.y, pr.z);
+        p_.v[i] = Vec3(m.v[0], m.v[1], m.v[2]);
+        p_.w[i] = Vec3(m.w[0], m.w[1], m.w[2]);
+      }
+    });
+  }
   // A kinematic plate is where its owner put it for the end of this step.
   const bool driven = plate_ && !plate_->kinematic;
   if (driven) {
@@ -791,13 +858,11 @@ void DemWorld::Step() {
     pl.center += dt * pl.velocity;
   }
   ++step_;
-  for (std::int64_t bad : first_bad) {
-    if (bad >= 0) ReportBadParticle(bad);
-  }
+  if (bad >= 0) ReportBadParticle(bad);
   if (plate_ && !(plate_->center.allFinite() && plate_->velocity.allFinite())) {
     throw SimulationError("DEM step " + std::to_string(step_) + ": the plate's state is not finite");
   }
-  if (std::find(moved.begin(), moved.end(), 1) != moved.end()) BuildNeighbors();
+  if (rebuild) BuildNeighbors();
   // The second half kick rides on the reduction's pass over the grains.
   ComputeForces(/*packed=*/true, /*kick_s=*/half);
   if (driven) plate_->velocity += half * plate_accel() * plate_->axis;
@@ -864,6 +929,8 @@ double DemWorld::BytesPerParticle() const {
   bytes += sizeof(ContactHistory) * static_cast<double>(wall_hist_.capacity() + plate_hist_.capacity());
   bytes += (sizeof(Accum) * settings_.threads + 2.0 * sizeof(Vec3) + sizeof(PosR) + sizeof(Motion)) * n;
   bytes += (4.0 * sizeof(std::int32_t) + sizeof(std::int64_t)) * n;  // rebuild scratch, wall slots
+  for (const std::vector<std::int32_t>& list : near_)
+    bytes += sizeof(std::int32_t) * static_cast<double>(list.capacity());
   return bytes / n;
 }
 

@@ -2,7 +2,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <limits>
+
+#include "parallel_blocks.h"
 
 namespace granular_hopper::dem {
 
@@ -29,7 +32,7 @@ NormalizedVelocity NormalizeVelocity(const Vec3& vp, const Vec3& vplate, double 
 }
 
 AddedMassRegion MeasureAddedMass(const Particles& p, const Plate& plate, double threshold, double reach_m,
-                                 double floor_mps) {
+                                 double floor_mps, int threads) {
   AddedMassRegion r;
   const Vec3& vpl = plate.velocity;
   const double s2 = VNormDivisor(vpl, floor_mps);
@@ -40,18 +43,29 @@ AddedMassRegion MeasureAddedMass(const Particles& p, const Plate& plate, double 
   const Vec3 lo = plate.center - plate.half_extents - Vec3::Constant(reach_m);
   const Vec3 hi = plate.center + plate.half_extents + Vec3::Constant(reach_m);
   const double bottom = plate.center.z() - plate.half_extents.z();
+  // Each thread scans the block of grains the world's passes gave it (their lines are in its cache); the few
+  // grains found are summed in index order, so the result does not depend on the thread count.
+  const int blocks = std::max(1, threads);
+  std::vector<std::vector<std::int32_t>> found(static_cast<std::size_t>(blocks));
+  internal::ForEachBlock(blocks, static_cast<std::int64_t>(p.size()), [&](int b, std::int64_t i0, std::int64_t i1) {
+    std::vector<std::int32_t>& mine = found[static_cast<std::size_t>(b)];
+    for (std::int64_t i = i0; i < i1; ++i) {
+      const Vec3& x = p.x[i];
+      if ((x.array() < lo.array()).any() || (x.array() > hi.array()).any()) continue;
+      if (vpl.dot(p.v[i]) / s2 > threshold) mine.push_back(static_cast<std::int32_t>(i));
+    }
+  });
   std::vector<double> depth_below;
   double mx = 0.0, sum_v = 0.0;
-  for (std::size_t i = 0; i < p.size(); ++i) {
-    const Vec3& x = p.x[i];
-    if ((x.array() < lo.array()).any() || (x.array() > hi.array()).any()) continue;
-    const double vn = vpl.dot(p.v[i]) / s2;
-    if (!(vn > threshold)) continue;
-    r.mass_kg += p.mass[i];
-    ++r.grains;
-    mx += p.mass[i] * x.x();
-    sum_v += vn;
-    depth_below.push_back(std::max(0.0, bottom - (x.z() - p.radius[i])));
+  for (const std::vector<std::int32_t>& block : found) {
+    for (const std::int32_t i : block) {
+      const Vec3& x = p.x[i];
+      r.mass_kg += p.mass[i];
+      ++r.grains;
+      mx += p.mass[i] * x.x();
+      sum_v += vpl.dot(p.v[i]) / s2;
+      depth_below.push_back(std::max(0.0, bottom - (x.z() - p.radius[i])));
+    }
   }
   if (r.grains == 0) return r;
   r.offset_m = mx / r.mass_kg - plate.center.x();

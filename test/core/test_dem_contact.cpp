@@ -387,6 +387,41 @@ TEST(DemNeighbors, TheListHoldsExactlyThePairsWithinTheSkinAfterEveryRebuild) {
   }
 }
 
+// The plate pass visits only grains listed near the plate's box; a box moved and turned through the bed, by up to
+// a grain diameter per step, must still meet every grain a brute-force search finds touching it.
+TEST(DemNeighbors, APlateMovedAndTurnedThroughTheBedMeetsEveryGrainTouchingIt) {
+  for (int threads : {1, 2}) {
+    DemWorld w = RandomBed(threads, 7);
+    Plate plate;
+    plate.kinematic = true;
+    plate.half_extents = Vec3(0.006, 0.004, 0.0015);
+    plate.center = Vec3(-0.01, 0.012, 0.012);
+    w.SetPlate(plate, Model(0.5, 0.5));
+    // The grains barely move in so short a step, so the plate can be placed anywhere without blowing the bed up.
+    w.SetTimeStep(1e-12);
+    int touching_steps = 0;
+    for (int s = 0; s < 240; ++s) {
+      Plate& pl = w.mutable_plate();
+      const double speed = s < 120 ? 2.5e-4 : 2.0e-3;  // slower, then faster than a travel allowance per step
+      pl.center.x() += speed;
+      if (pl.center.x() > 0.035) pl.center.x() = -0.01;
+      pl.center.z() = 0.012 + 0.004 * std::sin(0.05 * s);
+      pl.pitch_rad = 0.6 * std::sin(0.03 * s);
+      w.Step();
+      int expected = 0;
+      BoxSphereHit hit;
+      const Particles& p = w.particles();
+      for (std::size_t i = 0; i < p.size(); ++i) {
+        expected += BoxSphereContact(pl.center, pl.half_extents, std::cos(pl.pitch_rad), std::sin(pl.pitch_rad), p.x[i],
+                                     p.radius[i], &hit);
+      }
+      ASSERT_EQ(w.plate_loads().contacts, expected) << "step " << s << ", " << threads << " threads";
+      touching_steps += expected > 0;
+    }
+    EXPECT_GT(touching_steps, 150) << "the plate was mostly outside the bed";
+  }
+}
+
 TEST(DemNeighbors, LargeArraysAreAlignedAndKeepTheirContentsAcrossGrowth) {
   struct alignas(64) Wide {
     double v[8];

@@ -135,7 +135,10 @@ class DemWorld {
 
   const Particles& particles() const { return p_; }
   /// Direct access for preparation (reposition, zero velocities); call ResetNeighbors() after moving grains.
-  Particles& mutable_particles() { return p_; }
+  Particles& mutable_particles() {
+    ahead_ = false;  // the next step's drift, made ahead from the grains as they were, is void
+    return p_;
+  }
   void ResetNeighbors();
   const Container& container() const { return container_; }
   const DemSettings& settings() const { return settings_; }
@@ -200,7 +203,19 @@ class DemWorld {
   /// Sums the blocks' buffers in block order (so the result does not depend on the threads' timing), adds gravity,
   /// drag and external forces, kicks by kick_s (> 0), and sums the blocks' plate loads.
   void ReduceForces(double kick_s);
+  /// Lists, per block, the grains the wall and plate passes visit (see near_); a no-op while the list holds.
+  void RefreshNearList();
   void Pack(std::int64_t i);
+  /// Where a drifted grain may be (the container, an open top's ceiling) and the squared move that needs a rebuild.
+  struct DriftLimits {
+    Vec3 lo, hi;
+    double moved2;
+  };
+  DriftLimits MakeDriftLimits() const;
+  /// Grain i's first half kick and drift from its state and last forces, into the packed arrays only (the grain's
+  /// own state takes them at the reduction). False if it left the container or is not finite; *far if it has moved
+  /// half a skin since the last rebuild.
+  bool KickDriftPack(std::int64_t i, const DriftLimits& l, bool* far);
   [[noreturn]] void ReportBadParticle(std::int64_t i) const;
 
   Particles p_;
@@ -229,6 +244,15 @@ class DemWorld {
   std::vector<ContactHistory> wall_hist_;   // NumWalls() per grain near a wall
   std::vector<ContactHistory> plate_hist_;  // one per grain
   std::vector<std::uint8_t> plate_touch_;   // per grain: touched the plate in the last step
+  // Per block, ascending: the grains that can touch a wall (near one at the last rebuild) or the plate before the
+  // list is refreshed, so the wall and plate passes skip the rest of the bed. A grain is near the plate if, at the
+  // last rebuild, it was within its radius + half a skin + the plate's travel allowance of the plate's box as it
+  // was at the refresh: until it has moved half a skin (a rebuild) or the box a travel allowance (a refresh), no
+  // other grain can reach the box. Derived state: not saved, refreshed after a Load.
+  std::vector<std::vector<std::int32_t>> near_;
+  bool near_valid_ = false;
+  Vec3 near_plate_center_ = Vec3::Zero(), near_plate_half_ = Vec3::Zero();
+  double near_plate_pitch_ = 0.0;
   // Hot per-grain data packed for the pair loop (one or two cache lines per partner), refreshed every step.
   struct alignas(32) PosR {
     double x, y, z, r;
@@ -248,6 +272,13 @@ class DemWorld {
   std::vector<PlateLoads> plate_loads_thread_;
   std::vector<Vec3> force_, torque_;  // the reduced totals
   std::vector<Vec3> external_;        // empty unless SetExternalForce was called
+  // The reduction that ends a step also makes the next step's first half kick and drift (one pass over the grains
+  // instead of two): ahead_ says pos_r_ and motion_ hold them, drift_bad_ / drift_moved_ (per block) what they
+  // found. Anything that changes the grains, the step or the forces between steps voids it; the next step then
+  // drifts from the grains as before, with the same arithmetic, so results do not depend on which path ran.
+  bool ahead_ = false;
+  std::vector<std::int64_t> drift_bad_;
+  std::vector<char> drift_moved_;
 };
 
 }  // namespace granular_hopper::dem

@@ -36,9 +36,10 @@ struct AddedMassRegion {
 
 /// The region of grains moving with the plate (v_norm > threshold), within `reach` of the plate (so that
 /// far-away grains that happen to move the same way are not counted), v_norm taken with the floor speed (see
-/// VNormFloor). With floor_mps = 0, NaN fields while the plate is still.
+/// VNormFloor). With floor_mps = 0, NaN fields while the plate is still. `threads` scan the grains in the world's
+/// blocks (pass the world's thread count when measuring every step); the result is the same for any count.
 AddedMassRegion MeasureAddedMass(const Particles& p, const Plate& plate, double threshold, double reach_m,
-                                 double floor_mps);
+                                 double floor_mps, int threads = 1);
 
 /// Highest point of any grain under a footprint centred at (cx, cy) with half sizes half_x, half_y, counting grains
 /// centred just outside it whose sphere reaches under an edge (a body lowered there first touches that point).
