@@ -1,6 +1,7 @@
 # DEM plate intrusion at the paper's scale: Table I grains (r = 1 mm) and plate, in a bed long enough for
 # the 30 deg kick (the plate travels ~120 mm forward). 9e5 grains: the preparation took ~57 min on 2 cores (with the
-# anchor's rolling coefficients, below), the three angles are estimated at ~4-5 h more (README).
+# anchor's rolling coefficients, below); the rest and the three angles are estimated at ~3-4 h more (~2e7
+# particle-steps/s, README).
 # What is not Table I's:
 #   rolling_stiffness, rolling_damping (SDS): the LAMMPS anchor's 5000 N/m and 1 N s/m are for r = 3 mm grains.
 #     Scaled to 1 mm as k_r ~ r and g_r ~ r^2 (the rolling spring and its damping ratio keep their size against the
