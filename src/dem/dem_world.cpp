@@ -536,12 +536,12 @@ void DemWorld::RefreshNearList() {
   near_valid_ = true;
 }
 
-void DemWorld::Pack(std::int64_t i) {
-  pos_r_[i] = PosR{p_.x[i].x(), p_.x[i].y(), p_.x[i].z(), p_.radius[i]};
+void DemWorld::Pack(std::int64_t i, const Vec3& x, const Vec3& v, const Vec3& w) {
+  pos_r_[i] = PosR{x.x(), x.y(), x.z(), p_.radius[i]};
   Motion& m = motion_[i];
   for (int a = 0; a < 3; ++a) {
-    m.v[a] = p_.v[i][a];
-    m.w[a] = p_.w[i][a];
+    m.v[a] = v[a];
+    m.w[a] = w[a];
   }
   m.m = p_.mass[i];
 }
@@ -555,7 +555,7 @@ void DemWorld::ComputeForces(bool packed, double kick_s) {
 
   if (!packed) {
     ForEachBlock(nt, n, [&](int, std::int64_t lo, std::int64_t hi) {
-      for (std::int64_t i = lo; i < hi; ++i) Pack(i);
+      for (std::int64_t i = lo; i < hi; ++i) Pack(i, p_.x[i], p_.v[i], p_.w[i]);
     });
   }
 
@@ -795,14 +795,8 @@ bool DemWorld::KickDriftPack(std::int64_t i, const DriftLimits& l, bool* far) {
   const Vec3 v = p_.v[i] + half * p_.inv_mass[i] * force_[i];
   const Vec3 w = p_.w[i] + half * p_.inv_inertia[i] * torque_[i];
   const Vec3 x = p_.x[i] + dt * v;
+  Pack(i, x, v, w);
   const double r = p_.radius[i];
-  pos_r_[i] = PosR{x.x(), x.y(), x.z(), r};
-  Motion& m = motion_[i];
-  for (int a = 0; a < 3; ++a) {
-    m.v[a] = v[a];
-    m.w[a] = w[a];
-  }
-  m.m = p_.mass[i];
   *far = *far || (x - x_at_build_[i]).squaredNorm() > l.moved2;
   // NaN fails every comparison, so this also catches non-finite states.
   return x.x() > l.lo.x() - r && x.x() < l.hi.x() + r && x.y() > l.lo.y() - r && x.y() < l.hi.y() + r &&

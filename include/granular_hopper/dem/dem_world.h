@@ -189,9 +189,9 @@ class DemWorld {
     Vec3 x, v, w;
     double r, m;
   };
-  /// packed: pos_r_ and motion_ are already current (Step packs them while it drifts). The grain-grain, wall and
-  /// plate passes per thread block, then the deterministic reduction; kick_s > 0 also kicks every grain's
-  /// velocities by kick_s times its acceleration (the step's second half kick, in the same pass).
+  /// packed: pos_r_ and motion_ are already current (the drift packs them, in the step or at the end of the last one).
+  /// The grain-grain, wall and plate passes per thread block, then the deterministic reduction; kick_s > 0 also kicks
+  /// every grain's velocities by kick_s times its acceleration (the step's second half kick, in the same pass).
   void ComputeForces(bool packed = false, double kick_s = 0.0);
   /// Grain-grain contacts of rows [lo_i, hi_i) of the neighbour list, into one block's buffer (both partners).
   void GrainGrainPass(std::int64_t lo_i, std::int64_t hi_i, Accum* acc);
@@ -205,7 +205,8 @@ class DemWorld {
   void ReduceForces(double kick_s);
   /// Lists, per block, the grains the wall and plate passes visit (see near_); a no-op while the list holds.
   void RefreshNearList();
-  void Pack(std::int64_t i);
+  /// Grain i's position, velocities, radius and mass into the packed arrays the contact passes read.
+  void Pack(std::int64_t i, const Vec3& x, const Vec3& v, const Vec3& w);
   /// Where a drifted grain may be (the container, an open top's ceiling) and the squared move that needs a rebuild.
   struct DriftLimits {
     Vec3 lo, hi;
