@@ -1,12 +1,15 @@
-# DEM plate intrusion at the paper's scale: Table I grains (r = 1 mm) and plate, in a bed long enough for
-# the 30 deg kick (the plate travels ~120 mm forward). 9e5 grains: the preparation took ~57 min on 2 cores (with the
-# anchor's rolling coefficients, below); the rest and the three angles are estimated at ~3-4 h more (~2e7
-# particle-steps/s, README).
+# DEM plate intrusion at the paper's scale: Table I grains (r = 1 mm) and plate, in a box that does not shape the
+# result: 600 mm long (room ahead for the 30 deg kick, which travels ~0.25 m forward) and ~215 mm deep (the 60 deg
+# plate goes ~150 mm down; dem_sweep's floor and end-wall clearances must stay above the 50 mm added-mass reach).
+# 2.5e6 grains, ~2.5 GB. Not run to the end on the project's 2-core machine: at the measured ~1.4e7 particle-steps/s
+# one angle (rest and drive, <= 1.25e5 steps of 1.6e-6 s) is up to ~6 h there, so this is a job for a cluster
+# (dem_sweep --engine lammps --bed-engine lammps --ranks N). The earlier, shallower 9e5-grain box (450 x 150 mm,
+# ~100 mm deep) would have put the 60 deg plate near or on the floor.
 # What is not Table I's:
 #   rolling_stiffness, rolling_damping (SDS): the LAMMPS anchor's 5000 N/m and 1 N s/m are for r = 3 mm grains.
 #     Scaled to 1 mm as k_r ~ r and g_r ~ r^2 (the rolling spring and its damping ratio keep their size against the
 #     grain's contact stiffness and mass); kept as they were, the rolling mode is 9x more damped relative to the
-#     grain and the bed packed much denser: porosity 0.414 here. dem_quick's box shrunk to 1 mm grains (40k, every
+#     grain, and the earlier 9e5-grain bed packed at porosity 0.414. dem_quick's box shrunk to 1 mm grains (40k, every
 #     length / 3) packed at 0.424 with the anchor's values, 0.470 with the scaled ones (rolling damping alone:
 #     0.470; stiffness alone: 0.417), and at 0.459 with the scaled ones and the packing friction left at 0.45.
 #   packing friction: 0.45, the production value (dem_quick.yaml needs 0.55 at r = 3 mm to reach 0.46).
@@ -33,8 +36,8 @@ dem:
     rolling_stiffness: 1666.7  # N/m (SDS: the anchor's 5000 at r = 3 mm, x r / 3 mm)
     rolling_damping: 0.1111    # N s/m (the anchor's 1.0 at r = 3 mm, x (r / 3 mm)^2)
   bed:
-    box: [0.45, 0.15, 0.20]    # m; the bed fills it from the floor, open top
-    count: 900000
+    box: [0.60, 0.15, 0.35]    # m; the bed fills it from the floor (~215 mm), open top
+    count: 2500000
     seed: 1
     cloud_solid_fraction: 0.33
     packing_youngs_modulus: 1.0e7

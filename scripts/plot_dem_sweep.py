@@ -59,16 +59,21 @@ def time_series(d, trials):
     plt.figure(figsize=(6, 4))
     for angle, t in trials:
         n_max = max(t["N_bottom"]) or 1.0
-        ts, mus = [], []
-        for x, n, f, drive in zip(t["t"], t["N_bottom"], t["F_friction"], t["F_drive"]):
+        ts, mus, totals = [], [], []
+        fy = t.get("F_total_y", [0.0] * len(t["t"]))  # older outputs lack it
+        for x, n, f, drive, fx, fyy, fz in zip(t["t"], t["N_bottom"], t["F_friction"], t["F_drive"], t["F_total_x"],
+                                              fy, t["F_total_z"]):
             if n > 0.05 * n_max and drive > 0.0:  # eq. 3 is noise while the bottom is unloaded
                 ts.append(x * 1e3)
                 mus.append(f / n)
-        plt.plot(ts, mus, label="%g deg" % angle)
+                totals.append(math.hypot(fx, fyy) / fz if fz > 0.0 else float("nan"))
+        line, = plt.plot(ts, mus, label="%g deg, bottom face" % angle)
+        plt.plot(ts, totals, "--", color=line.get_color(), label="%g deg, whole plate" % angle)
     plt.xlabel("time [ms]")
-    plt.ylabel("effective friction F_friction / N_bottom [-]")
+    plt.ylabel("effective friction, tangential / normal [-]")
+    plt.title("bottom face: F_friction / N_bottom; whole plate: |F_xy| / F_z", fontsize=9)
     plt.grid(alpha=0.3)
-    plt.legend()
+    plt.legend(fontsize=8)
     plt.tight_layout()
     plt.savefig(os.path.join(d, "fig10_mu_eff.png"), dpi=120)
     plt.close()

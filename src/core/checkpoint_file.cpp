@@ -27,7 +27,8 @@ std::optional<std::ifstream> OpenCheckpointFile(const std::string& path, const c
                                                 const std::string& kind) {
   std::ifstream in(path, std::ios::binary);
   if (!in) return std::nullopt;
-  const std::runtime_error not_one("'" + path + "' is not a granular_hopper " + kind + " checkpoint");
+  const std::runtime_error not_one("'" + path + "' is not a granular_hopper " + kind +
+                                   " checkpoint of this version (an older one cannot be resumed: start afresh)");
   char written_magic[sizeof(magic)];
   in.read(written_magic, sizeof(written_magic));
   if (!in || std::memcmp(written_magic, magic, sizeof(magic)) != 0) throw not_one;

@@ -479,6 +479,7 @@ SweepTrial ReadLammpsTrial(const DemPlate& plate, const LammpsTrialDeck& d, cons
   }
   t.metrics = tracker.Current();
   t.bed = plate.bed_stats();
+  t.geometry = TrialGeometryOf(plate);
   SummarizeSweepTrial(t);
   return t;
 }

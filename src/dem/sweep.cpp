@@ -1,6 +1,7 @@
 #include "granular_hopper/dem/sweep.h"
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -39,11 +40,21 @@ FieldSlice TakeSlice(const DemPlate& plate, double t_s) {
 
 }  // namespace
 
+TrialGeometry TrialGeometryOf(const DemPlate& plate) {
+  const Container& box = plate.world().container();
+  TrialGeometry g;
+  g.box_size_m = box.hi - box.lo;
+  g.plate_size_m = plate.config().plate_size_m;
+  g.p_BW_m = plate.origin() - box.lo;
+  return g;
+}
+
 void SummarizeSweepTrial(SweepTrial& t) {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
   double peak = 0.0;
   for (const auto& s : t.samples) peak = std::max(peak, s.state.v_axis_mps);
   t.peak_speed_mps = peak;
-  double f = 0.0, n = 0.0, mass = 0.0, thick = 0.0, off = 0.0;
+  double f = 0.0, n = 0.0, f_all = 0.0, n_all = 0.0, mass = 0.0, thick = 0.0, off = 0.0;
   int count = 0;
   const double t_end = t.profile.DriveEnd();
   for (const auto& s : t.samples) {
@@ -51,6 +62,9 @@ void SummarizeSweepTrial(SweepTrial& t) {
     if (s.state.t_s > t_end || s.state.v_axis_mps < 0.5 * peak) continue;
     f += s.state.f_friction_N;
     n += s.state.n_bottom_N;
+    // The plate stays level (it only translates), so its bottom's normal is z.
+    f_all += s.state.F_Po_W_N.head<2>().norm();
+    n_all += s.state.F_Po_W_N.z();
     if (std::isfinite(s.added_mass.mass_kg)) {
       mass += s.added_mass.mass_kg;
       thick += s.added_mass.thickness_m;
@@ -58,16 +72,50 @@ void SummarizeSweepTrial(SweepTrial& t) {
       ++count;
     }
   }
-  t.mu_eff_steady = n > 0.0 ? f / n : std::numeric_limits<double>::quiet_NaN();
-  const double nan = std::numeric_limits<double>::quiet_NaN();
+  t.mu_eff_steady = n > 0.0 ? f / n : nan;
+  t.mu_total_steady = n_all > 0.0 ? f_all / n_all : nan;
   t.added_mass_kg = count ? mass / count : nan;
   t.added_mass_thickness_m = count ? thick / count : nan;
   t.added_mass_offset_m = count ? off / count : nan;
+  const TrialGeometry& g = t.geometry;
+  t.floor_clearance_m = t.end_wall_clearance_m = nan;
+  if (g.box_size_m.minCoeff() > 0.0 && !t.samples.empty()) {
+    t.floor_clearance_m = t.end_wall_clearance_m = std::numeric_limits<double>::infinity();
+    for (const auto& s : t.samples) {
+      const Vec3 p_BPo = g.p_BW_m + s.state.p_WPo_m;
+      t.floor_clearance_m = std::min(t.floor_clearance_m, p_BPo.z());
+      const double behind = p_BPo.x() - 0.5 * g.plate_size_m.x();
+      const double ahead = g.box_size_m.x() - (p_BPo.x() + 0.5 * g.plate_size_m.x());
+      t.end_wall_clearance_m = std::min({t.end_wall_clearance_m, behind, ahead});
+    }
+  }
+}
+
+std::vector<std::string> BoxWarnings(const std::vector<SweepTrial>& trials, double reach_m) {
+  std::vector<std::string> out;
+  for (const SweepTrial& t : trials) {
+    const struct {
+      double clearance_m;
+      const char* what;
+      const char* remedy;
+    } sides[] = {{t.floor_clearance_m, "floor", "a deeper bed (more grains)"},
+                 {t.end_wall_clearance_m, "end wall", "a longer box"}};
+    for (const auto& side : sides) {
+      if (!(side.clearance_m < reach_m)) continue;  // NaN (unknown geometry) warns of nothing
+      char b[320];
+      std::snprintf(b, sizeof(b),
+                    "at %g deg the plate came within %.0f mm of the %s, inside the %.0f mm the co-moving grains are "
+                    "searched for (dem.added_mass.reach): that result may depend on the box; %s would tell",
+                    t.angle_deg, 1e3 * side.clearance_m, side.what, 1e3 * reach_m, side.remedy);
+      out.push_back(b);
+    }
+  }
+  return out;
 }
 
 namespace {
 
-constexpr char kSweepMagic[8] = {'G', 'H', 'S', 'W', 'E', 'E', 'P', '1'};
+constexpr char kSweepMagic[8] = {'G', 'H', 'S', 'W', 'E', 'E', 'P', '2'};
 
 // Everything a sweep's results depend on besides the code: the bed, the plate, the options, the threads.
 std::string SweepKey(const DemPlateConfig& c, const SweepOptions& o) {
@@ -108,6 +156,7 @@ void PutTrial(std::ostream& out, const SweepTrial& t) {
   }
   core::PutRecord(out, t.metrics);
   core::PutRecord(out, t.bed);
+  core::PutRecord(out, t.geometry);  // each angle's own: the plate rests elsewhere at every angle
   core::PutRecord(out, t.wall_time_s);
 }
 
@@ -129,6 +178,7 @@ SweepTrial GetTrial(std::istream& in, const SweepOptions& o) {
   }
   core::GetRecord(in, &t.metrics, "trial metrics");
   core::GetRecord(in, &t.bed, "bed stats");
+  core::GetRecord(in, &t.geometry, "trial geometry");
   core::GetRecord(in, &t.wall_time_s, "trial wall time");
   t.profile = core::KickoffProfile::HalfSine(o.f_max_N, o.t_end_s, core::DegToRad(t.angle_deg));
   return t;
@@ -260,6 +310,7 @@ std::vector<SweepTrial> RunSweep(const DemPlateConfig& base, const SweepOptions&
     }
     t.metrics = trial->Metrics();
     t.bed = plate->bed_stats();
+    t.geometry = TrialGeometryOf(*plate);
     t.wall_time_s = wall();
     SummarizeSweepTrial(t);
     out.push_back(std::move(t));
@@ -277,6 +328,24 @@ std::string AngleTag(double a) {
   return b;
 }
 
+// sweep.csv: one row per angle, these columns in this order (SI units, as their names say).
+struct SweepColumn {
+  const char* name;
+  double SweepTrial::*field;
+};
+constexpr std::array<SweepColumn, 10> kSweepColumns{{
+    {"angle_deg", &SweepTrial::angle_deg},
+    {"final_depth_m", &SweepTrial::final_depth_m},
+    {"peak_speed_mps", &SweepTrial::peak_speed_mps},
+    {"mu_eff_steady", &SweepTrial::mu_eff_steady},
+    {"added_mass_kg", &SweepTrial::added_mass_kg},
+    {"added_mass_thickness_m", &SweepTrial::added_mass_thickness_m},
+    {"added_mass_offset_m", &SweepTrial::added_mass_offset_m},
+    {"mu_total_steady", &SweepTrial::mu_total_steady},
+    {"floor_clearance_m", &SweepTrial::floor_clearance_m},
+    {"end_wall_clearance_m", &SweepTrial::end_wall_clearance_m},
+}};
+
 std::ofstream Open(const std::string& path) {
   std::ofstream f(path);
   if (!f) throw std::runtime_error("cannot write '" + path + "'");
@@ -289,14 +358,15 @@ std::ofstream Open(const std::string& path) {
 void WriteSweep(const std::vector<SweepTrial>& trials, const std::string& dir, const std::string& source) {
   for (const SweepTrial& t : trials) {
     std::ofstream f = Open(dir + "/trial_" + AngleTag(t.angle_deg) + ".csv");
-    f << "t,F_drive,s_axis,v_axis,dx,depth_z,N_bottom,F_friction,mu_eff,F_total_x,F_total_z,"
+    f << "t,F_drive,s_axis,v_axis,dx,depth_z,N_bottom,F_friction,mu_eff,F_total_x,F_total_y,F_total_z,"
          "bottom_n,bottom_t,top_n,top_t,front_n,front_t,back_n,back_t,left_n,left_t,right_n,right_t,"
          "added_mass,added_mass_thickness,added_mass_offset,phase\n";
     for (const TrialSample& s : t.samples) {
       const core::PlateState& p = s.state;
       f << p.t_s << ',' << p.drive_force_N << ',' << p.s_axis_m << ',' << p.v_axis_mps << ',' << p.p_WPo_m.x() << ','
         << -p.p_WPo_m.z() << ',' << p.n_bottom_N << ',' << p.f_friction_N << ','
-        << core::EffectiveFriction(p.f_friction_N, p.n_bottom_N) << ',' << p.F_Po_W_N.x() << ',' << p.F_Po_W_N.z();
+        << core::EffectiveFriction(p.f_friction_N, p.n_bottom_N) << ',' << p.F_Po_W_N.x() << ',' << p.F_Po_W_N.y()
+        << ',' << p.F_Po_W_N.z();
       for (const auto& face : p.faces) f << ',' << face.normal_W.norm() << ',' << face.tangential_W.norm();
       f << ',' << s.added_mass.mass_kg << ',' << s.added_mass.thickness_m << ',' << s.added_mass.offset_m << ','
         << core::PhaseName(s.phase) << '\n';
@@ -315,11 +385,11 @@ void WriteSweep(const std::vector<SweepTrial>& trials, const std::string& dir, c
     }
   }
   std::ofstream s = Open(dir + "/sweep.csv");
-  s << "angle_deg,final_depth_m,peak_speed_mps,mu_eff_steady,added_mass_kg,added_mass_thickness_m,"
-       "added_mass_offset_m\n";
+  for (std::size_t c = 0; c < kSweepColumns.size(); ++c) s << (c ? "," : "") << kSweepColumns[c].name;
+  s << '\n';
   for (const SweepTrial& t : trials) {
-    s << t.angle_deg << ',' << t.final_depth_m << ',' << t.peak_speed_mps << ',' << t.mu_eff_steady << ','
-      << t.added_mass_kg << ',' << t.added_mass_thickness_m << ',' << t.added_mass_offset_m << '\n';
+    for (std::size_t c = 0; c < kSweepColumns.size(); ++c) s << (c ? "," : "") << t.*kSweepColumns[c].field;
+    s << '\n';
   }
   // mu(theta) for the ROM, sorted by angle as its table requires.
   std::map<double, double> table;

@@ -202,15 +202,21 @@ int main(int argc, char** argv) {
       std::snprintf(name, sizeof(name), "/trial_%g.bag", t.angle_deg);
       granular_hopper_ros::WriteTrialBag(out_dir + name, states, t.profile, yaml, 1.0);
     }
-    std::printf("\n  angle  depth[mm]  peak v[m/s]  mu_eff  added mass[kg]  thickness[mm]  offset[mm]  wall[s]\n");
+    std::printf(
+        "\n  angle  depth[mm]  peak v[m/s]  mu_eff  mu_total  added mass[kg]  thickness[mm]  offset[mm]  floor[mm]  "
+        "end wall[mm]  wall[s]\n");
     for (const auto& t : sweep) {
-      std::printf("  %5g  %9.1f  %11.3f  %6.3f  %14.3f  %13.1f  %10.1f  %7.0f\n", t.angle_deg, 1e3 * t.final_depth_m,
-                  t.peak_speed_mps, t.mu_eff_steady, t.added_mass_kg, 1e3 * t.added_mass_thickness_m,
-                  1e3 * t.added_mass_offset_m, t.wall_time_s);
+      std::printf("  %5g  %9.1f  %11.3f  %6.3f  %8.3f  %14.3f  %13.1f  %10.1f  %9.1f  %12.1f  %7.0f\n", t.angle_deg,
+                  1e3 * t.final_depth_m, t.peak_speed_mps, t.mu_eff_steady, t.mu_total_steady, t.added_mass_kg,
+                  1e3 * t.added_mass_thickness_m, 1e3 * t.added_mass_offset_m, 1e3 * t.floor_clearance_m,
+                  1e3 * t.end_wall_clearance_m, t.wall_time_s);
     }
     std::printf(
         "  (paper, for comparison: steady mu_eff ~0.15 at 60 deg, ~0.37 at 30 deg; depth and speed grow as the "
-        "angle falls)\n");
+        "angle falls. mu_eff: bottom face's friction / its normal force; mu_total: the whole bed force's in-plane / "
+        "normal part; floor, end wall: the plate's closest approach)\n");
+    for (const std::string& w : dem::BoxWarnings(sweep, config.added_mass_reach_m))
+      std::printf("  warning: %s\n", w.c_str());
     std::printf("wrote %s/sweep.csv, friction_table.yaml, trial_*.csv, field_*.csv, trial_*.bag\n", out_dir.c_str());
     if (plots) {
       const std::string script = ros::package::getPath("granular_hopper") + "/scripts/plot_dem_sweep.py";

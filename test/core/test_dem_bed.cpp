@@ -344,7 +344,8 @@ TEST(DemBed, LooseBedReachesThePapersPorosity) {
 }
 
 TEST(DemScenario, ConfigsLoadRoundTripAndRefuseAnUnstableStep) {
-  for (const std::string name : {"/config/dem_quick.yaml", "/config/dem_paper.yaml", "/test/config/dem_tiny.yaml"}) {
+  for (const std::string name :
+       {"/config/dem_quick.yaml", "/config/dem_deep.yaml", "/config/dem_paper.yaml", "/test/config/dem_tiny.yaml"}) {
     const PlateScenario sc = LoadPlateScenarioFile(std::string(GRANULAR_HOPPER_SOURCE_DIR) + name);
     EXPECT_EQ(sc.backend, "dem") << name;
     const std::string text = core::EmitYaml(ToYaml(sc));

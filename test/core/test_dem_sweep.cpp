@@ -3,6 +3,7 @@
 
 #include <unistd.h>
 
+#include <cmath>
 #include <fstream>
 #include <sstream>
 
@@ -32,6 +33,12 @@ TEST(DemSweep, RunsEveryAngleAndWritesTheTableTheRomReads) {
     EXPECT_GE(t.mu_eff_steady, 0.0);
     EXPECT_LE(t.mu_eff_steady, 0.5 + 1e-9);
     EXPECT_FALSE(t.slices[0].grains.empty());
+    // The plate stayed inside the box, above the floor, short of the end walls.
+    EXPECT_GT(t.floor_clearance_m, 0.0);
+    EXPECT_LT(t.floor_clearance_m, sc.dem.bed.box_size_m.z());
+    EXPECT_GT(t.end_wall_clearance_m, 0.0);
+    EXPECT_LT(t.end_wall_clearance_m, 0.5 * sc.dem.bed.box_size_m.x());
+    EXPECT_GE(t.mu_total_steady, 0.0);
   }
   EXPECT_NEAR(trials[0].start_back_m, 0.0, 1e-12);  // 90 deg starts centred
   EXPECT_GT(trials[1].start_back_m, 0.0);           // an inclined kick starts further back
@@ -42,7 +49,7 @@ TEST(DemSweep, RunsEveryAngleAndWritesTheTableTheRomReads) {
   const std::string table = gh_test::Slurp(dir + "/sweep.csv");
   EXPECT_EQ(table.substr(0, table.find('\n')),
             "angle_deg,final_depth_m,peak_speed_mps,mu_eff_steady,added_mass_kg,added_mass_thickness_m,"
-            "added_mass_offset_m");
+            "added_mass_offset_m,mu_total_steady,floor_clearance_m,end_wall_clearance_m");
   EXPECT_EQ(std::count(table.begin(), table.end(), '\n'), 3);
   // The friction table is sorted by angle, as the ROM's table must be, and loads into a ROM scenario.
   const YAML::Node ft = YAML::LoadFile(dir + "/friction_table.yaml");
@@ -56,6 +63,53 @@ TEST(DemSweep, RunsEveryAngleAndWritesTheTableTheRomReads) {
   EXPECT_NE(gh_test::Slurp(dir + "/trial_45.csv").find("t,F_drive,s_axis,v_axis"), std::string::npos);
   EXPECT_NE(gh_test::Slurp(dir + "/field_45_t15ms.csv").find("x,z,radius,v_norm"), std::string::npos);
   std::system(("rm -rf " + dir).c_str());
+}
+
+// A plate pushed 0.1 m along a 60 deg axis in a known box: the steady window's two friction ratios and the
+// closest approaches, worked by hand.
+TEST(DemSweep, TheSummaryReadsBothFrictionRatiosAndTheClosestApproachToFloorAndEndWalls) {
+  SweepTrial t;
+  t.angle_deg = 60.0;
+  t.profile = core::KickoffProfile::HalfSine(100.0, 0.1, core::DegToRad(60.0));
+  const double c = std::cos(core::DegToRad(60.0)), s = std::sin(core::DegToRad(60.0));
+  for (int k = 0; k <= 120; ++k) {
+    TrialSample q;
+    q.state.t_s = 1e-3 * k;
+    const bool steady = k >= 30 && k <= 70;
+    q.state.v_axis_mps = steady ? 1.0 : 0.2;  // the steady window: 30-70 ms
+    q.state.s_axis_m = std::min(0.1, 1e-3 * k);
+    q.state.p_WPo_m = Vec3(c * q.state.s_axis_m, 0.0, -s * q.state.s_axis_m);
+    // Inside the steady window these loads; outside, loads that would spoil both ratios.
+    q.state.f_friction_N = steady ? 1.0 : 9.0;
+    q.state.n_bottom_N = steady ? 4.0 : 1.0;
+    q.state.F_Po_W_N = steady ? Vec3(3.0, 4.0, 10.0) : Vec3(50.0, 0.0, 1.0);
+    t.samples.push_back(q);
+  }
+  SummarizeSweepTrial(t);
+  EXPECT_NEAR(t.mu_eff_steady, 0.25, 1e-12);
+  EXPECT_NEAR(t.mu_total_steady, 0.5, 1e-12);  // |(3, 4)| / 10
+  // No geometry: no clearances, rather than made-up ones.
+  EXPECT_TRUE(std::isnan(t.floor_clearance_m));
+  EXPECT_TRUE(std::isnan(t.end_wall_clearance_m));
+
+  t.geometry.box_size_m = Vec3(0.4, 0.15, 0.2);
+  t.geometry.plate_size_m = Vec3(0.15, 0.05, 0.01);
+  t.geometry.p_BW_m = Vec3(0.2, 0.075, 0.14);
+  SummarizeSweepTrial(t);
+  EXPECT_NEAR(t.floor_clearance_m, 0.14 - 0.1 * s, 1e-12);                    // at the deepest point
+  EXPECT_NEAR(t.end_wall_clearance_m, 0.4 - (0.2 + 0.1 * c + 0.075), 1e-12);  // ahead, at the end
+  t.geometry.p_BW_m.x() = 0.08;  // started near the back wall: behind, at the start
+  SummarizeSweepTrial(t);
+  EXPECT_NEAR(t.end_wall_clearance_m, 0.08 - 0.075, 1e-12);
+  // Both clearances are under a 60 mm reach (53 mm to the floor, 5 mm behind): one warning for each, naming it.
+  const std::vector<std::string> w = BoxWarnings({t}, 0.06);
+  ASSERT_EQ(w.size(), 2u);
+  EXPECT_NE(w[0].find("at 60 deg the plate came within 53 mm of the floor"), std::string::npos) << w[0];
+  EXPECT_NE(w[1].find("within 5 mm of the end wall"), std::string::npos) << w[1];
+  EXPECT_TRUE(BoxWarnings({t}, 0.004).empty());
+  t.geometry = TrialGeometry{};  // unknown: no clearances, so nothing to warn of
+  SummarizeSweepTrial(t);
+  EXPECT_TRUE(BoxWarnings({t}, 0.06).empty());
 }
 
 // Every sample's plate state and added mass, and every slice's grains, exactly.
@@ -83,6 +137,10 @@ void ExpectSameTrials(const std::vector<SweepTrial>& a, const std::vector<SweepT
       }
     }
     EXPECT_EQ(a[k].mu_eff_steady, b[k].mu_eff_steady) << what;
+    EXPECT_EQ(a[k].mu_total_steady, b[k].mu_total_steady) << what;
+    // Each angle's geometry (the plate rests elsewhere at each) comes back with the finished angles.
+    EXPECT_EQ(a[k].floor_clearance_m, b[k].floor_clearance_m) << what;
+    EXPECT_EQ(a[k].end_wall_clearance_m, b[k].end_wall_clearance_m) << what;
     EXPECT_EQ(a[k].metrics.mean_mu_eff, b[k].metrics.mean_mu_eff) << what;
   }
 }

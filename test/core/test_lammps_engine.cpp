@@ -113,6 +113,12 @@ TEST(LammpsEngine, ATinySweepOnOneAndTwoRanksAgreesWithTheBuiltInEngine) {
       EXPECT_NEAR(b.mu_eff_steady, a.mu_eff_steady, kMuTolerance);
       EXPECT_EQ(b.slices.size(), a.slices.size());
       EXPECT_NEAR(b.added_mass_kg, a.added_mass_kg, kDepthTolerance * a.added_mass_kg);
+      EXPECT_NEAR(b.mu_total_steady, a.mu_total_steady, kMuTolerance);
+      // Both engines measure the clearances against the same box from the same rested plate, so they differ by no
+      // more than the depths do.
+      ASSERT_TRUE(std::isfinite(b.floor_clearance_m) && std::isfinite(b.end_wall_clearance_m));
+      EXPECT_NEAR(b.floor_clearance_m, a.floor_clearance_m, kDepthTolerance * a.final_depth_m);
+      EXPECT_NEAR(b.end_wall_clearance_m, a.end_wall_clearance_m, kDepthTolerance * a.final_depth_m);
     }
     // The same outputs as the built-in engine's.
     const std::string out = TempDir("lammps_out_" + std::to_string(ranks));

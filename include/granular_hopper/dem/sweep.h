@@ -29,6 +29,17 @@ struct TrialSample {
   core::HopPhase phase = core::HopPhase::kIdle;
 };
 
+/// Where a trial ran: what its clearances are measured against. B is the box frame (origin at the floor's corner),
+/// W the trial frame of the reported positions (its origin where the plate's bottom-face centre rested).
+struct TrialGeometry {
+  Vec3 box_size_m = Vec3::Zero();  // zero: unknown (no clearances)
+  Vec3 plate_size_m = Vec3::Zero();
+  Vec3 p_BW_m = Vec3::Zero();  // position of W's origin in B
+};
+
+/// The geometry of the trials the plate backend runs.
+TrialGeometry TrialGeometryOf(const DemPlate& plate);
+
 struct SweepTrial {
   double angle_deg = 0.0;
   double start_back_m = 0.0;
@@ -38,9 +49,18 @@ struct SweepTrial {
   core::HopMetrics metrics;          // final
   // The paper's "stable phase": the drive window where the plate moves at least half its peak speed.
   double mu_eff_steady = 0.0;
+  // The same window's ratio of the whole bed force's in-plane part to its normal part (all six faces, so the front
+  // face's bulldozing counts as tangential): the other reading of "the tangential to normal force experienced by
+  // the plate" (paper, Fig. 10).
+  double mu_total_steady = 0.0;
   double added_mass_kg = 0.0, added_mass_thickness_m = 0.0, added_mass_offset_m = 0.0;  // means over it
   double final_depth_m = 0.0;  // along the force axis at the end of the drive
   double peak_speed_mps = 0.0;
+  // Closest approach over the whole trial of the plate's bottom face to the floor, and of its front or back face to
+  // the box's end wall ahead or behind (NaN where the geometry is unknown): a result from a box too small for it
+  // depends on the box.
+  double floor_clearance_m = 0.0, end_wall_clearance_m = 0.0;
+  TrialGeometry geometry;
   double wall_time_s = 0.0;
   BedStats bed;  // of the prepared bed every angle starts from
 };
@@ -63,9 +83,14 @@ struct SweepOptions {
 /// Progress: angle, fraction of that trial done, wall seconds so far.
 using SweepProgress = std::function<void(double angle_deg, double fraction, double wall_s)>;
 
-/// Fills a trial's summary from its samples: peak speed, the depth at the drive's end, and the means over the stable
-/// phase (steady mu_eff, the added-mass region where it was measured).
+/// Fills a trial's summary from its samples: peak speed, the depth at the drive's end, the means over the stable
+/// phase (steady mu_eff both ways, the added-mass region where it was measured) and, from its geometry, the
+/// clearances.
 void SummarizeSweepTrial(SweepTrial& trial);
+
+/// One line for each trial whose plate came nearer the floor or an end wall than reach_m (the co-moving grains'
+/// reach, dem.added_mass.reach): such a result may depend on the box.
+std::vector<std::string> BoxWarnings(const std::vector<SweepTrial>& trials, double reach_m);
 
 /// Runs every angle on a fresh copy of one prepared bed. With options.checkpoint.resume and a checkpoint of the
 /// same sweep (bed, plate, options and threads; else InvalidArgument naming both) it starts where that one was.
