@@ -1,6 +1,7 @@
 # DEM plate intrusion at the paper's scale: Table I grains (r = 1 mm) and plate, in a box that does not shape the
 # result: 600 mm long (room ahead for the 30 deg kick, which travels ~0.25 m forward) and ~215 mm deep (the 60 deg
-# plate goes ~150 mm down; dem_sweep's floor and end-wall clearances must stay above the 50 mm added-mass reach).
+# plate goes ~130 mm down, extrapolated from the 3 and 2.5 mm beds of dem_deep.yaml; dem_sweep's floor and end-wall
+# clearances must stay above the 50 mm added-mass reach).
 # 2.5e6 grains, ~2.5 GB. Not run to the end on the project's 2-core machine: at the measured ~1.4e7 particle-steps/s
 # one angle (rest and drive, <= 1.25e5 steps of 1.6e-6 s) is up to ~6 h there, so this is a job for a cluster
 # (dem_sweep --engine lammps --bed-engine lammps --ranks N). The earlier, shallower 9e5-grain box (450 x 150 mm,
