@@ -1,7 +1,6 @@
 #include "granular_hopper/dem/sweep.h"
 
 #include <algorithm>
-#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -320,6 +319,22 @@ std::vector<SweepTrial> RunSweep(const DemPlateConfig& base, const SweepOptions&
   return out;
 }
 
+const std::vector<SweepColumn>& SweepColumns() {
+  static const std::vector<SweepColumn> columns{
+      {"angle_deg", &SweepTrial::angle_deg, "angle", 1.0, -1},
+      {"final_depth_m", &SweepTrial::final_depth_m, "depth[mm]", 1e3, 1},
+      {"peak_speed_mps", &SweepTrial::peak_speed_mps, "peak v[m/s]", 1.0, 3},
+      {"mu_eff_steady", &SweepTrial::mu_eff_steady, "mu_eff", 1.0, 3},
+      {"added_mass_kg", &SweepTrial::added_mass_kg, "added mass[kg]", 1.0, 3},
+      {"added_mass_thickness_m", &SweepTrial::added_mass_thickness_m, "thickness[mm]", 1e3, 1},
+      {"added_mass_offset_m", &SweepTrial::added_mass_offset_m, "offset[mm]", 1e3, 1},
+      {"mu_total_steady", &SweepTrial::mu_total_steady, "mu_total", 1.0, 3},
+      {"floor_clearance_m", &SweepTrial::floor_clearance_m, "floor[mm]", 1e3, 1},
+      {"end_wall_clearance_m", &SweepTrial::end_wall_clearance_m, "end wall[mm]", 1e3, 1},
+  };
+  return columns;
+}
+
 namespace {
 
 std::string AngleTag(double a) {
@@ -327,24 +342,6 @@ std::string AngleTag(double a) {
   std::snprintf(b, sizeof(b), "%g", a);
   return b;
 }
-
-// sweep.csv: one row per angle, these columns in this order (SI units, as their names say).
-struct SweepColumn {
-  const char* name;
-  double SweepTrial::*field;
-};
-constexpr std::array<SweepColumn, 10> kSweepColumns{{
-    {"angle_deg", &SweepTrial::angle_deg},
-    {"final_depth_m", &SweepTrial::final_depth_m},
-    {"peak_speed_mps", &SweepTrial::peak_speed_mps},
-    {"mu_eff_steady", &SweepTrial::mu_eff_steady},
-    {"added_mass_kg", &SweepTrial::added_mass_kg},
-    {"added_mass_thickness_m", &SweepTrial::added_mass_thickness_m},
-    {"added_mass_offset_m", &SweepTrial::added_mass_offset_m},
-    {"mu_total_steady", &SweepTrial::mu_total_steady},
-    {"floor_clearance_m", &SweepTrial::floor_clearance_m},
-    {"end_wall_clearance_m", &SweepTrial::end_wall_clearance_m},
-}};
 
 std::ofstream Open(const std::string& path) {
   std::ofstream f(path);
@@ -385,10 +382,11 @@ void WriteSweep(const std::vector<SweepTrial>& trials, const std::string& dir, c
     }
   }
   std::ofstream s = Open(dir + "/sweep.csv");
-  for (std::size_t c = 0; c < kSweepColumns.size(); ++c) s << (c ? "," : "") << kSweepColumns[c].name;
+  const std::vector<SweepColumn>& columns = SweepColumns();
+  for (std::size_t c = 0; c < columns.size(); ++c) s << (c ? "," : "") << columns[c].name;
   s << '\n';
   for (const SweepTrial& t : trials) {
-    for (std::size_t c = 0; c < kSweepColumns.size(); ++c) s << (c ? "," : "") << t.*kSweepColumns[c].field;
+    for (std::size_t c = 0; c < columns.size(); ++c) s << (c ? "," : "") << t.*columns[c].field;
     s << '\n';
   }
   // mu(theta) for the ROM, sorted by angle as its table requires.

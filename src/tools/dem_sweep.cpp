@@ -13,6 +13,7 @@
 #include <csignal>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <sstream>
 #include <string>
 
@@ -202,14 +203,20 @@ int main(int argc, char** argv) {
       std::snprintf(name, sizeof(name), "/trial_%g.bag", t.angle_deg);
       granular_hopper_ros::WriteTrialBag(out_dir + name, states, t.profile, yaml, 1.0);
     }
-    std::printf(
-        "\n  angle  depth[mm]  peak v[m/s]  mu_eff  mu_total  added mass[kg]  thickness[mm]  offset[mm]  floor[mm]  "
-        "end wall[mm]  wall[s]\n");
+    // The summary table: sweep.csv's columns, then the wall time.
+    std::printf("\n");
+    for (const dem::SweepColumn& c : dem::SweepColumns()) std::printf("  %s", c.label);
+    std::printf("  wall[s]\n");
     for (const auto& t : sweep) {
-      std::printf("  %5g  %9.1f  %11.3f  %6.3f  %8.3f  %14.3f  %13.1f  %10.1f  %9.1f  %12.1f  %7.0f\n", t.angle_deg,
-                  1e3 * t.final_depth_m, t.peak_speed_mps, t.mu_eff_steady, t.mu_total_steady, t.added_mass_kg,
-                  1e3 * t.added_mass_thickness_m, 1e3 * t.added_mass_offset_m, 1e3 * t.floor_clearance_m,
-                  1e3 * t.end_wall_clearance_m, t.wall_time_s);
+      for (const dem::SweepColumn& c : dem::SweepColumns()) {
+        const int width = static_cast<int>(std::strlen(c.label));
+        const double v = c.scale * (t.*c.field);
+        if (c.precision < 0)
+          std::printf("  %*g", width, v);
+        else
+          std::printf("  %*.*f", width, c.precision, v);
+      }
+      std::printf("  %7.0f\n", t.wall_time_s);
     }
     std::printf(
         "  (paper, for comparison: steady mu_eff ~0.15 at 60 deg, ~0.37 at 30 deg; depth and speed grow as the "

@@ -83,6 +83,17 @@ struct SweepOptions {
 /// Progress: angle, fraction of that trial done, wall seconds so far.
 using SweepProgress = std::function<void(double angle_deg, double fraction, double wall_s)>;
 
+/// One column of sweep.csv (name, in SI units) and of dem_sweep's console table (label, value x scale, printed
+/// with `precision` decimals; -1: %g). sweep.csv and the console iterate this one list.
+struct SweepColumn {
+  const char* name;
+  double SweepTrial::*field;
+  const char* label;
+  double scale;
+  int precision;
+};
+const std::vector<SweepColumn>& SweepColumns();
+
 /// Fills a trial's summary from its samples: peak speed, the depth at the drive's end, the means over the stable
 /// phase (steady mu_eff both ways, the added-mass region where it was measured) and, from its geometry, the
 /// clearances.
