@@ -86,6 +86,7 @@ add_library(granular_hopper_core
   src/diagnosis/candidates.cpp
   src/diagnosis/diagnose.cpp
   src/diagnosis/concealed.cpp
+  src/diagnosis/realism.cpp
   src/diagnosis/report.cpp
   src/plate_scenario.cpp
   src/robot_scenario.cpp)
@@ -185,7 +186,8 @@ if(CATKIN_ENABLE_TESTING)
     test/core/test_candidates.cpp
     test/core/test_diagnose.cpp
     test/core/test_hop_diagnose.cpp
-    test/core/test_open_world.cpp)
+    test/core/test_open_world.cpp
+    test/core/test_realism.cpp)
   target_link_libraries(test_core granular_hopper_core gtest_main)
   target_compile_definitions(test_core PRIVATE GRANULAR_HOPPER_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 

@@ -101,13 +101,15 @@ std::string NodeName(double deg) { return "friction.mu@" + core::FormatShort(deg
 
 }  // namespace
 
-double Bic(const std::vector<double>& channel_rss, const std::vector<std::size_t>& channel_count, std::size_t k) {
+double Bic(const std::vector<double>& channel_rss, const std::vector<std::size_t>& channel_count, std::size_t k,
+           const std::vector<double>& information) {
   double bic = 0.0, n = 0.0;
   for (std::size_t c = 0; c < channel_rss.size() && c < channel_count.size(); ++c) {
     if (channel_count[c] == 0) continue;
     const double nc = static_cast<double>(channel_count[c]);
-    bic += nc * std::log(std::max(channel_rss[c] / nc, kResolution * kResolution));
-    n += nc;
+    const double effective = c < information.size() ? information[c] * nc : nc;
+    bic += effective * std::log(std::max(channel_rss[c] / nc, kResolution * kResolution));
+    n += effective;
   }
   return bic + static_cast<double>(k) * std::log(std::max(n, 1.0));
 }
@@ -264,7 +266,7 @@ std::vector<TermFit> SearchTerms(const Dataset& data, const Model& base, const s
     }
     for (const std::string& p : terms[i].params) f.parameters[p] = f.full.values.at(p);
     f.nrmse = f.full.nrmse_after;
-    f.bic = Bic(f.full.channel_rss_after, f.full.channel_count, names.size());
+    f.bic = Bic(f.full.channel_rss_after, f.full.channel_count, names.size(), data.Information());
     f.delta_bic = f.bic - base_bic;
     // A fit that failed outright (every step refused) supports nothing; NaN must not reach the ordering.
     if (!std::isfinite(f.delta_bic)) f.delta_bic = std::numeric_limits<double>::infinity();

@@ -184,12 +184,18 @@ std::vector<Residual> ResidualsByPhase(const TrialData& trial, const Resimulatio
   const auto& real = trial.channels;
   const auto& model = sim.channels;
   std::vector<Residual> out;
+  std::vector<double> e(trial.samples());
   for (std::size_t ch = 0; ch < real.size(); ++ch) {
     const std::vector<double>& c_real = real[ch];
-    const auto [lo, hi] = std::minmax_element(c_real.begin(), c_real.end());
-    const double range = *hi - *lo;
+    double lo = HUGE_VAL, hi = -HUGE_VAL;
+    for (std::size_t i = 0; i < c_real.size(); ++i) {
+      if (trial.present[ch][i]) lo = std::min(lo, c_real[i]), hi = std::max(hi, c_real[i]);
+    }
+    const double range = hi > lo ? hi - lo : 0.0;
+    RawResidual(trial, ch, model[ch], e.data());
     std::map<Phase, Residual> by_phase;
     for (std::size_t i = 0; i < c_real.size(); ++i) {
+      if (!trial.present[ch][i]) continue;
       Residual& r = by_phase[sim.phase[i]];
       if (r.samples == 0) {
         r.channel = table[trial.ids[ch]].name;
@@ -198,8 +204,7 @@ std::vector<Residual> ResidualsByPhase(const TrialData& trial, const Resimulatio
       }
       ++r.samples;
       r.t_end_s = trial.aligned.t_s[i];
-      const double e = c_real[i] - model[ch][i];
-      r.rms += e * e;
+      r.rms += e[i] * e[i];
     }
     for (auto& [phase, r] : by_phase) {
       r.rms = std::sqrt(r.rms / static_cast<double>(r.samples));

@@ -40,11 +40,15 @@ PlateRecording SimulateRecording(const PlateScenario& scenario, const TrialDesig
     r.position_m.t_s.push_back(t);
     if (r.terrain_N) r.terrain_N->t_s.push_back(t);
   };
+  // The plate at rest before the drive, its sensors as noisy as during the trial. Their noise comes from a stream of
+  // its own, so that the trial's samples are the same however long the rest recorded before it.
+  std::mt19937 rest_rng(o.seed + 104729u);
   for (int i = -o.pre_samples; i < 0; ++i) {
     stamp(o.offset_s + i * o.period_s);
+    const double px = unit(rest_rng), pz = unit(rest_rng), fx = unit(rest_rng), fz = unit(rest_rng);
     r.command_N.v.push_back(Eigen::Vector3d::Zero());
-    r.position_m.v.push_back(Eigen::Vector3d::Zero());
-    if (r.terrain_N) r.terrain_N->v.push_back(Eigen::Vector3d::Zero());
+    r.position_m.v.push_back(o.pose_sigma_m * Eigen::Vector3d(px, 0.0, pz));
+    if (r.terrain_N) r.terrain_N->v.push_back(o.terrain_sigma_N * Eigen::Vector3d(fx, 0.0, fz));
   }
   core::RequireIn("pose delay", o.pose_delay_s, core::Interval::Closed(0.0, 1.0), "s");
   core::RequireIn("depth gain", o.depth_gain, core::Interval::OpenClosed(0.0, 10.0));
@@ -885,7 +889,24 @@ RecordOptions TrialRecordOptions(const ConcealedCase& c, std::size_t k) {
   RecordOptions o = c.record;
   o.seed = c.record.seed + static_cast<unsigned>(k);
   o.offset_s = c.record.offset_s + 1000.0 + 37.25 * static_cast<double>(k);  // each trial on the rig's own clock
+  // A rig's logger runs before the trial: the recording starts with the plate at rest (the robot stands already).
+  if (!c.realism.empty()) o.pre_samples = std::max(o.pre_samples, static_cast<int>(std::lround(0.1 / o.period_s)));
   return o;
+}
+
+RecordOptions NoiseFree(RecordOptions o) {
+  o.pose_sigma_m = o.terrain_sigma_N = o.angle_sigma_rad = o.moment_sigma_Nm = 0.0;
+  o.imu_accel_sigma_mps2 = o.imu_rate_sigma_radps = o.joint_sigma_rad = 0.0;
+  return o;
+}
+
+// A recording as the case's rig delivers it: the ideal one, or its motion capture through the realism layers (which
+// take the truth from the same trial recorded without noise).
+template <typename Record>
+auto Deliver(const ConcealedCase& c, const RecordOptions& o, const Record& record) {
+  auto r = record(o);
+  if (!c.realism.empty()) ApplyRealism(r, record(NoiseFree(o)), c.realism, o.seed * 7919u + 17u);
+  return r;
 }
 
 }  // namespace
@@ -897,7 +918,8 @@ std::vector<PlateRecording> RecordCase(const ConcealedCase& c) {
     const TrialDesign& d = c.trials[k];
     const std::string source = c.name + "_" + std::to_string(k) + "_" + core::FormatShort(d.angle_deg) + "deg_" +
                                core::FormatShort(d.f_max_N) + "N.bag";
-    out.push_back(SimulateRecording(c.truth.plate(), d, o, source));
+    out.push_back(
+        Deliver(c, o, [&](const RecordOptions& with) { return SimulateRecording(c.truth.plate(), d, with, source); }));
   }
   return out;
 }
@@ -907,7 +929,9 @@ std::vector<HopRecording> RecordHopCase(const ConcealedCase& c) {
   for (std::size_t k = 0; k < c.trials.size(); ++k) {
     const std::string source =
         c.name + "_" + std::to_string(k) + "_" + core::FormatShort(c.trials[k].angle_deg) + "deg.bag";
-    out.push_back(SimulateHopRecording(c.truth.robot(), c.trials[k], TrialRecordOptions(c, k), source));
+    out.push_back(Deliver(c, TrialRecordOptions(c, k), [&](const RecordOptions& with) {
+      return SimulateHopRecording(c.truth.robot(), c.trials[k], with, source);
+    }));
   }
   return out;
 }
@@ -984,6 +1008,9 @@ std::string TruthSidecarYaml(const ConcealedCase& c) {
   for (const auto& [k, v] : EffectSize(c)) e << YAML::Key << k << YAML::Value << v;
   e << YAML::EndMap;
   e << YAML::Key << "pose_sigma_m" << YAML::Value << c.record.pose_sigma_m;
+  std::vector<std::string> layers;
+  for (Realism l : c.realism) layers.push_back(RealismName(l));
+  e << YAML::Key << "realism" << YAML::Value << YAML::Flow << layers;
   e << YAML::Key << "concealment" << YAML::Value << c.concealment;
   e << YAML::Key << "trials" << YAML::Value << YAML::BeginSeq;
   for (const TrialDesign& d : c.trials) {

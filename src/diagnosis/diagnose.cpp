@@ -287,7 +287,7 @@ constexpr double kAtBound = 0.02;
 std::vector<Suspect> Suspects(const Dataset& data, const Recalibration& fit, const Model& config, double factor,
                               double support_bic, int* simulations, const MeasurementFit* fault = nullptr) {
   std::vector<Suspect> out;
-  const double bic_fit = Bic(fit.channel_rss_after, fit.channel_count, fit.values.size());
+  const double bic_fit = Bic(fit.channel_rss_after, fit.channel_count, fit.values.size(), data.Information());
   for (const auto& [name, value] : fit.values) {
     if (name.rfind("measurement.", 0) == 0) continue;  // the fault itself, reported as such
     const auto bounds = fit.bounds.at(name);
@@ -318,7 +318,7 @@ std::vector<Suspect> Suspects(const Dataset& data, const Recalibration& fit, con
         std::vector<std::size_t> n;
         ChannelRss(data, reset, &rss, &n, fault ? &fault->model : nullptr, fault ? fault->estimate : 0.0);
         ++*simulations;
-        out.back().delta_bic_reset = Bic(rss, n, fit.values.size()) - bic_fit;
+        out.back().delta_bic_reset = Bic(rss, n, fit.values.size(), data.Information()) - bic_fit;
         out.back().constrained = out.back().delta_bic_reset > support_bic;
       } catch (const std::exception&) {
         // The config's value cannot be simulated with the others as fitted: it stays suspect.
@@ -355,7 +355,7 @@ template <typename Say>
 void RobotAlias(const Dataset& data, const Model& model, const std::vector<std::string>& existing,
                 const Recalibration& recal, double bic_baseline, const DiagnosisOptions& options, Diagnosis& d,
                 const Say& say) {
-  const double bic_recal = Bic(recal.channel_rss_after, recal.channel_count, existing.size());
+  const double bic_recal = Bic(recal.channel_rss_after, recal.channel_count, existing.size(), data.Information());
   std::vector<std::string> moved, held;
   for (const std::string& p : existing) {
     const double given = GetRomParameter(model, p), fitted = recal.values.at(p);
@@ -383,7 +383,7 @@ void RobotAlias(const Dataset& data, const Model& model, const std::vector<std::
       continue;
     }
     d.simulations += fit.evaluations;
-    const double bic = Bic(fit.channel_rss_after, fit.channel_count, names.size());
+    const double bic = Bic(fit.channel_rss_after, fit.channel_count, names.size(), data.Information());
     const bool at_lower = std::all_of(c.params.begin(), c.params.end(), [&](const std::string& p) {
       const auto& [lo, hi] = fit.bounds.at(p);
       const double v = fit.values.at(p);
@@ -452,8 +452,11 @@ Mismatch Locate(const Dataset& data, const std::vector<Resimulation>& sims, doub
   for (const auto& t : per_trial) largest = std::max(largest, t[c]);
   std::vector<std::size_t> carrying;
   for (std::size_t k = 0; k < trials.size(); ++k) {
+    const auto& ids = trials[k].ids;
+    const auto local = static_cast<std::size_t>(std::find(ids.begin(), ids.end(), c) - ids.begin());
+    const std::size_t n = local < ids.size() ? trials[k].observed[local] : 0;
     m.by_trial.push_back({trials[k].source(), trials[k].angle_rad * 180.0 / M_PI,
-                          std::sqrt(per_trial[k][c] / static_cast<double>(trials[k].samples()))});
+                          n ? std::sqrt(per_trial[k][c] / static_cast<double>(n)) : 0.0});
     if (per_trial[k][c] >= kCarryingFraction * largest && largest > 0.0) {
       m.trials.push_back(trials[k].source());
       carrying.push_back(k);
@@ -467,11 +470,11 @@ Mismatch Locate(const Dataset& data, const std::vector<Resimulation>& sims, doub
   for (std::size_t k : carrying) {
     const auto& ids = trials[k].ids;
     const auto local = static_cast<std::size_t>(std::find(ids.begin(), ids.end(), c) - ids.begin());
-    const auto& rec = trials[k].channels[local];
-    const auto& sim = sims[k].channels[local];
-    const std::size_t n = rec.size();
+    const std::size_t n = trials[k].samples();
+    std::vector<double> e(n);
+    RawResidual(trials[k], local, sims[k].channels[local], e.data());
     std::vector<double> prefix(n + 1, 0.0);
-    for (std::size_t i = 0; i < n; ++i) prefix[i + 1] = prefix[i] + std::pow(scale[c] * (rec[i] - sim[i]), 2);
+    for (std::size_t i = 0; i < n; ++i) prefix[i + 1] = prefix[i] + std::pow(scale[c] * e[i], 2);
     if (ms.size() < n) {
       ms.resize(n, 0.0);
       t.resize(n, 0.0);
@@ -557,8 +560,8 @@ Diagnosis Diagnose(const Dataset& data, const Model& model, const DiagnosisOptio
   d.baseline.train_nrmse = recal.nrmse_before;
   d.baseline.heldout_nrmse = data.size() > 1 ? recal.nrmse_before : d.baseline.heldout_nrmse;  // nothing fitted
   d.recalibrated_fit.train_nrmse = recal.nrmse_after;
-  const double bic_baseline = Bic(recal.channel_rss_before, recal.channel_count, 0);
-  const double bic_recal = Bic(recal.channel_rss_after, recal.channel_count, existing.size());
+  const double bic_baseline = Bic(recal.channel_rss_before, recal.channel_count, 0, data.Information());
+  const double bic_recal = Bic(recal.channel_rss_after, recal.channel_count, existing.size(), data.Information());
   d.delta_bic_recalibrated = bic_recal - bic_baseline;
   // Simulated once each: the noise tests use them, and the located mismatch at the end.
   const std::vector<Resimulation> baseline_sims = SimulateAll(data, model);
@@ -690,28 +693,6 @@ Diagnosis Diagnose(const Dataset& data, const Model& model, const DiagnosisOptio
           "up for the form of the term found; not added");
       break;
     }
-    // Another supported term of other physics that fits as well: these trials cannot tell them apart. (Two forms
-    // of one physics, a named law and a discovered term of its family, are not confounded: the better one is kept.)
-    std::vector<const TermFit*> rivals;
-    for (std::size_t i = 0; i < round_fits.size(); ++i) {
-      const TermFit& c = round_fits[i];
-      if (i == pick) continue;
-      if (c.delta_bic < -options.support_bic && c.delta_bic - best.delta_bic < options.confound_bic &&
-          FamilyOf(c.term) != FamilyOf(best.term))
-        rivals.push_back(&c);
-    }
-    if (!rivals.empty()) {
-      d.verdict = "confounded";
-      d.confounded_with.push_back(best.term);
-      for (const TermFit* r : rivals) d.confounded_with.push_back(r->term);
-      d.separating_trial = Separate(data, best.full.scenario, rivals.front()->full.scenario);
-      say(best.term + " (delta BIC " + FormatShort(best.delta_bic) + ") and " + rivals.front()->term + " (" +
-          FormatShort(rivals.front()->delta_bic) + ") fit these trials equally well (within " +
-          FormatShort(options.confound_bic) + "); a trial at " + FormatShort(d.separating_trial.angle_deg) + " deg, " +
-          FormatShort(d.separating_trial.f_max_N) + " N over " + FormatShort(d.separating_trial.t_end_s) +
-          " s would separate them");
-      break;
-    }
     const std::vector<std::string> with = FittedWith(names, best.candidate);
     note("leave-one-trial-out: with " + best.term);
     const Heldout out = LeaveOneOut(data, with, [&](std::size_t k) {
@@ -745,6 +726,30 @@ Diagnosis Diagnose(const Dataset& data, const Model& model, const DiagnosisOptio
             " % of the power above the noise): not added");
         break;
       }
+    }
+    // Another supported term of other physics that fits as well: these trials cannot tell them apart. (Two forms
+    // of one physics, a named law and a discovered term of its family, are not confounded: the better one is kept.)
+    // Asked only of a term that has earned its place held out: two terms that are each no discovery are not a
+    // confounded one.
+    std::vector<const TermFit*> rivals;
+    for (std::size_t i = 0; i < round_fits.size(); ++i) {
+      const TermFit& c = round_fits[i];
+      if (i == pick) continue;
+      if (c.delta_bic < -options.support_bic && c.delta_bic - best.delta_bic < options.confound_bic &&
+          FamilyOf(c.term) != FamilyOf(best.term))
+        rivals.push_back(&c);
+    }
+    if (!rivals.empty()) {
+      d.verdict = "confounded";
+      d.confounded_with.push_back(best.term);
+      for (const TermFit* r : rivals) d.confounded_with.push_back(r->term);
+      d.separating_trial = Separate(data, best.full.scenario, rivals.front()->full.scenario);
+      say(best.term + " (delta BIC " + FormatShort(best.delta_bic) + ") and " + rivals.front()->term + " (" +
+          FormatShort(rivals.front()->delta_bic) + ") fit these trials equally well (within " +
+          FormatShort(options.confound_bic) + "); a trial at " + FormatShort(d.separating_trial.angle_deg) + " deg, " +
+          FormatShort(d.separating_trial.f_max_N) + " N over " + FormatShort(d.separating_trial.t_end_s) +
+          " s would separate them");
+      break;
     }
     note("bootstrap: " + std::to_string(options.bootstrap) + " resamples for " + best.term);
     // Resamples of one or two trials are one or two distinct sets: no interval worth the name.

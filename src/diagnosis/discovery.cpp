@@ -288,8 +288,12 @@ std::vector<double> FootForceResidual(const Dataset& data, const Model& model, d
     (by_wrench ? any_wrench : any_imu) = true;
     const double per = by_wrench ? 1.0 : mass;  // N per unit of the channel
     const Resimulation sim = Resimulate(t, model);
+    std::vector<double> r(t.samples());
     for (std::size_t c : cols) {
-      for (std::size_t i = 0; i < t.samples(); ++i) out.push_back(per * (t.channels[c][i] - sim.channels[c][i]));
+      RawResidual(t, c, sim.channels[c], r.data());
+      for (std::size_t i = 0; i < t.samples(); ++i) {
+        if (t.present[c][i]) out.push_back(per * r[i]);
+      }
       ss += per * per * t.noise[c] * t.noise[c];
       ++count;
     }
@@ -382,11 +386,10 @@ struct TrialRows {
   std::vector<std::vector<double>> forced;  // per existing parameter
 };
 
-std::vector<double> Stacked(const TrialData& t, const Resimulation& sim, const std::vector<double>& scale) {
-  std::vector<double> out;
-  for (std::size_t j = 0; j < sim.channels.size(); ++j) {
-    for (double x : sim.channels[j]) out.push_back(scale[t.ids[j]] * x);
-  }
+// A model's channels as the fits compare them (scaled, at the recorded samples, whitened), stacked channel by channel.
+std::vector<double> Stacked(const Dataset& d, const TrialData& t, const Resimulation& sim) {
+  std::vector<double> out(t.samples() * sim.channels.size());
+  for (std::size_t j = 0; j < sim.channels.size(); ++j) WhitenedModel(d, t, j, sim.channels[j], &out[j * t.samples()]);
   return out;
 }
 
@@ -451,11 +454,9 @@ std::vector<TrialRows> SensitivityRows(const Dataset& data, const Model& model,
   for (std::size_t k = 0; k < data.trials.size(); ++k) {
     const TrialData& t = data.trials[k];
     const Resimulation base = Resimulate(t, model);
-    const std::vector<double> base_y = Stacked(t, base, data.scale);
-    std::vector<double> recorded;
-    for (std::size_t j = 0; j < t.channels.size(); ++j) {
-      for (double x : t.channels[j]) recorded.push_back(data.scale[t.ids[j]] * x);
-    }
+    const std::vector<double> base_y = Stacked(data, t, base);
+    std::vector<double> recorded(t.samples() * t.channels.size());
+    for (std::size_t j = 0; j < t.channels.size(); ++j) WhitenedRecording(data, t, j, &recorded[j * t.samples()]);
     TrialRows& r = out[k];
     r.y.resize(recorded.size());
     for (std::size_t i = 0; i < recorded.size(); ++i) r.y[i] = recorded[i] - base_y[i];
@@ -505,12 +506,28 @@ std::vector<TrialRows> SensitivityRows(const Dataset& data, const Model& model,
             per = -step;
           }
         }
-        const std::vector<double> y = Stacked(t, Resimulate(t, probe), data.scale);
+        const std::vector<double> y = Stacked(data, t, Resimulate(t, probe));
         std::vector<double>& col = j < library.size() ? r.column[j] : r.forced[j - library.size()];
         for (std::size_t i = 0; i < y.size(); ++i) col[i] = (y[i] - base_y[i]) / per;
       } catch (const std::exception&) {
         // A probe the model cannot integrate (an inertial term that leaves no mass) gives no column.
       }
+    }
+    // Only the slots that hold a sample are rows of the regression.
+    std::vector<std::size_t> rows;
+    for (std::size_t j = 0; j < t.channels.size(); ++j) {
+      for (std::size_t i = 0; i < t.samples(); ++i) {
+        if (t.present[j][i]) rows.push_back(j * t.samples() + i);
+      }
+    }
+    if (rows.size() < r.y.size()) {
+      auto compact = [&](std::vector<double>& v) {
+        for (std::size_t k = 0; k < rows.size(); ++k) v[k] = v[rows[k]];
+        v.resize(rows.size());
+      };
+      compact(r.y);
+      for (auto& col : r.column) compact(col);
+      for (auto& col : r.forced) compact(col);
     }
     if (simulations) *simulations += static_cast<int>(1 + library.size() + existing.size());
   }

@@ -54,14 +54,15 @@ double BicThrough(const Dataset& data, const Simulated& sim, const MeasurementMo
     const TrialData& t = data.trials[j];
     std::vector<std::vector<double>> s = sim.channels[j];
     m.apply(value, t, s);
+    std::vector<double> w(t.samples());
     for (std::size_t c = 0; c < t.channels.size(); ++c) {
       const std::size_t id = t.ids[c];
-      for (std::size_t i = 0; i < s[c].size(); ++i)
-        rss[id] += std::pow(data.scale[id] * (t.channels[c][i] - s[c][i]), 2);
-      n[id] += t.channels[c].size();
+      WhitenedResidual(data, t, c, s[c], w.data());
+      for (double x : w) rss[id] += x * x;
+      n[id] += t.observed[c];
     }
   }
-  return Bic(rss, n, k);
+  return Bic(rss, n, k, data.Information());
 }
 
 }  // namespace
@@ -113,7 +114,7 @@ std::vector<MeasurementFit> SearchMeasurement(const Dataset& data, const Model& 
   std::vector<std::size_t> base_n;
   ChannelRss(data, model, &base_rss, &base_n);
   count(1);
-  const double base_bic = Bic(base_rss, base_n, k);
+  const double base_bic = Bic(base_rss, base_n, k, data.Information());
   auto fit_fault = [&](MeasurementFit m, const Model& start) -> std::optional<MeasurementFit> {
     try {
       m.fit = Recalibrate(data, start, names, {}, &m.model);
@@ -122,7 +123,7 @@ std::vector<MeasurementFit> SearchMeasurement(const Dataset& data, const Model& 
     }
     count(m.fit.evaluations);
     m.estimate = m.fit.values.at(m.model.name);
-    m.bic = Bic(m.fit.channel_rss_after, m.fit.channel_count, k + 1);
+    m.bic = Bic(m.fit.channel_rss_after, m.fit.channel_count, k + 1, data.Information());
     m.delta_bic = m.bic - base_bic;
     return m;
   };
@@ -164,8 +165,10 @@ std::vector<MeasurementFit> SearchMeasurement(const Dataset& data, const Model& 
       const TrialData& t = data.trials[j];
       for (std::size_t c = 0; c < t.channels.size(); ++c) {
         for (std::size_t i = 0; i < t.channels[c].size(); ++i) {
-          ym[t.ids[c]] += t.channels[c][i] * sim.channels[j][c][i];
-          mm[t.ids[c]] += sim.channels[j][c][i] * sim.channels[j][c][i];
+          if (!t.present[c][i]) continue;
+          const double m = ModelAtSample(t, c, sim.channels[j][c], i);
+          ym[t.ids[c]] += t.channels[c][i] * m;
+          mm[t.ids[c]] += m * m;
         }
       }
     }

@@ -92,11 +92,8 @@ std::vector<double> ScaledResiduals(const Dataset& d, const std::vector<std::siz
       const TrialData& t = d.trials[k];
       auto simulated = Resimulate(t, model).channels;
       if (measurement) measurement->apply(value, t, simulated);
-      std::size_t j = offset[k];
-      for (std::size_t c = 0; c < simulated.size(); ++c) {
-        const double scale = d.scale[t.ids[c]];
-        for (std::size_t i = 0; i < simulated[c].size(); ++i) out[j++] = scale * (t.channels[c][i] - simulated[c][i]);
-      }
+      for (std::size_t c = 0; c < simulated.size(); ++c)
+        WhitenedResidual(d, t, c, simulated[c], out.data() + offset[k] + c * t.samples());
     } catch (...) {
       failure[k] = std::current_exception();
     }
@@ -179,7 +176,7 @@ ceres::NumericDiffOptions DiffOptions(bool robot) {
 }
 
 // Sum of squares and count per row of the channel table of residuals laid out as ScaledResiduals writes them: trial
-// by trial, channel by channel.
+// by trial, channel by channel, a slot each (a slot without a sample holds 0 and is not counted).
 void ChannelSums(const Dataset& d, const std::vector<double>& r, std::vector<double>* rss,
                  std::vector<std::size_t>* n) {
   rss->assign(d.table().size(), 0.0);
@@ -189,7 +186,7 @@ void ChannelSums(const Dataset& d, const std::vector<double>& r, std::vector<dou
     for (std::size_t c = 0; c < t.channels.size(); ++c) {
       const std::size_t id = t.ids[c];
       for (std::size_t i = 0; i < t.channels[c].size(); ++i, ++j) (*rss)[id] += r[j] * r[j];
-      (*n)[id] += t.channels[c].size();
+      (*n)[id] += t.observed[c];
     }
   }
 }
@@ -209,7 +206,8 @@ double ScaledNrmse(const Dataset& data, const Model& model) {
   const std::vector<double> r = ScaledResiduals(data, Offsets(data), model);
   double sum = 0.0;
   for (double x : r) sum += x * x;
-  return r.empty() ? 0.0 : std::sqrt(sum / static_cast<double>(r.size()));
+  const std::size_t n = data.ResidualCount();
+  return n == 0 ? 0.0 : std::sqrt(sum / static_cast<double>(n));
 }
 
 void ChannelRss(const Dataset& data, const Model& model, std::vector<double>* rss, std::vector<std::size_t>* count,
@@ -297,11 +295,14 @@ std::vector<double> TenPercentChiSquares(const Dataset& data, const Model& model
       for (std::size_t j = 0; j < data.trials.size(); ++j) {
         const TrialData& t = data.trials[j];
         const Resimulation b = Resimulate(t, changed);
+        std::vector<double> wa(t.samples()), wb(t.samples());
         for (std::size_t c = 0; c < t.channels.size(); ++c) {
-          // Against the trial's noise, floored at the resolution a re-simulation reproduces a recording to.
-          const double sigma = std::max(t.noise[c], kResolution / data.scale[t.ids[c]]);
-          for (std::size_t i = 0; i < t.samples(); ++i)
-            sum += std::pow((base[j].channels[c][i] - b.channels[c][i]) / sigma, 2);
+          // Against the trial's noise, floored at the resolution a re-simulation reproduces a recording to, where
+          // the recording has samples and as its noise model weighs them.
+          const double sigma = data.scale[t.ids[c]] * std::max(t.noise[c], kResolution / data.scale[t.ids[c]]);
+          WhitenedModel(data, t, c, base[j].channels[c], wa.data());
+          WhitenedModel(data, t, c, b.channels[c], wb.data());
+          for (std::size_t i = 0; i < t.samples(); ++i) sum += std::pow((wa[i] - wb[i]) / sigma, 2);
         }
       }
       chi2[k] = sum;

@@ -15,6 +15,10 @@ namespace {
 
 std::string Where(const std::string& source, const std::string& topic) { return "'" + source + "' " + topic; }
 
+// The samples a stream recorded this long before t = 0 are its rest, from which its noise is estimated [s]: the plate
+// waits on the bed for its drive, the robot stands for its release.
+constexpr double kRestS = 0.1;
+
 // Stamps for people: 13 significant digits keep microseconds of an epoch time without float noise.
 std::string Stamp(double t_s) { return core::FormatShort(t_s, 13); }
 
@@ -75,7 +79,10 @@ std::vector<Eigen::Vector3d> Resample(const Stream& s, const std::vector<double>
   std::vector<Eigen::Vector3d> out;
   out.reserve(grid_s.size());
   std::size_t k = 0;
-  for (double t : grid_s) {
+  // A grid computed as t0 + i dt may overshoot a stream that ends on its last point by rounding.
+  const double tolerance = 1e-9 * std::max(1.0, std::abs(s.t_s.back()));
+  for (double t0 : grid_s) {
+    const double t = t0 > s.t_s.back() && t0 - s.t_s.back() <= tolerance ? s.t_s.back() : t0;
     if (t < s.t_s.front() || t > s.t_s.back()) {
       throw InvalidArgument(Where(source, s.topic) + ": t = " + Stamp(t) + " s is outside the recorded span [" +
                             Stamp(s.t_s.front()) + ", " + Stamp(s.t_s.back()) + "] s");
@@ -94,18 +101,131 @@ std::vector<Eigen::Vector3d> Resample(const Stream& s, const std::vector<double>
   return out;
 }
 
+namespace {
+
+double MedianSpacing(const std::vector<double>& t) {
+  std::vector<double> d;
+  for (std::size_t i = 1; i < t.size(); ++i) {
+    if (t[i] > t[i - 1]) d.push_back(t[i] - t[i - 1]);
+  }
+  if (d.empty()) return 0.0;
+  std::nth_element(d.begin(), d.begin() + static_cast<std::ptrdiff_t>(d.size() / 2), d.end());
+  return d[d.size() / 2];
+}
+
+// Consecutive samples further apart than this many median spacings are a gap.
+constexpr double kGapSpacings = 1.5;
+// A stamp within this of its slot's time is on the grid [s] (rounding of t0 + i dt).
+constexpr double kOnGridS = 1e-9;
+
+double Median(std::vector<double> v) {
+  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2), v.end());
+  return v[v.size() / 2];
+}
+
+}  // namespace
+
+StreamView ViewStream(const Stream& s, const std::vector<double>& grid_s, double t0_s, double rest_s) {
+  StreamView out;
+  out.topic = s.topic;
+  const std::size_t n = grid_s.size();
+  out.v.assign(n, Eigen::Vector3d::Zero());
+  out.offset_s.assign(n, 0.0);
+  out.present.assign(n, 0);
+  out.spacing_s = MedianSpacing(s.t_s);
+  if (n == 0) return out;
+  const double dt = n > 1 ? grid_s[1] - grid_s[0] : (out.spacing_s > 0.0 ? out.spacing_s : 1e-3);
+  const double gap = kGapSpacings * out.spacing_s;
+  double last_in_span = grid_s.front();  // for the gaps: the previous sample within the span (or the span's start)
+  for (std::size_t j = 0; j < s.size(); ++j) {
+    const double t = s.t_s[j];
+    if (t < t0_s && t >= t0_s - rest_s) {
+      // At rest before t = 0: runs of consecutive samples, split at gaps.
+      if (out.rest.empty() || (j > 0 && s.t_s[j] - s.t_s[j - 1] > gap)) out.rest.emplace_back();
+      out.rest.back().push_back(s.v[j]);
+    }
+    if (t < grid_s.front() - 0.5 * dt || t > grid_s.back() + 0.5 * dt) continue;
+    const auto slot = static_cast<std::size_t>(
+        std::clamp<long long>(std::llround((t - grid_s.front()) / dt), 0, static_cast<long long>(n) - 1));
+    double off = t - grid_s[slot];
+    if (std::abs(off) > 0.5 * dt + kOnGridS) continue;
+    if (std::abs(off) < kOnGridS) off = 0.0;
+    ++out.recorded;
+    // A gap: further from the previous sample in the span (or from the span's start) than the gap spacing.
+    if (t - last_in_span > gap && out.spacing_s > 0.0) out.gaps.push_back({last_in_span - t0_s, t - t0_s});
+    last_in_span = t;
+    // Of two samples for one slot the nearer is kept; of samples at one stamp the last (the newest).
+    if (out.present[slot] && std::abs(off) > std::abs(out.offset_s[slot])) {
+      ++out.unslotted;
+      continue;
+    }
+    if (out.present[slot]) ++out.unslotted;
+    out.v[slot] = s.v[j];
+    out.offset_s[slot] = off;
+    out.present[slot] = 1;
+  }
+  if (grid_s.back() - last_in_span > gap && out.spacing_s > 0.0)
+    out.gaps.push_back({last_in_span - t0_s, grid_s.back() - t0_s});
+  return out;
+}
+
+std::size_t DropOutliers(Stream& s) {
+  const std::size_t n = s.size();
+  if (n < 7) return 0;
+  std::vector<bool> bad(n, false);
+  for (int c = 0; c < 3; ++c) {
+    std::vector<double> x(n), d3;
+    for (std::size_t i = 0; i < n; ++i) x[i] = s.v[i][c];
+    for (std::size_t i = 3; i < n; ++i) d3.push_back(std::abs(x[i] - 3.0 * x[i - 1] + 3.0 * x[i - 2] - x[i - 3]));
+    const double sigma = Median(d3) / (0.6745 * std::sqrt(20.0));
+    std::vector<double> sorted = x;
+    std::sort(sorted.begin(), sorted.end());
+    const double spread = sorted[static_cast<std::size_t>(0.99 * static_cast<double>(n - 1))] -
+                          sorted[static_cast<std::size_t>(0.01 * static_cast<double>(n - 1))];
+    const double base = std::max(20.0 * sigma, 0.05 * spread);
+    if (!(base > 0.0)) continue;
+    for (std::size_t i = 1; i + 1 < n; ++i) {
+      double pred[3];
+      int m = 0;
+      for (std::size_t k = 1; k <= 3 && k <= i && i + k < n; ++k) {
+        const double ta = s.t_s[i - k], tb = s.t_s[i + k];
+        const double a = tb > ta ? (s.t_s[i] - ta) / (tb - ta) : 0.5;
+        pred[m++] = (1.0 - a) * x[i - k] + a * x[i + k];
+      }
+      std::sort(pred, pred + m);
+      const double mid = pred[m / 2], disagreement = pred[m - 1] - pred[0];
+      if (std::abs(x[i] - mid) > base + 3.0 * disagreement) bad[i] = true;
+    }
+  }
+  std::size_t dropped = 0, w = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (bad[i]) {
+      ++dropped;
+      continue;
+    }
+    s.t_s[w] = s.t_s[i];
+    s.v[w] = s.v[i];
+    ++w;
+  }
+  s.t_s.resize(w);
+  s.v.resize(w);
+  return dropped;
+}
+
 AlignedTrial Align(const PlateRecording& r, double dt_s, std::size_t min_samples) {
   core::RequireIn("alignment grid step", dt_s, core::Interval::Positive(), "s");
   ValidateStream(r.command_N, r.source, min_samples, kForceLimits);
   ValidateStream(r.position_m, r.source, min_samples, kPositionLimits);
   if (r.terrain_N) ValidateStream(*r.terrain_N, r.source, min_samples, kForceLimits);
+  Stream position = r.position_m;
+  const std::size_t outliers = DropOutliers(position);
   AlignedTrial a;
   a.source = r.source;
   a.clock_offset_s = DriveOnset(r.command_N, r.source);
-  double end = std::min(r.command_N.t_s.back(), r.position_m.t_s.back());
+  double end = std::min(r.command_N.t_s.back(), position.t_s.back());
   if (r.terrain_N) end = std::min(end, r.terrain_N->t_s.back());
   const double start =
-      std::max({a.clock_offset_s, r.position_m.t_s.front(), r.terrain_N ? r.terrain_N->t_s.front() : a.clock_offset_s});
+      std::max({a.clock_offset_s, position.t_s.front(), r.terrain_N ? r.terrain_N->t_s.front() : a.clock_offset_s});
   if (start > a.clock_offset_s) {
     throw InvalidArgument("'" + r.source + "': the pose (or terrain force) starts at " + Stamp(start) +
                           " s, after the drive's onset at " + Stamp(a.clock_offset_s) + " s");
@@ -123,8 +243,13 @@ AlignedTrial Align(const PlateRecording& r, double dt_s, std::size_t min_samples
   std::vector<double> grid(n);
   for (std::size_t i = 0; i < n; ++i) grid[i] = a.clock_offset_s + static_cast<double>(i) * dt_s;
   a.command_N = Resample(r.command_N, grid, r.source);
-  a.position_m = Resample(r.position_m, grid, r.source);
-  if (r.terrain_N) a.terrain_N = Resample(*r.terrain_N, grid, r.source);
+  a.position_m = Resample(position, grid, r.source);
+  a.position_view = ViewStream(position, grid, a.clock_offset_s, kRestS);
+  a.position_view->outliers = outliers;
+  if (r.terrain_N) {
+    a.terrain_N = Resample(*r.terrain_N, grid, r.source);
+    a.terrain_view = ViewStream(*r.terrain_N, grid, a.clock_offset_s, kRestS);
+  }
   a.t_s.resize(n);
   for (std::size_t i = 0; i < n; ++i) a.t_s[i] = static_cast<double>(i) * dt_s;
   return a;
@@ -184,6 +309,20 @@ double Touchdown(const Stream& body, const Stream* foot, double t0, double end) 
     if (s.t_s[i] > t_apex && s.t_s[i] <= end && s.v[i].y() <= ground) return s.t_s[i];
   }
   return HUGE_VAL;
+}
+
+// The view of the first `keep` slots, the last at t_last_s on the grid's clock.
+void Truncate(StreamView& v, std::size_t keep, double t_last_s) {
+  if (keep >= v.slots()) return;
+  for (std::size_t i = keep; i < v.slots(); ++i) v.recorded -= v.present[i];
+  v.v.resize(keep);
+  v.offset_s.resize(keep);
+  v.present.resize(keep);
+  std::vector<std::pair<double, double>> gaps;
+  for (auto [a, b] : v.gaps) {
+    if (a < t_last_s) gaps.push_back({a, std::min(b, t_last_s)});
+  }
+  v.gaps = std::move(gaps);
 }
 
 }  // namespace
@@ -255,9 +394,18 @@ std::vector<AlignedTrial> AlignHops(const HopRecording& r, double dt_s, std::siz
                           "or an IMU on the body");
   }
   std::optional<Stream> body = r.body_pose;
-  if (body) ValidateStream(*body, r.source, min_samples, kPlanarPoseLimits), UnwrapAngle(*body);
+  std::size_t body_outliers = 0, foot_outliers = 0;
+  if (body) {
+    ValidateStream(*body, r.source, min_samples, kPlanarPoseLimits);
+    UnwrapAngle(*body);
+    body_outliers = DropOutliers(*body);
+  }
   std::optional<Stream> foot = r.foot_pose, wrench = r.foot_wrench, imu = r.imu;
-  if (foot) ValidateStream(*foot, r.source, min_samples, kPlanarPoseLimits), UnwrapAngle(*foot);
+  if (foot) {
+    ValidateStream(*foot, r.source, min_samples, kPlanarPoseLimits);
+    UnwrapAngle(*foot);
+    foot_outliers = DropOutliers(*foot);
+  }
   if (wrench) ValidateStream(*wrench, r.source, min_samples, kPlanarWrenchLimits);
   if (imu) ValidateStream(*imu, r.source, min_samples, kPlanarImuLimits);
   std::optional<Stream> joint;
@@ -331,12 +479,22 @@ std::vector<AlignedTrial> AlignHops(const HopRecording& r, double dt_s, std::siz
     h.body = Resample(path, grid, r.source);
     h.body_recorded = body.has_value();
     h.body_x0_m = body ? StandingX(*body, t0) : 0.0;
-    if (foot) h.foot = Resample(*foot, grid, r.source), h.foot_x0_m = StandingX(*foot, t0);
-    if (wrench) h.foot_wrench = Resample(*wrench, grid, r.source);
-    if (imu) h.imu = Resample(*imu, grid, r.source);
+    auto view = [&](const Stream& stream, std::size_t outliers) {
+      StreamView v = ViewStream(stream, grid, t0, kStandingS);
+      v.outliers = outliers;
+      return v;
+    };
+    if (body) h.body_view = view(*body, body_outliers);
+    if (foot) {
+      h.foot = Resample(*foot, grid, r.source), h.foot_x0_m = StandingX(*foot, t0);
+      h.foot_view = view(*foot, foot_outliers);
+    }
+    if (wrench) h.foot_wrench = Resample(*wrench, grid, r.source), h.wrench_view = view(*wrench, 0);
+    if (imu) h.imu = Resample(*imu, grid, r.source), h.imu_view = view(*imu, 0);
     if (joint) {
       h.leg_joint.emplace();
       for (const Eigen::Vector3d& q : Resample(*joint, grid, r.source)) h.leg_joint->push_back(q.x());
+      h.joint_view = view(*joint, 0);
     }
     a.t_s.resize(n);
     for (std::size_t i = 0; i < n; ++i) a.t_s[i] = static_cast<double>(i) * dt_s;
@@ -352,6 +510,9 @@ std::vector<AlignedTrial> AlignHops(const HopRecording& r, double dt_s, std::siz
         if (h.foot_wrench) h.foot_wrench->resize(keep);
         if (h.imu) h.imu->resize(keep);
         if (h.leg_joint) h.leg_joint->resize(keep);
+        for (std::optional<StreamView>* v : {&h.body_view, &h.foot_view, &h.wrench_view, &h.imu_view, &h.joint_view}) {
+          if (*v) Truncate(**v, keep, a.t_s[keep - 1]);
+        }
         h.command_t_s.erase(std::upper_bound(h.command_t_s.begin(), h.command_t_s.end(), a.t_s.back()),
                             h.command_t_s.end());
         h.command_N.resize(h.command_t_s.size());

@@ -64,6 +64,38 @@ std::string Score(const FitScore& s, std::size_t trials) {
 
 double AngleDeg(const TrialData& t) { return t.angle_rad * 180.0 / M_PI; }
 
+// Per channel any trial records: how its noise was modelled and from what.
+std::string NoiseModelsJson(const Dataset& data) {
+  std::vector<std::string> items;
+  for (std::size_t row = 0; row < data.noise_model.size(); ++row) {
+    const bool recorded = std::any_of(data.trials.begin(), data.trials.end(), [&](const TrialData& t) {
+      return std::find(t.ids.begin(), t.ids.end(), row) != t.ids.end();
+    });
+    if (!recorded) continue;
+    const NoiseModel& m = data.noise_model[row];
+    items.push_back(Quote(data.table()[row].name) + ": {\"kind\": " + Quote(m.kind()) +
+                    ", \"order\": " + std::to_string(m.ar.size()) + ", \"ar\": [" + Join(m.ar, Num) +
+                    "], \"sigma\": " + Num(m.sigma) + ", \"innovation_sigma\": " + Num(m.innovation_sigma) +
+                    ", \"source\": " + Quote(m.source_name()) + ", \"samples\": " + std::to_string(m.samples) + "}");
+  }
+  return Join(items, [](const std::string& x) { return x; });
+}
+
+// Per channel of a trial: how much of the grid's span the recording has, where it has nothing, what was dropped.
+std::string CoverageJson(const TrialData& t) {
+  std::vector<std::string> items;
+  for (std::size_t c = 0; c < t.ids.size() && c < t.coverage.size(); ++c) {
+    const ChannelCoverage& v = t.coverage[c];
+    items.push_back("{\"channel\": " + Quote(ChannelTable(t.is_hop())[t.ids[c]].name) +
+                    ", \"topic\": " + Quote(v.topic) + ", \"slots\": " + std::to_string(v.slots) +
+                    ", \"samples\": " + std::to_string(t.observed[c]) +
+                    ", \"missing_fraction\": " + Num(v.missing_fraction()) + ", \"spacing_s\": " + Num(v.spacing_s) +
+                    ", \"outliers\": " + std::to_string(v.outliers) + ", \"gaps\": [" +
+                    Join(v.gaps, [](const auto& g) { return "[" + Num(g.first) + ", " + Num(g.second) + "]"; }) + "]}");
+  }
+  return Join(items, [](const std::string& x) { return x; });
+}
+
 std::string Fixed(double v, int digits) {
   if (!std::isfinite(v)) return "n/a";
   std::ostringstream o;
@@ -188,6 +220,7 @@ std::string DiagnosisJson(const Diagnosis& d, const Dataset& data) {
     noise[d.channels[c]] = d.noise_nrmse[c];
   j << "  \"noise_nrmse\": " << ValueMap(noise) << ",\n";
   j << "  \"noise_level\": " << Num(data.noise_total) << ",\n";
+  j << "  \"noise_model\": {" << NoiseModelsJson(data) << "},\n";
   j << "  \"trials\": [" << Join(data.trials, [](const TrialData& t) {
     const AlignedTrial& a = t.aligned;
     std::string channels;
@@ -196,7 +229,7 @@ std::string DiagnosisJson(const Diagnosis& d, const Dataset& data) {
            ", \"angle_deg\": " + Num(AngleDeg(t)) + ", \"clock_offset_s\": " + Num(a.clock_offset_s) +
            ", \"samples\": " + std::to_string(a.t_s.size()) +
            ", \"terrain_wrench\": " + (a.terrain_N || (a.hop && a.hop->foot_wrench) ? "true" : "false") +
-           ", \"channels\": [" + channels + "]}";
+           ", \"channels\": [" + channels + "], \"streams\": [" + CoverageJson(t) + "]}";
   }) << "],\n";
   j << "  \"reasoning\": [" << Join(d.reasoning, Quote) << "],\n";
   j << "  \"simulations\": " << d.simulations << "\n}\n";
@@ -260,6 +293,46 @@ std::string DiagnosisReport(const Diagnosis& d, const Dataset& data) {
   for (std::size_t c = 0; c < d.channels.size() && c < d.noise_nrmse.size(); ++c)
     r << (c ? ", " : " ") << d.channels[c] << " " << Sci(d.noise_nrmse[c]);
   r << ".\n\n![held-out fit](heldout.png)\n\n";
+  r << "## The recordings' noise and coverage\n\nEach channel's noise is estimated, not assumed: from the samples "
+       "recorded at rest before t = 0 (an autoregressive model, its order by BIC) where there are enough of them, else "
+       "white from the trials' own high frequencies. Residuals are whitened with it before every fit and test.\n\n"
+       "| channel | model | AR coefficients | sigma | innovation sigma | from | samples "
+       "|\n|---|---|---|---|---|---|---|\n";
+  for (std::size_t row = 0; row < data.noise_model.size(); ++row) {
+    const NoiseModel& nm = data.noise_model[row];
+    if (nm.samples == 0 && nm.sigma == 0.0) continue;
+    std::string ar;
+    for (double a : nm.ar) ar += (ar.empty() ? "" : ", ") + FormatShort(a, 4);
+    r << "| " << data.table()[row].name << " | " << nm.kind() << " | " << (ar.empty() ? "-" : ar) << " | "
+      << FormatShort(nm.sigma, 3) << " " << data.table()[row].unit << " | " << FormatShort(nm.innovation_sigma, 3)
+      << " | " << (nm.source == NoiseModel::Source::kRest ? "rest before t = 0" : "high frequencies (white assumed)")
+      << " | " << nm.samples << " |\n";
+  }
+  std::ostringstream gaps;
+  for (const TrialData& t : data.trials) {
+    for (std::size_t c = 0; c < t.ids.size() && c < t.coverage.size(); ++c) {
+      const ChannelCoverage& v = t.coverage[c];
+      const double missing = v.missing_fraction();
+      // A stream slower than the grid leaves most slots empty by design; what the report names is gaps and drops.
+      if (v.gaps.empty() && v.outliers == 0) continue;
+      double lost = 0.0;
+      std::string where;
+      for (const auto& [a, b] : v.gaps) {
+        lost += b - a;
+        if (where.size() < 200) where += (where.empty() ? "" : ", ") + Fixed(a, 3) + "-" + Fixed(b, 3);
+      }
+      gaps << "| " << t.source() << " | " << data.table()[t.ids[c]].name << " | " << Fixed(100.0 * missing, 1) << " | "
+           << Fixed(lost * 1e3, 0) << " ms in " << v.gaps.size() << " gap(s)" << (where.empty() ? "" : ": ") << where
+           << " | " << v.outliers << " |\n";
+    }
+  }
+  if (!gaps.str().empty()) {
+    r << "\nGaps in the streams (no interpolation across them: a residual is taken only where a sample was "
+         "recorded) and outliers dropped (marker swaps):\n\n| trial | channel | missing of what its rate gives [%] | "
+         "gaps [s] | outliers |\n|---|---|---|---|---|\n"
+      << gaps.str();
+  }
+  r << "\n";
   r << "## Is what is left noise?\n\nPer channel and phase of the recording: the residual's RMS against the "
        "recordings' own noise, the unexplained part in noise units (sqrt(mean square / noise^2 - 1)), and its "
        "whiteness (Ljung-Box over the first lags). A cell fails when it is both larger than the noise by more than "
@@ -436,8 +509,9 @@ void WriteDiagnosis(const std::string& dir, const Diagnosis& d, const Dataset& d
     for (std::size_t i = 0; i < a.t_s.size(); ++i) {
       csv << core::FormatNumber(a.t_s[i]) << "," << PhaseName(sims[2].phase[i]);
       for (std::size_t c = 0; c < names.size(); ++c) {
-        csv << "," << core::FormatNumber(rec[c][i]);
-        for (const auto& s : sim) csv << "," << core::FormatNumber(s[c][i]);
+        // What the recording has at this slot (nan where it has no sample), and each model at the sample's stamp.
+        csv << "," << (t.present[c][i] ? core::FormatNumber(rec[c][i]) : std::string("nan"));
+        for (const auto& s : sim) csv << "," << core::FormatNumber(ModelAtSample(t, c, s[c], i));
       }
       csv << "\n";
     }

@@ -28,8 +28,11 @@ struct Accumulator {
   std::vector<std::pair<double, double>> excess;           // (t, moving mean excess) for the window
 };
 
-// Ljung-Box Q of the normalized residual u over lags 1..L (not de-meaned: a bias is a model error, not noise).
-double LjungBox(const std::vector<double>& u, int lags, double* dof) {
+// Ljung-Box Q of the normalized residual u over lags 1..L (not de-meaned: a bias is a model error, not noise). Against
+// a noise model with a reference autocorrelation (the recorded noise through its own whitening filter), each lag's
+// departure from that reference, over the variance of the difference of the two estimates: the plain Ljung-Box Q for
+// a white model.
+double LjungBox(const std::vector<double>& u, int lags, double* dof, const NoiseModel& noise) {
   const std::size_t n = u.size();
   const int L = std::min<int>(lags, static_cast<int>(n / 4));
   *dof = std::max(0, L);
@@ -37,14 +40,20 @@ double LjungBox(const std::vector<double>& u, int lags, double* dof) {
   double c0 = 0.0;
   for (double x : u) c0 += x * x;
   if (!(c0 > 0.0)) return 0.0;
+  const double nn = static_cast<double>(n);
   double q = 0.0;
   for (int k = 1; k <= L; ++k) {
     double ck = 0.0;
     for (std::size_t i = static_cast<std::size_t>(k); i < n; ++i) ck += u[i] * u[i - k];
-    const double r = ck / c0;
-    q += r * r / static_cast<double>(n - static_cast<std::size_t>(k));
+    const auto lag = static_cast<std::size_t>(k);
+    const double ref = lag <= noise.reference_acf.size() ? noise.reference_acf[lag - 1] : 0.0;
+    const double r = ck / c0 - ref;
+    const double var =
+        (nn - static_cast<double>(k)) / (nn * (nn + 2.0)) +
+        (noise.reference_samples > 0.0 && lag <= noise.reference_acf.size() ? 1.0 / noise.reference_samples : 0.0);
+    q += r * r / var;
   }
-  return static_cast<double>(n) * static_cast<double>(n + 2) * q;
+  return q;
 }
 
 double SizeOf(double mean_square) { return std::sqrt(std::max(0.0, mean_square - 1.0)); }
@@ -61,18 +70,24 @@ ResidualTest TestResiduals(const Dataset& data, const std::vector<Resimulation>&
     const TrialData& t = data.trials[k];
     auto sim = sims[k].channels;
     if (fault) fault->apply(value, t, sim);
+    std::vector<double> w(t.samples());
     for (std::size_t c = 0; c < t.channels.size(); ++c) {
       // The noise a residual is measured against: the trial's own, but never below the resolution a re-simulation
       // reproduces a recording to (a noise-free recording is not a "significant" 1e-4 mismatch).
       const double sigma = std::max(t.noise[c], kResolution / data.scale[t.ids[c]]);
+      // The residual at the recorded samples, whitened by the channel's noise model (scaled as the fits see it).
+      WhitenedResidual(data, t, c, sim[c], w.data());
+      const double per = 1.0 / (data.scale[t.ids[c]] * sigma);
       // Split the trial's samples by the recording's phase; each contiguous run is one series for the whiteness test.
       std::map<Phase, std::vector<std::size_t>> runs;
-      for (std::size_t i = 0; i < t.samples(); ++i) runs[t.phase[i]].push_back(i);
+      for (std::size_t i = 0; i < t.samples(); ++i) {
+        if (t.present[c][i]) runs[t.phase[i]].push_back(i);
+      }
       for (const auto& [phase, idx] : runs) {
         Accumulator& a = cells[{t.ids[c], phase}];
         std::vector<double> u;
         u.reserve(idx.size());
-        for (std::size_t i : idx) u.push_back((t.channels[c][i] - sim[c][i]) / sigma);
+        for (std::size_t i : idx) u.push_back(w[i] * per);
         double ss = 0.0;
         for (double x : u) ss += x * x;
         if (a.n == 0) {
@@ -86,7 +101,7 @@ ResidualTest TestResiduals(const Dataset& data, const std::vector<Resimulation>&
         a.sum_sq_raw += ss * sigma * sigma;
         a.sigma_sq += sigma * sigma * static_cast<double>(u.size());
         double dof = 0.0;
-        a.q += LjungBox(u, options.max_lag, &dof);
+        a.q += LjungBox(u, options.max_lag, &dof, data.noise_model[t.ids[c]]);
         a.dof += dof;
         a.trial_size.push_back({t.source(), SizeOf(u.empty() ? 0.0 : ss / static_cast<double>(u.size()))});
         // The moving mean of u^2 - 1 over about a tenth of the phase: where the excess concentrates.

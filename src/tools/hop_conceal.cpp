@@ -1,6 +1,6 @@
 // hop_conceal: "real" recordings from a truth model with one effect more than the model the diagnosis is given,
 // the effect concealed, and the ground truth in a sidecar the diagnosis never reads.
-//   rosrun granular_hopper hop_conceal --case NAME|all|robot --out DIR [--base CONFIG.yaml]
+//   rosrun granular_hopper hop_conceal --case NAME|all|robot --out DIR [--base CONFIG.yaml] [--realism LAYER,...]
 // Writes DIR/<case>/trial_<k>.bag (a robot case: hop_<k>.bag), DIR/<case>/model.yaml (what to diagnose against) and
 // DIR/<case>/truth.yaml.
 #include <cstdio>
@@ -18,15 +18,17 @@ using namespace granular_hopper;
 
 int Usage(const char* why) {
   if (why) std::fprintf(stderr, "hop_conceal: %s\n", why);
-  std::string names, hops;
+  std::string names, hops, layers;
   for (const auto& n : diagnosis::ConcealedCaseNames()) names += " " + n;
   for (const auto& n : diagnosis::HopCaseNames()) hops += " " + n;
+  for (const auto& l : diagnosis::RealismTable()) layers += std::string("\n    ") + l.name + ": " + l.what;
   std::fprintf(stderr,
-               "usage: hop_conceal --case NAME|all|robot --out DIR [--base CONFIG.yaml]\n"
+               "usage: hop_conceal --case NAME|all|robot --out DIR [--base CONFIG.yaml] [--realism LAYER,...|all]\n"
                "  --base: the scenario the cases are built on (default config/plate_rom.yaml for plate cases,\n"
                "          config/robot_rom.yaml for robot cases)\n"
+               "  --realism: deliver the motion capture as a real rig does (the case's truth.yaml lists them):%s\n"
                "  plate cases (all):%s\n  robot cases (robot):%s\n",
-               names.c_str(), hops.c_str());
+               layers.c_str(), names.c_str(), hops.c_str());
   return 1;
 }
 
@@ -34,6 +36,7 @@ int Usage(const char* why) {
 
 int main(int argc, char** argv) {
   std::string which, out_dir, base_path;
+  std::vector<diagnosis::Realism> realism;
   try {
     for (int i = 1; i < argc; ++i) {
       const std::string a = argv[i];
@@ -45,6 +48,8 @@ int main(int argc, char** argv) {
         out_dir = value();
       else if (a == "--base")
         base_path = value();
+      else if (a == "--realism")
+        realism = diagnosis::ParseRealism(value());
       else if (a == "-h" || a == "--help") {
         Usage(nullptr);
         return 0;
@@ -62,7 +67,8 @@ int main(int argc, char** argv) {
       return diagnosis::LoadModelFile(tools::PackageRoot(file) + "/" + file);
     };
     for (const std::string& name : names) {
-      const diagnosis::ConcealedCase c = diagnosis::MakeConcealedCase(name, base_of(diagnosis::IsHopCase(name)));
+      diagnosis::ConcealedCase c = diagnosis::MakeConcealedCase(name, base_of(diagnosis::IsHopCase(name)));
+      c.realism = realism;
       const std::string dir = out_dir + "/" + name;
       diagnosis::WriteCaseFiles(dir, c);
       // A real rig's bag says nothing of the truth: no config topic.

@@ -42,8 +42,10 @@ std::vector<std::string> FittedWith(const std::vector<std::string>& existing, co
 
 /// BIC of a fit with k parameters under Gaussian noise of its own unknown variance in each channel:
 /// sum over channels of n_c ln(max(RSS_c / n_c, kResolution^2)), plus k ln(n). One pooled variance would let a
-/// noisy channel that no parameter affects (slip at 90 deg) drown the evidence in the others.
-double Bic(const std::vector<double>& channel_rss, const std::vector<std::size_t>& channel_count, std::size_t k);
+/// noisy channel that no parameter affects (slip at 90 deg) drown the evidence in the others. With `information`
+/// (per channel, Dataset::Information()), each channel's samples count as that fraction of independent ones.
+double Bic(const std::vector<double>& channel_rss, const std::vector<std::size_t>& channel_count, std::size_t k,
+           const std::vector<double>& information = {});
 
 using Progress = std::function<void(const std::string&)>;
 

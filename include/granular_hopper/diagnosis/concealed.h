@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "granular_hopper/diagnosis/model.h"
+#include "granular_hopper/diagnosis/realism.h"
 #include "granular_hopper/diagnosis/recording.h"
 #include "granular_hopper/plate_scenario.h"
 
@@ -86,6 +87,8 @@ struct ConcealedCase {
   Model without;  // the truth without the hidden effect (for its size)
   std::vector<TrialDesign> trials;
   RecordOptions record;
+  // How the recordings are delivered (realism.h): none for the ideal recordings of the proof, layers for a rig's.
+  std::vector<Realism> realism;
 };
 
 /// Every plate case of the generator's table, in order: the ROM's own laws hidden (viscous_damping, ...,
@@ -104,7 +107,9 @@ bool IsHopCase(const std::string& name);
 /// config/robot_rom.yaml for a robot case). Throws InvalidArgument naming the known cases for an unknown name, or
 /// the kind expected.
 ConcealedCase MakeConcealedCase(const std::string& name, const Model& base);
-/// Its recordings, one per trial design; trial k is seeded with record.seed + k and offset by a different clock.
+/// Its recordings, one per trial design; trial k is seeded with record.seed + k and offset by a different clock. With
+/// realism layers, each recording's motion-capture stream is delivered through them (ApplyRealism, from the noise-free
+/// recording and the noisy one), and a plate's logger records at least 0.1 s of the plate at rest before the drive.
 std::vector<PlateRecording> RecordCase(const ConcealedCase& c);
 /// The same for a robot case: one recording (one hop) per design.
 std::vector<HopRecording> RecordHopCase(const ConcealedCase& c);

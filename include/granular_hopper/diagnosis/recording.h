@@ -10,6 +10,7 @@
 #include <array>
 #include <cmath>
 #include <cstddef>
+#include <cstdint>
 #include <map>
 #include <optional>
 #include <string>
@@ -66,8 +67,39 @@ void ValidateStream(const Stream& s, const std::string& source, std::size_t min_
 double DriveOnset(const Stream& command, const std::string& source, double threshold_fraction = 1e-3);
 
 /// Linear interpolation of s at the grid times (at a stamp several samples share, the last of them); throws if a grid
-/// time lies outside the stream's span.
+/// time lies outside the stream's span (by more than rounding: a grid that ends on the last stamp is inside it). The
+/// diagnosis uses it only to place a trial's phases; what it compares is a StreamView's samples.
 std::vector<Eigen::Vector3d> Resample(const Stream& s, const std::vector<double>& grid_s, const std::string& source);
+
+/// What the diagnosis keeps of one recorded stream: its samples on the trial's grid without interpolating any, the
+/// samples it recorded at rest before t = 0 (what its noise is estimated from), and what was missing or dropped.
+struct StreamView {
+  std::string topic;
+  // Per grid slot: the sample whose stamp is nearest the slot's time within half a grid step, if there is one (none
+  // in a gap, or between the samples of a stream slower than the grid), and its stamp less the slot's time.
+  std::vector<Eigen::Vector3d> v;
+  std::vector<double> offset_s;
+  std::vector<std::uint8_t> present;
+  double spacing_s = 0.0;     // the stream's median sample spacing
+  std::size_t recorded = 0;   // samples within the grid's span
+  std::size_t unslotted = 0;  // of those, how many shared a slot with a nearer one (a stream faster than the grid)
+  std::size_t outliers = 0;   // samples dropped as outliers (DropOutliers), over the whole stream
+  std::vector<std::pair<double, double>>
+      gaps;  // [t_start, t_end] on the grid's clock of each gap longer than 2 samples
+  std::vector<std::vector<Eigen::Vector3d>> rest;  // runs of consecutive samples at rest before t = 0
+  std::size_t slots() const { return present.size(); }
+};
+
+/// A stream seen on the grid (times on the stream's clock; t0_s is the grid's t = 0 on it) with the samples recorded
+/// within rest_s before t0_s as its rest. A gap is a spacing of more than 1.5 median spacings.
+StreamView ViewStream(const Stream& s, const std::vector<double>& grid_s, double t0_s, double rest_s);
+
+/// Drops a pose stream's outliers (a marker swap: one pose metres or radians off where its neighbours agree) and
+/// returns how many. A sample is one when it lies farther from the median of the lines through its neighbour pairs
+/// (up to three either side) than 20 times the stream's noise (from third differences, floored at 5 % of the
+/// component's spread) plus 3 times those lines' own disagreement (what the motion's curvature gives). Components
+/// 0 to 2 are tested; a stream of fewer than 7 samples is left as it is.
+std::size_t DropOutliers(Stream& s);
 
 /// The kick-off of a recorded hop: when the drive was released and how (granular_hopper/KickoffProfile).
 struct HopKickoff {
@@ -110,6 +142,8 @@ struct AlignedHop {
   // Where the body and the sole centre stood at the release (x [m]): the mean over the standing samples of the
   // last 0.1 s before it, so that a single noisy sample does not offset the slip of the whole hop.
   double body_x0_m = 0.0, foot_x0_m = 0.0;
+  // The recorded streams as the diagnosis compares them (absent where not recorded; body only when recorded).
+  std::optional<StreamView> body_view, foot_view, wrench_view, imu_view, joint_view;
 };
 
 /// A trial on its own uniform grid, t = 0 at the drive's onset. For a hop only source, clock_offset_s and t_s are
@@ -120,11 +154,13 @@ struct AlignedTrial {
   std::vector<double> t_s;
   std::vector<Eigen::Vector3d> command_N, position_m;
   std::optional<std::vector<Eigen::Vector3d>> terrain_N;
+  std::optional<StreamView> position_view, terrain_view;  // a plate trial's streams as the diagnosis compares them
   std::optional<AlignedHop> hop;
 };
 
-/// Validates every stream (at least min_samples each), finds the onset, and resamples all streams at dt_s from
-/// the onset to the end of the shortest stream. Throws core::InvalidArgument naming what is wrong.
+/// Validates every stream (at least min_samples each), drops the pose's outliers, finds the onset, and resamples all
+/// streams at dt_s from the onset to the end of the shortest stream (and views the pose and the bed's force on that
+/// grid, their rest the samples before the onset). Throws core::InvalidArgument naming what is wrong.
 AlignedTrial Align(const PlateRecording& r, double dt_s, std::size_t min_samples = 10);
 
 /// The sample at which a hop takes off: where its body rises fastest (the height's slope over +-3 ms peaks as the leg
