@@ -22,6 +22,8 @@ void DiagnosisOptions::Validate() const {
   core::RequireIn("diagnosis min_explained_excess", min_explained_excess, core::Interval::Closed(0.0, 1.0));
   core::RequireIn("diagnosis suspect_factor", suspect_factor, core::Interval{1.0, 1e6, true, false});
   core::RequireIn("residual test size_tolerance", residual_test.size_tolerance, core::Interval::Positive());
+  core::RequireIn("residual test gross_size", residual_test.gross_size,
+                  core::Interval{residual_test.size_tolerance, 1e6, true, true});
   core::RequireIn("residual test alpha", residual_test.alpha, core::Interval::OpenClosed(0.0, 0.5));
   core::RequireIn("discovery inclusion", discovery.inclusion, core::Interval::OpenClosed(0.0, 1.0));
 }

@@ -193,7 +193,13 @@ std::size_t DropOutliers(Stream& s) {
         pred[m++] = (1.0 - a) * x[i - k] + a * x[i + k];
       }
       std::sort(pred, pred + m);
-      const double mid = pred[m / 2], disagreement = pred[m - 1] - pred[0];
+      // Their disagreement as the median distance from their median: a neighbour that is itself a marker swap (two
+      // in a row) spoils one line, not the test.
+      const double mid = pred[m / 2];
+      double dev[3];
+      for (int j = 0; j < m; ++j) dev[j] = std::abs(pred[j] - mid);
+      std::sort(dev, dev + m);
+      const double disagreement = 2.0 * dev[m / 2];
       if (std::abs(x[i] - mid) > base + 3.0 * disagreement) bad[i] = true;
     }
   }

@@ -133,7 +133,8 @@ ResidualTest TestResiduals(const Dataset& data, const std::vector<Resimulation>&
     cell.p_value = ChiSquareUpperTail(a.q, a.dof);
     // Noise is both small and white. Either alone is not enough: a noise level misjudged by 20 % makes white noise
     // look "large", and over a thousand samples a systematic part far below the noise is already "not white".
-    cell.passes = !(cell.size > options.size_tolerance && cell.p_value < options.alpha);
+    cell.passes =
+        !(cell.size > options.size_tolerance && cell.p_value < options.alpha) && !(cell.size > options.gross_size);
     cell.t_start_s = a.t_start;
     cell.t_end_s = a.t_end;
     if (!cell.passes) {

@@ -97,8 +97,9 @@ StreamView ViewStream(const Stream& s, const std::vector<double>& grid_s, double
 /// Drops a pose stream's outliers (a marker swap: one pose metres or radians off where its neighbours agree) and
 /// returns how many. A sample is one when it lies farther from the median of the lines through its neighbour pairs
 /// (up to three either side) than 20 times the stream's noise (from third differences, floored at 5 % of the
-/// component's spread) plus 3 times those lines' own disagreement (what the motion's curvature gives). Components
-/// 0 to 2 are tested; a stream of fewer than 7 samples is left as it is.
+/// component's spread) plus 6 times those lines' median distance from their median (what the motion's curvature
+/// gives; one spoilt line, a second swap next to it, does not move it). Components 0 to 2 are tested; a stream of
+/// fewer than 7 samples is left as it is.
 std::size_t DropOutliers(Stream& s);
 
 /// The kick-off of a recorded hop: when the drive was released and how (granular_hopper/KickoffProfile).

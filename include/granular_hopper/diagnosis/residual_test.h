@@ -13,9 +13,12 @@
 namespace granular_hopper::diagnosis {
 
 struct ResidualTestOptions {
-  int max_lag = 10;              // autocorrelation lags of the whiteness test
-  double alpha = 1e-3;           // its significance level
-  double size_tolerance = 0.5;   // unexplained RMS, in noise units, that a cell may carry and still be noise
+  int max_lag = 10;             // autocorrelation lags of the whiteness test
+  double alpha = 1e-3;          // its significance level
+  double size_tolerance = 0.5;  // unexplained RMS, in noise units, that a cell may carry and still be noise
+  // Beyond this a cell fails however white it looks: no estimated noise level is this far off, and one sample metres
+  // off (a marker swap the outlier test missed) is "white".
+  double gross_size = 3.0;
   std::size_t min_samples = 10;  // cells with fewer samples are not tested
 };
 
