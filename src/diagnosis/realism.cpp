@@ -88,8 +88,10 @@ Eigen::Vector3d CleanAt(const Stream& s, double tau) {
 }
 
 // White noise through a causal 2nd-order Butterworth low-pass (bilinear transform) at `cutoff` of the sample rate,
-// scaled by the filter's own noise gain so that its sigma is the input's.
-std::vector<double> LowPass(const std::vector<double>& x, double cutoff) {
+// scaled by the filter's own noise gain so that its sigma is the input's. The filter has run long before the
+// recording starts (a capture system filters continuously): it is started on `warmup` samples of white noise of the
+// input's sigma, so that the first samples (the rest before the trial) are as noisy as the rest.
+std::vector<double> LowPass(const std::vector<double>& x, double cutoff, std::mt19937& warmup) {
   const double k = std::tan(M_PI * cutoff), norm = 1.0 / (1.0 + std::sqrt(2.0) * k + k * k);
   const double b0 = k * k * norm, b1 = 2.0 * b0, b2 = b0;
   const double a1 = 2.0 * (k * k - 1.0) * norm, a2 = (1.0 - std::sqrt(2.0) * k + k * k) * norm;
@@ -106,7 +108,15 @@ std::vector<double> LowPass(const std::vector<double>& x, double cutoff) {
   impulse[0] = 1.0;
   double gain = 0.0;
   for (double h : run(impulse)) gain += h * h;
-  std::vector<double> y = run(x);
+  double ss = 0.0;
+  for (double v : x) ss += v * v;
+  std::normal_distribution<double> white(0.0, x.empty() ? 0.0 : std::sqrt(ss / static_cast<double>(x.size())));
+  const std::size_t lead = 1000;
+  std::vector<double> padded(lead);
+  for (double& v : padded) v = white(warmup);
+  padded.insert(padded.end(), x.begin(), x.end());
+  std::vector<double> y = run(padded);
+  y.erase(y.begin(), y.begin() + static_cast<std::ptrdiff_t>(lead));
   for (double& v : y) v /= std::sqrt(gain);
   return y;
 }
@@ -136,7 +146,7 @@ Stream DeliverStream(const Stream& clean, const Stream& noisy, const std::vector
     for (int c = 0; c < 3; ++c) {
       std::vector<double> x(n);
       for (std::size_t i = 0; i < n; ++i) x[i] = noise[i][c];
-      const std::vector<double> y = LowPass(x, settings.filter_cutoff_fraction);
+      const std::vector<double> y = LowPass(x, settings.filter_cutoff_fraction, own);
       for (std::size_t i = 0; i < n; ++i) noise[i][c] = y[i];
     }
   }
