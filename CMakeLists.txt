@@ -55,6 +55,7 @@ add_library(granular_hopper_core
   src/core/hop_metrics.cpp
   src/core/plate_trial.cpp
   src/core/stop.cpp
+  src/core/process.cpp
   src/rom/extra_term.cpp
   src/rom/terrain_law.cpp
   src/rom/terrain_config.cpp

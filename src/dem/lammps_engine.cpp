@@ -19,6 +19,7 @@
 #include "granular_hopper/core/errors.h"
 #include "granular_hopper/core/hop_metrics.h"
 #include "granular_hopper/core/plate_trial.h"
+#include "granular_hopper/core/process.h"
 #include "granular_hopper/core/stop.h"
 #include "granular_hopper/dem/contact_laws.h"
 #include "granular_hopper/dem/probes.h"
@@ -66,18 +67,29 @@ const std::vector<std::pair<const char*, const char*>>& LammpsGrainFieldUse() {
   return use;
 }
 
-std::string LammpsCommand(const LammpsOptions& o, const std::string& deck, const std::string& log) {
+std::vector<std::string> LammpsArgv(const LammpsOptions& o, const std::string& deck, const std::string& log) {
   core::RequireIn("LAMMPS MPI ranks", o.ranks, core::Interval::Closed(1.0, 1e6), "");
-  std::string launcher = o.mpirun;
-  for (std::size_t at; (at = launcher.find("{ranks}")) != std::string::npos;)
-    launcher.replace(at, 7, std::to_string(o.ranks));
-  return launcher + " " + o.lmp + " -nocite -in '" + deck + "' -log '" + log + "'";
+  std::vector<std::string> argv = core::SplitWords(o.mpirun);
+  for (std::string& word : argv) {
+    for (std::size_t at; (at = word.find("{ranks}")) != std::string::npos;)
+      word.replace(at, 7, std::to_string(o.ranks));
+  }
+  argv.insert(argv.end(), {o.lmp, "-nocite", "-in", deck, "-log", log});
+  return argv;
+}
+
+std::string LammpsCommand(const LammpsOptions& o, const std::string& deck, const std::string& log) {
+  const std::vector<std::string> argv = LammpsArgv(o, deck, log);
+  std::string line;
+  for (std::size_t i = 0; i + 4 < argv.size(); ++i) line += (line.empty() ? "" : " ") + argv[i];
+  return line + " -in '" + deck + "' -log '" + log + "'";
 }
 
 void RequireLammps(const LammpsOptions& o) {
-  for (const std::string& program : {o.mpirun.substr(0, o.mpirun.find(' ')), o.lmp}) {
+  const std::vector<std::string> launcher = core::SplitWords(o.mpirun);
+  for (const std::string& program : {launcher.empty() ? std::string() : launcher.front(), o.lmp}) {
     if (program.empty()) continue;
-    if (std::system(("command -v '" + program + "' >/dev/null 2>&1").c_str()) != 0) {
+    if (core::FindProgram(program).empty()) {
       throw core::InvalidArgument("the LAMMPS engine needs '" + program +
                                   "', which is not found (Debian: apt install lammps openmpi-bin, or scripts/setup)");
     }
@@ -92,30 +104,19 @@ namespace {
 // LAMMPS fails.
 void RunLammps(const LammpsOptions& o, const std::string& dir, const std::string& deck, const std::string& what,
                const std::function<void(const char*)>& on_line) {
-  const std::string cmd = "cd '" + dir + "' && exec " + LammpsCommand(o, deck, "log.lammps") + " 2>&1";
-  int fds[2];
-  if (::pipe(fds) != 0) throw std::runtime_error("cannot start LAMMPS (no pipe): " + cmd);
-  const pid_t pid = ::fork();
-  if (pid < 0) {
-    ::close(fds[0]);
-    ::close(fds[1]);
-    throw std::runtime_error("cannot start LAMMPS (no fork): " + cmd);
+  const std::string cmd = LammpsCommand(o, deck, "log.lammps") + " (in " + dir + ")";
+  core::Child child;
+  try {
+    child = core::StartProgram(LammpsArgv(o, deck, "log.lammps"), dir, /*capture=*/true, /*own_group=*/true);
+  } catch (const std::runtime_error& e) {
+    throw std::runtime_error(std::string("cannot start LAMMPS: ") + e.what() + ": " + cmd);
   }
-  if (pid == 0) {
-    ::setpgid(0, 0);
-    ::dup2(fds[1], STDOUT_FILENO);
-    ::close(fds[0]);
-    ::close(fds[1]);
-    ::execl("/bin/sh", "sh", "-c", cmd.c_str(), static_cast<char*>(nullptr));
-    ::_exit(127);
-  }
-  ::setpgid(pid, pid);  // also here: the child may not have run yet when a stop comes
-  ::close(fds[1]);
-  FILE* out = ::fdopen(fds[0], "r");
+  const pid_t pid = child.pid;
+  FILE* out = ::fdopen(child.output_fd, "r");
   if (!out) {  // nobody would read LAMMPS' output: end it rather than let it block on a full pipe
-    ::close(fds[0]);
+    ::close(child.output_fd);
     ::kill(-pid, SIGTERM);
-    ::waitpid(pid, nullptr, 0);
+    core::WaitProgram(pid);
     throw std::runtime_error("cannot read LAMMPS' output: " + cmd);
   }
   char buf[4096];
@@ -131,10 +132,7 @@ void RunLammps(const LammpsOptions& o, const std::string& dir, const std::string
     if (on_line && !stopped) on_line(buf);
   }
   std::fclose(out);
-  int status = 0;
-  while (::waitpid(pid, &status, 0) < 0 && errno == EINTR) {
-  }
-  const int rc = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + (WIFSIGNALED(status) ? WTERMSIG(status) : 0);
+  const int rc = core::WaitProgram(pid);
   if (stopped || core::StopRequested()) throw core::Interrupted(what + " in LAMMPS interrupted");
   if (rc != 0) {
     throw std::runtime_error("LAMMPS failed: " + what + " (exit " + std::to_string(rc) + "; log " + dir +

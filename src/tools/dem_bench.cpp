@@ -26,6 +26,7 @@
 
 #include "granular_hopper/core/errors.h"
 #include "granular_hopper/core/kickoff_profile.h"
+#include "granular_hopper/core/process.h"
 #include "granular_hopper/dem/contact_laws.h"
 #include "granular_hopper/dem/dem_plate.h"
 #include "granular_hopper/dem/lammps_engine.h"
@@ -244,16 +245,19 @@ double RunLammps(const std::string& tmpl, const std::string& dir, std::int64_t n
   const std::string deck = "bed_" + std::to_string(n) + ".in";
   const std::string log =
       "lammps_" + std::to_string(n) + "_np" + std::to_string(ranks) + "_" + std::to_string(rep) + ".log";
-  std::string cmd = tmpl;
-  auto put = [&cmd](const std::string& key, const std::string& value) {
-    for (std::size_t at; (at = cmd.find(key)) != std::string::npos;) cmd.replace(at, key.size(), value);
-  };
-  put("{deck}", deck);
-  put("{ranks}", std::to_string(ranks));
-  put("{steps}", std::to_string(steps));
-  put("{log}", log);
-  const std::string full = "cd '" + dir + "' && " + cmd;
-  if (std::system(full.c_str()) != 0) throw core::SimulationError("LAMMPS failed: " + full);
+  // The template's words, each with its placeholders filled in, run as an argument vector (no shell).
+  std::vector<std::string> argv = core::SplitWords(tmpl);
+  std::string shown;
+  for (std::string& word : argv) {
+    for (const auto& [key, value] : {std::pair<std::string, std::string>{"{deck}", deck},
+                                     {"{ranks}", std::to_string(ranks)},
+                                     {"{steps}", std::to_string(steps)},
+                                     {"{log}", log}}) {
+      for (std::size_t at; (at = word.find(key)) != std::string::npos;) word.replace(at, key.size(), value);
+    }
+    shown += (shown.empty() ? "" : " ") + word;
+  }
+  if (core::RunProgram(argv, dir) != 0) throw core::SimulationError("LAMMPS failed: " + shown + " (in " + dir + ")");
   std::ifstream in(dir + "/" + log);
   double loop = -1.0;
   for (std::string line; std::getline(in, line);) {

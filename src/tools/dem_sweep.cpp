@@ -21,6 +21,7 @@
 
 #include "granular_hopper/core/errors.h"
 #include "granular_hopper/core/plate_trial.h"
+#include "granular_hopper/core/process.h"
 #include "granular_hopper/core/stop.h"
 #include "granular_hopper/core/yaml_reader.h"
 #include "granular_hopper/dem/lammps_engine.h"
@@ -227,8 +228,8 @@ int main(int argc, char** argv) {
     std::printf("wrote %s/sweep.csv, friction_table.yaml, trial_*.csv, field_*.csv, trial_*.bag\n", out_dir.c_str());
     if (plots) {
       const std::string script = ros::package::getPath("granular_hopper") + "/scripts/plot_dem_sweep.py";
-      const std::string cmd = "/usr/bin/python3 '" + script + "' '" + out_dir + "'";
-      if (std::system(cmd.c_str()) != 0) std::fprintf(stderr, "dem_sweep: plotting failed (%s)\n", cmd.c_str());
+      if (core::RunProgram({"/usr/bin/python3", script, out_dir}) != 0)
+        std::fprintf(stderr, "dem_sweep: plotting failed (/usr/bin/python3 %s %s)\n", script.c_str(), out_dir.c_str());
     }
     return 0;
   } catch (const core::Interrupted& e) {

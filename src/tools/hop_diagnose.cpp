@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "granular_hopper/core/errors.h"
+#include "granular_hopper/core/process.h"
 #include "granular_hopper/diagnosis/diagnose.h"
 #include "granular_hopper/diagnosis/report.h"
 #include "granular_hopper/ros/launch_end.h"
@@ -163,8 +164,7 @@ int Run(int argc, char** argv) {
     diagnosis::WriteDiagnosis(out_dir, d, data);
     if (plots) {
       const std::string root = tools::PackageRoot("scripts/plot_diagnosis.py");
-      const std::string cmd = "/usr/bin/python3 '" + root + "/scripts/plot_diagnosis.py' '" + out_dir + "'";
-      if (std::system(cmd.c_str()) != 0)
+      if (core::RunProgram({"/usr/bin/python3", root + "/scripts/plot_diagnosis.py", out_dir}) != 0)
         std::fprintf(stderr, "hop_diagnose: plotting failed (diagnosis.json and report.md are written)\n");
     }
     std::printf("verdict: %s\n", d.verdict.c_str());

@@ -12,6 +12,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <limits>
 #include <string>
@@ -19,6 +20,7 @@
 
 #include "granular_hopper/core/errors.h"
 #include "granular_hopper/core/kickoff_profile.h"
+#include "granular_hopper/core/process.h"
 #include "granular_hopper/core/yaml_reader.h"
 #include "granular_hopper/robot_scenario.h"
 #include "granular_hopper/ros/launch_end.h"
@@ -172,8 +174,9 @@ int Run(int argc, char** argv) {
       sc.kick_angle_rad = core::DegToRad(angle_deg);
     }
     angle_deg = core::RadToDeg(sc.kick_angle_rad);
-    if (std::system(("mkdir -p '" + out_dir + "'").c_str()) != 0)
-      throw core::InvalidArgument("cannot create " + out_dir);
+    std::error_code made;
+    std::filesystem::create_directories(out_dir, made);
+    if (made) throw core::InvalidArgument("cannot create '" + out_dir + "': " + made.message());
 
     // Table III.
     RobotScenario fixed = sc, variable = sc;
@@ -408,9 +411,9 @@ int Run(int argc, char** argv) {
     }
     std::printf("wrote %s/table3.csv and %s/search.csv (%zu hops)\n", out_dir.c_str(), out_dir.c_str(), rows.size());
     if (plots) {
-      std::string cmd = "/usr/bin/python3 '" + root + "/scripts/plot_robot_search.py' '" + out_dir + "'";
-      if (!dem_sweep.empty()) cmd += " --dem-sweep '" + dem_sweep + "'";
-      if (std::system(cmd.c_str()) != 0) std::fprintf(stderr, "robot_table3: plotting failed (tables are written)\n");
+      std::vector<std::string> argv{"/usr/bin/python3", root + "/scripts/plot_robot_search.py", out_dir};
+      if (!dem_sweep.empty()) argv.insert(argv.end(), {"--dem-sweep", dem_sweep});
+      if (core::RunProgram(argv) != 0) std::fprintf(stderr, "robot_table3: plotting failed (tables are written)\n");
     }
     return 0;
   } catch (const std::exception& e) {

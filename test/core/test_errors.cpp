@@ -4,7 +4,12 @@
 #include <cstdlib>
 #include <limits>
 
+#include <unistd.h>
+
+#include <filesystem>
+
 #include "granular_hopper/core/errors.h"
+#include "granular_hopper/core/process.h"
 
 namespace granular_hopper::core {
 namespace {
@@ -44,6 +49,38 @@ TEST(RequireIn, MessageNamesQuantityValueUnitAndRange) {
   }
   EXPECT_NO_THROW(RequireIn("plate mass", 0.5, Interval::Positive(), "kg"));
   EXPECT_THROW(RequireIn("x", std::nan(""), Interval::Any()), InvalidArgument);
+}
+
+}  // namespace
+}  // namespace granular_hopper::core
+
+namespace granular_hopper::core {
+namespace {
+
+// Programs run from argument vectors: a word with shell syntax in it is one argument, never a command.
+TEST(Process, RunsArgumentVectorsWithoutAShell) {
+  EXPECT_EQ(SplitWords("  srun -n\t{ranks}  "), (std::vector<std::string>{"srun", "-n", "{ranks}"}));
+  EXPECT_FALSE(FindProgram("sh").empty());
+  EXPECT_EQ(FindProgram("no-such-program-granular-hopper"), "");
+  const std::string dir = ::testing::TempDir() + "gh_process_test";
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  const std::string marker = dir + "/injected";
+  // As a path a user might pass: were it given to sh, it would create the marker.
+  const std::string hostile = "x'; touch " + marker + "; echo '";
+  EXPECT_EQ(RunProgram({"true", hostile}), 0);
+  EXPECT_FALSE(std::filesystem::exists(marker));
+  EXPECT_EQ(RunProgram({"false"}), 1);
+  EXPECT_EQ(RunProgram({"no-such-program-granular-hopper"}), 127);
+  // The directory it runs in, and its output captured.
+  const Child c = StartProgram({"pwd"}, dir, /*capture=*/true);
+  std::string out;
+  char buf[256];
+  for (ssize_t n; (n = ::read(c.output_fd, buf, sizeof(buf))) > 0;) out.append(buf, static_cast<std::size_t>(n));
+  ::close(c.output_fd);
+  EXPECT_EQ(WaitProgram(c.pid), 0);
+  EXPECT_EQ(out, std::filesystem::canonical(dir).string() + "\n");
+  std::filesystem::remove_all(dir);
 }
 
 }  // namespace

@@ -37,7 +37,10 @@ struct LammpsOptions {
   int added_mass_every_samples = 1;
 };
 
-/// The command line that runs `deck` (in its directory) with the options' launcher and ranks.
+/// The argument vector that runs `deck` (in its directory) with the options' launcher (split at whitespace, {ranks}
+/// filled in) and ranks; run as it is, no shell.
+std::vector<std::string> LammpsArgv(const LammpsOptions& options, const std::string& deck, const std::string& log);
+/// The same as one line, for messages.
 std::string LammpsCommand(const LammpsOptions& options, const std::string& deck, const std::string& log);
 
 /// Throws InvalidArgument naming the launcher or the LAMMPS binary if either is not found (checked before anything
