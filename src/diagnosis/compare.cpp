@@ -187,11 +187,7 @@ std::vector<Residual> ResidualsByPhase(const TrialData& trial, const Resimulatio
   std::vector<double> e(trial.samples());
   for (std::size_t ch = 0; ch < real.size(); ++ch) {
     const std::vector<double>& c_real = real[ch];
-    double lo = HUGE_VAL, hi = -HUGE_VAL;
-    for (std::size_t i = 0; i < c_real.size(); ++i) {
-      if (trial.present[ch][i]) lo = std::min(lo, c_real[i]), hi = std::max(hi, c_real[i]);
-    }
-    const double range = hi > lo ? hi - lo : 0.0;
+    const double range = RecordedRange(trial, ch);
     RawResidual(trial, ch, model[ch], e.data());
     std::map<Phase, Residual> by_phase;
     for (std::size_t i = 0; i < c_real.size(); ++i) {

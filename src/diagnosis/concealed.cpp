@@ -885,12 +885,16 @@ ConcealedCase MakeConcealedCase(const std::string& name, const Model& base) {
 
 namespace {
 
+// What a rig's logger records before the drive when the case is delivered as a rig does [s].
+constexpr double kLoggerRestS = 0.1;
+
 RecordOptions TrialRecordOptions(const ConcealedCase& c, std::size_t k) {
   RecordOptions o = c.record;
   o.seed = c.record.seed + static_cast<unsigned>(k);
   o.offset_s = c.record.offset_s + 1000.0 + 37.25 * static_cast<double>(k);  // each trial on the rig's own clock
   // A rig's logger runs before the trial: the recording starts with the plate at rest (the robot stands already).
-  if (!c.realism.empty()) o.pre_samples = std::max(o.pre_samples, static_cast<int>(std::lround(0.1 / o.period_s)));
+  if (!c.realism.empty())
+    o.pre_samples = std::max(o.pre_samples, static_cast<int>(std::lround(kLoggerRestS / o.period_s)));
   return o;
 }
 

@@ -189,16 +189,6 @@ std::vector<std::vector<double>> Channels(const std::vector<Eigen::Vector3d>& po
   return c;
 }
 
-double EstimateNoise(const std::vector<double>& x) {
-  if (x.size() < 8) return 0.0;
-  std::vector<double> d;
-  d.reserve(x.size());
-  for (std::size_t i = 3; i < x.size(); ++i) d.push_back(std::abs(x[i] - 3.0 * x[i - 1] + 3.0 * x[i - 2] - x[i - 3]));
-  std::nth_element(d.begin(), d.begin() + static_cast<std::ptrdiff_t>(d.size() / 2), d.end());
-  // White noise of sigma: the third difference has sigma sqrt(20), and the median of |N(0, s)| is 0.6745 s.
-  return d[d.size() / 2] / (0.6745 * std::sqrt(20.0));
-}
-
 NoiseModel WhiteNoise(double sigma, NoiseModel::Source source) {
   NoiseModel m;
   m.source = source;
@@ -359,7 +349,7 @@ void FillRecorded(TrialData& t) {
     std::vector<std::uint8_t>& present = t.present.emplace_back(n, 1);
     std::vector<double>& offset = t.offset_s.emplace_back(n, 0.0);
     ChannelCoverage& cover = t.coverage.emplace_back();
-    cover.slots = cover.recorded = n;
+    cover.slots = n;
     std::vector<std::vector<double>>& rest = t.rest.emplace_back();
     if (view && view->slots() == n) {
       const double origin = OriginOf(src, h);
@@ -379,9 +369,9 @@ void FillRecorded(TrialData& t) {
       cover.spacing_s = view->spacing_s;
       cover.gaps = view->gaps;
     }
-    // Runs: consecutive samples, broken where two are further apart than 1.5 of the stream's spacings.
+    // Runs: consecutive samples, broken where two are further apart than kGapSpacings of the stream's spacings.
     std::vector<std::size_t>& starts = t.run_start.emplace_back();
-    const double gap = 1.5 * (cover.spacing_s > 0.0 ? cover.spacing_s : (n > 1 ? a.t_s[1] - a.t_s[0] : 1.0));
+    const double gap = kGapSpacings * (cover.spacing_s > 0.0 ? cover.spacing_s : (n > 1 ? a.t_s[1] - a.t_s[0] : 1.0));
     double last = -HUGE_VAL;
     std::size_t count = 0;
     for (std::size_t i = 0; i < n; ++i) {
@@ -392,8 +382,7 @@ void FillRecorded(TrialData& t) {
       ++count;
     }
     t.observed.push_back(count);
-    cover.slots = n;
-    cover.recorded = std::max(cover.recorded, count);
+    if (!view) cover.recorded = count;  // a trial built without views: every slot a sample
     const double span = n > 1 ? a.t_s.back() - a.t_s.front() : 0.0;
     cover.expected = cover.spacing_s > 0.0 ? static_cast<std::size_t>(std::floor(span / cover.spacing_s + 0.5)) + 1 : n;
   }
@@ -414,17 +403,7 @@ std::vector<std::vector<double>> Runs(const TrialData& t, std::size_t c) {
 }
 
 // White noise from the trial's own samples: third differences within runs (never across a gap).
-double HighFrequencyNoise(const TrialData& t, std::size_t c) {
-  const auto runs = Runs(t, c);
-  if (runs.size() == 1) return EstimateNoise(runs.front());
-  std::vector<double> d;
-  for (const auto& x : runs) {
-    for (std::size_t i = 3; i < x.size(); ++i) d.push_back(std::abs(x[i] - 3.0 * x[i - 1] + 3.0 * x[i - 2] - x[i - 3]));
-  }
-  if (d.size() < 5) return 0.0;
-  std::nth_element(d.begin(), d.begin() + static_cast<std::ptrdiff_t>(d.size() / 2), d.end());
-  return d[d.size() / 2] / (0.6745 * std::sqrt(20.0));
-}
+double HighFrequencyNoise(const TrialData& t, std::size_t c) { return EstimateNoise(Runs(t, c)); }
 
 TrialData MakeHopData(const AlignedTrial& a) {
   TrialData t;
@@ -600,13 +579,8 @@ Dataset MakeDataset(const std::vector<AlignedTrial>& trials) {
                                   ": one diagnosis takes recordings of one kind");
     d.trials.push_back(MakeTrialData(a));
     const TrialData& t = d.trials.back();
-    for (std::size_t c = 0; c < t.channels.size(); ++c) {
-      double lo = HUGE_VAL, hi = -HUGE_VAL;
-      for (std::size_t i = 0; i < t.samples(); ++i) {
-        if (t.present[c][i]) lo = std::min(lo, t.channels[c][i]), hi = std::max(hi, t.channels[c][i]);
-      }
-      if (hi > lo) range[t.ids[c]] = std::max(range[t.ids[c]], hi - lo);
-    }
+    for (std::size_t c = 0; c < t.channels.size(); ++c)
+      range[t.ids[c]] = std::max(range[t.ids[c]], RecordedRange(t, c));
   }
   // One scale per channel over every trial, not per trial: a channel that barely moves in one trial (slip at 90 deg)
   // would otherwise be noise magnified to order one.
@@ -615,10 +589,6 @@ Dataset MakeDataset(const std::vector<AlignedTrial>& trials) {
   return d;
 }
 
-namespace {
-
-// A uniformly sampled series at index position x, clamped to its ends: Catmull-Rom cubic (smooth in x, exact at the
-// slots). It interpolates a model's smooth series, never the recording.
 double CatmullRom(const std::vector<double>& v, double x) {
   const double last = static_cast<double>(v.size() - 1);
   if (x <= 0.0) return v.front();
@@ -632,6 +602,8 @@ double CatmullRom(const std::vector<double>& v, double x) {
   return 0.5 * ((2.0 * p1) + (-p0 + p2) * t + (2.0 * p0 - 5.0 * p1 + 4.0 * p2 - p3) * t * t +
                 (-p0 + 3.0 * p1 - 3.0 * p2 + p3) * t * t * t);
 }
+
+namespace {
 
 // Runs the whitening filter over channel c's samples of x (per slot), run by run, in place.
 void WhitenRuns(const NoiseModel& noise, const TrialData& t, std::size_t c, double* x) {
@@ -658,6 +630,14 @@ double ModelAtSample(const TrialData& t, std::size_t c, const std::vector<double
   if (off == 0.0 || t.samples() < 2) return series[i];
   const double dt = t.aligned.t_s[1] - t.aligned.t_s[0];
   return CatmullRom(series, static_cast<double>(i) + off / dt);
+}
+
+double RecordedRange(const TrialData& t, std::size_t c) {
+  double lo = HUGE_VAL, hi = -HUGE_VAL;
+  for (std::size_t i = 0; i < t.samples(); ++i) {
+    if (t.present[c][i]) lo = std::min(lo, t.channels[c][i]), hi = std::max(hi, t.channels[c][i]);
+  }
+  return hi > lo ? hi - lo : 0.0;
 }
 
 void RawResidual(const TrialData& t, std::size_t c, const std::vector<double>& series, double* out) {

@@ -650,7 +650,7 @@ Diagnosis Diagnose(const Dataset& data, const Model& model, const DiagnosisOptio
       break;
     }
     // A discovered term and one of the ROM's own laws of the same physics that fit alike: the law is kept (its
-    // coefficients mean what the README says).
+    // coefficients mean what docs/rom.md says).
     std::size_t pick = 0;
     for (std::size_t i = 1; i < round_fits.size(); ++i) {
       if (round_fits[0].candidate.source == "discovered" && round_fits[i].candidate.source == "named" &&

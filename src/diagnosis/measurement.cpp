@@ -14,23 +14,6 @@ constexpr double kMinGainError = 0.01;
 // A channel reading more than 50 % off is a broken sensor, not a gain error.
 constexpr double kMaxGain = 1.5;
 
-// A uniformly sampled series at index position x, clamped to its ends: Catmull-Rom cubic, so that the residuals are
-// smooth in a fitted delay (a linear interpolation would put a kink at every sample, where a fit's trust region
-// stalls). It interpolates the model's smooth series, never the noisy recording.
-double At(const std::vector<double>& v, double x) {
-  const double last = static_cast<double>(v.size() - 1);
-  if (x <= 0.0) return v.front();
-  if (x >= last) return v.back();
-  const auto i = static_cast<std::ptrdiff_t>(std::floor(x));
-  const double t = x - static_cast<double>(i);
-  auto p = [&](std::ptrdiff_t j) {
-    return v[static_cast<std::size_t>(std::clamp<std::ptrdiff_t>(j, 0, static_cast<std::ptrdiff_t>(v.size()) - 1))];
-  };
-  const double p0 = p(i - 1), p1 = p(i), p2 = p(i + 1), p3 = p(i + 2);
-  return 0.5 * ((2.0 * p1) + (-p0 + p2) * t + (2.0 * p0 - 5.0 * p1 + 4.0 * p2 - p3) * t * t +
-                (-p0 + 3.0 * p1 - 3.0 * p2 + p3) * t * t * t);
-}
-
 double StepOf(const Dataset& data) {
   const auto& t = data.trials.front().aligned.t_s;
   return t.size() > 1 ? t[1] - t[0] : 1e-3;
@@ -81,7 +64,7 @@ MeasurementModel PoseDelayModel(double start_s) {
     for (std::size_t c = 0; c < s.size(); ++c) {
       if (!table[t.ids[c]].pose) continue;
       const std::vector<double> v = s[c];
-      for (std::size_t i = 0; i < v.size(); ++i) s[c][i] = At(v, static_cast<double>(i) - delay / dt);
+      for (std::size_t i = 0; i < v.size(); ++i) s[c][i] = CatmullRom(v, static_cast<double>(i) - delay / dt);
     }
   };
   return m;

@@ -60,14 +60,6 @@ bool Has(const std::vector<Realism>& layers, Realism l) {
   return std::find(layers.begin(), layers.end(), l) != layers.end();
 }
 
-double MedianSpacing(const std::vector<double>& t) {
-  std::vector<double> d;
-  for (std::size_t i = 1; i < t.size(); ++i) d.push_back(t[i] - t[i - 1]);
-  if (d.empty()) return 1e-3;
-  std::nth_element(d.begin(), d.begin() + static_cast<std::ptrdiff_t>(d.size() / 2), d.end());
-  return d[d.size() / 2];
-}
-
 // The truth between its samples: a cubic Hermite with Catmull-Rom slopes (non-uniform stamps), clamped at the ends.
 // It interpolates the noise-free truth, which is smooth at a rig's rates.
 Eigen::Vector3d CleanAt(const Stream& s, double tau) {

@@ -103,6 +103,11 @@ std::vector<Eigen::Vector3d> Resample(const Stream& s, const std::vector<double>
 
 namespace {
 
+// A stamp within this of its slot's time is on the grid [s] (rounding of t0 + i dt).
+constexpr double kOnGridS = 1e-9;
+
+}  // namespace
+
 double MedianSpacing(const std::vector<double>& t) {
   std::vector<double> d;
   for (std::size_t i = 1; i < t.size(); ++i) {
@@ -113,17 +118,18 @@ double MedianSpacing(const std::vector<double>& t) {
   return d[d.size() / 2];
 }
 
-// Consecutive samples further apart than this many median spacings are a gap.
-constexpr double kGapSpacings = 1.5;
-// A stamp within this of its slot's time is on the grid [s] (rounding of t0 + i dt).
-constexpr double kOnGridS = 1e-9;
-
-double Median(std::vector<double> v) {
-  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2), v.end());
-  return v[v.size() / 2];
+double EstimateNoise(const std::vector<std::vector<double>>& runs) {
+  std::vector<double> d;
+  for (const std::vector<double>& x : runs) {
+    for (std::size_t i = 3; i < x.size(); ++i) d.push_back(std::abs(x[i] - 3.0 * x[i - 1] + 3.0 * x[i - 2] - x[i - 3]));
+  }
+  if (d.size() < 5) return 0.0;
+  std::nth_element(d.begin(), d.begin() + static_cast<std::ptrdiff_t>(d.size() / 2), d.end());
+  // White noise of sigma: the third difference has sigma sqrt(20), and the median of |N(0, s)| is 0.6745 s.
+  return d[d.size() / 2] / (0.6745 * std::sqrt(20.0));
 }
 
-}  // namespace
+double EstimateNoise(const std::vector<double>& x) { return EstimateNoise(std::vector<std::vector<double>>{x}); }
 
 StreamView ViewStream(const Stream& s, const std::vector<double>& grid_s, double t0_s, double rest_s) {
   StreamView out;
@@ -174,10 +180,9 @@ std::size_t DropOutliers(Stream& s) {
   if (n < 7) return 0;
   std::vector<bool> bad(n, false);
   for (int c = 0; c < 3; ++c) {
-    std::vector<double> x(n), d3;
+    std::vector<double> x(n);
     for (std::size_t i = 0; i < n; ++i) x[i] = s.v[i][c];
-    for (std::size_t i = 3; i < n; ++i) d3.push_back(std::abs(x[i] - 3.0 * x[i - 1] + 3.0 * x[i - 2] - x[i - 3]));
-    const double sigma = Median(d3) / (0.6745 * std::sqrt(20.0));
+    const double sigma = EstimateNoise(x);
     std::vector<double> sorted = x;
     std::sort(sorted.begin(), sorted.end());
     const double spread = sorted[static_cast<std::size_t>(0.99 * static_cast<double>(n - 1))] -

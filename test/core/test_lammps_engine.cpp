@@ -191,7 +191,7 @@ TEST(LammpsEngine, EveryBedAndGrainFieldReachesThePreparationDeckOrItsCloud) {
 // the surface height and the mean height of the grains' centres, within the tolerance below (measured: 0.05 radius
 // between the engines on 1 and 2 ranks, 0.09 radius between built-in beds of seeds 1-4). An intrusion into a bed this
 // small varies more from one seed to the next (seeds 1-4: 5.4-10.2 mm at 90 deg) than between the engines, so it is
-// compared on the 40k bed (README).
+// compared on the 40k bed (docs/dem.md).
 constexpr double kHeightTolerance = 0.2;  // grain radii: surface height, mean centre height
 // Until the grains land they fall under gravity and the packing drag alone: the kinetic energy per grain at each of
 // the first chunks of the settling is the same in both engines but for the integrators' error (measured: 0.07 %).

@@ -105,7 +105,7 @@ Msg SampledProfile() {
   return m;
 }
 
-// The documented ranges of a profile the simulator runs (KickoffProfile.msg, README "Inputs a real rig cannot reach").
+// The documented ranges of a profile the simulator runs (KickoffProfile.msg, docs/rom.md, "Inputs a real rig cannot reach").
 void ExpectInRange(const core::KickoffProfile& p, const std::string& mutant) {
   EXPECT_GT(p.angle_rad(), 0.0) << mutant;
   EXPECT_LE(p.angle_rad(), M_PI / 2) << mutant;

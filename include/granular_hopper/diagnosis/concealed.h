@@ -29,7 +29,7 @@ struct TrialDesign {
   bool has_command() const { return command_N != 0.0 && command_end_s > command_start_s; }
 };
 
-/// How a recording is written (the schema of README "Recordings").
+/// How a recording is written (the schema of docs/recordings.md).
 struct RecordOptions {
   double offset_s = 0.0;         // the rig's clock at the drive's onset
   int pre_samples = 3;           // zero samples before the onset
@@ -63,7 +63,7 @@ struct RecordOptions {
 /// gives the same recording everywhere. Throws what the scenario's backend throws.
 PlateRecording SimulateRecording(const PlateScenario& scenario, const TrialDesign& design, const RecordOptions& options,
                                  const std::string& source);
-/// A robot scenario's hop as a recording (README "Recordings"): the standing robot for pre_samples, the kick-off at
+/// A robot scenario's hop as a recording (docs/recordings.md): the standing robot for pre_samples, the kick-off at
 /// offset_s, then every period_s the poses (and foot wrench) through stance and the ballistic flight up to
 /// touch-down. Noise is drawn in a fixed order (body x, z, pitch, foot x, z, pitch, wrench x, z, moment per sample).
 /// Throws what the robot's dynamics throw.

@@ -48,10 +48,6 @@ std::vector<std::vector<double>> HopChannels(const AlignedHop& hop);
 /// grid reaches past the highest point); all stance if it never rises. t uniform; body (x, z, pitch) per sample.
 std::vector<Phase> HopPhases(const std::vector<double>& t, const std::vector<Eigen::Vector3d>& body);
 
-/// Noise standard deviation of a uniformly sampled signal, from the median absolute third difference (robust to
-/// the few kinks of contact; a smooth signal's third difference is far below the noise at recording rates).
-double EstimateNoise(const std::vector<double>& x);
-
 /// A channel's noise as estimated from the recordings, not assumed: an autoregressive process of order p in the
 /// stream's own samples, n_k = sum_j a_j n_(k-j) + e_k (p = 0: white). Estimated from the samples each trial recorded
 /// at rest before t = 0 (the plate waiting for its drive, the robot standing before its release: the truth is still,
@@ -158,6 +154,11 @@ struct Dataset {
 /// plate trials and hops mixed (AlignHops' trials are hops).
 Dataset MakeDataset(const std::vector<AlignedTrial>& trials);
 
+/// A uniformly sampled series at index position x, clamped to its ends: a Catmull-Rom cubic, exact at the samples and
+/// smooth in x (a linear interpolation would put a kink at every sample, where a fitted delay's trust region stalls).
+/// For a model's smooth series, never a recording.
+double CatmullRom(const std::vector<double>& v, double x);
+
 /// A model's channel (a series on the trial's grid, as Resimulation::channels holds it) at the recorded sample of slot
 /// i: at the sample's own stamp (a Catmull-Rom cubic at the fractional slot), so that nothing recorded is ever
 /// interpolated and a stream at any phase or rate is compared where it was sampled.
@@ -172,6 +173,8 @@ void WhitenedResidual(const Dataset& d, const TrialData& t, std::size_t c, const
 void WhitenedModel(const Dataset& d, const TrialData& t, std::size_t c, const std::vector<double>& series, double* out);
 /// The recording itself through that map.
 void WhitenedRecording(const Dataset& d, const TrialData& t, std::size_t c, double* out);
+/// The range (max - min) of channel c's recorded samples; 0 with fewer than two distinct values.
+double RecordedRange(const TrialData& t, std::size_t c);
 /// Not whitened, in the channel's unit: recorded - model at the sample's stamp, 0 where none (where and how large).
 void RawResidual(const TrialData& t, std::size_t c, const std::vector<double>& series, double* out);
 

@@ -71,6 +71,17 @@ double DriveOnset(const Stream& command, const std::string& source, double thres
 /// diagnosis uses it only to place a trial's phases; what it compares is a StreamView's samples.
 std::vector<Eigen::Vector3d> Resample(const Stream& s, const std::vector<double>& grid_s, const std::string& source);
 
+/// The median spacing of increasing stamps (0 for fewer than two distinct ones) [s].
+double MedianSpacing(const std::vector<double>& t_s);
+/// Consecutive samples further apart than this many median spacings are a gap.
+constexpr double kGapSpacings = 1.5;
+
+/// Noise standard deviation of a sampled signal, from the median absolute third difference (robust to the few kinks
+/// of contact; a smooth signal's third difference is far below the noise at recording rates); over several runs,
+/// their third differences pooled (never one across a gap). 0 with fewer than 5 differences.
+double EstimateNoise(const std::vector<double>& x);
+double EstimateNoise(const std::vector<std::vector<double>>& runs);
+
 /// What the diagnosis keeps of one recorded stream: its samples on the trial's grid without interpolating any, the
 /// samples it recorded at rest before t = 0 (what its noise is estimated from), and what was missing or dropped.
 struct StreamView {
@@ -111,7 +122,7 @@ struct HopKickoff {
   std::optional<core::KickoffProfile> profile;  // the force profile, for any drive but the spring's
 };
 
-/// A recorded robot session, one or more hops (README "Recordings"): the body's pose or an IMU on the body required
+/// A recorded robot session, one or more hops (docs/recordings.md): the body's pose or an IMU on the body required
 /// (either determines the motion from the robot's standing start), the rest optional. Poses are (x, z, planar angle
 /// counter-clockwise from x towards z, i.e. nose-up positive) in the world.
 struct HopRecording {

@@ -1,4 +1,4 @@
-// The diagnosis's output: diagnosis.json (the schema of README "Diagnosis"), report.md, and the per-trial series the
+// The diagnosis's output: diagnosis.json (the schema of docs/diagnosis.md), report.md, and the per-trial series the
 // figures are drawn from (scripts/plot_diagnosis.py turns them into PNGs).
 #pragma once
 

@@ -1,4 +1,4 @@
-// Reads a recorded plate trial from a bag in the diagnosis schema (README, "Recordings"): /plate/command and
+// Reads a recorded plate trial from a bag in the diagnosis schema (docs/recordings.md, "The recording schema"): /plate/command and
 // /plate/pose required, /plate/terrain_wrench and /granular_hopper/config optional; times from header stamps.
 #pragma once
 
@@ -23,7 +23,7 @@ void WritePlateRecording(const std::string& bag_path, const granular_hopper::dia
 /// for a bag that cannot be read.
 bool IsHopRecording(const std::string& bag_path);
 
-/// Reads a robot recording (README "Recordings"): /kickoff (each hop's release at its record time) and at least one of
+/// Reads a robot recording (docs/recordings.md): /kickoff (each hop's release at its record time) and at least one of
 /// /hopper/body_pose and /hopper/imu (sensor_msgs/Imu in base_link's axes) required; /hopper/foot_pose,
 /// /hopper/foot_wrench, /joint_states (each named joint's position), /hopper/leg_command (at their record times) and
 /// /granular_hopper/config optional. Poses become planar (x, z, pitch):
