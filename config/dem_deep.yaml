@@ -1,7 +1,7 @@
 # dem_quick.yaml's grains, laws and recipe in a box deep and long enough that neither the floor nor the end wall
 # reaches the plate at 90, 60 or 30 deg (dem_sweep's floor and end-wall clearances stay above the 50 mm added-mass
 # reach). In dem_quick's 140 mm deep, 400 mm long bed the 60 deg plate ends ~35 mm above the floor and the 30 deg one
-# ~10 mm from the end wall, and both shape the result (README, "What the box does").
+# ~10 mm from the end wall, and both shape the result (docs/dem.md, "What the box does").
 #   bed 600 x 150 mm, ~250 mm deep: 108 000 grains of 3 mm (2.7x dem_quick); a three-angle sweep takes ~15 min on
 #     2 cores.
 #   packing friction 0.55 while settling, as dem_quick (porosity 0.450 here: the deeper bed packs a little denser

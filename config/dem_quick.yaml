@@ -5,7 +5,7 @@
 #     long (paper: 75), and the contact laws, moduli, friction and rolling resistance are the paper's.
 #   bed 400 x 150 mm, ~140 mm deep: the LAMMPS anchor's 40k grains in a longer box. Still small for the plate:
 #     at 60 deg it ends ~35 mm above the floor and at 30 deg ~10 mm from the end wall, and dem_sweep warns so;
-#     dem_deep.yaml is the same bed in a box that does not reach the plate (README, "What the box does").
+#     dem_deep.yaml is the same bed in a box that does not reach the plate (docs/dem.md, "What the box does").
 #   packing friction 0.55 while settling (then 0.45): with the paper's high rolling resistance alone
 #     (mu_r = 1 while packing) spheres settle at porosity ~0.453 here and in LAMMPS; 0.55 brings it to 0.46.
 # Everything not listed has the paper's value. SI units. hop.launch backend:=dem uses this file.
